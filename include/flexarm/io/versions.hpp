@@ -1,0 +1,9 @@
+#pragma once
+/// @file Versions of flexarm and of every library it was built against (written beside each result).
+#include <map>
+#include <string>
+
+namespace flexarm {
+/// name -> version string, e.g. {"sundials", "6.4.1"}.
+std::map<std::string, std::string> library_versions();
+}  // namespace flexarm

@@ -1,0 +1,76 @@
+#pragma once
+/// @file Closed- or open-loop simulation of the arm with SUNDIALS CVODE (BDF, dense direct solver).
+///
+/// The controller is sampled every `control_period` and its torque held (zero-order hold). CVODE is
+/// stopped exactly at every sample (CVodeSetStopTime) and *not* re-initialised there, unless the held
+/// torque jumps by more than `reinit_torque_jump` of the actuator's limit or the payload steps; both
+/// choices are accurate (error control sees the jump), re-initialising is only cheaper for large jumps.
+/// Payload steps are events: integration stops at the step time, the inertia data are rebuilt (the
+/// mode shapes stay those of the nominal payload) and CVODE restarts from the same (q, qd).
+#include <string>
+#include <vector>
+
+#include "flexarm/control/controller.hpp"
+#include "flexarm/model/arm_model.hpp"
+#include "flexarm/simulation/payload_schedule.hpp"
+
+namespace flexarm {
+
+/// Integration and sampling settings (from the problem file's `simulation` section).
+struct SimulationOptions {
+  double t_end{50.0};           ///< [s]
+  double control_period{1e-3};  ///< zero-order-hold sample period [s]
+  double rtol{1e-8};            ///< CVODE relative tolerance
+  double atol{1e-10};           ///< CVODE absolute tolerance (all states)
+  double output_period{0.01};   ///< log period [s]
+  std::string method{"bdf"};     ///< CVODE linear multistep method: bdf | adams
+  bool analytic_jacobian{true};  ///< exact Jacobian, or CVODE's difference quotients
+  bool warm_restart{true};       ///< after a re-initialisation, first try half the last step size
+  bool saturate{true};           ///< clip torques at the actuator limits
+  double reinit_torque_jump{0.0};  ///< re-initialise CVODE when |dtau| > this fraction of the limit
+  long max_steps{100000};        ///< CVODE steps allowed between two samples
+
+  /// @return empty if valid, else which field is wrong and why.
+  std::string invalid_reason() const;
+};
+
+enum class SimulationStatus { kOk, kIntegratorFailure, kSingularInertia, kControllerFailure };
+const char* to_string(SimulationStatus s);
+
+/// A table of logged signals, one row per output time.
+struct SimulationLog {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  /// Column index by name, or -1.
+  int column(const std::string& name) const;
+};
+
+struct IntegratorStats {
+  long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
+      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, samples{0};
+};
+
+struct SimulationResult {
+  SimulationStatus status{SimulationStatus::kOk};
+  std::string message;   ///< CVODE's flag name and message on failure
+  double t_reached{0.0};  ///< [s]
+  IntegratorStats stats;
+  double wall_time_s{0.0};
+  long saturated_samples{0};  ///< samples in which at least one torque was clipped
+  SimulationLog log;
+  bool ok() const { return status == SimulationStatus::kOk; }
+};
+
+/// Everything a run needs besides the controller.
+struct SimulationSetup {
+  SimulationOptions options;
+  PayloadSchedule payload;
+  SineTrajectory trajectory;
+  Vec x0;  ///< initial [q; qd]; empty means zero
+};
+
+/// Runs one simulation. Never throws for numerical failures: they are a status in the result.
+/// @throws InputError when the options are invalid.
+SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, Controller& controller);
+
+}  // namespace flexarm

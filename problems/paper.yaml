@@ -1,0 +1,42 @@
+# The arm and scenario of Subudhi & Pradhan, "RL based adaptive control of a flexible manipulator".
+# The paper's Table I is the Quanser 2-DOF Serial Flexible Link robot; every number below is either
+# Table I, Quanser's published data, or an assumption stated here (see problems/README.md).
+name: paper
+seed: 1
+plant:
+  links:
+    # Link 1: spring-steel strip 0.0762 m wide, 0.00127 m thick (Quanser), bending in the plane of motion.
+    # E = 2.0684e11 Pa (Table I); density 7850 kg/m^3 is ASSUMED (steel; not given by the paper).
+    # => EI = 2.690 N m^2, mass_per_length = 0.7597 kg/m.  Length 0.3493 m (Table I).
+    - {length: 0.3493, E: 2.0684e11, density: 7850.0, section: {width: 0.0762, thickness: 0.00127}, modes: 2}
+    # Link 2: 0.0381 m x 0.000889 m => EI = 0.4614 N m^2, mass_per_length = 0.2659 kg/m. Length 0.2975 m.
+    - {length: 0.2975, E: 2.0684e11, density: 7850.0, section: {width: 0.0381, thickness: 0.000889}, modes: 2}
+  hubs:
+    # Inertia seen at each joint = gear_ratio^2 x rotor inertia + drive inertia (Table I):
+    #   joint 1: 100^2 x 6.28e-6 + 7.361e-4 = 0.063536 kg m^2;  joint 2: 50^2 x 1.03e-6 + 444.55e-6 = 0.0030196.
+    # Hub 1's mass does not enter the planar dynamics.
+    - {mass: 0.0, inertia: 0.063536}
+    # Hub 2 (motor 2 and its clamp at the tip of link 1): Quanser's stage-1 end-effector mass 1.578 kg
+    # includes link 2 (0.0791 kg) and its end-effector (0.157 kg); the rest, 1.3419 kg, is hub 2.
+    - {mass: 1.3419, inertia: 0.0030196}
+  # Nominal tip body = Quanser's link-2 end-effector, 0.157 kg, taken as a point mass (inertia ASSUMED 0).
+  # Table I's "link inertias" 0.17043 and 0.0064387 kg m^2 are the lumped end-effector inertias of
+  # Quanser's two-inertia model, not beam inertias, and are deliberately not used.
+  payload: {mass: 0.157, inertia: 0.0}
+  damping: {modal_zeta: 0.0, joint_viscous: [0.0, 0.0]}   # the paper's eq. (1) has no damping
+  # Torque limit = gear ratio x torque constant x efficiency x max current: 8.925 N m and 0.8775 N m.
+  # Efficiency 0.75 and 1 A maximum current are ASSUMED (Quanser-like), not in Table I.
+  actuators: {gear_ratio: [100, 50], torque_constant: [0.119, 0.0234], max_current: [1.0, 1.0], efficiency: 0.75}
+  joint_limits_deg: [90, 90]        # Table I: +/-90 deg
+# Fig. 8's pick-up and release: the step values are not given; CHOSEN: a 0.2 kg load is picked up at
+# t = 15 s (tip mass 0.157 -> 0.357 kg) and released at t = 35 s. Inertia scales with the mass (here 0).
+payload_schedule:
+  - {t: 0.0,  mass: 0.157}
+  - {t: 15.0, mass: 0.357}
+  - {t: 35.0, mass: 0.157}
+simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-8, atol: 1.0e-10, output_period: 0.01}
+# Eq. (25): theta_d1 = theta_d2 = 10 sin(0.05 t); "10" must be degrees (10 rad would leave +-90 deg).
+trajectory: {type: sine, amplitude_deg: [10, 10], omega: [0.05, 0.05]}
+# Foundation stage: a joint PD (about 5 rad/s closed-loop bandwidth on the rigid inertias 0.33 and
+# 0.019 kg m^2). The paper's three controllers replace it in a later issue.
+controller: {type: pd, kp: [8.0, 0.5], kd: [3.0, 0.2]}

@@ -1,0 +1,42 @@
+# flexarm_core: model, simulation, control, io. Solver adapters (src/solvers) are private sources.
+add_library(flexarm_core
+  core/error.cpp
+  core/quadrature.cpp
+  model/beam_modes.cpp
+  model/arm_model.cpp
+  model/arm_dynamics.cpp
+  control/trajectory.cpp
+  control/controller.cpp
+  simulation/payload_schedule.cpp
+  simulation/simulator.cpp
+  solvers/cvode_integrator.cpp
+  solvers/versions.cpp
+  io/yaml_reader.cpp
+  io/problem.cpp
+  io/csv.cpp
+  io/atomic_output.cpp
+  io/run_output.cpp
+)
+add_library(flexarm::core ALIAS flexarm_core)
+target_include_directories(flexarm_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(flexarm_core
+  PUBLIC Eigen3::Eigen fmt::fmt flexarm_options
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+          SUNDIALS::sunlinsoldense_shared
+          PkgConfig::IPOPT NLopt::nlopt_cxx Ceres::ceres yaml-cpp nlohmann_json::nlohmann_json)
+target_compile_definitions(flexarm_core PRIVATE
+  FLEXARM_VERSION="${PROJECT_VERSION}"
+  FLEXARM_YAML_CPP_VERSION="${yaml-cpp_VERSION}"
+  FLEXARM_NLOPT_VERSION="${NLopt_VERSION}")
+
+add_executable(flexarm
+  cli/main.cpp
+  cli/cmd_model.cpp
+  cli/cmd_simulate.cpp
+)
+target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options)
+target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)
+set_target_properties(flexarm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_compile_definitions(flexarm PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,29 @@
+// flexarm command-line entry point (CLI11).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "flexarm/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"flexarm: design and validation of two-link flexible manipulator control"};
+  app.set_version_flag("--version", std::string("flexarm ") + FLEXARM_VERSION);
+  app.require_subcommand(1);
+  int exit_code = flexarm::cli::kExitOk;
+  flexarm::cli::add_model_command(app, exit_code);
+  flexarm::cli::add_simulate_command(app, exit_code, argv[0]);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const flexarm::InputError& e) {
+    std::cerr << "flexarm: error: " << e.what() << "\n";
+    return flexarm::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "flexarm: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return exit_code;
+}

@@ -1,0 +1,82 @@
+#include "flexarm/io/atomic_output.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+
+namespace flexarm {
+namespace fs = std::filesystem;
+
+void write_file_atomic(const fs::path& path, const std::string& content) {
+  const fs::path tmp = path.string() + fmt::format(".tmp-{}", ::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(fmt::format("{}: cannot write", tmp.string()));
+    out << content;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError(fmt::format("{}: write failed", tmp.string()));
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
+  }
+}
+
+StagedDirectory::StagedDirectory(fs::path final_path) : final_(std::move(final_path)) {
+  staging_ = final_.string() + fmt::format(".tmp-{}", ::getpid());
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  fs::create_directories(staging_, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create the output folder: {}", staging_.string(), ec.message()));
+}
+
+StagedDirectory::~StagedDirectory() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+  }
+}
+
+void StagedDirectory::commit() {
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(final_)) {
+    old = final_.string() + fmt::format(".old-{}", ::getpid());
+    fs::remove_all(old, ec);
+    fs::rename(final_, old, ec);
+    if (ec) throw InputError(fmt::format("{}: cannot replace the existing folder: {}", final_.string(), ec.message()));
+  }
+  fs::rename(staging_, final_, ec);
+  if (ec) {
+    if (!old.empty()) fs::rename(old, final_, ec);
+    throw InputError(fmt::format("{}: cannot move the results into place", final_.string()));
+  }
+  committed_ = true;
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+fs::path new_run_path(const fs::path& root, const std::string& name) {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
+  fs::path p = root / fmt::format("{}-{}", name, stamp);
+  for (int k = 2; fs::exists(p) || fs::exists(p.string() + fmt::format(".tmp-{}", ::getpid())); ++k)
+    p = root / fmt::format("{}-{}-{}", name, stamp, k);
+  return p;
+}
+
+}  // namespace flexarm

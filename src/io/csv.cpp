@@ -1,0 +1,93 @@
+#include "flexarm/io/csv.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+
+namespace flexarm {
+namespace {
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    const auto b = cell.find_first_not_of(" \t\r");
+    const auto e = cell.find_last_not_of(" \t\r");
+    out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+}  // namespace
+
+std::string to_csv(const SimulationLog& log) {
+  std::string out;
+  for (size_t i = 0; i < log.columns.size(); ++i) out += (i ? "," : "") + log.columns[i];
+  out += '\n';
+  fmt::memory_buffer buf;
+  for (const auto& row : log.rows) {
+    for (size_t i = 0; i < row.size(); ++i) {
+      if (i) buf.push_back(',');
+      fmt::format_to(std::back_inserter(buf), "{:.10g}", row[i]);
+    }
+    buf.push_back('\n');
+  }
+  out.append(buf.data(), buf.size());
+  return out;
+}
+
+TorqueProfile read_torque_profile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the torque profile", path));
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header t,tau1,tau2)", path));
+  const auto header = split(line);
+  int it = -1, i1 = -1, i2 = -1;
+  for (size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == "t") it = static_cast<int>(i);
+    if (header[i] == "tau1") i1 = static_cast<int>(i);
+    if (header[i] == "tau2") i2 = static_cast<int>(i);
+  }
+  for (auto [idx, name] : {std::pair{it, "t"}, std::pair{i1, "tau1"}, std::pair{i2, "tau2"}})
+    if (idx < 0) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, name, line));
+  std::vector<double> times;
+  std::vector<Vec2> taus;
+  long row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line);
+    auto cell = [&](int idx, const char* name) {
+      if (idx >= static_cast<int>(cells.size()))
+        throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, name));
+      const std::string& s = cells[static_cast<size_t>(idx)];
+      size_t used = 0;
+      double v = 0.0;
+      try {
+        v = std::stod(s, &used);
+      } catch (...) {
+        used = 0;
+      }
+      if (used == 0 || used != s.size())
+        throw InputError(fmt::format("{}:{}: column '{}': not a number: '{}'", path, row, name, s));
+      if (!std::isfinite(v)) throw InputError(fmt::format("{}:{}: column '{}': not finite: '{}'", path, row, name, s));
+      return v;
+    };
+    const double t = cell(it, "t");
+    if (!times.empty() && !(t > times.back()))
+      throw InputError(fmt::format("{}:{}: column 't': times must increase strictly, got {} after {}", path, row, t,
+                                   times.back()));
+    times.push_back(t);
+    taus.emplace_back(cell(i1, "tau1"), cell(i2, "tau2"));
+  }
+  if (times.empty()) throw InputError(fmt::format("{}: no data rows", path));
+  return TorqueProfile(std::move(times), std::move(taus));
+}
+
+}  // namespace flexarm

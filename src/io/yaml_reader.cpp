@@ -1,0 +1,141 @@
+#include "yaml_reader.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+
+namespace flexarm::io {
+
+YamlReader YamlReader::load_file(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(fmt::format("{}: cannot open the problem file", file));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(ss.str());
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}", file, e.mark.line + 1, e.mark.column + 1, e.msg));
+  }
+  if (!root || root.IsNull()) throw InputError(fmt::format("{}: the problem file is empty", file));
+  YamlReader r(root, file, "");
+  if (!root.IsMap()) r.fail("the top level of a problem file must be a map of sections");
+  return r;
+}
+
+std::string YamlReader::location() const {
+  const auto m = node_.Mark();
+  if (m.line < 0) return file_;
+  return fmt::format("{}:{}:{}", file_, m.line + 1, m.column + 1);
+}
+
+void YamlReader::fail(const std::string& message) const {
+  if (path_.empty()) throw InputError(fmt::format("{}: {}", location(), message));
+  throw InputError(fmt::format("{}: key '{}': {}", location(), path_, message));
+}
+
+void YamlReader::expect_map(std::initializer_list<const char*> allowed) const {
+  if (!node_.IsMap()) fail("must be a map");
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || key == a;
+    if (!ok) {
+      std::string list;
+      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      YamlReader(it->first, file_, path_.empty() ? key : path_ + "." + key)
+          .fail(fmt::format("unknown key '{}' (allowed here: {})", key, list));
+    }
+  }
+}
+
+void YamlReader::expect_sequence(long count) const {
+  if (!node_.IsSequence()) fail("must be a list");
+  if (count >= 0 && static_cast<long>(node_.size()) != count)
+    fail(fmt::format("must have exactly {} entries, got {}", count, node_.size()));
+}
+
+YamlReader YamlReader::child(const std::string& key) const {
+  const std::string p = path_.empty() ? key : path_ + "." + key;
+  if (!node_.IsMap() || !node_[key]) fail(fmt::format("missing required key '{}'", key));
+  return YamlReader(node_[key], file_, p);
+}
+
+YamlReader YamlReader::item(std::size_t i) const { return YamlReader(node_[i], file_, fmt::format("{}[{}]", path_, i)); }
+
+double YamlReader::as_double() const {
+  if (!node_.IsScalar()) fail("must be a number");
+  double v = 0.0;
+  const std::string text = node_.Scalar();
+  try {
+    v = node_.as<double>();
+  } catch (const YAML::Exception&) {
+    fail(fmt::format("must be a number, got '{}'", text));
+  }
+  if (!std::isfinite(v)) fail(fmt::format("must be finite, got '{}'", text));
+  return v;
+}
+
+long YamlReader::as_integer() const {
+  if (!node_.IsScalar()) fail("must be an integer");
+  const std::string text = node_.Scalar();
+  try {
+    return node_.as<long>();
+  } catch (const YAML::Exception&) {
+    fail(fmt::format("must be an integer, got '{}'", text));
+  }
+}
+
+bool YamlReader::as_bool() const {
+  if (!node_.IsScalar()) fail("must be true or false");
+  try {
+    return node_.as<bool>();
+  } catch (const YAML::Exception&) {
+    fail(fmt::format("must be true or false, got '{}'", node_.Scalar()));
+  }
+}
+
+std::string YamlReader::as_string() const {
+  if (!node_.IsScalar()) fail("must be a string");
+  return node_.Scalar();
+}
+
+double YamlReader::get_double(const std::string& key, std::optional<double> fallback) const {
+  if (!has(key) && fallback) return *fallback;
+  return child(key).as_double();
+}
+long YamlReader::get_integer(const std::string& key, std::optional<long> fallback) const {
+  if (!has(key) && fallback) return *fallback;
+  return child(key).as_integer();
+}
+bool YamlReader::get_bool(const std::string& key, std::optional<bool> fallback) const {
+  if (!has(key) && fallback) return *fallback;
+  return child(key).as_bool();
+}
+std::string YamlReader::get_string(const std::string& key, std::optional<std::string> fallback) const {
+  if (!has(key) && fallback) return *fallback;
+  return child(key).as_string();
+}
+
+std::vector<double> YamlReader::get_doubles(const std::string& key, long count,
+                                            std::optional<std::vector<double>> fallback) const {
+  if (!has(key) && fallback) return *fallback;
+  const YamlReader c = child(key);
+  c.expect_sequence(count);
+  std::vector<double> out;
+  for (std::size_t i = 0; i < c.size(); ++i) out.push_back(c.item(i).as_double());
+  return out;
+}
+
+std::array<double, 2> YamlReader::get_pair(const std::string& key, std::optional<std::array<double, 2>> fallback) const {
+  std::optional<std::vector<double>> fb;
+  if (fallback) fb = std::vector<double>{(*fallback)[0], (*fallback)[1]};
+  const auto v = get_doubles(key, 2, fb);
+  return {v[0], v[1]};
+}
+
+}  // namespace flexarm::io

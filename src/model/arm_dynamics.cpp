@@ -1,0 +1,189 @@
+#include "flexarm/model/arm_dynamics.hpp"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "flexarm/core/error.hpp"
+
+namespace flexarm {
+namespace {
+
+constexpr int kTheta2 = 1;
+
+// alpha(q) and its gradient for one trig-affine term.
+inline double eval_term(const InertiaTerm& m, double c, double s, const Eigen::Ref<const Vec>& q, Vec& g) {
+  const double lin_c = m.a_c + m.b_c.dot(q);
+  const double lin_s = m.a_s + m.b_s.dot(q);
+  g.noalias() = c * m.b_c + s * m.b_s;
+  g(kTheta2) += -s * lin_c + c * lin_s;
+  return c * lin_c + s * lin_s;
+}
+
+// alpha(q) alone.
+inline double eval_alpha(const InertiaTerm& m, double c, double s, const Eigen::Ref<const Vec>& q) {
+  return c * (m.a_c + m.b_c.dot(q)) + s * (m.a_s + m.b_s.dot(q));
+}
+
+}  // namespace
+
+ArmWorkspace::ArmWorkspace(const ArmModel& model)
+    : B(model.nq(), model.nq()),
+      llt(model.nq()),
+      h(model.nq()),
+      rhs(model.nq()),
+      qdd(model.nq()),
+      tmp_nn(model.nq(), model.nq()) {
+  const size_t nt = model.nominal_inertia().terms.size();
+  grad.assign(nt, Vec::Zero(model.nq()));
+  alpha.assign(nt, 0.0);
+  xq.assign(nt, 0.0);
+  yq.assign(nt, 0.0);
+  gq.assign(nt, 0.0);
+}
+
+void mass_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, Mat& B) {
+  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
+  B = terms.B_const;
+  for (const auto& m : terms.terms) B.noalias() += eval_alpha(m, c, s, q) * m.S;
+}
+
+void mass_matrix_derivative(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, int k, Mat& dB) {
+  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
+  dB.setZero(q.size(), q.size());
+  Vec g(q.size());
+  for (const auto& m : terms.terms) {
+    eval_term(m, c, s, q, g);
+    dB.noalias() += g(k) * m.S;
+  }
+}
+
+void bias_forces(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                 ArmWorkspace& ws, Vec& h) {
+  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
+  h.setZero(q.size());
+  // h = sum_m (grad alpha_m . qd) S_m qd - 1/2 (qd^T S_m qd) grad alpha_m,  S_m = x y^T + y x^T.
+  for (size_t i = 0; i < terms.terms.size(); ++i) {
+    const auto& m = terms.terms[i];
+    Vec& g = ws.grad[i];
+    ws.alpha[i] = eval_term(m, c, s, q, g);
+    const double xq = m.x.dot(qd), yq = m.y.dot(qd), gq = g.dot(qd);
+    ws.xq[i] = xq;
+    ws.yq[i] = yq;
+    ws.gq[i] = gq;
+    h.noalias() += (gq * yq) * m.x;
+    h.noalias() += (gq * xq) * m.y;
+    h.noalias() -= (xq * yq) * g;
+  }
+}
+
+void coriolis_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                     Mat& C) {
+  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
+  const auto n = q.size();
+  C.setZero(n, n);
+  Vec g(n), Sqd(n);
+  // C = 1/2 sum_m [ (g.qd) S + (S qd) g^T - g (S qd)^T ]
+  for (const auto& m : terms.terms) {
+    eval_term(m, c, s, q, g);
+    Sqd = m.x * m.y.dot(qd) + m.y * m.x.dot(qd);
+    C.noalias() += (0.5 * g.dot(qd)) * m.S;
+    C.noalias() += 0.5 * Sqd * g.transpose();
+    C.noalias() -= 0.5 * g * Sqd.transpose();
+  }
+}
+
+bool forward_dynamics(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
+                      const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws) {
+  mass_matrix(terms, q, ws.B);
+  ws.llt.compute(ws.B);
+  if (ws.llt.info() != Eigen::Success) return false;
+  bias_forces(terms, q, qd, ws, ws.h);
+  ws.rhs.noalias() = -ws.h;
+  ws.rhs.noalias() -= model.stiffness().diagonal().cwiseProduct(q);
+  ws.rhs.noalias() -= model.damping().diagonal().cwiseProduct(qd);
+  ws.rhs(0) += tau(0);
+  ws.rhs(1) += tau(1);
+  ws.qdd = ws.llt.solve(ws.rhs);
+  return true;
+}
+
+void state_jacobian(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
+                    const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws, Eigen::Ref<Mat> J) {
+  const auto n = q.size();
+  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
+  J.setZero();
+  J.block(0, n, n, n).setIdentity();
+  Mat& G = ws.tmp_nn;
+  Vec Sqdd(n), Sqd(n), w(n), Hqd(n);
+  // Position block: d/dq of (B qdd + h + K q) at fixed qdd, negated and solved with B.
+  G = model.stiffness();
+  for (size_t i = 0; i < terms.terms.size(); ++i) {
+    const auto& m = terms.terms[i];
+    const Vec& g = ws.grad[i];
+    const double alpha = ws.alpha[i];
+    Sqdd = m.x * m.y.dot(ws.qdd) + m.y * m.x.dot(ws.qdd);
+    Sqd = m.x * ws.yq[i] + m.y * ws.xq[i];
+    // Hessian of alpha: H = e2 w^T + w e2^T - alpha e2 e2^T, w = -s b_c + c b_s.
+    w = -s * m.b_c + c * m.b_s;
+    Hqd = w * qd(kTheta2);
+    Hqd(kTheta2) += w.dot(qd) - alpha * qd(kTheta2);
+    G.noalias() += Sqdd * g.transpose();
+    G.noalias() += Sqd * Hqd.transpose();
+    const double half_qSq = ws.xq[i] * ws.yq[i];
+    G.col(kTheta2).noalias() -= half_qSq * w;
+    G.row(kTheta2).noalias() -= half_qSq * w.transpose();
+    G(kTheta2, kTheta2) += half_qSq * alpha;
+  }
+  J.block(n, 0, n, n) = -ws.llt.solve(G);
+  // Velocity block: d/dqd of (h + D qd).
+  G = model.damping();
+  for (size_t i = 0; i < terms.terms.size(); ++i) {
+    const auto& m = terms.terms[i];
+    const Vec& g = ws.grad[i];
+    Sqd = m.x * ws.yq[i] + m.y * ws.xq[i];
+    G.noalias() += Sqd * g.transpose();
+    G.noalias() += ws.gq[i] * m.S;
+    G.noalias() -= g * Sqd.transpose();
+  }
+  J.block(n, n, n, n) = -ws.llt.solve(G);
+}
+
+Linearization linearize(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
+                        const Eigen::Ref<const Vec>& qd, const Vec2& tau) {
+  ArmWorkspace ws(model);
+  const int n = model.nq();
+  FLEXARM_CHECK(forward_dynamics(model, terms, q, qd, tau, ws), "inertia matrix not positive definite");
+  Linearization lin;
+  lin.A.resize(2 * n, 2 * n);
+  state_jacobian(model, terms, q, qd, ws, lin.A);
+  lin.Bu = Mat::Zero(2 * n, 2);
+  Mat S = Mat::Zero(n, 2);
+  S(0, 0) = 1.0;
+  S(1, 1) = 1.0;
+  lin.Bu.bottomRows(n) = ws.llt.solve(S);
+  lin.x0.resize(2 * n);
+  lin.x0 << q, qd;
+  lin.xdot0.resize(2 * n);
+  lin.xdot0 << qd, ws.qdd;
+  return lin;
+}
+
+double mechanical_energy(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
+                         const Eigen::Ref<const Vec>& qd) {
+  Mat B;
+  mass_matrix(terms, q, B);
+  return 0.5 * qd.dot(B * qd) + 0.5 * q.dot(model.stiffness().diagonal().cwiseProduct(q));
+}
+
+Vec locked_joint_frequencies_hz(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q) {
+  Mat B;
+  mass_matrix(terms, q, B);
+  const int nd = model.nq() - 2;
+  Eigen::GeneralizedSelfAdjointEigenSolver<Mat> eig(model.stiffness().bottomRightCorner(nd, nd),
+                                                    B.bottomRightCorner(nd, nd));
+  FLEXARM_CHECK(eig.info() == Eigen::Success, "locked-joint eigenproblem failed");
+  return eig.eigenvalues().cwiseMax(0.0).cwiseSqrt() / (2.0 * M_PI);
+}
+
+}  // namespace flexarm

@@ -1,0 +1,214 @@
+#include "flexarm/simulation/simulator.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "../solvers/cvode_integrator.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+
+namespace flexarm {
+namespace {
+
+// The arm as an ODE for CVODE: y = [q; qd], constant held torque.
+class ArmOde final : public solvers::OdeSystem {
+ public:
+  ArmOde(const ArmModel& model, bool analytic_jacobian)
+      : model_(model), ws_(model), n_(model.nq()), analytic_(analytic_jacobian) {}
+  int rhs(double /*t*/, const double* y, double* ydot) override {
+    Eigen::Map<const Vec> q(y, n_), qd(y + n_, n_);
+    if (!forward_dynamics(model_, *terms, q, qd, tau, ws_)) return 1;  // recoverable: try a smaller step
+    Eigen::Map<Vec>(ydot, n_) = qd;
+    Eigen::Map<Vec>(ydot + n_, n_) = ws_.qdd;
+    return 0;
+  }
+  int jacobian(double /*t*/, const double* y, double* J) override {
+    Eigen::Map<const Vec> q(y, n_), qd(y + n_, n_);
+    if (!forward_dynamics(model_, *terms, q, qd, tau, ws_)) return 1;
+    Eigen::Map<Mat> Jm(J, 2 * n_, 2 * n_);
+    state_jacobian(model_, *terms, q, qd, ws_, Jm);
+    return 0;
+  }
+  bool has_jacobian() const override { return analytic_; }
+
+  const InertiaTerms* terms{nullptr};
+  Vec2 tau{Vec2::Zero()};
+
+ private:
+  const ArmModel& model_;
+  ArmWorkspace ws_;
+  int n_;
+  bool analytic_;
+};
+
+}  // namespace
+
+const char* to_string(SimulationStatus s) {
+  switch (s) {
+    case SimulationStatus::kOk: return "ok";
+    case SimulationStatus::kIntegratorFailure: return "integrator_failure";
+    case SimulationStatus::kSingularInertia: return "singular_inertia";
+    case SimulationStatus::kControllerFailure: return "controller_failure";
+  }
+  return "unknown";
+}
+
+int SimulationLog::column(const std::string& name) const {
+  for (size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+std::string SimulationOptions::invalid_reason() const {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!pos(t_end)) return fmt::format("t_end must be positive, got {}", t_end);
+  if (!pos(control_period)) return fmt::format("control_period must be positive, got {}", control_period);
+  if (control_period > t_end) return fmt::format("control_period {} exceeds t_end {}", control_period, t_end);
+  if (!pos(rtol) || rtol >= 1.0) return fmt::format("rtol must be in (0, 1), got {}", rtol);
+  if (!pos(atol)) return fmt::format("atol must be positive, got {}", atol);
+  if (!pos(output_period)) return fmt::format("output_period must be positive, got {}", output_period);
+  if (!(std::isfinite(reinit_torque_jump) && reinit_torque_jump >= 0))
+    return fmt::format("reinit_torque_jump must be >= 0, got {}", reinit_torque_jump);
+  if (method != "bdf" && method != "adams") return fmt::format("method must be 'bdf' or 'adams', got '{}'", method);
+  if (max_steps < 1) return fmt::format("max_steps must be >= 1, got {}", max_steps);
+  return {};
+}
+
+SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, Controller& controller) {
+  const auto& opt = setup.options;
+  if (auto why = opt.invalid_reason(); !why.empty()) throw InputError("simulation." + why);
+  const int n = model.nq();
+  Vec x = setup.x0.size() == 0 ? Vec::Zero(2 * n) : setup.x0;
+  if (x.size() != 2 * n)
+    throw InputError(fmt::format("initial state has {} entries, the model needs {}", x.size(), 2 * n));
+
+  const auto start = std::chrono::steady_clock::now();
+  SimulationResult res;
+  ArmOde ode(model, opt.analytic_jacobian);
+  InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
+  ode.terms = &terms;
+  solvers::CvodeIntegrator integ(ode, 2 * n, solvers::CvodeOptions{opt.method == "bdf", opt.warm_restart, opt.rtol, opt.atol, opt.max_steps, 0.0});
+
+  // Log layout.
+  auto& cols = res.log.columns;
+  cols = {"t", "theta1", "theta2"};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("delta{}_{}", i + 1, j + 1));
+  cols.insert(cols.end(), {"dtheta1", "dtheta2"});
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("ddelta{}_{}", i + 1, j + 1));
+  cols.insert(cols.end(), {"tau1", "tau2", "payload", "tip_x", "tip_y", "tip_defl1", "tip_defl2", "energy",
+                           "theta1_ref", "theta2_ref", "e1", "e2", "tau1_cmd", "tau2_cmd"});
+  const auto internal_names = controller.internal_names();
+  cols.insert(cols.end(), internal_names.begin(), internal_names.end());
+  std::vector<double> internals;
+
+  const double dt = opt.control_period, out_dt = opt.output_period, t_end = opt.t_end;
+  const double eps = 1e-9 * std::min(dt, out_dt);
+  const long n_out = static_cast<long>(std::floor(t_end / out_dt + 1e-9));
+  long j_out = 0;
+  Vec2 tau = Vec2::Zero(), tau_cmd = Vec2::Zero();
+  const Vec2 limit(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1));
+  ArmWorkspace log_ws(model);
+
+  auto log_row = [&](double t) {
+    const auto ref = setup.trajectory.at(t);
+    std::vector<double> row;
+    row.reserve(cols.size());
+    row.push_back(t);
+    for (int i = 0; i < 2 * n; ++i) row.push_back(x(i));
+    const auto q = x.head(n), qd = x.tail(n);
+    mass_matrix(terms, q, log_ws.B);
+    const double energy =
+        0.5 * qd.dot(log_ws.B * qd) + 0.5 * q.dot(model.stiffness().diagonal().cwiseProduct(q));
+    const Vec2 tip = model.tip_position(q), w = model.tip_deflections(q);
+    row.insert(row.end(), {tau(0), tau(1), terms.payload.mass, tip(0), tip(1), w(0), w(1), energy, ref.pos(0),
+                           ref.pos(1), ref.pos(0) - x(0), ref.pos(1) - x(1), tau_cmd(0), tau_cmd(1)});
+    controller.internals(internals);
+    row.insert(row.end(), internals.begin(), internals.end());
+    res.log.rows.push_back(std::move(row));
+  };
+  auto flush_outputs = [&](double t) {
+    while (j_out <= n_out && static_cast<double>(j_out) * out_dt <= t + eps) {
+      log_row(t);
+      ++j_out;
+    }
+  };
+  auto fail = [&](SimulationStatus s, const std::string& msg, double t) {
+    res.status = s;
+    res.message = msg;
+    res.t_reached = t;
+  };
+
+  controller.reset();
+  double t = 0.0;
+  auto st = integ.reinit(0.0, x);
+  if (!st.ok()) fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, 0.0);
+  const long n_samples = static_cast<long>(std::ceil(t_end / dt - 1e-9));
+  for (long k = 0; k < n_samples && res.ok(); ++k) {
+    const double tk = static_cast<double>(k) * dt;
+    const double tnext = std::min(static_cast<double>(k + 1) * dt, t_end);
+    tau_cmd = controller.torque(tk, x, setup.trajectory.at(tk), dt);
+    if (!tau_cmd.allFinite()) {
+      fail(SimulationStatus::kControllerFailure, fmt::format("controller returned a non-finite torque at t = {}", tk),
+           tk);
+      break;
+    }
+    Vec2 new_tau = tau_cmd;
+    if (opt.saturate) new_tau = tau_cmd.cwiseMax(-limit).cwiseMin(limit);
+    if ((new_tau - tau_cmd).cwiseAbs().maxCoeff() > 0.0) ++res.saturated_samples;
+    if (k > 0 && ((new_tau - tau).cwiseAbs().array() > opt.reinit_torque_jump * limit.array()).any()) {
+      st = integ.reinit(tk, x);
+      if (!st.ok()) {
+        fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
+        break;
+      }
+    }
+    tau = new_tau;
+    ode.tau = tau;
+    flush_outputs(tk);
+    ++res.stats.samples;
+    while (t < tnext - eps) {
+      const double tev = setup.payload.next_change_after(t + eps);
+      const double tstop = std::min(tnext, tev);
+      const double tout_log = static_cast<double>(j_out) * out_dt;
+      const double tout = (j_out <= n_out && tout_log < tstop - eps) ? tout_log : tstop;
+      st = integ.advance(tout, tstop, t, x);
+      if (!st.ok()) {
+        fail(SimulationStatus::kIntegratorFailure, st.name + (st.message.empty() ? "" : ": " + st.message), t);
+        break;
+      }
+      if (std::abs(t - tev) <= eps) {  // payload step: new mass data, restart from the same state
+        t = tev;
+        terms = model.inertia_terms(setup.payload.at(tev + eps));
+        st = integ.reinit(t, x);
+        if (!st.ok()) {
+          fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, t);
+          break;
+        }
+      }
+      if (t < tnext - eps) flush_outputs(t);
+    }
+    t = tnext;
+  }
+  if (res.ok()) {
+    flush_outputs(t_end);
+    res.t_reached = t_end;
+  }
+  const auto s = integ.stats();
+  res.stats.steps = s.steps;
+  res.stats.rhs_evals = s.rhs_evals;
+  res.stats.rhs_evals_jacobian = s.rhs_evals_jacobian;
+  res.stats.jac_evals = s.jac_evals;
+  res.stats.lin_setups = s.lin_setups;
+  res.stats.nonlin_iters = s.nonlin_iters;
+  res.stats.nonlin_conv_fails = s.nonlin_conv_fails;
+  res.stats.err_test_fails = s.err_test_fails;
+  res.stats.reinits = s.reinits;
+  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return res;
+}
+
+}  // namespace flexarm

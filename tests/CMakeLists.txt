@@ -1,0 +1,19 @@
+include(GoogleTest)
+
+function(flexarm_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE flexarm_core GTest::gtest GTest::gtest_main flexarm_options nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    FLEXARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    FLEXARM_BINARY="$<TARGET_FILE:flexarm>"
+    FLEXARM_SHARED_DATA_DEFAULT="${FLEXARM_SHARED_DATA}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+flexarm_test(beam_modes_test unit/beam_modes_test.cpp)
+flexarm_test(arm_model_test unit/arm_model_test.cpp)
+flexarm_test(simulator_test unit/simulator_test.cpp)
+flexarm_test(problem_test unit/problem_test.cpp)
+flexarm_test(cli_test regression/cli_test.cpp)
+add_dependencies(cli_test flexarm)

@@ -1,0 +1,128 @@
+// The flexarm executable as a user runs it: JSON output, a short paper run, and bad input that
+// exits non-zero with a clear message and leaves no output behind.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kSource = FLEXARM_SOURCE_DIR;
+const std::string kBinary = FLEXARM_BINARY;
+
+struct CmdResult {
+  int code;
+  std::string out;
+};
+
+CmdResult run(const std::string& args) {
+  const std::string cmd = kBinary + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("flexarm_cli_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(Cli, ModelJsonHasTheDocumentedKeysAndTheDeLucaFrequencies) {
+  const CmdResult r = run("model " + kSource + "/problems/deluca_siciliano.yaml --json --q 0,0.5,0.001,0,0,0");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"modes", "K", "M", "h"}) EXPECT_TRUE(j.contains(k)) << k;
+  ASSERT_EQ(j["modes"].size(), 2u);
+  for (const char* k : {"frequencies_hz", "phi_tip", "dphi_tip", "int_rho_phi", "int_rho_x_phi"})
+    EXPECT_TRUE(j["modes"][0].contains(k)) << k;
+  EXPECT_NEAR(j["modes"][0]["frequencies_hz"][0].get<double>(), 0.48, 0.005);
+  EXPECT_NEAR(j["modes"][1]["frequencies_hz"][1].get<double>(), 15.91, 0.005);
+  EXPECT_EQ(j["M"].size(), 6u);
+  EXPECT_EQ(j["M"][0].size(), 6u);
+}
+
+TEST(Cli, ShortPaperRunWritesTheRunDirectory) {
+  const fs::path out = scratch("run");
+  const CmdResult r = run("simulate " + kSource + "/problems/paper.yaml --t-end 2 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"log.csv", "summary.json", "problem.resolved.yaml", "versions.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream s(out / "summary.json");
+  const auto j = nlohmann::json::parse(s);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_GT(j["integrator"]["steps"].get<long>(), 0);
+  // 2 s at 0.01 s: 201 rows plus the header.
+  std::ifstream csv(out / "log.csv");
+  long lines = 0;
+  std::string line;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 202);
+  std::ifstream v(out / "versions.json");
+  const auto vj = nlohmann::json::parse(v);
+  EXPECT_EQ(vj["sundials"], "6.4.1");
+  EXPECT_TRUE(vj.contains("ipopt") && vj.contains("ceres") && vj.contains("nlopt") && vj.contains("cli11"));
+  // Tracking within a loose bound of the joint PD (about 5 rad/s bandwidth, slow 10 deg sine).
+  EXPECT_LT(j["metrics"]["e1"]["max_abs"].get<double>(), 2e-3);
+}
+
+TEST(Cli, BadProblemExitsNonZeroAndWritesNothing) {
+  const fs::path out = scratch("bad");
+  const CmdResult r = run("simulate " + kSource + "/tests/data/bad_problems/negative_EI.yaml --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("plant.links[1].EI"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out.string() + ".tmp-" + std::to_string(0)));
+  for (const auto& e : fs::directory_iterator(out.parent_path()))
+    EXPECT_EQ(e.path().filename().string().find("flexarm_cli_bad"), std::string::npos) << e.path();
+}
+
+TEST(Cli, BadTorqueProfileNamesRowAndColumn) {
+  const fs::path dir = scratch("torque");
+  fs::create_directories(dir);
+  std::ofstream(dir / "tau.csv") << "t,tau1,tau2\n0,0.1,0\n0.5,abc,0\n";
+  const CmdResult r = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --torque " + (dir / "tau.csv").string() +
+                    " --out " + (dir / "out").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("tau.csv:3: column 'tau1': not a number: 'abc'"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(Cli, OpenLoopTorqueProfileIsApplied) {
+  const fs::path dir = scratch("open");
+  fs::create_directories(dir);
+  std::ofstream(dir / "tau.csv") << "t,tau1,tau2\n0,0.05,-0.01\n0.5,0,0\n";
+  const CmdResult r = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --t-end 1 --torque " +
+                    (dir / "tau.csv").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream csv(dir / "out" / "log.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(header.rfind("t,theta1,theta2,delta1_1", 0), 0u);
+  // First row: t = 0, torque 0.05 on joint 1 already held.
+  std::stringstream ss(row);
+  std::vector<double> v;
+  for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+  EXPECT_DOUBLE_EQ(v[13], 0.05);
+  EXPECT_DOUBLE_EQ(v[14], -0.01);
+}
+
+TEST(Cli, HelpAndVersion) {
+  EXPECT_EQ(run("--version").code, 0);
+  const CmdResult h = run("--help");
+  EXPECT_EQ(h.code, 0);
+  for (const char* s : {"model", "simulate", "run"}) EXPECT_NE(h.out.find(s), std::string::npos);
+  EXPECT_NE(run("frobnicate").code, 0);
+}
+
+}  // namespace

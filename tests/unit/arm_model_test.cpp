@@ -1,0 +1,326 @@
+// The assembled arm model against independent computations: the exact kinetic energy of the bodies
+// by quadrature, finite differences of B, the Lagrangian identities, and the linearisation.
+#include "flexarm/model/arm_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "flexarm/core/quadrature.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+
+namespace flexarm {
+namespace {
+
+ArmParams deluca() {
+  ArmParams p;
+  p.links[0] = {0.5, 0.2, 1.0, 2};
+  p.links[1] = {0.5, 0.2, 1.0, 2};
+  p.hubs[0] = {0.0, 0.1};
+  p.hubs[1] = {1.0, 0.1};
+  p.payload = {0.1, 0.0005};
+  return p;
+}
+
+ArmParams paper_like(int n1, int n2) {
+  ArmParams p;
+  p.links[0] = {0.3493, 0.7597, 2.690, n1};
+  p.links[1] = {0.2975, 0.2659, 0.4614, n2};
+  p.hubs[0] = {0.0, 0.063536};
+  p.hubs[1] = {1.3419, 0.0030196};
+  p.payload = {0.157, 0.0002};
+  p.damping.modal_zeta = 0.02;
+  p.damping.joint_viscous = {0.01, 0.002};
+  return p;
+}
+
+Mat2 rot(double a) {
+  Mat2 r;
+  r << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  return r;
+}
+
+// Kinetic energy of every body with exact rotations and no truncation: the reference for B(q).
+double exact_kinetic_energy(const ArmModel& model, const PayloadParams& pl, const Vec& q, const Vec& qd) {
+  const auto& P = model.params();
+  const auto& M1 = model.modes(0);
+  const auto& M2 = model.modes(1);
+  const int n1 = M1.count(), n2 = M2.count();
+  const Vec d1 = q.segment(2, n1), d2 = q.segment(2 + n1, n2);
+  const Vec dd1 = qd.segment(2, n1), dd2 = qd.segment(2 + n1, n2);
+  Mat2 S;
+  S << 0, -1, 1, 0;
+  const double l1 = P.links[0].length, l2 = P.links[1].length;
+  auto w = [](const BeamModes& m, const Vec& d, double x, int order) {
+    double v = 0.0;
+    for (int j = 0; j < m.count(); ++j) v += m.shape(j, x, order) * d(j);
+    return v;
+  };
+  const Mat2 R1 = rot(q(0));
+  auto v1 = [&](double x) {
+    return Vec2(qd(0) * R1 * S * Vec2(x, w(M1, d1, x, 0)) + R1 * Vec2(0.0, w(M1, dd1, x, 0)));
+  };
+  double T = 0.5 * P.hubs[0].inertia * qd(0) * qd(0);
+  const auto r1 = composite_gauss_legendre(0.0, l1, 8, 16);
+  for (size_t k = 0; k < r1.nodes.size(); ++k) T += 0.5 * r1.weights[k] * P.links[0].mass_per_length * v1(r1.nodes[k]).squaredNorm();
+  const Vec2 v1e = v1(l1);
+  const double a = w(M1, d1, l1, 1), adot = w(M1, dd1, l1, 1);
+  const double alpha2 = q(0) + q(1) + a, Omega = qd(0) + qd(1) + adot;
+  const Mat2 R2 = rot(alpha2);
+  auto v2 = [&](double x) {
+    return Vec2(v1e + Omega * R2 * S * Vec2(x, w(M2, d2, x, 0)) + R2 * Vec2(0.0, w(M2, dd2, x, 0)));
+  };
+  T += 0.5 * P.hubs[1].mass * v1e.squaredNorm() + 0.5 * P.hubs[1].inertia * Omega * Omega;
+  const auto r2 = composite_gauss_legendre(0.0, l2, 8, 16);
+  for (size_t k = 0; k < r2.nodes.size(); ++k) T += 0.5 * r2.weights[k] * P.links[1].mass_per_length * v2(r2.nodes[k]).squaredNorm();
+  const double Op = Omega + w(M2, dd2, l2, 1);
+  T += 0.5 * pl.mass * v2(l2).squaredNorm() + 0.5 * pl.inertia * Op * Op;
+  return T;
+}
+
+Vec random_vec(std::mt19937& g, int n, double scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Vec v(n);
+  for (int i = 0; i < n; ++i) v(i) = scale * u(g);
+  return v;
+}
+
+// Configurations with deflections of realistic size (a few mm).
+Vec random_q(std::mt19937& g, int n) {
+  Vec q = random_vec(g, n, 0.003);
+  q(0) = random_vec(g, 1, 1.5)(0);
+  q(1) = random_vec(g, 1, 1.5)(0);
+  return q;
+}
+
+class ArmModelTest : public ::testing::TestWithParam<ArmParams> {};
+
+TEST_P(ArmModelTest, InertiaMatrixIsSymmetricPositiveDefinite) {
+  const ArmModel model(GetParam());
+  std::mt19937 g(1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Vec q = random_q(g, model.nq());
+    Mat B;
+    mass_matrix(model.nominal_inertia(), q, B);
+    EXPECT_LE((B - B.transpose()).norm(), 1e-15 * B.norm());
+    Eigen::SelfAdjointEigenSolver<Mat> eig(B);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+  }
+}
+
+TEST_P(ArmModelTest, KineticEnergyMatchesExactBodiesToFirstOrderInDeflection) {
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(2);
+  for (int trial = 0; trial < 5; ++trial) {
+    Vec q = random_q(g, n);
+    const Vec dir = q.tail(n - 2) / 0.003;  // deflection direction, O(1) entries
+    const Vec qd = random_vec(g, n, 1.0);
+    auto err = [&](double eps) {
+      q.tail(n - 2) = eps * dir;
+      Mat B;
+      mass_matrix(model.nominal_inertia(), q, B);
+      const double Tb = 0.5 * qd.dot(B * qd);
+      return std::abs(Tb - exact_kinetic_energy(model, model.params().payload, q, qd));
+    };
+    // Exact (round-off) with no deflection; second order in the deflection otherwise: halving the
+    // deflection divides the error by 4. A wrong first-order term would divide it by 2.
+    const double Tscale = exact_kinetic_energy(model, model.params().payload, q, qd);
+    EXPECT_LE(err(0.0), 1e-13 * Tscale);
+    const double e1 = err(4e-3), e2 = err(2e-3), e3 = err(1e-3);
+    EXPECT_GT(e1, 1e-12 * Tscale);
+    EXPECT_NEAR(e1 / e2, 4.0, 0.2);
+    EXPECT_NEAR(e2 / e3, 4.0, 0.2);
+  }
+}
+
+TEST_P(ArmModelTest, InertiaDerivativeMatchesFiniteDifferences) {
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(3);
+  const Vec q = random_q(g, n);
+  for (int k = 0; k < n; ++k) {
+    Mat dB, Bp, Bm;
+    mass_matrix_derivative(model.nominal_inertia(), q, k, dB);
+    const double h = 1e-6;
+    Vec qp = q, qm = q;
+    qp(k) += h;
+    qm(k) -= h;
+    mass_matrix(model.nominal_inertia(), qp, Bp);
+    mass_matrix(model.nominal_inertia(), qm, Bm);
+    EXPECT_LE((dB - (Bp - Bm) / (2 * h)).norm(), 1e-8 * (1.0 + dB.norm())) << "k = " << k;
+  }
+}
+
+TEST_P(ArmModelTest, BiasForcesFollowTheLagrangian) {
+  // h = Bdot qd - 1/2 d/dq (qd^T B qd), both parts by central differences of B(q).
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(4);
+  ArmWorkspace ws(model);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Vec q = random_q(g, n), qd = random_vec(g, n, 2.0);
+    Vec h;
+    bias_forces(model.nominal_inertia(), q, qd, ws, h);
+    const double eps = 1e-6;
+    Mat Bp, Bm;
+    mass_matrix(model.nominal_inertia(), q + eps * qd, Bp);
+    mass_matrix(model.nominal_inertia(), q - eps * qd, Bm);
+    Vec ref = (Bp - Bm) / (2 * eps) * qd;
+    for (int i = 0; i < n; ++i) {
+      Vec qp = q, qm = q;
+      qp(i) += eps;
+      qm(i) -= eps;
+      mass_matrix(model.nominal_inertia(), qp, Bp);
+      mass_matrix(model.nominal_inertia(), qm, Bm);
+      ref(i) -= 0.5 * (qd.dot(Bp * qd) - qd.dot(Bm * qd)) / (2 * eps);
+    }
+    EXPECT_LE((h - ref).norm(), 1e-7 * (1.0 + ref.norm()));
+  }
+}
+
+TEST_P(ArmModelTest, ChristoffelMatrixPassivityProperty) {
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(5);
+  ArmWorkspace ws(model);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vec q = random_q(g, n), qd = random_vec(g, n, 3.0);
+    Mat C, Bdot = Mat::Zero(n, n), dB;
+    coriolis_matrix(model.nominal_inertia(), q, qd, C);
+    for (int k = 0; k < n; ++k) {
+      mass_matrix_derivative(model.nominal_inertia(), q, k, dB);
+      Bdot += dB * qd(k);
+    }
+    Vec h;
+    bias_forces(model.nominal_inertia(), q, qd, ws, h);
+    const double scale = 1.0 + Bdot.norm() * qd.norm();
+    EXPECT_LE((C * qd - h).norm(), 1e-14 * scale);
+    const Mat N = Bdot - 2.0 * C;
+    EXPECT_LE((N + N.transpose()).norm(), 1e-14 * scale);      // Bdot - 2C is skew-symmetric
+    EXPECT_LE(std::abs(qd.dot((0.5 * Bdot - C) * qd)), 1e-14 * scale * qd.norm());
+  }
+}
+
+TEST_P(ArmModelTest, LinearisationMatchesFiniteDifferences) {
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(6);
+  const Vec q = random_q(g, n), qd = random_vec(g, n, 1.0);
+  const Vec2 tau(0.3, -0.1);
+  const auto lin = linearize(model, model.nominal_inertia(), q, qd, tau);
+  ArmWorkspace ws(model);
+  auto f = [&](const Vec& x, const Vec2& u) {
+    EXPECT_TRUE(forward_dynamics(model, model.nominal_inertia(), x.head(n), x.tail(n), u, ws));
+    Vec out(2 * n);
+    out << x.tail(n), ws.qdd;
+    return out;
+  };
+  Vec x(2 * n);
+  x << q, qd;
+  Mat A(2 * n, 2 * n), Bu(2 * n, 2);
+  const double h = 1e-6;
+  for (int j = 0; j < 2 * n; ++j) {
+    Vec xp = x, xm = x;
+    xp(j) += h;
+    xm(j) -= h;
+    A.col(j) = (f(xp, tau) - f(xm, tau)) / (2 * h);
+  }
+  for (int j = 0; j < 2; ++j) {
+    Vec2 up = tau, um = tau;
+    up(j) += h;
+    um(j) -= h;
+    Bu.col(j) = (f(x, up) - f(x, um)) / (2 * h);
+  }
+  EXPECT_LE((lin.A - A).norm(), 1e-6 * A.norm());
+  EXPECT_LE((lin.Bu - Bu).norm(), 1e-6 * Bu.norm());
+  EXPECT_LE((lin.xdot0 - f(x, tau)).norm(), 1e-12 * lin.xdot0.norm());
+}
+
+TEST_P(ArmModelTest, PayloadChangeAltersOnlyMassTermsAsAPointMassAtTheTip) {
+  // A change dm of tip mass adds dm J^T J to B (J = d tip / dq, by finite differences of the tip
+  // kinematics); a change dJ of tip inertia adds dJ r r^T, r = d(absolute tip angle)/dqd.
+  // Exact at zero deflection, where the truncation of B plays no role.
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(7);
+  Vec q = random_q(g, n);
+  q.tail(n - 2).setZero();
+  PayloadParams heavier = model.params().payload;
+  heavier.mass += 0.25;
+  heavier.inertia += 0.003;
+  Mat B0, B1;
+  mass_matrix(model.nominal_inertia(), q, B0);
+  mass_matrix(model.inertia_terms(heavier), q, B1);
+  Mat J(2, n);
+  for (int k = 0; k < n; ++k) {
+    Vec qp = q, qm = q;
+    qp(k) += 1e-6;
+    qm(k) -= 1e-6;
+    J.col(k) = (model.tip_position(qp) - model.tip_position(qm)) / 2e-6;
+  }
+  Vec r = Vec::Zero(n);
+  r(0) = r(1) = 1.0;
+  r.segment(2, model.n_modes(0)) = model.modes(0).dphi_tip;
+  r.segment(2 + model.n_modes(0), model.n_modes(1)) = model.modes(1).dphi_tip;
+  const Mat expected = 0.25 * J.transpose() * J + 0.003 * r * r.transpose();
+  EXPECT_LE((B1 - B0 - expected).norm(), 1e-8 * expected.norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(Arms, ArmModelTest,
+                         ::testing::Values(deluca(), paper_like(2, 2), paper_like(1, 3), paper_like(4, 4)));
+
+TEST(ArmModel, RigidPartIsTheTwoLinkArm) {
+  const ArmModel model(deluca());
+  Vec q = Vec::Zero(model.nq());
+  q(1) = 0.7;
+  Mat B;
+  mass_matrix(model.nominal_inertia(), q, B);
+  // Rigid two-link arm: link inertias about their joints, link-2 group mass 1.2 kg, first moment sx.
+  const double l1 = 0.5, l2 = 0.5, rho = 0.2, mp = 0.1, Jp = 0.0005;
+  const double I1 = 0.1 + rho * l1 * l1 * l1 / 3, M2 = 1.0 + rho * l2 + mp;
+  const double I2 = 0.1 + rho * l2 * l2 * l2 / 3 + mp * l2 * l2 + Jp, sx = rho * l2 * l2 / 2 + mp * l2;
+  EXPECT_NEAR(B(0, 0), I1 + M2 * l1 * l1 + I2 + 2 * sx * l1 * std::cos(0.7), 1e-14);
+  EXPECT_NEAR(B(0, 1), I2 + sx * l1 * std::cos(0.7), 1e-14);
+  EXPECT_NEAR(B(1, 1), I2, 1e-14);
+}
+
+TEST(ArmModel, StiffnessDampingAndTipKinematics) {
+  const ArmModel model(paper_like(2, 2));
+  const auto& K = model.stiffness();
+  const auto& D = model.damping();
+  EXPECT_EQ(K(0, 0), 0.0);
+  EXPECT_EQ(K(1, 1), 0.0);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      const auto& m = model.modes(i);
+      const int k = model.delta_index(i, j);
+      const double w = m.omega[static_cast<size_t>(j)];
+      EXPECT_NEAR(K(k, k), m.modal_mass * w * w, 1e-12 * K(k, k));
+      EXPECT_NEAR(D(k, k), 2 * 0.02 * m.modal_mass * w, 1e-12 * D(k, k));
+    }
+  EXPECT_EQ(D(0, 0), 0.01);
+  Vec q = Vec::Zero(model.nq());
+  EXPECT_NEAR((model.tip_position(q) - Vec2(0.3493 + 0.2975, 0.0)).norm(), 0.0, 1e-15);
+  q(1) = M_PI / 2;
+  EXPECT_NEAR((model.tip_position(q) - Vec2(0.3493, 0.2975)).norm(), 0.0, 1e-15);
+}
+
+TEST(ArmModel, LockedJointFrequenciesSolveTheDeflectionEigenproblem) {
+  // With both joints locked the deflections obey B_dd(q) dd'' + K_dd d = 0: det(K_dd - w^2 B_dd) = 0.
+  const ArmModel model(deluca());
+  Vec q = Vec::Zero(model.nq());
+  const Vec f = locked_joint_frequencies_hz(model, model.nominal_inertia(), q);
+  Mat B;
+  mass_matrix(model.nominal_inertia(), q, B);
+  const int nd = model.nq() - 2;
+  for (int i = 0; i < nd; ++i) {
+    const double w2 = std::pow(2 * M_PI * f(i), 2);
+    const Mat M = model.stiffness().bottomRightCorner(nd, nd) - w2 * B.bottomRightCorner(nd, nd);
+    EXPECT_LE(std::abs(M.determinant()), 1e-9 * std::pow(model.stiffness().norm(), nd));
+  }
+}
+
+}  // namespace
+}  // namespace flexarm

@@ -1,0 +1,135 @@
+// Problem files: the paper problem's derived values, a lossless resolved round trip, and a clear
+// message (file, line, key, value) for each malformed file under tests/data/bad_problems/.
+#include "flexarm/io/problem.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/io/atomic_output.hpp"
+
+namespace flexarm {
+namespace {
+
+const std::string kSource = FLEXARM_SOURCE_DIR;
+
+TEST(Problem, PaperProblemDerivesSectionPropertiesAndKeepsTheDocumentedValues) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  // EI = E w t^3 / 12, rho = density w t.
+  EXPECT_NEAR(p.plant.links[0].EI, 2.0684e11 * 0.0762 * std::pow(0.00127, 3) / 12, 1e-12);
+  EXPECT_NEAR(p.plant.links[0].EI, 2.690, 5e-4);
+  EXPECT_NEAR(p.plant.links[1].EI, 0.4614, 5e-4);
+  EXPECT_NEAR(p.plant.links[0].mass_per_length, 0.7597, 5e-5);
+  EXPECT_NEAR(p.plant.links[1].mass_per_length, 0.26589, 5e-5);
+  // Hub 2 + link 2 + end-effector = Quanser's stage-1 end-effector mass 1.578 kg.
+  EXPECT_NEAR(p.plant.hubs[1].mass + p.plant.links[1].mass_per_length * p.plant.links[1].length + p.plant.payload.mass,
+              1.578, 1e-3);
+  EXPECT_NEAR(p.plant.hubs[0].inertia, 100.0 * 100.0 * 6.28e-6 + 7.361e-4, 1e-6);
+  EXPECT_NEAR(p.plant.hubs[1].inertia, 50.0 * 50.0 * 1.03e-6 + 444.55e-6, 1e-6);
+  ASSERT_EQ(p.payload_schedule.size(), 3u);
+  EXPECT_EQ(p.simulation.t_end, 50.0);
+  EXPECT_EQ(p.trajectory.amplitude_deg[0], 10.0);
+  EXPECT_NEAR(p.plant.actuators.torque_limit(0), 8.925, 1e-12);
+}
+
+TEST(Problem, ResolvedYamlRoundTripsExactly) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  const auto dir = std::filesystem::temp_directory_path() / "flexarm_problem_roundtrip";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "resolved.yaml";
+  write_file_atomic(file, to_yaml(p));
+  const Problem q = load_problem(file.string());
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(q.plant.links[i].EI, p.plant.links[i].EI);
+    EXPECT_EQ(q.plant.links[i].mass_per_length, p.plant.links[i].mass_per_length);
+    EXPECT_EQ(q.plant.links[i].modes, p.plant.links[i].modes);
+    EXPECT_EQ(q.plant.hubs[i].mass, p.plant.hubs[i].mass);
+    EXPECT_EQ(q.plant.actuators.gear_ratio[i], p.plant.actuators.gear_ratio[i]);
+  }
+  EXPECT_EQ(q.name, p.name);
+  EXPECT_EQ(q.seed, p.seed);
+  ASSERT_EQ(q.payload_schedule.size(), p.payload_schedule.size());
+  for (size_t i = 0; i < p.payload_schedule.size(); ++i) {
+    EXPECT_EQ(q.payload_schedule[i].t, p.payload_schedule[i].t);
+    EXPECT_EQ(q.payload_schedule[i].payload.mass, p.payload_schedule[i].payload.mass);
+  }
+  EXPECT_EQ(q.simulation.rtol, p.simulation.rtol);
+  EXPECT_EQ(q.simulation.method, p.simulation.method);
+  EXPECT_EQ(q.controller.kp, p.controller.kp);
+  // And the resolved text of the resolved problem is the same text (a fixed point), but for the
+  // comment line naming the source.
+  auto body = [](const std::string& s) { return s.substr(s.find('\n') + 1); };
+  EXPECT_EQ(body(to_yaml(q)).substr(body(to_yaml(q)).find("name:")), body(to_yaml(p)).substr(body(to_yaml(p)).find("name:")));
+}
+
+TEST(Problem, DefaultsAreFilledIn) {
+  const Problem p = load_problem(kSource + "/problems/deluca_siciliano.yaml");
+  EXPECT_EQ(p.plant.damping.modal_zeta, 0.0);
+  EXPECT_EQ(p.simulation.method, "bdf");
+  EXPECT_TRUE(p.payload_schedule.empty());
+  EXPECT_EQ(p.controller.type, "none");
+}
+
+struct BadCase {
+  const char* file;
+  std::vector<std::string> expected;  // substrings the message must contain
+};
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.file; }
+
+class BadProblem : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadProblem, GivesAClearMessage) {
+  const auto& c = GetParam();
+  const std::string path = kSource + "/tests/data/bad_problems/" + c.file;
+  try {
+    load_problem(path);
+    FAIL() << "no error for " << c.file;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(c.file), std::string::npos) << msg;
+    for (const auto& s : c.expected) EXPECT_NE(msg.find(s), std::string::npos) << "missing '" << s << "' in: " << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, BadProblem,
+    ::testing::Values(
+        BadCase{"negative_EI.yaml", {":4:", "plant.links[1].EI", "must be positive", "-1"}},
+        BadCase{"unknown_key.yaml", {":5:", "plant.payload.inertai", "unknown key 'inertai'", "inertia"}},
+        BadCase{"wrong_type.yaml", {":3:", "plant.links[0].length", "must be a number", "half a metre"}},
+        BadCase{"missing_links.yaml", {":2:", "key 'plant'", "missing required key 'links'"}},
+        BadCase{"three_links.yaml", {":3:", "plant.links", "exactly 2 entries, got 3"}},
+        BadCase{"nan_length.yaml", {":3:", "plant.links[0].length", "finite", ".nan"}},
+        BadCase{"inf_mass.yaml", {":3:", "plant.links[0].mass_per_length", "finite", ".inf"}},
+        BadCase{"too_many_modes.yaml", {":3:", "plant.links[0].modes", "1 to 4", "5"}},
+        BadCase{"fractional_modes.yaml", {":4:", "plant.links[1].modes", "integer", "1.5"}},
+        BadCase{"ei_and_material.yaml", {":3:", "plant.links[0]", "not both"}},
+        BadCase{"material_without_section.yaml", {":3:", "plant.links[0]", "missing required key 'section'"}},
+        BadCase{"negative_hub_inertia.yaml", {":7:", "plant.hubs[1].inertia", ">= 0", "-0.1"}},
+        BadCase{"unsorted_schedule.yaml", {":8:", "payload_schedule[2].t", "increase strictly", "10"}},
+        BadCase{"negative_payload.yaml", {":7:", "payload_schedule[1].mass", ">= 0", "-0.2"}},
+        BadCase{"zero_control_period.yaml", {":5:", "simulation.control_period", "must be positive", "0"}},
+        BadCase{"rtol_too_big.yaml", {":5:", "simulation.rtol", "< 1", "2"}},
+        BadCase{"syntax_error.yaml", {":4:", "YAML syntax error"}},
+        BadCase{"empty.yaml", {"empty"}},
+        BadCase{"not_a_map.yaml", {":1:", "must be a map"}},
+        BadCase{"trajectory_beyond_limits.yaml", {":5:", "trajectory.amplitude_deg", "573", "limit of 90"}},
+        BadCase{"unknown_controller.yaml", {":5:", "controller.type", "fuzzy"}},
+        BadCase{"initial_state_wrong_length.yaml", {":5:", "initial_state.q", "exactly 5 entries, got 6"}},
+        BadCase{"efficiency_above_one.yaml", {":5:", "plant.actuators.efficiency", "1.5"}},
+        BadCase{"gear_ratio_scalar.yaml", {":5:", "plant.actuators.gear_ratio", "must be a list"}},
+        BadCase{"unknown_section.yaml", {":5:", "unknown key 'simulaton'", "simulation"}}),
+    [](const ::testing::TestParamInfo<BadCase>& param_info) {
+      std::string n = param_info.param.file;
+      return n.substr(0, n.find('.'));
+    });
+
+TEST(Problem, MissingFileIsAnInputError) {
+  EXPECT_THROW(load_problem(kSource + "/problems/does_not_exist.yaml"), InputError);
+}
+
+}  // namespace
+}  // namespace flexarm

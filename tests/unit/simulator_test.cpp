@@ -1,0 +1,225 @@
+// The CVODE simulator against physical invariants: energy conservation, energy balance (work of the
+// joint torques), passivity with damping, agreement of the two Jacobian options, payload events, and
+// failures reported as a status.
+#include "flexarm/simulation/simulator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "flexarm/model/arm_dynamics.hpp"
+
+namespace flexarm {
+namespace {
+
+ArmParams deluca() {
+  ArmParams p;
+  p.links[0] = {0.5, 0.2, 1.0, 2};
+  p.links[1] = {0.5, 0.2, 1.0, 2};
+  p.hubs[0] = {0.0, 0.1};
+  p.hubs[1] = {1.0, 0.1};
+  p.payload = {0.1, 0.0005};
+  return p;
+}
+
+class ZeroTorque final : public Controller {
+ public:
+  Vec2 torque(double, const Eigen::Ref<const Vec>&, const JointReference&, double) override { return Vec2::Zero(); }
+  std::string name() const override { return "zero"; }
+};
+
+SimulationSetup free_motion(const ArmModel& model, double t_end, double rtol, double atol) {
+  SimulationSetup s;
+  s.options.t_end = t_end;
+  s.options.rtol = rtol;
+  s.options.atol = atol;
+  s.options.output_period = 0.01;
+  s.options.control_period = 0.01;
+  s.options.saturate = false;
+  s.payload = PayloadSchedule(model.params().payload, {});
+  s.x0 = Vec::Zero(model.nx());
+  const int n = model.nq();
+  s.x0(0) = 0.3;
+  s.x0(1) = -0.5;
+  s.x0(2) = 0.01;
+  s.x0(n - 1) = -0.002;
+  s.x0(n) = 1.0;      // spinning base
+  s.x0(n + 1) = -2.0;
+  s.x0(n + 2) = 0.05;
+  return s;
+}
+
+std::vector<double> column(const SimulationLog& log, const std::string& name) {
+  const int c = log.column(name);
+  EXPECT_GE(c, 0) << name;
+  std::vector<double> v;
+  for (const auto& r : log.rows) v.push_back(r[static_cast<size_t>(c)]);
+  return v;
+}
+
+TEST(Simulator, LogHasTheDocumentedColumnsAndTimes) {
+  const ArmModel model(deluca());
+  ZeroTorque zero;
+  const auto res = simulate(model, free_motion(model, 1.0, 1e-8, 1e-10), zero);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const std::vector<std::string> head = {"t", "theta1", "theta2", "delta1_1", "delta1_2", "delta2_1", "delta2_2",
+                                         "dtheta1", "dtheta2", "ddelta1_1", "ddelta1_2", "ddelta2_1", "ddelta2_2",
+                                         "tau1", "tau2", "payload", "tip_x", "tip_y", "tip_defl1", "tip_defl2",
+                                         "energy"};
+  ASSERT_GE(res.log.columns.size(), head.size());
+  for (size_t i = 0; i < head.size(); ++i) EXPECT_EQ(res.log.columns[i], head[i]);
+  const auto t = column(res.log, "t");
+  ASSERT_EQ(t.size(), 101u);
+  for (size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(t[i], 0.01 * static_cast<double>(i), 1e-12);
+}
+
+TEST(Simulator, FreeUndampedMotionConservesEnergy) {
+  const ArmModel model(deluca());
+  ZeroTorque zero;
+  const auto res = simulate(model, free_motion(model, 5.0, 1e-12, 1e-14), zero);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto e = column(res.log, "energy");
+  double worst = 0.0;
+  for (double v : e) worst = std::max(worst, std::abs(v - e.front()) / e.front());
+  EXPECT_LE(worst, 1e-8);
+  // Not a trivial run: the arm moved and the links vibrated.
+  const auto th2 = column(res.log, "theta2"), w2 = column(res.log, "tip_defl2");
+  EXPECT_GT(std::abs(th2.back() - th2.front()), 1.0);
+  EXPECT_GT(*std::max_element(w2.begin(), w2.end()), 1e-3);
+}
+
+TEST(Simulator, EnergyChangeEqualsTheWorkOfTheJointTorques) {
+  // dE/dt = tau . thetadot (no damping): integrate the power over the log with the trapezoid rule on
+  // a fine output grid and compare. This checks that tau enters exactly as the generalised force of
+  // theta1, theta2 (theta2 measured from the tangent at link 1's tip).
+  const ArmModel model(deluca());
+  auto setup = free_motion(model, 2.0, 1e-11, 1e-13);
+  setup.options.output_period = 1e-4;
+  setup.options.control_period = 0.1;
+  TorqueProfile profile({0.0, 0.5, 1.2}, {Vec2(0.2, -0.05), Vec2(-0.3, 0.1), Vec2(0.05, 0.02)});
+  const auto res = simulate(model, setup, profile);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto t = column(res.log, "t"), e = column(res.log, "energy");
+  const auto tau1 = column(res.log, "tau1"), tau2 = column(res.log, "tau2");
+  const auto w1 = column(res.log, "dtheta1"), w2 = column(res.log, "dtheta2");
+  double work = 0.0;
+  for (size_t i = 1; i < t.size(); ++i) {
+    // torque is constant on [t_{i-1}, t_i) : use the value held there
+    const double p0 = tau1[i - 1] * w1[i - 1] + tau2[i - 1] * w2[i - 1];
+    const double p1 = tau1[i - 1] * w1[i] + tau2[i - 1] * w2[i];
+    work += 0.5 * (t[i] - t[i - 1]) * (p0 + p1);
+  }
+  const double dE = e.back() - e.front();
+  EXPECT_GT(std::abs(work), 0.05);
+  EXPECT_NEAR(dE, work, 1e-6 * std::abs(work));
+}
+
+TEST(Simulator, DampingDissipatesEnergyMonotonically) {
+  ArmParams p = deluca();
+  p.damping.modal_zeta = 0.05;
+  p.damping.joint_viscous = {0.02, 0.01};
+  const ArmModel model(p);
+  ZeroTorque zero;
+  const auto res = simulate(model, free_motion(model, 3.0, 1e-10, 1e-12), zero);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto e = column(res.log, "energy");
+  for (size_t i = 1; i < e.size(); ++i) EXPECT_LE(e[i], e[i - 1] * (1 + 1e-9)) << "row " << i;
+  EXPECT_LT(e.back(), 0.9 * e.front());
+}
+
+TEST(Simulator, AnalyticAndDifferenceQuotientJacobiansGiveTheSameTrajectory) {
+  const ArmModel model(deluca());
+  ZeroTorque z1, z2;
+  auto a = free_motion(model, 2.0, 1e-10, 1e-12);
+  auto b = a;
+  b.options.analytic_jacobian = false;
+  const auto ra = simulate(model, a, z1), rb = simulate(model, b, z2);
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  EXPECT_EQ(ra.stats.rhs_evals_jacobian, 0);
+  EXPECT_GT(rb.stats.rhs_evals_jacobian, 0);
+  ASSERT_EQ(ra.log.rows.size(), rb.log.rows.size());
+  for (size_t i = 0; i < ra.log.rows.size(); ++i)
+    for (size_t c = 1; c < 13; ++c) EXPECT_NEAR(ra.log.rows[i][c], rb.log.rows[i][c], 1e-7);
+}
+
+TEST(Simulator, PayloadStepKeepsTheStateAndJumpsTheKineticEnergyByTheMassChange) {
+  const ArmModel model(deluca());
+  auto s = free_motion(model, 1.0, 1e-11, 1e-13);
+  s.options.output_period = 0.005;
+  PayloadParams heavy{0.4, 0.002};
+  s.payload = PayloadSchedule(model.params().payload, {{0.5025, heavy}});  // not on a sample or output time
+  ZeroTorque zero;
+  const auto res = simulate(model, s, zero);
+  ASSERT_TRUE(res.ok()) << res.message;
+  EXPECT_EQ(res.stats.reinits, 1);
+  const auto pay = column(res.log, "payload"), t = column(res.log, "t"), e = column(res.log, "energy");
+  size_t k = 0;
+  while (t[k] < 0.5025) ++k;
+  EXPECT_EQ(pay[k - 1], 0.1);
+  EXPECT_EQ(pay[k], 0.4);
+  // Energy is conserved on each side of the step (no damping, no torque), and jumps at it.
+  for (size_t i = 1; i < k; ++i) EXPECT_NEAR(e[i], e[0], 1e-8 * e[0]);
+  for (size_t i = k + 1; i < e.size(); ++i) EXPECT_NEAR(e[i], e[k], 1e-8 * e[k]);
+  EXPECT_GT(e[k], e[0] * (1 + 1e-4));
+}
+
+TEST(Simulator, IntegratorFailureIsAStatusNotACrash) {
+  const ArmModel model(deluca());
+  auto s = free_motion(model, 1.0, 1e-10, 1e-12);
+  s.options.max_steps = 2;
+  ZeroTorque zero;
+  SimulationResult res;
+  ASSERT_NO_THROW(res = simulate(model, s, zero));
+  EXPECT_EQ(res.status, SimulationStatus::kIntegratorFailure);
+  EXPECT_NE(res.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << res.message;
+  EXPECT_LT(res.t_reached, 1.0);
+}
+
+TEST(Simulator, TorqueSaturationIsAppliedAndCounted) {
+  const ArmModel model(deluca());
+  auto s = free_motion(model, 0.5, 1e-8, 1e-10);
+  s.options.saturate = true;
+  s.options.control_period = 0.01;
+  const double lim1 = model.params().actuators.torque_limit(0);
+  TorqueProfile big({0.0}, {Vec2(10 * lim1, 0.0)});
+  const auto res = simulate(model, s, big);
+  ASSERT_TRUE(res.ok());
+  EXPECT_EQ(res.saturated_samples, 50);
+  for (double v : column(res.log, "tau1")) EXPECT_DOUBLE_EQ(v, lim1);
+  for (double v : column(res.log, "tau1_cmd")) EXPECT_DOUBLE_EQ(v, 10 * lim1);
+}
+
+TEST(Simulator, JointPDTracksTheSlowSineOnTheNominalPlant) {
+  // PD on the De Luca arm (2 % modal damping), 10 deg sine at 0.5 rad/s, started on the reference.
+  // Rigid estimate of the steady error of joint 1: the load b11 a w^2 + b12 a w^2 through the PD,
+  // |e1| ~ (b11 + b12) a w^2 / |kp - b11 w^2 + i kd w|. Bound: twice that (flexibility, coupling).
+  ArmParams p = deluca();
+  p.damping.modal_zeta = 0.02;
+  const ArmModel model(p);
+  SimulationSetup s;
+  s.options.t_end = 10.0;
+  s.payload = PayloadSchedule(model.params().payload, {});
+  s.trajectory.omega = {0.5, 0.5};
+  s.x0 = Vec::Zero(model.nx());
+  s.x0(model.nq()) = s.trajectory.at(0.0).vel(0);
+  s.x0(model.nq() + 1) = s.trajectory.at(0.0).vel(1);
+  // Joint-2 gains respect the sampled-data limit kd < 2 m_app / dt, m_app = 1/(B^-1)_22 = 2.3e-4 kg m^2
+  // (the inertia joint 2 sees at high frequency, when link 1's tip is free to twist): kd2 = 1.5 makes
+  // the 1 ms zero-order-hold loop oscillate at the Nyquist frequency and saturate (docs/MODEL.md).
+  PDController pd(Vec2(20.0, 2.0), Vec2(6.0, 0.3));
+  const auto res = simulate(model, s, pd);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const double a = 10 * M_PI / 180, w = 0.5;
+  const auto e1 = column(res.log, "e1");
+  double worst = 0.0;
+  for (size_t i = e1.size() / 2; i < e1.size(); ++i) worst = std::max(worst, std::abs(e1[i]));
+  Mat B;
+  mass_matrix(model.nominal_inertia(), Vec::Zero(model.nq()), B);
+  const double rigid = (B(0, 0) + B(0, 1)) * a * w * w / std::abs(std::complex<double>(20.0 - B(0, 0) * w * w, 6.0 * w));
+  EXPECT_LT(worst, 2.0 * rigid);
+  EXPECT_GT(worst, 0.0);
+}
+
+}  // namespace
+}  // namespace flexarm
