@@ -19,7 +19,10 @@ class ArmOde final : public solvers::OdeSystem {
       : model_(model), ws_(model), n_(model.nq()), analytic_(analytic_jacobian) {}
   int rhs(double /*t*/, const double* y, double* ydot) override {
     Eigen::Map<const Vec> q(y, n_), qd(y + n_, n_);
-    if (!forward_dynamics(model_, *terms, q, qd, tau, ws_)) return 1;  // recoverable: try a smaller step
+    if (!forward_dynamics(model_, *terms, q, qd, tau, ws_)) {
+      singular = true;
+      return 1;  // recoverable: CVODE retries with a smaller step
+    }
     Eigen::Map<Vec>(ydot, n_) = qd;
     Eigen::Map<Vec>(ydot + n_, n_) = ws_.qdd;
     return 0;
@@ -35,6 +38,7 @@ class ArmOde final : public solvers::OdeSystem {
 
   const InertiaTerms* terms{nullptr};
   Vec2 tau{Vec2::Zero()};
+  bool singular{false};  ///< B(q) was not positive definite at some evaluation
 
  private:
   const ArmModel& model_;
@@ -175,9 +179,15 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
       const double tstop = std::min(tnext, tev);
       const double tout_log = static_cast<double>(j_out) * out_dt;
       const double tout = (j_out <= n_out && tout_log < tstop - eps) ? tout_log : tstop;
+      ode.singular = false;
       st = integ.advance(tout, tstop, t, x);
       if (!st.ok()) {
-        fail(SimulationStatus::kIntegratorFailure, st.name + (st.message.empty() ? "" : ": " + st.message), t);
+        fail(ode.singular ? SimulationStatus::kSingularInertia : SimulationStatus::kIntegratorFailure,
+             st.name + (st.message.empty() ? "" : ": " + st.message) +
+                 (ode.singular ? " (the inertia matrix lost positive definiteness: deflections far beyond the "
+                                 "first-order model's range)"
+                               : ""),
+             t);
         break;
       }
       if (std::abs(t - tev) <= eps) {  // payload step: new mass data, restart from the same state

@@ -223,3 +223,23 @@ TEST(Simulator, JointPDTracksTheSlowSineOnTheNominalPlant) {
 
 }  // namespace
 }  // namespace flexarm
+
+namespace flexarm {
+namespace {
+
+TEST(Simulator, HugeDeflectionsAreReportedAsSingularInertia) {
+  // The first-order inertia matrix is positive definite only for small deflections; starting with a
+  // deflection of the order of the link length must end in a status, not a crash or a wrong "ok".
+  const ArmModel model(deluca());
+  auto s = free_motion(model, 1.0, 1e-8, 1e-10);
+  s.x0.setZero();
+  s.x0(2) = 3.0;
+  s.x0(3) = -3.0;
+  ZeroTorque zero;
+  const auto res = simulate(model, s, zero);
+  EXPECT_FALSE(res.ok());
+  EXPECT_EQ(res.status, SimulationStatus::kSingularInertia) << res.message;
+}
+
+}  // namespace
+}  // namespace flexarm
