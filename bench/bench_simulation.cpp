@@ -28,10 +28,11 @@ void run_case(benchmark::State& st, const Case& c) {
   s.options.atol = c.atol;
   s.options.reinit_torque_jump = c.reinit_jump;
   s.payload = p.schedule();
-  s.trajectory = p.trajectory;
+  s.trajectory = p.reference();
   SimulationResult r;
   for (auto _ : st) {
-    PDController pd(Vec2(p.controller.kp[0], p.controller.kp[1]), Vec2(p.controller.kd[0], p.controller.kd[1]));
+    PDController pd(Vec2(p.controllers.pd.kp[0], p.controllers.pd.kp[1]),
+                    Vec2(p.controllers.pd.kd[0], p.controllers.pd.kd[1]));
     r = simulate(model, s, pd);
     if (!r.ok()) st.SkipWithError(r.message.c_str());
   }

@@ -12,4 +12,4 @@ plant:
     - {mass: 1.0, inertia: 0.1}
   payload: {mass: 0.1, inertia: 0.0005}
 simulation: {t_end: 5.0, control_period: 0.001, rtol: 1.0e-8, atol: 1.0e-10, output_period: 0.01}
-controller: {type: none}
+run: {controllers: [none]}

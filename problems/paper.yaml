@@ -37,6 +37,19 @@ payload_schedule:
 simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-8, atol: 1.0e-10, output_period: 0.01}
 # Eq. (25): theta_d1 = theta_d2 = 10 sin(0.05 t); "10" must be degrees (10 rad would leave +-90 deg).
 trajectory: {type: sine, amplitude_deg: [10, 10], omega: [0.05, 0.05]}
-# Foundation stage: a joint PD (about 5 rad/s closed-loop bandwidth on the rigid inertias 0.33 and
-# 0.019 kg m^2). The paper's three controllers replace it in a later issue.
-controller: {type: pd, kp: [8.0, 0.5], kd: [3.0, 0.2]}
+# The paper's three controllers (docs/PAPER_REPRODUCTION.md explains every choice).
+controllers:
+  # Computed torque, eq. (2), on the nominal model's joint rows with the deflection accelerations
+  # eliminated; acceleration-level gains, Table II: Kp = Kd = 100 ("approx."), no integral action given.
+  ct_pid: {kp: [100, 100], ki: [0, 0], kd: [100, 100]}
+  # Slotine-Li, eqs. (4)-(7), adapting the payload mass. Table II's "50": lambda = 1 /s and
+  # kd = 50 /s (K_D = kd M(q0)), i.e. acceleration-level Kp = Kd = 50.
+  adaptive: {lambda: [1, 1], kd: [50, 50], gamma: [50, 0]}
+  # Actor-critic RL, Section IV: Q = R = I, least-squares policy evaluation over 200-sample windows,
+  # starting from Table II's 4.5 / 5.5, undiscounted (alpha = 0; the paper's gamma = 0.98 per 1 ms
+  # sample would be alpha = 20.2 /s).
+  rl: {period: 0.01, Q: [1, 1, 1, 1], R: [1, 1], discount_rate: 0.0, evaluation: least_squares, window: 100,
+       gradient_gain: 100, K0: {kp: [4.5, 4.5], kd: [5.5, 5.5]}, probing_std: 0.5, max_iterations: 0, converge_tol: 1.0e-3}
+  # A plain joint PD (torque-level gains) within joint 2's 1 ms sampled-data limit (docs/MODEL.md).
+  pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}
+run: {controllers: [ct_pid, adaptive, rl]}

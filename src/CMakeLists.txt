@@ -7,6 +7,14 @@ add_library(flexarm_core
   model/arm_dynamics.cpp
   control/trajectory.cpp
   control/controller.cpp
+  control/computed_torque.cpp
+  control/slotine_li.cpp
+  control/actor_critic.cpp
+  core/stein.cpp
+  learning/quadratic_critic.cpp
+  learning/policy_iteration.cpp
+  simulation/metrics.cpp
+  io/plots.cpp
   simulation/payload_schedule.cpp
   simulation/simulator.cpp
   solvers/cvode_integrator.cpp
@@ -36,7 +44,7 @@ add_executable(flexarm
   cli/cmd_model.cpp
   cli/cmd_simulate.cpp
 )
-target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options)
+target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
 target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)
 set_target_properties(flexarm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_definitions(flexarm PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")

@@ -1,12 +1,18 @@
-// flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: a simulation written to a run directory.
+// flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
+#include <chrono>
+#include <future>
 #include <iostream>
 #include <memory>
 
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "flexarm/control/actor_critic.hpp"
+#include "flexarm/control/computed_torque.hpp"
+#include "flexarm/control/slotine_li.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
+#include "flexarm/io/plots.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/io/run_output.hpp"
 #include "flexarm/model/arm_model.hpp"
@@ -19,23 +25,53 @@ struct SimArgs {
   std::vector<double> q0;
   double t_end{0.0};
   long seed{-1};
+  bool no_plots{false};
 };
 
-std::unique_ptr<Controller> make_controller(const Problem& p) {
-  if (p.controller.type == "none") return std::make_unique<TorqueProfile>(std::vector<double>{}, std::vector<Vec2>{});
-  return std::make_unique<PDController>(Vec2(p.controller.kp[0], p.controller.kp[1]),
-                                        Vec2(p.controller.kd[0], p.controller.kd[1]));
+Vec2 v2(const std::array<double, 2>& a) { return Vec2(a[0], a[1]); }
+Inversion inversion(const std::string& s) { return s == "rigid" ? Inversion::kRigid : Inversion::kJointRows; }
+
+/// Builds a controller of the problem by name; every value was validated when the file was read,
+/// except what needs the model (the RL gain's stability), checked here before any simulation.
+std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& p, const ArmModel& model) {
+  const auto& c = p.controllers;
+  if (name == "none") return std::make_unique<TorqueProfile>(std::vector<double>{}, std::vector<Vec2>{});
+  if (name == "pd" && c.has_pd) return std::make_unique<PDController>(v2(c.pd.kp), v2(c.pd.kd));
+  if (name == "ct_pid" && c.has_ct_pid)
+    return std::make_unique<ComputedTorquePID>(model, v2(c.ct_pid.kp), v2(c.ct_pid.ki), v2(c.ct_pid.kd),
+                                               inversion(c.ct_pid.inversion));
+  if (name == "adaptive" && c.has_adaptive)
+    return std::make_unique<SlotineLiAdaptive>(model, v2(c.adaptive.lambda), v2(c.adaptive.kd), v2(c.adaptive.gamma));
+  if (name == "rl" && c.has_rl) {
+    ActorCriticOptions o;
+    o.period = c.rl.period;
+    o.inversion = inversion(c.rl.inversion);
+    o.converge_tol = c.rl.converge_tol;
+    o.Q = Eigen::Map<const Vec>(c.rl.Q.data(), 4);
+    o.R = Eigen::Map<const Vec>(c.rl.R.data(), 2);
+    o.discount_rate = c.rl.discount_rate;
+    o.evaluation = c.rl.evaluation;
+    o.window = static_cast<int>(c.rl.window);
+    o.gradient_gain = c.rl.gradient_gain;
+    o.K0 = Mat::Zero(2, 4);
+    o.K0(0, 0) = c.rl.K0_kp[0];
+    o.K0(1, 1) = c.rl.K0_kp[1];
+    o.K0(0, 2) = c.rl.K0_kd[0];
+    o.K0(1, 3) = c.rl.K0_kd[1];
+    o.probing_std = c.rl.probing_std;
+    o.max_iterations = static_cast<int>(c.rl.max_iterations);
+    o.seed = p.seed;
+    return std::make_unique<ActorCriticRL>(model, o, p.simulation.control_period);
+  }
+  throw InputError(fmt::format("{}: controller '{}' is not defined under 'controllers' (defined: {}{}{}{}none)",
+                               p.source, name, c.has_pd ? "pd, " : "", c.has_ct_pid ? "ct_pid, " : "",
+                               c.has_adaptive ? "adaptive, " : "", c.has_rl ? "rl, " : ""));
 }
 
 int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   Problem p = load_problem(problem_path);
   if (a.seed >= 0) p.seed = static_cast<std::uint64_t>(a.seed);
   if (a.t_end > 0) p.simulation.t_end = a.t_end;
-  if (!a.controller.empty()) {
-    if (a.controller != "pd" && a.controller != "none")
-      throw InputError(fmt::format("--controller must be 'pd' or 'none', got '{}'", a.controller));
-    p.controller.type = a.controller;
-  }
   const ArmModel model(p.plant);
   const int n = model.nq();
   if (!a.q0.empty()) {
@@ -47,68 +83,101 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   setup.options = p.simulation;
   if (auto why = setup.options.invalid_reason(); !why.empty()) throw InputError("simulation." + why);
   setup.payload = p.schedule();
-  setup.trajectory = p.trajectory;
+  setup.trajectory = p.reference();
   setup.x0 = Vec::Zero(2 * n);
   if (!p.q0.empty()) setup.x0.head(n) = Eigen::Map<const Vec>(p.q0.data(), n);
   if (!p.qdot0.empty()) setup.x0.tail(n) = Eigen::Map<const Vec>(p.qdot0.data(), n);
 
-  std::unique_ptr<Controller> controller;
+  // Which controllers: run = the problem's list; simulate = --controller or the first of that list.
+  std::vector<std::string> names;
   if (!a.torque.empty()) {
-    controller = std::make_unique<TorqueProfile>(read_torque_profile(a.torque));
-    p.controller.type = "none";
+    names = {"open_loop"};
+  } else if (main_job) {
+    names = p.controllers.run;
   } else {
-    controller = make_controller(p);
+    names = {a.controller.empty() ? p.controllers.run.front() : a.controller};
   }
-  const std::string cname = a.torque.empty() ? controller->name() : "open_loop:" + a.torque;
+  std::vector<std::unique_ptr<Controller>> controllers;
+  for (const auto& name : names) {
+    if (name == "open_loop") {
+      controllers.push_back(std::make_unique<TorqueProfile>(read_torque_profile(a.torque)));
+    } else {
+      controllers.push_back(make_controller(name, p, model));
+    }
+  }
 
-  // Everything is validated: stage the output, run, write, commit.
+  // Everything is validated: stage the output, run (in parallel, one thread per controller, at most 2
+  // at a time on this machine's 2 cores), write, plot, commit.
   const auto out_path = a.out.empty() ? new_run_path("results", p.name) : std::filesystem::path(a.out);
   StagedDirectory dir(out_path);
-  const SimulationResult res = simulate(model, setup, *controller);
-  write_run_files(dir, p, res, cname);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<ControllerRun> runs(names.size());
+  auto one = [&](size_t i) {
+    runs[i].name = names[i];
+    runs[i].result = simulate(model, setup, *controllers[i]);
+    runs[i].metrics = compute_metrics(runs[i].result.log, setup.payload, p.settling_band_rad,
+                                      runs[i].result.saturated_samples, p.simulation.control_period);
+    if (const auto* rl = dynamic_cast<const ActorCriticRL*>(controllers[i].get())) runs[i].updates = rl->updates();
+  };
+  const unsigned workers = std::max(1u, std::min(2u, std::thread::hardware_concurrency()));
+  for (size_t i = 0; i < names.size(); i += workers) {
+    std::vector<std::future<void>> jobs;
+    for (size_t k = i; k < std::min(names.size(), i + workers); ++k) jobs.push_back(std::async(std::launch::async, one, k));
+    for (auto& j : jobs) j.get();
+  }
+  const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_run_files(dir, p, runs, sim_wall);
+  std::string plot_note = "plots skipped (--no-plots)";
+  double plot_wall = 0.0;
+  if (!a.no_plots) {
+    const auto t0 = std::chrono::steady_clock::now();
+    plot_note = make_plots(dir, runs);
+    plot_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   dir.commit();
 
-  const auto& s = res.stats;
-  fmt::print("{} {}: status {}{}\n", main_job ? "run" : "simulate", p.name, to_string(res.status),
-             res.message.empty() ? "" : " (" + res.message + ")");
-  fmt::print("  controller {}, t = 0..{} s, {} samples at {} s\n", cname, res.t_reached, s.samples,
-             p.simulation.control_period);
-  fmt::print("  CVODE: {} steps, {} RHS evaluations (+{} for Jacobians), {} Jacobians, {} reinits; wall {:.3f} s\n",
-             s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, res.wall_time_s);
-  const auto& log = res.log;
-  auto col_max = [&](const char* c) {
-    double m = 0.0;
-    const int k = log.column(c);
-    for (const auto& r : log.rows) m = std::max(m, std::abs(r[static_cast<size_t>(k)]));
-    return m;
-  };
-  fmt::print("  max |e1| = {:.4g} rad, max |e2| = {:.4g} rad, max |tip_defl1| = {:.4g} m, max |tip_defl2| = {:.4g} m\n",
-             col_max("e1"), col_max("e2"), col_max("tip_defl1"), col_max("tip_defl2"));
-  fmt::print("  peak |tau1| = {:.4g} N m, peak |tau2| = {:.4g} N m, saturated samples {}\n", col_max("tau1"),
-             col_max("tau2"), res.saturated_samples);
+  fmt::print("{} {}: {} controller(s), t = 0..{} s at {} s hold, payload steps at", main_job ? "run" : "simulate",
+             p.name, runs.size(), p.simulation.t_end, p.simulation.control_period);
+  for (const auto& s : p.payload_schedule) fmt::print(" {} s ({} kg)", s.t, s.payload.mass);
+  fmt::print("\n\n{}\n", comparison_table(runs));
+  bool ok = true;
+  for (const auto& r : runs) {
+    const auto& s = r.result.stats;
+    fmt::print("  {:<10} CVODE {} steps, {} RHS (+{} for Jacobians), {} Jacobians, {} restarts; {:.3f} s{}\n", r.name,
+               s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, r.result.wall_time_s,
+               r.result.ok() ? "" : "  [" + std::string(to_string(r.result.status)) + ": " + r.result.message + "]");
+    ok = ok && r.result.ok();
+  }
+  fmt::print("  simulations {:.3f} s wall ({} in parallel), plots {:.3f} s{}\n", sim_wall, workers, plot_wall,
+             plot_note.empty() ? "" : " (" + plot_note + ")");
   fmt::print("results: {}\n", out_path.string());
-  return res.ok() ? kExitOk : kExitNotOk;
+  return ok ? kExitOk : kExitNotOk;
 }
 
 }  // namespace
 
 void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv0) {
   auto sa = std::make_shared<SimArgs>();
-  CLI::App* sim = app.add_subcommand("simulate", "Simulate a problem (open loop with --torque, else its controller)");
+  CLI::App* sim = app.add_subcommand("simulate", "Simulate a problem with one controller (or open loop with --torque)");
   sim->add_option("problem", sa->problem, "Problem YAML file")->required();
   sim->add_option("--torque", sa->torque, "Open-loop torque profile CSV (columns t,tau1,tau2; piecewise constant)");
+  sim->add_option("--controller", sa->controller,
+                  "Controller defined in the problem: pd | ct_pid | adaptive | rl | none (default: the first of run.controllers)");
   sim->add_option("--q0", sa->q0, "Initial configuration q (nq comma-separated values)")->delimiter(',');
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  sim->add_option("--controller", sa->controller, "Override controller.type (pd | none)");
   sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");
   sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
+  sim->add_flag("--no-plots", sa->no_plots, "Do not draw the figures");
   sim->callback([sa, &exit_code] { exit_code = execute(*sa, sa->problem, false); });
 
   auto ra = std::make_shared<SimArgs>();
-  CLI::App* run = app.add_subcommand("run", "The main job: the paper's scenario (problems/paper.yaml by default)");
+  CLI::App* run = app.add_subcommand(
+      "run", "The main job: every controller of run.controllers on the problem (default problems/paper.yaml)");
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
+  run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   run->add_option("--out", ra->out, "Run directory (default results/<name>-<UTC time>)");
   run->add_option("--seed", ra->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
+  run->add_flag("--no-plots", ra->no_plots, "Do not draw the figures");
   run->callback([ra, &exit_code, argv0] {
     exit_code = execute(*ra, ra->problem.empty() ? default_problem_path(argv0) : ra->problem, true);
   });

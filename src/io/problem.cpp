@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/control/actor_critic.hpp"
 #include "yaml_reader.hpp"
 
 namespace flexarm {
@@ -42,7 +43,8 @@ void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
   r.expect_map({"length", "mass_per_length", "EI", "modes", "E", "density", "section"});
   link.length = positive(r, "length");
   const long modes = r.get_integer("modes", 2);
-  if (modes < 1 || modes > 4) r.child("modes").fail(fmt::format("must be an integer from 1 to 4, got {}", modes));
+  if (modes < 0 || modes > 4)
+    r.child("modes").fail(fmt::format("must be an integer from 0 (rigid link) to 4, got {}", modes));
   link.modes = static_cast<int>(modes);
   const bool direct = r.has("EI") || r.has("mass_per_length");
   const bool material = r.has("E") || r.has("density") || r.has("section");
@@ -153,28 +155,135 @@ void read_simulation(const YamlReader& r, Problem& p) {
 }
 
 void read_trajectory(const YamlReader& r, Problem& p) {
-  r.expect_map({"type", "amplitude_deg", "omega", "offset_deg"});
-  const std::string type = r.get_string("type", "sine");
-  if (type != "sine") r.child("type").fail(fmt::format("must be 'sine', got '{}'", type));
-  auto& t = p.trajectory;
-  t.amplitude_deg = pair_with(r, "amplitude_deg", t.amplitude_deg, false);
-  t.omega = pair_with(r, "omega", t.omega, false);
-  t.offset_deg = r.get_pair("offset_deg", t.offset_deg);
-  for (size_t i = 0; i < 2; ++i) {
-    const double peak = std::abs(t.offset_deg[i]) + t.amplitude_deg[i];
-    if (peak > p.plant.joint_limits_deg[i])
-      r.child("amplitude_deg").fail(fmt::format("joint {} would reach {} deg, beyond its limit of {} deg", i + 1, peak,
-                                                p.plant.joint_limits_deg[i]));
+  auto& T = p.trajectory;
+  T.type = r.get_string("type", "sine");
+  if (T.type == "sine") {
+    r.expect_map({"type", "amplitude_deg", "omega", "offset_deg"});
+    auto& t = T.sine;
+    t.amplitude_deg = pair_with(r, "amplitude_deg", t.amplitude_deg, false);
+    t.omega = pair_with(r, "omega", t.omega, false);
+    t.offset_deg = r.get_pair("offset_deg", t.offset_deg);
+    for (size_t i = 0; i < 2; ++i) {
+      const double peak = std::abs(t.offset_deg[i]) + t.amplitude_deg[i];
+      if (peak > p.plant.joint_limits_deg[i])
+        r.child("amplitude_deg").fail(fmt::format("joint {} would reach {} deg, beyond its limit of {} deg", i + 1,
+                                                  peak, p.plant.joint_limits_deg[i]));
+    }
+  } else if (T.type == "tip_sine") {
+    r.expect_map({"type", "center", "amplitude", "omega", "elbow"});
+    auto& t = T.tip;
+    t.center = r.get_pair("center");
+    t.amplitude = r.get_pair("amplitude", t.amplitude);
+    t.omega = non_negative(r, "omega", t.omega);
+    const std::string elbow = r.get_string("elbow", "down");
+    if (elbow != "up" && elbow != "down") r.child("elbow").fail(fmt::format("must be 'up' or 'down', got '{}'", elbow));
+    t.elbow_up = elbow == "up";
+  } else {
+    r.child("type").fail(fmt::format("must be 'sine' or 'tip_sine', got '{}'", T.type));
   }
 }
 
-void read_controller(const YamlReader& r, Problem& p) {
-  r.expect_map({"type", "kp", "kd"});
-  auto& c = p.controller;
-  c.type = r.get_string("type", c.type);
-  if (c.type != "pd" && c.type != "none") r.child("type").fail(fmt::format("must be 'pd' or 'none', got '{}'", c.type));
-  c.kp = pair_with(r, "kp", c.kp, false);
-  c.kd = pair_with(r, "kd", c.kd, false);
+std::string read_inversion(const YamlReader& r, const std::string& fallback) {
+  const std::string v = r.get_string("inversion", fallback);
+  if (v != "joint_rows" && v != "rigid") r.child("inversion").fail(fmt::format("must be 'joint_rows' or 'rigid', got '{}'", v));
+  return v;
+}
+
+void read_controllers(const YamlReader& r, Problem& p) {
+  r.expect_map({"pd", "ct_pid", "adaptive", "rl"});
+  auto& c = p.controllers;
+  if (r.has("pd")) {
+    const YamlReader s = r.child("pd");
+    s.expect_map({"kp", "kd"});
+    c.has_pd = true;
+    c.pd.kp = pair_with(s, "kp", c.pd.kp, false);
+    c.pd.kd = pair_with(s, "kd", c.pd.kd, false);
+  }
+  if (r.has("ct_pid")) {
+    const YamlReader s = r.child("ct_pid");
+    s.expect_map({"kp", "ki", "kd", "inversion"});
+    c.has_ct_pid = true;
+    c.ct_pid.inversion = read_inversion(s, c.ct_pid.inversion);
+    c.ct_pid.kp = pair_with(s, "kp", c.ct_pid.kp, true);
+    c.ct_pid.ki = pair_with(s, "ki", c.ct_pid.ki, false);
+    c.ct_pid.kd = pair_with(s, "kd", c.ct_pid.kd, true);
+    // Routh: s^3 + kd s^2 + kp s + ki is stable iff kd kp > ki.
+    for (size_t i = 0; i < 2; ++i)
+      if (!(c.ct_pid.kd[i] * c.ct_pid.kp[i] > c.ct_pid.ki[i]))
+        s.child("ki").item(i).fail(fmt::format("must be < kp kd = {} for a stable error dynamics, got {}",
+                                               c.ct_pid.kd[i] * c.ct_pid.kp[i], c.ct_pid.ki[i]));
+  }
+  if (r.has("adaptive")) {
+    const YamlReader s = r.child("adaptive");
+    s.expect_map({"lambda", "kd", "gamma"});
+    c.has_adaptive = true;
+    c.adaptive.lambda = pair_with(s, "lambda", c.adaptive.lambda, true);
+    c.adaptive.kd = pair_with(s, "kd", c.adaptive.kd, true);
+    c.adaptive.gamma = pair_with(s, "gamma", c.adaptive.gamma, false);
+  }
+  if (r.has("rl")) {
+    const YamlReader s = r.child("rl");
+    s.expect_map({"inversion", "period", "Q", "R", "discount_rate", "evaluation", "window", "gradient_gain", "K0", "probing_std",
+                  "max_iterations", "converge_tol"});
+    c.has_rl = true;
+    auto& l = c.rl;
+    if (s.has("Q")) {
+      const auto q = s.get_doubles("Q", 4);
+      for (size_t i = 0; i < 4; ++i) {
+        if (!(q[i] >= 0)) s.child("Q").item(i).fail(fmt::format("must be >= 0, got {}", q[i]));
+        l.Q[i] = q[i];
+      }
+    }
+    l.R = pair_with(s, "R", l.R, true);
+    l.inversion = read_inversion(s, l.inversion);
+    l.period = positive(s, "period", l.period);
+    l.converge_tol = non_negative(s, "converge_tol", l.converge_tol);
+    l.discount_rate = non_negative(s, "discount_rate", l.discount_rate);
+    l.evaluation = s.get_string("evaluation", l.evaluation);
+    if (l.evaluation != "least_squares" && l.evaluation != "gradient")
+      s.child("evaluation").fail(fmt::format("must be 'least_squares' or 'gradient', got '{}'", l.evaluation));
+    l.window = s.get_integer("window", l.window);
+    if (l.window < 10) s.child("window").fail(fmt::format("must be >= 10 (the critic has 10 weights), got {}", l.window));
+    l.gradient_gain = positive(s, "gradient_gain", l.gradient_gain);
+    if (s.has("K0")) {
+      const YamlReader k = s.child("K0");
+      k.expect_map({"kp", "kd"});
+      l.K0_kp = pair_with(k, "kp", l.K0_kp, false);
+      l.K0_kd = pair_with(k, "kd", l.K0_kd, false);
+    }
+    l.probing_std = non_negative(s, "probing_std", l.probing_std);
+    l.max_iterations = s.get_integer("max_iterations", l.max_iterations);
+    if (l.max_iterations < 0) s.child("max_iterations").fail(fmt::format("must be >= 0, got {}", l.max_iterations));
+    // The rest needs the sampled error model: K0 must stabilise it, the period must fit the hold.
+    ActorCriticOptions o;
+    o.period = l.period;
+    o.window = static_cast<int>(l.window);
+    o.K0 = Mat::Zero(2, 4);
+    o.K0(0, 0) = l.K0_kp[0];
+    o.K0(1, 1) = l.K0_kp[1];
+    o.K0(0, 2) = l.K0_kd[0];
+    o.K0(1, 3) = l.K0_kd[1];
+    o.discount_rate = l.discount_rate;
+    const std::string why = invalid_reason(o, p.simulation.control_period);
+    if (!why.empty()) s.fail(why);
+  }
+}
+
+void read_run(const YamlReader& r, Problem& p) {
+  r.expect_map({"controllers"});
+  const YamlReader list = r.child("controllers");
+  list.expect_sequence();
+  auto& c = p.controllers;
+  c.run.clear();
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string name = list.item(i).as_string();
+    const bool defined = (name == "pd" && c.has_pd) || (name == "ct_pid" && c.has_ct_pid) ||
+                         (name == "adaptive" && c.has_adaptive) || (name == "rl" && c.has_rl) || name == "none";
+    if (!defined)
+      list.item(i).fail(fmt::format("'{}' is not a controller defined under 'controllers' (nor 'none')", name));
+    c.run.push_back(name);
+  }
+  if (c.run.empty()) list.fail("must name at least one controller");
 }
 
 void read_initial(const YamlReader& r, Problem& p) {
@@ -196,8 +305,8 @@ YAML::Node seq(const T& v) {
 
 Problem load_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
-  root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controller",
-                   "initial_state"});
+  root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controllers", "run",
+                   "initial_state", "metrics"});
   Problem p;
   p.source = path;
   p.name = root.get_string("name", std::filesystem::path(path).stem().string());
@@ -207,8 +316,29 @@ Problem load_problem(const std::string& path) {
   read_plant(root.child("plant"), p);
   if (root.has("payload_schedule")) read_schedule(root.child("payload_schedule"), p);
   if (root.has("simulation")) read_simulation(root.child("simulation"), p);
+  p.trajectory.tip.l1 = p.plant.links[0].length;
+  p.trajectory.tip.l2 = p.plant.links[1].length;
   if (root.has("trajectory")) read_trajectory(root.child("trajectory"), p);
-  if (root.has("controller")) read_controller(root.child("controller"), p);
+  if (root.has("controllers")) read_controllers(root.child("controllers"), p);
+  if (root.has("run")) {
+    read_run(root.child("run"), p);
+  } else {
+    auto& c = p.controllers;
+    for (auto [has, name] : {std::pair{c.has_ct_pid, "ct_pid"}, std::pair{c.has_adaptive, "adaptive"},
+                             std::pair{c.has_rl, "rl"}, std::pair{c.has_pd, "pd"}})
+      if (has) c.run.emplace_back(name);
+    if (c.run.empty()) c.run.emplace_back("none");
+  }
+  if (root.has("metrics")) {
+    const YamlReader m = root.child("metrics");
+    m.expect_map({"settling_band_rad"});
+    p.settling_band_rad = positive(m, "settling_band_rad", p.settling_band_rad);
+  }
+  if (p.trajectory.type == "tip_sine") {
+    const std::string why =
+        p.trajectory.tip.check(p.simulation.t_end, p.simulation.control_period, p.plant.joint_limits_deg);
+    if (!why.empty()) root.child("trajectory").fail(why);
+  }
   if (root.has("initial_state")) read_initial(root.child("initial_state"), p);
   return p;
 }
@@ -263,13 +393,55 @@ std::string to_yaml(const Problem& p) {
   root["simulation"]["saturate"] = s.saturate;
   root["simulation"]["reinit_torque_jump"] = s.reinit_torque_jump;
   root["simulation"]["max_steps"] = s.max_steps;
-  root["trajectory"]["type"] = "sine";
-  root["trajectory"]["amplitude_deg"] = seq(p.trajectory.amplitude_deg);
-  root["trajectory"]["omega"] = seq(p.trajectory.omega);
-  root["trajectory"]["offset_deg"] = seq(p.trajectory.offset_deg);
-  root["controller"]["type"] = p.controller.type;
-  root["controller"]["kp"] = seq(p.controller.kp);
-  root["controller"]["kd"] = seq(p.controller.kd);
+  const auto& T = p.trajectory;
+  root["trajectory"]["type"] = T.type;
+  if (T.type == "sine") {
+    root["trajectory"]["amplitude_deg"] = seq(T.sine.amplitude_deg);
+    root["trajectory"]["omega"] = seq(T.sine.omega);
+    root["trajectory"]["offset_deg"] = seq(T.sine.offset_deg);
+  } else {
+    root["trajectory"]["center"] = seq(T.tip.center);
+    root["trajectory"]["amplitude"] = seq(T.tip.amplitude);
+    root["trajectory"]["omega"] = T.tip.omega;
+    root["trajectory"]["elbow"] = T.tip.elbow_up ? "up" : "down";
+  }
+  const auto& c = p.controllers;
+  YAML::Node ctrl(YAML::NodeType::Map);
+  if (c.has_pd) {
+    ctrl["pd"]["kp"] = seq(c.pd.kp);
+    ctrl["pd"]["kd"] = seq(c.pd.kd);
+  }
+  if (c.has_ct_pid) {
+    ctrl["ct_pid"]["inversion"] = c.ct_pid.inversion;
+    ctrl["ct_pid"]["kp"] = seq(c.ct_pid.kp);
+    ctrl["ct_pid"]["ki"] = seq(c.ct_pid.ki);
+    ctrl["ct_pid"]["kd"] = seq(c.ct_pid.kd);
+  }
+  if (c.has_adaptive) {
+    ctrl["adaptive"]["lambda"] = seq(c.adaptive.lambda);
+    ctrl["adaptive"]["kd"] = seq(c.adaptive.kd);
+    ctrl["adaptive"]["gamma"] = seq(c.adaptive.gamma);
+  }
+  if (c.has_rl) {
+    YAML::Node rl;
+    rl["inversion"] = c.rl.inversion;
+    rl["period"] = c.rl.period;
+    rl["converge_tol"] = c.rl.converge_tol;
+    rl["Q"] = seq(c.rl.Q);
+    rl["R"] = seq(c.rl.R);
+    rl["discount_rate"] = c.rl.discount_rate;
+    rl["evaluation"] = c.rl.evaluation;
+    rl["window"] = c.rl.window;
+    rl["gradient_gain"] = c.rl.gradient_gain;
+    rl["K0"]["kp"] = seq(c.rl.K0_kp);
+    rl["K0"]["kd"] = seq(c.rl.K0_kd);
+    rl["probing_std"] = c.rl.probing_std;
+    rl["max_iterations"] = c.rl.max_iterations;
+    ctrl["rl"] = rl;
+  }
+  root["controllers"] = ctrl;
+  root["run"]["controllers"] = seq(c.run);
+  root["metrics"]["settling_band_rad"] = p.settling_band_rad;
   if (!p.q0.empty()) root["initial_state"]["q"] = seq(p.q0);
   if (!p.qdot0.empty()) root["initial_state"]["qdot"] = seq(p.qdot0);
   YAML::Emitter out;
@@ -283,6 +455,11 @@ std::string to_yaml(const Problem& p) {
                           sec.E, sec.density, sec.width, sec.thickness);
   }
   return text + out.c_str() + "\n";
+}
+
+std::shared_ptr<const ReferenceTrajectory> Problem::reference() const {
+  if (trajectory.type == "tip_sine") return std::make_shared<TipSineTrajectory>(trajectory.tip);
+  return std::make_shared<SineTrajectory>(trajectory.sine);
 }
 
 std::string default_problem_path(const std::string& argv0) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "flexarm/io/csv.hpp"
@@ -10,56 +11,74 @@
 namespace flexarm {
 namespace {
 
-struct ColumnStats {
-  double rms{0.0}, max_abs{0.0};
-};
+nlohmann::json to_json(const SignalStats& s) { return {{"rms", s.rms}, {"max_abs", s.max_abs}}; }
 
-ColumnStats column_stats(const SimulationLog& log, const std::string& name) {
-  ColumnStats s;
-  const int c = log.column(name);
-  if (c < 0 || log.rows.empty()) return s;
-  double sum = 0.0;
-  for (const auto& r : log.rows) {
-    const double v = r[static_cast<size_t>(c)];
-    sum += v * v;
-    s.max_abs = std::max(s.max_abs, std::abs(v));
+nlohmann::json to_json(const RunMetrics& m) {
+  nlohmann::json j;
+  j["e1"] = to_json(m.e1);
+  j["e2"] = to_json(m.e2);
+  j["tip_defl1"] = to_json(m.tip_defl1);
+  j["tip_defl2"] = to_json(m.tip_defl2);
+  j["tau1"] = to_json(m.tau1);
+  j["tau2"] = to_json(m.tau2);
+  j["saturated_time_s"] = m.saturated_time_s;
+  j["segments"] = nlohmann::json::array();
+  for (const auto& s : m.segments) {
+    nlohmann::json g = {{"t_begin", s.t_begin}, {"t_end", s.t_end}, {"e1", to_json(s.e1)}, {"e2", to_json(s.e2)}};
+    g["settling_time_s"] = s.settling_time ? nlohmann::json(*s.settling_time) : nlohmann::json(nullptr);
+    j["segments"].push_back(g);
   }
-  s.rms = std::sqrt(sum / static_cast<double>(log.rows.size()));
-  return s;
+  return j;
 }
 
 }  // namespace
 
-std::string summary_json(const Problem& problem, const SimulationResult& r, const std::string& controller) {
+std::string summary_json(const Problem& problem, const std::vector<ControllerRun>& runs, double wall_time_s) {
   nlohmann::json j;
   j["problem"] = problem.name;
-  j["controller"] = controller;
-  j["status"] = to_string(r.status);
-  j["message"] = r.message;
-  j["t_reached"] = r.t_reached;
-  j["wall_time_s"] = r.wall_time_s;
-  j["integrator"] = {{"method", "CVODE BDF, dense direct linear solver"},
-                     {"jacobian", problem.simulation.analytic_jacobian ? "analytic" : "difference_quotient"},
-                     {"rtol", problem.simulation.rtol},
-                     {"atol", problem.simulation.atol},
-                     {"steps", r.stats.steps},
-                     {"rhs_evals", r.stats.rhs_evals},
-                     {"rhs_evals_jacobian", r.stats.rhs_evals_jacobian},
-                     {"jac_evals", r.stats.jac_evals},
-                     {"lin_setups", r.stats.lin_setups},
-                     {"nonlin_iters", r.stats.nonlin_iters},
-                     {"nonlin_conv_fails", r.stats.nonlin_conv_fails},
-                     {"err_test_fails", r.stats.err_test_fails},
-                     {"reinits", r.stats.reinits},
-                     {"control_samples", r.stats.samples}};
-  nlohmann::json m;
-  for (const char* c : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
-    const auto s = column_stats(r.log, c);
-    m[c] = {{"rms", s.rms}, {"max_abs", s.max_abs}};
+  bool all_ok = true;
+  for (const auto& r : runs) all_ok = all_ok && r.result.ok();
+  j["status"] = all_ok ? "ok" : "not_ok";
+  j["wall_time_s"] = wall_time_s;
+  j["settling_band_rad"] = problem.settling_band_rad;
+  j["controllers"] = nlohmann::json::object();
+  for (const auto& run : runs) {
+    const auto& r = run.result;
+    nlohmann::json c;
+    c["status"] = to_string(r.status);
+    c["message"] = r.message;
+    c["t_reached"] = r.t_reached;
+    c["wall_time_s"] = r.wall_time_s;
+    c["log"] = run.name + ".csv";
+    c["integrator"] = {{"method", std::string("CVODE ") + (problem.simulation.method == "bdf" ? "BDF" : "Adams") +
+                                      ", dense direct linear solver"},
+                       {"jacobian", problem.simulation.analytic_jacobian ? "analytic" : "difference_quotient"},
+                       {"rtol", problem.simulation.rtol},
+                       {"atol", problem.simulation.atol},
+                       {"steps", r.stats.steps},
+                       {"rhs_evals", r.stats.rhs_evals},
+                       {"rhs_evals_jacobian", r.stats.rhs_evals_jacobian},
+                       {"jac_evals", r.stats.jac_evals},
+                       {"lin_setups", r.stats.lin_setups},
+                       {"nonlin_iters", r.stats.nonlin_iters},
+                       {"nonlin_conv_fails", r.stats.nonlin_conv_fails},
+                       {"err_test_fails", r.stats.err_test_fails},
+                       {"reinits", r.stats.reinits},
+                       {"control_samples", r.stats.samples}};
+    c["metrics"] = to_json(run.metrics);
+    c["metrics"]["saturated_samples"] = r.saturated_samples;
+    if (!run.updates.rows.empty()) {
+      long accepted = 0;
+      for (const auto& u : run.updates.rows) accepted += u[5] > 0.5 ? 1 : 0;
+      c["policy_updates"] = {{"file", "rl_updates.csv"},
+                             {"evaluations", run.updates.rows.size()},
+                             {"accepted", accepted}};
+      const auto& last = run.updates.rows.back();
+      std::vector<double> K(last.end() - 8, last.end());
+      c["policy_updates"]["final_K"] = K;
+    }
+    j["controllers"][run.name] = c;
   }
-  m["saturated_samples"] = r.saturated_samples;
-  m["saturated_time_s"] = static_cast<double>(r.saturated_samples) * problem.simulation.control_period;
-  j["metrics"] = m;
   return j.dump(2) + "\n";
 }
 
@@ -68,12 +87,31 @@ std::string versions_json() {
   return j.dump(2) + "\n";
 }
 
-void write_run_files(const StagedDirectory& dir, const Problem& problem, const SimulationResult& result,
-                     const std::string& controller) {
+void write_run_files(const StagedDirectory& dir, const Problem& problem, const std::vector<ControllerRun>& runs,
+                     double wall_time_s) {
   write_file_atomic(dir.path() / "problem.resolved.yaml", to_yaml(problem));
   write_file_atomic(dir.path() / "versions.json", versions_json());
-  write_file_atomic(dir.path() / "log.csv", to_csv(result.log));
-  write_file_atomic(dir.path() / "summary.json", summary_json(problem, result, controller));
+  for (const auto& r : runs) {
+    write_file_atomic(dir.path() / (r.name + ".csv"), to_csv(r.result.log));
+    if (!r.updates.rows.empty()) write_file_atomic(dir.path() / "rl_updates.csv", to_csv(r.updates));
+  }
+  write_file_atomic(dir.path() / "summary.json", summary_json(problem, runs, wall_time_s));
+}
+
+std::string comparison_table(const std::vector<ControllerRun>& runs) {
+  std::string out = fmt::format("{:<10} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "controller",
+                                "status", "rms e1", "rms e2", "max |e1|", "max |e2|", "rms w1e", "rms w2e", "peak t1",
+                                "peak t2", "wall s");
+  out += fmt::format("{:<10} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "", "", "[rad]",
+                     "[rad]", "[rad]", "[rad]", "[m]", "[m]", "[N m]", "[N m]", "");
+  for (const auto& r : runs) {
+    const auto& m = r.metrics;
+    out += fmt::format("{:<10} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.4f} {:>9.4f} {:>8.3f}\n",
+                       r.name, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
+                       m.e2.max_abs, m.tip_defl1.rms, m.tip_defl2.rms, m.tau1.max_abs, m.tau2.max_abs,
+                       r.result.wall_time_s);
+  }
+  return out;
 }
 
 }  // namespace flexarm

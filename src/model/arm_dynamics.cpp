@@ -180,10 +180,60 @@ Vec locked_joint_frequencies_hz(const ArmModel& model, const InertiaTerms& terms
   Mat B;
   mass_matrix(terms, q, B);
   const int nd = model.nq() - 2;
+  if (nd == 0) return Vec();
   Eigen::GeneralizedSelfAdjointEigenSolver<Mat> eig(model.stiffness().bottomRightCorner(nd, nd),
                                                     B.bottomRightCorner(nd, nd));
   FLEXARM_CHECK(eig.info() == Eigen::Success, "locked-joint eigenproblem failed");
   return eig.eigenvalues().cwiseMax(0.0).cwiseSqrt() / (2.0 * M_PI);
+}
+
+}  // namespace flexarm
+
+namespace flexarm {
+
+JointSpaceDynamics joint_space_dynamics(const ArmModel& model, const InertiaTerms& terms,
+                                        const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                                        ArmWorkspace& ws) {
+  const int n = model.nq(), nd = n - 2;
+  mass_matrix(terms, q, ws.B);
+  bias_forces(terms, q, qd, ws, ws.h);
+  // n = h + K q + D qd (K, D diagonal)
+  ws.rhs.noalias() = ws.h;
+  ws.rhs.noalias() += model.stiffness().diagonal().cwiseProduct(q);
+  ws.rhs.noalias() += model.damping().diagonal().cwiseProduct(qd);
+  JointSpaceDynamics out;
+  out.M = ws.B.topLeftCorner(2, 2);
+  out.N = ws.rhs.head(2);
+  if (nd > 0) {
+    // Eliminate the deflection accelerations with the deflection rows: B_dd dd'' = -(B_dt th'' + n_d).
+    const Eigen::LLT<Mat> Bdd(ws.B.bottomRightCorner(nd, nd));
+    FLEXARM_CHECK(Bdd.info() == Eigen::Success, "deflection inertia block not positive definite");
+    const Mat X = Bdd.solve(ws.B.bottomLeftCorner(nd, 2));  // B_dd^-1 B_dt
+    out.M.noalias() -= ws.B.topRightCorner(2, nd) * X;
+    out.N.noalias() -= X.transpose() * ws.rhs.tail(nd);
+  }
+  return out;
+}
+
+JointSpaceDynamics rigid_joint_dynamics(const ArmModel& model, const InertiaTerms& terms,
+                                        const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                                        ArmWorkspace& ws) {
+  const int n = model.nq();
+  Vec qr = Vec::Zero(n), qdr = Vec::Zero(n);
+  qr.head(2) = q.head(2);
+  qdr.head(2) = qd.head(2);
+  mass_matrix(terms, qr, ws.B);
+  bias_forces(terms, qr, qdr, ws, ws.h);
+  JointSpaceDynamics out;
+  out.M = ws.B.topLeftCorner(2, 2);
+  out.N = ws.h.head(2) + model.damping().diagonal().head(2).cwiseProduct(qd.head(2));
+  return out;
+}
+
+JointSpaceDynamics inverse_model(Inversion which, const ArmModel& model, const InertiaTerms& terms,
+                                 const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws) {
+  return which == Inversion::kRigid ? rigid_joint_dynamics(model, terms, q, qd, ws)
+                                    : joint_space_dynamics(model, terms, q, qd, ws);
 }
 
 }  // namespace flexarm

@@ -25,7 +25,7 @@ void validate(const ArmParams& p) {
     require(std::isfinite(l.mass_per_length) && l.mass_per_length > 0, k + ".mass_per_length", l.mass_per_length,
             "must be positive");
     require(std::isfinite(l.EI) && l.EI > 0, k + ".EI", l.EI, "must be positive");
-    require(l.modes >= 1 && l.modes <= 4, k + ".modes", l.modes, "must be an integer from 1 to 4");
+    require(l.modes >= 0 && l.modes <= 4, k + ".modes", l.modes, "must be an integer from 0 (rigid) to 4");
     const auto& h = p.hubs[static_cast<size_t>(i)];
     require(std::isfinite(h.mass) && h.mass >= 0, fmt::format("plant.hubs[{}].mass", i), h.mass, "must be >= 0");
     require(std::isfinite(h.inertia) && h.inertia >= 0, fmt::format("plant.hubs[{}].inertia", i), h.inertia,
@@ -52,8 +52,16 @@ ArmModel::ArmModel(const ArmParams& params) : params_(params) {
               params_.hubs[1].inertia + L2.mass_per_length * std::pow(L2.length, 3) / 3.0 + pl.inertia +
                   pl.mass * L2.length * L2.length,
               L1.modes};
-  modes_[0] = compute_clamped_mass_modes(s1);
-  modes_[1] = compute_clamped_mass_modes(s2);
+  // A link with 0 modes is rigid: no deflection coordinates.
+  auto modes_of = [](const BeamSpec& s) {
+    if (s.modes > 0) return compute_clamped_mass_modes(s);
+    BeamModes rigid;
+    rigid.spec = s;
+    rigid.modal_mass = s.mass_per_length * s.length;
+    return rigid;
+  };
+  modes_[0] = modes_of(s1);
+  modes_[1] = modes_of(s2);
   nq_ = 2 + modes_[0].count() + modes_[1].count();
 
   K_ = Mat::Zero(nq_, nq_);

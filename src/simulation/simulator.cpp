@@ -59,12 +59,6 @@ const char* to_string(SimulationStatus s) {
   return "unknown";
 }
 
-int SimulationLog::column(const std::string& name) const {
-  for (size_t i = 0; i < columns.size(); ++i)
-    if (columns[i] == name) return static_cast<int>(i);
-  return -1;
-}
-
 std::string SimulationOptions::invalid_reason() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!pos(t_end)) return fmt::format("t_end must be positive, got {}", t_end);
@@ -118,7 +112,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   ArmWorkspace log_ws(model);
 
   auto log_row = [&](double t) {
-    const auto ref = setup.trajectory.at(t);
+    const auto ref = setup.trajectory->at(t);
     std::vector<double> row;
     row.reserve(cols.size());
     row.push_back(t);
@@ -154,7 +148,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   for (long k = 0; k < n_samples && res.ok(); ++k) {
     const double tk = static_cast<double>(k) * dt;
     const double tnext = std::min(static_cast<double>(k + 1) * dt, t_end);
-    tau_cmd = controller.torque(tk, x, setup.trajectory.at(tk), dt);
+    tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
     if (!tau_cmd.allFinite()) {
       fail(SimulationStatus::kControllerFailure, fmt::format("controller returned a non-finite torque at t = {}", tk),
            tk);

@@ -53,16 +53,17 @@ TEST(Cli, ModelJsonHasTheDocumentedKeysAndTheDeLucaFrequencies) {
 
 TEST(Cli, ShortPaperRunWritesTheRunDirectory) {
   const fs::path out = scratch("run");
-  const CmdResult r = run("simulate " + kSource + "/problems/paper.yaml --t-end 2 --out " + out.string());
+  const CmdResult r = run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 2 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f : {"log.csv", "summary.json", "problem.resolved.yaml", "versions.json"})
+  for (const char* f : {"pd.csv", "summary.json", "problem.resolved.yaml", "versions.json", "plots/pd.png",
+                        "plots/overlay_e1.png", "plots/payload.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   std::ifstream s(out / "summary.json");
   const auto j = nlohmann::json::parse(s);
   EXPECT_EQ(j["status"], "ok");
-  EXPECT_GT(j["integrator"]["steps"].get<long>(), 0);
+  EXPECT_GT(j["controllers"]["pd"]["integrator"]["steps"].get<long>(), 0);
   // 2 s at 0.01 s: 201 rows plus the header.
-  std::ifstream csv(out / "log.csv");
+  std::ifstream csv(out / "pd.csv");
   long lines = 0;
   std::string line;
   while (std::getline(csv, line)) ++lines;
@@ -72,7 +73,7 @@ TEST(Cli, ShortPaperRunWritesTheRunDirectory) {
   EXPECT_EQ(vj["sundials"], "6.4.1");
   EXPECT_TRUE(vj.contains("ipopt") && vj.contains("ceres") && vj.contains("nlopt") && vj.contains("cli11"));
   // Tracking within a loose bound of the joint PD (about 5 rad/s bandwidth, slow 10 deg sine).
-  EXPECT_LT(j["metrics"]["e1"]["max_abs"].get<double>(), 2e-3);
+  EXPECT_LT(j["controllers"]["pd"]["metrics"]["e1"]["max_abs"].get<double>(), 2e-3);
 }
 
 TEST(Cli, BadProblemExitsNonZeroAndWritesNothing) {
@@ -104,7 +105,7 @@ TEST(Cli, OpenLoopTorqueProfileIsApplied) {
   const CmdResult r = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --t-end 1 --torque " +
                     (dir / "tau.csv").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  std::ifstream csv(dir / "out" / "log.csv");
+  std::ifstream csv(dir / "out" / "open_loop.csv");
   std::string header, row;
   std::getline(csv, header);
   std::getline(csv, row);
@@ -115,6 +116,29 @@ TEST(Cli, OpenLoopTorqueProfileIsApplied) {
   for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
   EXPECT_DOUBLE_EQ(v[13], 0.05);
   EXPECT_DOUBLE_EQ(v[14], -0.01);
+}
+
+TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
+  // Regression guard: the three controllers on the paper's arm for 20 s (pick-up at 15 s) against
+  // tests/regression/paper_20s_expected.json, written by the same command when the behaviour last
+  // changed on purpose. Deterministic (seeded probing), so the tolerance only absorbs round-off.
+  const fs::path out = scratch("paper20");
+  const CmdResult r = run("run " + kSource + "/problems/paper.yaml --t-end 20 --no-plots --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream s(out / "summary.json");
+  const auto got = nlohmann::json::parse(s);
+  std::ifstream e(kSource + "/tests/regression/paper_20s_expected.json");
+  const auto want = nlohmann::json::parse(e);
+  for (const auto& [name, c] : want.items()) {
+    SCOPED_TRACE(name);
+    const auto& g = got["controllers"][name];
+    EXPECT_EQ(g["status"], "ok");
+    for (const auto& [metric, v] : c.items()) {
+      const double x = g["metrics"][metric]["rms"].get<double>(), y = v.get<double>();
+      EXPECT_NEAR(x, y, 1e-3 * std::abs(y) + 1e-12) << metric;
+    }
+  }
+  EXPECT_EQ(got["controllers"].size(), 3u);
 }
 
 TEST(Cli, HelpAndVersion) {

@@ -324,3 +324,30 @@ TEST(ArmModel, LockedJointFrequenciesSolveTheDeflectionEigenproblem) {
 
 }  // namespace
 }  // namespace flexarm
+
+namespace flexarm {
+namespace {
+
+TEST_P(ArmModelTest, JointSpaceInversionGivesTheCommandedJointAcceleration) {
+  // tau = M a + N from joint_space_dynamics must make forward dynamics return thetadd = a exactly.
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(8);
+  ArmWorkspace ws(model), ws2(model);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Vec q = random_q(g, n), qd = random_vec(g, n, 1.0);
+    const Vec2 a(0.7, -1.3);
+    const auto js = joint_space_dynamics(model, model.nominal_inertia(), q, qd, ws);
+    const Vec2 tau = js.M * a + js.N;
+    ASSERT_TRUE(forward_dynamics(model, model.nominal_inertia(), q, qd, tau, ws2));
+    EXPECT_LE((ws2.qdd.head(2) - a).norm(), 1e-8 * (1.0 + a.norm()));  // 4 + 4 modes: K ~ 1e5
+    // and M is the inverse of the joint block of B^-1 (the inertia the joints see)
+    Mat B;
+    mass_matrix(model.nominal_inertia(), q, B);
+    const Mat2 Binv_tt = B.inverse().topLeftCorner(2, 2);
+    EXPECT_LE((js.M - Binv_tt.inverse()).norm(), 1e-10 * js.M.norm());
+  }
+}
+
+}  // namespace
+}  // namespace flexarm

@@ -31,7 +31,7 @@ TEST(Problem, PaperProblemDerivesSectionPropertiesAndKeepsTheDocumentedValues) {
   EXPECT_NEAR(p.plant.hubs[1].inertia, 50.0 * 50.0 * 1.03e-6 + 444.55e-6, 1e-6);
   ASSERT_EQ(p.payload_schedule.size(), 3u);
   EXPECT_EQ(p.simulation.t_end, 50.0);
-  EXPECT_EQ(p.trajectory.amplitude_deg[0], 10.0);
+  EXPECT_EQ(p.trajectory.sine.amplitude_deg[0], 10.0);
   EXPECT_NEAR(p.plant.actuators.torque_limit(0), 8.925, 1e-12);
 }
 
@@ -58,7 +58,9 @@ TEST(Problem, ResolvedYamlRoundTripsExactly) {
   }
   EXPECT_EQ(q.simulation.rtol, p.simulation.rtol);
   EXPECT_EQ(q.simulation.method, p.simulation.method);
-  EXPECT_EQ(q.controller.kp, p.controller.kp);
+  EXPECT_EQ(q.controllers.ct_pid.kp, p.controllers.ct_pid.kp);
+  EXPECT_EQ(q.controllers.rl.K0_kd, p.controllers.rl.K0_kd);
+  EXPECT_EQ(q.controllers.run, p.controllers.run);
   // And the resolved text of the resolved problem is the same text (a fixed point), but for the
   // comment line naming the source.
   auto body = [](const std::string& s) { return s.substr(s.find('\n') + 1); };
@@ -70,7 +72,7 @@ TEST(Problem, DefaultsAreFilledIn) {
   EXPECT_EQ(p.plant.damping.modal_zeta, 0.0);
   EXPECT_EQ(p.simulation.method, "bdf");
   EXPECT_TRUE(p.payload_schedule.empty());
-  EXPECT_EQ(p.controller.type, "none");
+  EXPECT_EQ(p.controllers.run, std::vector<std::string>{"none"});
 }
 
 struct BadCase {
@@ -104,7 +106,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"three_links.yaml", {":3:", "plant.links", "exactly 2 entries, got 3"}},
         BadCase{"nan_length.yaml", {":3:", "plant.links[0].length", "finite", ".nan"}},
         BadCase{"inf_mass.yaml", {":3:", "plant.links[0].mass_per_length", "finite", ".inf"}},
-        BadCase{"too_many_modes.yaml", {":3:", "plant.links[0].modes", "1 to 4", "5"}},
+        BadCase{"too_many_modes.yaml", {":3:", "plant.links[0].modes", "0 (rigid link) to 4", "5"}},
         BadCase{"fractional_modes.yaml", {":4:", "plant.links[1].modes", "integer", "1.5"}},
         BadCase{"ei_and_material.yaml", {":3:", "plant.links[0]", "not both"}},
         BadCase{"material_without_section.yaml", {":3:", "plant.links[0]", "missing required key 'section'"}},
@@ -117,7 +119,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"empty.yaml", {"empty"}},
         BadCase{"not_a_map.yaml", {":1:", "must be a map"}},
         BadCase{"trajectory_beyond_limits.yaml", {":5:", "trajectory.amplitude_deg", "573", "limit of 90"}},
-        BadCase{"unknown_controller.yaml", {":5:", "controller.type", "fuzzy"}},
+        BadCase{"unknown_controller.yaml", {":6:", "controllers.fuzzy", "unknown key 'fuzzy'", "ct_pid"}},
+        BadCase{"rl_K0_not_stabilising.yaml", {":6:", "controllers.rl", "K0 does not stabilise"}},
+        BadCase{"ct_pid_negative_gain.yaml", {":6:", "controllers.ct_pid.kp[1]", "must be positive", "-5"}},
+        BadCase{"ct_pid_integral_unstable.yaml", {":6:", "controllers.ct_pid.ki[0]", "20000"}},
+        BadCase{"tip_trajectory_unreachable.yaml", {":5:", "trajectory", "out of reach", "t = "}},
+        BadCase{"run_undefined_controller.yaml", {":7:", "run.controllers[1]", "'rl' is not a controller defined"}},
+        BadCase{"rl_period_not_multiple.yaml", {":6:", "controllers.rl", "period must be a positive multiple", "0.0015"}},
         BadCase{"initial_state_wrong_length.yaml", {":5:", "initial_state.q", "exactly 5 entries, got 6"}},
         BadCase{"efficiency_above_one.yaml", {":5:", "plant.actuators.efficiency", "1.5"}},
         BadCase{"gear_ratio_scalar.yaml", {":5:", "plant.actuators.gear_ratio", "must be a list"}},

@@ -200,10 +200,12 @@ TEST(Simulator, JointPDTracksTheSlowSineOnTheNominalPlant) {
   SimulationSetup s;
   s.options.t_end = 10.0;
   s.payload = PayloadSchedule(model.params().payload, {});
-  s.trajectory.omega = {0.5, 0.5};
+  auto sine = std::make_shared<SineTrajectory>();
+  sine->omega = {0.5, 0.5};
+  s.trajectory = sine;
   s.x0 = Vec::Zero(model.nx());
-  s.x0(model.nq()) = s.trajectory.at(0.0).vel(0);
-  s.x0(model.nq() + 1) = s.trajectory.at(0.0).vel(1);
+  s.x0(model.nq()) = sine->at(0.0).vel(0);
+  s.x0(model.nq() + 1) = sine->at(0.0).vel(1);
   // Joint-2 gains respect the sampled-data limit kd < 2 m_app / dt, m_app = 1/(B^-1)_22 = 2.3e-4 kg m^2
   // (the inertia joint 2 sees at high frequency, when link 1's tip is free to twist): kd2 = 1.5 makes
   // the 1 ms zero-order-hold loop oscillate at the Nyquist frequency and saturate (docs/MODEL.md).

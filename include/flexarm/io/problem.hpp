@@ -12,11 +12,55 @@
 
 namespace flexarm {
 
-/// Which controller a job runs; the foundation has the joint PD and "none" (zero torque).
-struct ControllerSpec {
-  std::string type{"pd"};                  ///< pd | none
-  std::array<double, 2> kp{5.0, 1.0};      ///< PD stiffness [N m/rad]
-  std::array<double, 2> kd{1.0, 0.2};      ///< PD damping [N m s/rad]
+/// Joint PD (torque-level gains).
+struct PdSpec {
+  std::array<double, 2> kp{5.0, 1.0};  ///< [N m/rad]
+  std::array<double, 2> kd{1.0, 0.2};  ///< [N m s/rad]
+};
+/// Computed-torque PID (acceleration-level gains, Table II: Kp = Kd = 100).
+struct CtPidSpec {
+  std::string inversion{"joint_rows"};     ///< joint_rows | rigid (model/arm_dynamics.hpp)
+  std::array<double, 2> kp{100.0, 100.0};  ///< [1/s^2]
+  std::array<double, 2> ki{0.0, 0.0};      ///< [1/s^3]
+  std::array<double, 2> kd{100.0, 100.0};  ///< [1/s]
+};
+/// Slotine–Li adaptive (Table II: "50": lambda = 1, kd = 50).
+struct AdaptiveSpec {
+  std::array<double, 2> lambda{1.0, 1.0};  ///< [1/s]
+  std::array<double, 2> kd{50.0, 50.0};    ///< [1/s], K_D = kd M(q0)
+  std::array<double, 2> gamma{50.0, 0.0};  ///< adaptation gains for (payload mass, payload inertia)
+};
+/// Actor–critic RL (see control/actor_critic.hpp).
+struct RlSpec {
+  std::string inversion{"joint_rows"};  ///< the inner loop: joint_rows | rigid
+  double period{0.01};  ///< RL sampling period [s]
+  double converge_tol{1e-3};
+  std::array<double, 4> Q{1, 1, 1, 1};
+  std::array<double, 2> R{1, 1};
+  double discount_rate{0.0};
+  std::string evaluation{"least_squares"};
+  long window{200};
+  double gradient_gain{100.0};
+  std::array<double, 2> K0_kp{4.5, 4.5};  ///< Table II's 4.5 ...
+  std::array<double, 2> K0_kd{5.5, 5.5};  ///< ... and 5.5, as the initial stabilising gain
+  double probing_std{0.05};
+  long max_iterations{0};
+};
+/// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
+struct ControllersSpec {
+  bool has_pd{false}, has_ct_pid{false}, has_adaptive{false}, has_rl{false};
+  PdSpec pd;
+  CtPidSpec ct_pid;
+  AdaptiveSpec adaptive;
+  RlSpec rl;
+  std::vector<std::string> run;  ///< names among pd, ct_pid, adaptive, rl, none
+};
+
+/// The reference: joint sines, or a tip trajectory through inverse kinematics.
+struct TrajectorySpec {
+  std::string type{"sine"};  ///< sine | tip_sine
+  SineTrajectory sine;
+  TipSineTrajectory tip;     ///< l1, l2 are set from the plant
 };
 
 /// A link given by material and section instead of EI and mass per length (kept to report them).
@@ -33,11 +77,13 @@ struct Problem {
   std::array<LinkSectionSpec, 2> sections;
   std::vector<PayloadStep> payload_schedule;
   SimulationOptions simulation;
-  SineTrajectory trajectory;
-  ControllerSpec controller;
+  TrajectorySpec trajectory;
+  ControllersSpec controllers;
+  double settling_band_rad{1e-3};  ///< metrics.settling_band_rad: |e| band for settling after a step
   std::vector<double> q0, qdot0;  ///< empty = zero
 
   PayloadSchedule schedule() const { return PayloadSchedule(plant.payload, payload_schedule); }
+  std::shared_ptr<const ReferenceTrajectory> reference() const;
 };
 
 /// Reads and validates a problem file.

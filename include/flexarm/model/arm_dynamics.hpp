@@ -62,4 +62,28 @@ double mechanical_energy(const ArmModel& model, const InertiaTerms& terms, const
 /// generalised eigenvalues of (K_dd, B_dd(q)).
 Vec locked_joint_frequencies_hz(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q);
 
+/// The joint rows of the model with the deflection accelerations eliminated (exact, not the rigid part):
+///   M(q) thetadd + N(q, qd) = tau,  M = B_tt - B_td B_dd^-1 B_dt,  N = n_t - B_td B_dd^-1 n_d,
+/// n = h + K q + D qd. M is the inertia the joints really see (1/(B^-1)_ii on the diagonal): a torque
+/// tau = M (thetadd_d + u) + N gives thetadd = thetadd_d + u exactly on this model.
+struct JointSpaceDynamics {
+  Mat2 M;
+  Vec2 N;
+};
+JointSpaceDynamics joint_space_dynamics(const ArmModel& model, const InertiaTerms& terms,
+                                        const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                                        ArmWorkspace& ws);
+
+/// The rigid part: the joint rows of the model evaluated with zero deflections and deflection rates,
+/// M = B_tt(theta), N = h_t(theta, thetadot) + D_tt thetadot (the arm as if its links were rigid).
+JointSpaceDynamics rigid_joint_dynamics(const ArmModel& model, const InertiaTerms& terms,
+                                        const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
+                                        ArmWorkspace& ws);
+
+/// Which joint-space model a linearising controller inverts.
+enum class Inversion { kJointRows, kRigid };
+/// joint_space_dynamics or rigid_joint_dynamics.
+JointSpaceDynamics inverse_model(Inversion which, const ArmModel& model, const InertiaTerms& terms,
+                                 const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws);
+
 }  // namespace flexarm

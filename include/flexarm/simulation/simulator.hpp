@@ -10,7 +10,10 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "flexarm/control/controller.hpp"
+#include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/simulation/payload_schedule.hpp"
 
@@ -38,12 +41,7 @@ enum class SimulationStatus { kOk, kIntegratorFailure, kSingularInertia, kContro
 const char* to_string(SimulationStatus s);
 
 /// A table of logged signals, one row per output time.
-struct SimulationLog {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-  /// Column index by name, or -1.
-  int column(const std::string& name) const;
-};
+using SimulationLog = Table;
 
 struct IntegratorStats {
   long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
@@ -65,7 +63,7 @@ struct SimulationResult {
 struct SimulationSetup {
   SimulationOptions options;
   PayloadSchedule payload;
-  SineTrajectory trajectory;
+  std::shared_ptr<const ReferenceTrajectory> trajectory{std::make_shared<SineTrajectory>()};
   Vec x0;  ///< initial [q; qd]; empty means zero
 };
 

@@ -2,4 +2,5 @@ plant:
   links:
     - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
     - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
-controller: {type: fuzzy}
+controllers:
+  fuzzy: {kp: [1, 1]}

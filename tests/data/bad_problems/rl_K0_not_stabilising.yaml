@@ -1,0 +1,6 @@
+plant:
+  links:
+    - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
+    - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
+controllers:
+  rl: {K0: {kp: [0.0, 4.5], kd: [5.5, 5.5]}}

@@ -1,0 +1,205 @@
+// The paper's three controllers: designed error dynamics on an exactly known rigid plant, Lyapunov
+// decrease of the adaptive law under payload mismatch, convergence of the RL loop to the sampled LQR
+// gain, and the inverse kinematics of the tip trajectory.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "flexarm/control/actor_critic.hpp"
+#include "flexarm/control/computed_torque.hpp"
+#include "flexarm/control/slotine_li.hpp"
+#include "flexarm/io/problem.hpp"
+#include "flexarm/learning/policy_iteration.hpp"
+#include "flexarm/simulation/simulator.hpp"
+
+namespace flexarm {
+namespace {
+
+const std::string kSource = FLEXARM_SOURCE_DIR;
+
+ArmParams paper_plant(int modes) {
+  ArmParams p = load_problem(kSource + "/problems/paper.yaml").plant;
+  p.links[0].modes = p.links[1].modes = modes;
+  return p;
+}
+
+SimulationSetup setup_for(const ArmModel& model, double t_end, double hold) {
+  SimulationSetup s;
+  s.options.t_end = t_end;
+  s.options.control_period = hold;
+  s.options.output_period = 0.01;
+  s.options.saturate = false;
+  s.payload = PayloadSchedule(model.params().payload, {});
+  s.x0 = Vec::Zero(model.nx());
+  return s;
+}
+
+TEST(ComputedTorque, RigidPlantFollowsTheDesignedErrorDynamics) {
+  // Rigid links, exact model, zero reference, initial error e0: e'' + kd e' + kp e = 0 with a double
+  // pole at -5 (kp = 25, kd = 10): e(t) = e0 (1 + 5 t) exp(-5 t). The hold of 0.1 ms adds O(h) error.
+  const ArmModel model(paper_plant(0));
+  auto s = setup_for(model, 2.0, 1e-4);
+  auto ref = std::make_shared<SineTrajectory>();
+  ref->amplitude_deg = {0.0, 0.0};
+  s.trajectory = ref;
+  const Vec2 e0(0.05, -0.03);
+  s.x0.head(2) = -e0;  // e = 0 - theta
+  ComputedTorquePID ct(model, Vec2(25, 25), Vec2(0, 0), Vec2(10, 10));
+  const auto res = simulate(model, s, ct);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto t = res.log.values("t"), e1 = res.log.values("e1"), e2 = res.log.values("e2");
+  double worst = 0.0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const double shape = (1 + 5 * t[i]) * std::exp(-5 * t[i]);
+    worst = std::max({worst, std::abs(e1[i] - e0(0) * shape), std::abs(e2[i] - e0(1) * shape)});
+  }
+  EXPECT_LT(worst, 1e-3 * e0.norm());
+  EXPECT_GT(std::abs(e1[10]), 0.5 * std::abs(e0(0)) * (1 + 0.5) * std::exp(-0.5));  // it did move as designed
+}
+
+TEST(ComputedTorque, TrackingErrorOnTheFlexibleNominalPlantIsAHoldArtefact) {
+  // With the deflection accelerations eliminated the inversion is exact in continuous time (the model
+  // test checks thetadd = a to round-off), so the tracking error on the nominal flexible plant comes
+  // from the zero-order hold and must shrink when the hold does.
+  const ArmModel model(paper_plant(2));
+  auto err = [&](double hold) {
+    auto s = setup_for(model, 3.0, hold);
+    s.trajectory = std::make_shared<SineTrajectory>();  // 10 deg sin(0.05 t), the paper's
+    // start on the reference, so that the continuous-time error is identically zero
+    s.x0(model.nq()) = s.trajectory->at(0.0).vel(0);
+    s.x0(model.nq() + 1) = s.trajectory->at(0.0).vel(1);
+    ComputedTorquePID ct(model, Vec2(100, 100), Vec2(0, 0), Vec2(100, 100));
+    const auto res = simulate(model, s, ct);
+    EXPECT_TRUE(res.ok()) << res.message;
+    double m = 0.0;
+    for (double v : res.log.values("e2")) m = std::max(m, std::abs(v));
+    return m;
+  };
+  const double e_1ms = err(1e-3), e_quarter = err(2.5e-4);
+  EXPECT_LT(e_1ms, 1e-3);
+  EXPECT_GT(e_1ms / e_quarter, 2.0);
+}
+
+TEST(SlotineLi, RegressorIsExactlyThePayloadSensitivityOfTheRigidModel) {
+  const ArmModel model(paper_plant(2));
+  SlotineLiAdaptive ad(model, Vec2(1, 1), Vec2(50, 50), Vec2(1, 1));
+  Vec q = Vec::Zero(model.nq()), qd = Vec::Zero(model.nq());
+  q(1) = 0.4;
+  qd(0) = 0.3;
+  qd(1) = -0.2;
+  const Vec2 qdr(0.25, -0.1), qddr(0.5, 0.7);
+  Mat2 Y;
+  Vec2 known;
+  ad.regressor(q, qd, qdr, qddr, Y, known);
+  const PayloadParams pay{0.357, 0.002};
+  const auto terms = model.inertia_terms(pay);
+  Mat B, C;
+  mass_matrix(terms, q, B);
+  coriolis_matrix(terms, q, qd, C);
+  const Vec2 direct = B.topLeftCorner(2, 2) * qddr + C.topLeftCorner(2, 2) * qdr;
+  EXPECT_LE((known + Y * Vec2(pay.mass, pay.inertia) - direct).norm(), 1e-13 * direct.norm());
+}
+
+TEST(SlotineLi, LyapunovFunctionDoesNotIncreaseUnderPayloadMismatch) {
+  // Rigid plant carrying 0.357 kg while the controller starts from the nominal 0.157 kg:
+  // V = 1/2 s^T B s + 1/2 (m_hat - m)^2 / gamma is non-increasing (V' = -s^T K_D s) up to the hold.
+  const ArmModel model(paper_plant(0));
+  auto s = setup_for(model, 5.0, 1e-4);
+  s.options.output_period = 0.001;
+  s.payload = PayloadSchedule(model.params().payload, {{0.0, PayloadParams{0.357, 0.0}}});
+  s.trajectory = std::make_shared<SineTrajectory>([] {
+    SineTrajectory t;
+    t.omega = {1.0, 1.5};
+    return t;
+  }());
+  const double gamma = 5.0;
+  SlotineLiAdaptive ad(model, Vec2(1, 1), Vec2(20, 20), Vec2(gamma, 0.0));
+  const auto res = simulate(model, s, ad);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto th2 = res.log.values("theta2"), s1 = res.log.values("s1"), s2 = res.log.values("s2");
+  const auto mh = res.log.values("mass_hat");
+  const auto terms = model.inertia_terms({0.357, 0.0});
+  std::vector<double> V;
+  for (size_t i = 0; i < th2.size(); ++i) {
+    Vec q = Vec::Zero(model.nq());
+    q(1) = th2[i];
+    Mat B;
+    mass_matrix(terms, q, B);
+    const Vec2 sv(s1[i], s2[i]);
+    V.push_back(0.5 * sv.dot(B.topLeftCorner(2, 2) * sv) + 0.5 * std::pow(mh[i] - 0.357, 2) / gamma);
+  }
+  double worst_rise = 0.0;
+  for (size_t i = 1; i < V.size(); ++i) worst_rise = std::max(worst_rise, V[i] - V[i - 1]);
+  EXPECT_LE(worst_rise, 1e-4 * V.front());
+  EXPECT_LT(V.back(), 0.5 * V.front());
+  EXPECT_NE(mh.back(), mh.front());  // the estimate adapted
+}
+
+TEST(ActorCritic, OnARigidPlantPolicyIterationReachesTheSampledLqrGain) {
+  // Exact linearisation (rigid links) + probing: the data-based critic sees the sampled double
+  // integrator, so the gain must converge to the Hewer limit = the DARE solution of that problem.
+  const ArmModel model(paper_plant(0));
+  auto s = setup_for(model, 12.0, 1e-3);
+  s.trajectory = std::make_shared<SineTrajectory>();
+  ActorCriticOptions o;
+  o.period = 0.01;
+  o.window = 100;
+  o.probing_std = 0.5;
+  o.K0 = Mat::Zero(2, 4);
+  o.K0(0, 0) = o.K0(1, 1) = 4.5;
+  o.K0(0, 2) = o.K0(1, 3) = 5.5;
+  ActorCriticRL rl(model, o, 1e-3);
+  const auto res = simulate(model, s, rl);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto it = hewer_iterates(rl.A(), rl.B(), 0.01 * Mat::Identity(4, 4), 0.01 * Mat::Identity(2, 2), o.K0, 1.0, 40);
+  const Mat& Kstar = it.back().K;
+  EXPECT_NEAR(Kstar(0, 0), 1.0, 0.02);  // continuous-time LQR: Kp = 1, Kd = sqrt(3)
+  EXPECT_NEAR(Kstar(0, 2), std::sqrt(3.0), 0.02);
+  EXPECT_LE((rl.gain() - Kstar).norm(), 5e-3 * Kstar.norm());
+  EXPECT_FALSE(rl.learning());  // it converged and stopped probing
+  ASSERT_FALSE(rl.updates().rows.empty());
+  EXPECT_LE(rl.updates().rows.size(), 12u);
+}
+
+TEST(TipTrajectory, InverseKinematicsReproducesTheTipPathAndItsDerivatives) {
+  for (bool up : {false, true}) {
+    TipSineTrajectory t;
+    t.l1 = 0.3493;
+    t.l2 = 0.2975;
+    t.center = {0.55, 0.15};
+    t.amplitude = {0.05, 0.03};
+    t.omega = 0.7;
+    t.elbow_up = up;
+    EXPECT_EQ(t.check(10.0, 1e-3, {90, 90}), "");
+    for (double time : {0.0, 1.3, 4.0}) {
+      const auto r = t.at(time);
+      const double x = t.l1 * std::cos(r.pos(0)) + t.l2 * std::cos(r.pos(0) + r.pos(1));
+      const double y = t.l1 * std::sin(r.pos(0)) + t.l2 * std::sin(r.pos(0) + r.pos(1));
+      EXPECT_NEAR(x, 0.55 + 0.05 * std::sin(0.7 * time), 1e-12);
+      EXPECT_NEAR(y, 0.15 + 0.03 * std::sin(0.7 * time), 1e-12);
+      EXPECT_EQ(r.pos(1) < 0, up);
+      const double h = 1e-5;
+      const auto rp = t.at(time + h), rm = t.at(time - h);
+      EXPECT_LE(((rp.pos - rm.pos) / (2 * h) - r.vel).norm(), 1e-7);
+      EXPECT_LE(((rp.vel - rm.vel) / (2 * h) - r.acc).norm(), 1e-6);
+    }
+  }
+}
+
+TEST(TipTrajectory, UnreachablePointNamesItsTime) {
+  TipSineTrajectory t;
+  t.l1 = 0.5;
+  t.l2 = 0.5;
+  t.center = {0.9, 0.0};
+  t.amplitude = {0.2, 0.0};
+  t.omega = 0.5;
+  const std::string why = t.check(10.0, 1e-3, {90, 90});
+  EXPECT_NE(why.find("out of reach"), std::string::npos) << why;
+  // 0.9 + 0.2 sin(0.5 t) > 1 = l1 + l2 from sin(0.5 t) > 1/2, t > pi/3 = 1.0472 s: the first 1 ms grid
+  // point beyond is 1.048 s
+  EXPECT_NE(why.find("t = 1.0480 s"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace flexarm

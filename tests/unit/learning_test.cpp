@@ -1,0 +1,129 @@
+// Policy iteration: the data-based critic with exact data reproduces model-based policy iteration
+// (Hewer) iterate by iterate; the basis maps; the Stein solver; the continuous-time limit.
+#include "flexarm/learning/policy_iteration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "flexarm/core/stein.hpp"
+#include "flexarm/learning/quadratic_critic.hpp"
+
+namespace flexarm {
+namespace {
+
+void double_integrator(double T, Mat& A, Mat& B) {
+  A = Mat::Identity(4, 4);
+  A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
+  B = Mat::Zero(4, 2);
+  B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
+  B.bottomRows(2) = T * Mat::Identity(2, 2);
+}
+
+Mat table2_gain() {
+  Mat K = Mat::Zero(2, 4);
+  K(0, 0) = K(1, 1) = 4.5;
+  K(0, 2) = K(1, 3) = 5.5;
+  return K;
+}
+
+TEST(QuadraticCritic, WeightsAndMatrixAreInverseMapsAndMatchTheQuadraticForm) {
+  std::mt19937 g(1);
+  std::normal_distribution<double> d;
+  Mat M(4, 4);
+  for (int i = 0; i < 16; ++i) M.data()[i] = d(g);
+  const Mat P = M * M.transpose();
+  const Vec W = matrix_to_weights(P);
+  EXPECT_LE((weights_to_matrix(W, 4) - P).norm(), 1e-15 * P.norm());
+  Vec x(4), psi(10);
+  for (int i = 0; i < 4; ++i) x(i) = d(g);
+  quadratic_basis(x, psi);
+  EXPECT_NEAR(W.dot(psi), x.dot(P * x), 1e-13 * x.dot(P * x));
+}
+
+TEST(Stein, SolvesTheDiscreteLyapunovEquation) {
+  Mat A, B;
+  double_integrator(0.01, A, B);
+  const Mat Ac = A - B * table2_gain();
+  const Mat Q = Mat::Identity(4, 4);
+  const auto P = solve_stein(Ac, Q, 0.99);
+  ASSERT_TRUE(P.has_value());
+  EXPECT_LE((*P - Q - 0.99 * Ac.transpose() * *P * Ac).norm(), 1e-10 * P->norm());
+}
+
+TEST(PolicyIteration, HewerConvergesToTheContinuousLqrGainAsTheSamplePeriodShrinks) {
+  // Q = R = I on the double integrator: the continuous-time LQR gain is Kp = 1, Kd = sqrt(3) per joint
+  // (not Table II's 4.5 / 5.5); the sampled problem with Qd = Q T, Rd = R T tends to it as T -> 0.
+  for (double T : {1e-2, 1e-3}) {
+    Mat A, B;
+    double_integrator(T, A, B);
+    const auto it = hewer_iterates(A, B, T * Mat::Identity(4, 4), T * Mat::Identity(2, 2), table2_gain(), 1.0, 30);
+    ASSERT_EQ(it.size(), 30u);
+    const Mat& K = it.back().K;
+    EXPECT_NEAR(K(0, 0), 1.0, 2 * T);
+    EXPECT_NEAR(K(0, 2), std::sqrt(3.0), 2 * T);
+    EXPECT_NEAR(K(1, 1), 1.0, 2 * T);
+    EXPECT_NEAR(K(0, 1), 0.0, 1e-12);
+    // converged: the last two iterates agree to round-off
+    EXPECT_LE((it[29].K - it[28].K).norm(), 1e-12);
+  }
+}
+
+TEST(PolicyIteration, LeastSquaresCriticWithExactDataReproducesHewerIterateByIterate) {
+  const double T = 0.01, gamma = std::exp(-0.5 * T);
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), gamma, 6);
+  ASSERT_EQ(hewer.size(), 6u);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise;
+  Vec x = Vec::Constant(4, 0.1);
+  Mat K = table2_gain();
+  for (int l = 0; l < 6; ++l) {
+    std::vector<Vec> xs, xns;
+    std::vector<double> rs;
+    for (int k = 0; k < 40; ++k) {
+      const Vec n = 0.5 * Vec::NullaryExpr(2, [&] { return noise(rng); });
+      const Vec u = -K * x + n;
+      const Vec x1 = A * x + B * u;
+      const Vec upol = -K * x;
+      xs.push_back(x);
+      xns.push_back(x1 - B * (u - upol));  // what the policy alone would have done
+      rs.push_back(x.dot(Qd * x) + upol.dot(Rd * upol));
+      x = x1;
+    }
+    const auto fit = fit_critic_least_squares(xs, xns, rs, gamma);
+    ASSERT_TRUE(fit.ok) << fit.reason;
+    EXPECT_LE((fit.P - hewer[static_cast<size_t>(l)].P).norm(), 1e-8 * hewer[static_cast<size_t>(l)].P.norm()) << l;
+    K = improve_policy(A, B, Rd, fit.P, gamma);
+    EXPECT_LE((K - hewer[static_cast<size_t>(l)].K).norm(), 1e-8 * K.norm()) << l;
+  }
+}
+
+TEST(PolicyIteration, RankDeficientRegressionIsRefused) {
+  // Data along one direction only cannot determine ten weights.
+  std::vector<Vec> xs, xns;
+  std::vector<double> rs;
+  for (int k = 0; k < 50; ++k) {
+    xs.push_back(Vec::Constant(4, 0.1 * (k + 1)));
+    xns.push_back(Vec::Constant(4, 0.09 * (k + 1)));
+    rs.push_back(1.0);
+  }
+  const auto fit = fit_critic_least_squares(xs, xns, rs, 1.0);
+  EXPECT_FALSE(fit.ok);
+  EXPECT_LT(fit.rank, 10);
+  EXPECT_NE(fit.reason.find("rank"), std::string::npos);
+}
+
+TEST(PolicyIteration, NonStabilisingPolicyHasNoValue) {
+  Mat A, B;
+  double_integrator(0.01, A, B);
+  Mat K = table2_gain();
+  K *= -1.0;
+  EXPECT_FALSE(evaluate_policy(A, B, Mat::Identity(4, 4), Mat::Identity(2, 2), K, 1.0).has_value());
+}
+
+}  // namespace
+}  // namespace flexarm
