@@ -24,7 +24,7 @@ std::string plot_cmd(const std::vector<Series>& s) {
 
 std::string header(const std::string& png, int w, int h) {
   return fmt::format(
-      "set terminal pngcairo size {},{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "set terminal pngcairo noenhanced size {},{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
       "set datafile columnheaders\nset grid\nset key top right\n",
       w, h, png);
 }
