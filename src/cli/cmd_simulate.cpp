@@ -1,4 +1,5 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
+#include <atomic>
 #include <chrono>
 #include <future>
 #include <iostream>
@@ -119,12 +120,16 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
                                       runs[i].result.saturated_samples, p.simulation.control_period);
     if (const auto* rl = dynamic_cast<const ActorCriticRL*>(controllers[i].get())) runs[i].updates = rl->updates();
   };
-  const unsigned workers = std::max(1u, std::min(2u, std::thread::hardware_concurrency()));
-  for (size_t i = 0; i < names.size(); i += workers) {
-    std::vector<std::future<void>> jobs;
-    for (size_t k = i; k < std::min(names.size(), i + workers); ++k) jobs.push_back(std::async(std::launch::async, one, k));
-    for (auto& j : jobs) j.get();
-  }
+  // A work queue on at most 2 threads (this machine's cores): a slow run does not hold up the others.
+  const unsigned workers = static_cast<unsigned>(
+      std::min<size_t>(names.size(), std::max(1u, std::min(2u, std::thread::hardware_concurrency()))));
+  std::atomic<size_t> next{0};
+  std::vector<std::future<void>> pool;
+  for (unsigned w = 0; w < workers; ++w)
+    pool.push_back(std::async(std::launch::async, [&] {
+      for (size_t i = next++; i < names.size(); i = next++) one(i);
+    }));
+  for (auto& f : pool) f.get();
   const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_run_files(dir, p, runs, sim_wall);
   std::string plot_note = "plots skipped (--no-plots)";

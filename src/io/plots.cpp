@@ -90,9 +90,13 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
                                            plot_cmd(s));
     }
   }
-  std::string cmd = "gnuplot";
-  for (const auto& s : scripts) cmd += " '" + s + "'";
-  cmd += " > '" + (pd / "gnuplot.log").string() + "' 2>&1";
+  // Two gnuplot processes (2 cores), each on half of the scripts.
+  std::string half[2] = {"gnuplot", "gnuplot"};
+  for (size_t i = 0; i < scripts.size(); ++i) half[i % 2] += " '" + scripts[i] + "'";
+  const std::string log = (pd / "gnuplot.log").string();
+  const std::string cmd = "( " + half[0] + " > '" + log + ".0' 2>&1 & " + half[1] + " > '" + log +
+                          ".1' 2>&1; s1=$?; wait $!; s0=$?; cat '" + log + ".0' '" + log + ".1' > '" + log +
+                          "'; rm -f '" + log + ".0' '" + log + ".1'; [ $s0 -eq 0 ] && [ $s1 -eq 0 ] )";
   if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see plots/gnuplot.log)";
   return {};
 }
