@@ -15,9 +15,12 @@ add_library(flexarm_core
   learning/policy_iteration.cpp
   simulation/metrics.cpp
   io/plots.cpp
+  io/riccati_input.cpp
   simulation/payload_schedule.cpp
   simulation/simulator.cpp
   solvers/cvode_integrator.cpp
+  solvers/lapack.cpp
+  riccati/riccati.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp
@@ -33,7 +36,8 @@ target_link_libraries(flexarm_core
   PUBLIC Eigen3::Eigen fmt::fmt flexarm_options
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared
-          PkgConfig::IPOPT NLopt::nlopt_cxx Ceres::ceres yaml-cpp nlohmann_json::nlohmann_json)
+          PkgConfig::IPOPT NLopt::nlopt_cxx Ceres::ceres yaml-cpp nlohmann_json::nlohmann_json
+          ${FLEXARM_OPENBLAS})
 target_compile_definitions(flexarm_core PRIVATE
   FLEXARM_VERSION="${PROJECT_VERSION}"
   FLEXARM_YAML_CPP_VERSION="${yaml-cpp_VERSION}"

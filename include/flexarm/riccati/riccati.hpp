@@ -1,0 +1,101 @@
+#pragma once
+/// @file Algebraic Riccati equations and the LQR.
+///
+///   CARE: 0 = Q + A^T X + X A - (X B + S) R^-1 (B^T X + S^T),             K = R^-1 (B^T X + S^T)
+///   DARE: 0 = A^T X A - X - (A^T X B + S)(R + B^T X B)^-1 (B^T X A + S^T) + Q,  K = (R + B^T X B)^-1 (B^T X A + S^T)
+/// u = -K x. Discounting: a continuous rate alpha (A -> A - alpha/2 I) or a discrete factor gamma
+/// (A -> sqrt(gamma) A, B -> sqrt(gamma) B); the solution reported is that of the transformed problem.
+/// Methods: the ordered Schur form of the Hamiltonian / symplectic matrix (Laub), the ordered
+/// generalized Schur form of the extended (2n + m) pencil compressed to 2n (Van Dooren), and Newton's
+/// method (Kleinman / Hewer) from a stabilising gain; the direct solutions are refined by Newton steps
+/// while the residual (evaluated in long double) decreases. No result that is not stabilising or whose
+/// residual is large is reported as "ok".
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "flexarm/core/types.hpp"
+
+namespace flexarm {
+
+enum class TimeDomain { kContinuous, kDiscrete };
+
+struct RiccatiProblem {
+  TimeDomain domain{TimeDomain::kContinuous};
+  Mat A, B, Q, R;
+  Mat S;                      ///< cross term n x m; empty means zero
+  double discount_rate{0.0};  ///< continuous alpha [1/s]
+  double discount{1.0};       ///< discrete per-step factor gamma in (0, 1]
+};
+
+enum class RiccatiMethod { kAuto, kSchur, kQz, kNewton, kIpoptP };
+const char* to_string(RiccatiMethod m);
+/// Parses schur | qz | newton | ipopt-p | auto; nullopt otherwise.
+std::optional<RiccatiMethod> parse_riccati_method(const std::string& s);
+
+struct RiccatiOptions {
+  RiccatiMethod method{RiccatiMethod::kAuto};
+  bool refine{true};           ///< Newton refinement of the direct solutions
+  int max_newton{60};          ///< Newton iterations (method newton) / refinement steps (at most 6 used)
+  Mat K0;                      ///< stabilising initial gain for newton / ipopt (empty: computed)
+  double residual_tol{1e-8};   ///< relative residual above which the result is not "ok"
+};
+
+enum class RiccatiStatus {
+  kOk,
+  kInvalidInput,
+  kRNotPositiveDefinite,
+  kNotStabilizable,
+  kBoundaryEigenvalues,  ///< Hamiltonian / pencil eigenvalues on the imaginary axis / unit circle
+  kNoStabilizingSolution,
+  kLargeResidual,
+  kNotConverged,
+  kNumericalFailure,
+};
+const char* to_string(RiccatiStatus s);
+
+struct RiccatiResult {
+  RiccatiStatus status{RiccatiStatus::kNumericalFailure};
+  std::string message;
+  std::string method;
+  Mat X, K;
+  std::vector<std::complex<double>> closed_loop_eigenvalues;  ///< of A - B K (transformed problem)
+  double residual_rel{0.0};   ///< ||Res(X)||_F / ||X||_F, in long double
+  double symmetry_error{0.0};  ///< ||X - X^T||_F / ||X||_F before symmetrisation
+  bool stabilizing{false};
+  double boundary_distance{0.0};  ///< min |Re lambda| (continuous) or |1 - |lambda|| (discrete) of the closed loop
+  /// The closed loop lies so near the imaginary axis / unit circle that its stability is not certain at
+  /// working precision (CAREX 2.5 with eps = 0, which has no stabilising solution, and 2.8, which has one
+  /// 1e-12 off the axis, are indistinguishable in double precision).
+  bool near_boundary{false};
+  double condition{0.0};      ///< cond(U11) of the invariant-subspace basis (direct methods), forward-error indicator
+  int iterations{0};          ///< Newton / Ipopt iterations
+  double time_s{0.0};
+  std::vector<std::string> diagnostics;  ///< the up-front checks, in words
+  bool ok() const { return status == RiccatiStatus::kOk; }
+};
+
+/// Solves the problem with the chosen method (auto: QZ and, where it applies, Schur, each refined,
+/// keeping the best stabilising one).
+RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions& options = {});
+
+/// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in long double.
+double riccati_residual(const RiccatiProblem& problem, const Mat& X);
+
+/// A^T X + X A + C = 0 by Bartels–Stewart (real Schur + LAPACK dtrsyl); nullopt if singular.
+std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C);
+/// A^T X A - X + C = 0 by Smith's doubling (A must be Schur stable); nullopt if it does not converge.
+std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C);
+
+/// One Newton (Kleinman / Hewer) step from gain K: the X of the closed loop, then the improved gain.
+struct NewtonIterate {
+  Mat X, K;
+};
+/// Newton iterates from K0 (must be stabilising); stops after `iterations` or when K stops changing.
+std::vector<NewtonIterate> newton_iterates(const RiccatiProblem& problem, const Mat& K0, int iterations);
+
+/// The problem after the discount transformation and with a zero S filled in.
+RiccatiProblem normalized(const RiccatiProblem& problem);
+
+}  // namespace flexarm

@@ -1,0 +1,108 @@
+#include "flexarm/io/riccati_input.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "flexarm/core/error.hpp"
+
+namespace flexarm {
+namespace {
+
+// YAML is a superset of JSON: read both with yaml-cpp, so that line numbers are available for errors.
+Mat matrix(const YAML::Node& root, const std::string& file, const char* key, bool required) {
+  const YAML::Node n = root[key];
+  if (!n || n.IsNull()) {
+    if (required) throw InputError(fmt::format("{}: missing required key '{}'", file, key));
+    return Mat();
+  }
+  auto where = [&](const YAML::Node& x) { return fmt::format("{}:{}", file, x.Mark().line + 1); };
+  if (!n.IsSequence() || n.size() == 0)
+    throw InputError(fmt::format("{}: key '{}': must be a non-empty list of rows", where(n), key));
+  const size_t rows = n.size();
+  const size_t cols = n[0].IsSequence() ? n[0].size() : 0;
+  if (cols == 0) throw InputError(fmt::format("{}: key '{}': rows must be lists of numbers", where(n), key));
+  Mat M(rows, cols);
+  for (size_t i = 0; i < rows; ++i) {
+    if (!n[i].IsSequence() || n[i].size() != cols)
+      throw InputError(fmt::format("{}: key '{}' row {}: has {} entries, expected {}", where(n[i]), key, i,
+                                   n[i].IsSequence() ? n[i].size() : 0, cols));
+    for (size_t j = 0; j < cols; ++j) {
+      double v = 0.0;
+      try {
+        v = n[i][j].as<double>();
+      } catch (const YAML::Exception&) {
+        throw InputError(fmt::format("{}: key '{}'[{}][{}]: not a number: '{}'", where(n[i][j]), key, i, j,
+                                     n[i][j].IsScalar() ? n[i][j].Scalar() : "?"));
+      }
+      if (!std::isfinite(v))
+        throw InputError(fmt::format("{}: key '{}'[{}][{}]: not finite", where(n[i][j]), key, i, j));
+      M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = v;
+    }
+  }
+  return M;
+}
+
+}  // namespace
+
+RiccatiInput load_riccati_input(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}: syntax error: {}", path, e.mark.line + 1, e.msg));
+  }
+  if (!root.IsMap()) throw InputError(fmt::format("{}: must be an object with keys A, B, Q, R", path));
+  RiccatiInput out;
+  out.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar()
+                                                      : std::filesystem::path(path).stem().string();
+  auto& p = out.problem;
+  p.A = matrix(root, path, "A", true);
+  p.B = matrix(root, path, "B", true);
+  p.Q = matrix(root, path, "Q", true);
+  p.R = matrix(root, path, "R", true);
+  p.S = matrix(root, path, "S", false);
+  std::string domain = "continuous";
+  if (root["collection"] && root["collection"].IsScalar()) {
+    const std::string c = root["collection"].Scalar();
+    if (c.rfind("DAREX", 0) == 0) domain = "discrete";
+  }
+  for (const char* k : {"kind", "time_domain"})
+    if (root[k] && root[k].IsScalar()) domain = root[k].Scalar();
+  if (domain != "continuous" && domain != "discrete")
+    throw InputError(fmt::format("{}: time domain must be 'continuous' or 'discrete', got '{}'", path, domain));
+  p.domain = domain == "discrete" ? TimeDomain::kDiscrete : TimeDomain::kContinuous;
+  if (root["discount"] && !root["discount"].IsNull()) {
+    try {
+      p.discount = root["discount"].as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(fmt::format("{}: key 'discount': not a number", path));
+    }
+    if (!(p.discount > 0 && p.discount <= 1))
+      throw InputError(fmt::format("{}: key 'discount': must be in (0, 1], got {}", path, p.discount));
+  }
+  if (root["discount_rate"] && !root["discount_rate"].IsNull()) p.discount_rate = root["discount_rate"].as<double>();
+  const Mat X = matrix(root, path, "X_known", false);
+  if (X.size()) out.X_known = X;
+  out.K0 = matrix(root, path, "initial_gain_K0", false);
+  const auto n = p.A.rows(), m = p.B.cols();
+  auto check = [&](const Mat& M, Eigen::Index r, Eigen::Index c, const char* key) {
+    if (M.size() && (M.rows() != r || M.cols() != c))
+      throw InputError(fmt::format("{}: key '{}' is {}x{}, expected {}x{} (A is {}x{}, B has {} columns)", path, key,
+                                   M.rows(), M.cols(), r, c, n, n, m));
+  };
+  check(p.A, n, n, "A");
+  check(p.B, n, m, "B");
+  check(p.Q, n, n, "Q");
+  check(p.R, m, m, "R");
+  check(p.S, n, m, "S");
+  check(out.K0, m, n, "initial_gain_K0");
+  return out;
+}
+
+}  // namespace flexarm

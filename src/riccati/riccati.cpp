@@ -1,0 +1,497 @@
+#include "flexarm/riccati/riccati.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "../solvers/lapack.hpp"
+#include "flexarm/core/error.hpp"
+
+namespace flexarm {
+namespace {
+
+using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
+
+Mat gain(const RiccatiProblem& p, const Mat& X) {
+  if (is_continuous(p)) return p.R.ldlt().solve(p.B.transpose() * X + p.S.transpose());
+  return (p.R + p.B.transpose() * X * p.B).ldlt().solve(p.B.transpose() * X * p.A + p.S.transpose());
+}
+
+std::vector<std::complex<double>> eigenvalues(const Mat& M) {
+  Eigen::EigenSolver<Mat> es(M, false);
+  std::vector<std::complex<double>> out;
+  for (Eigen::Index i = 0; i < M.rows(); ++i) out.push_back(es.eigenvalues()(i));
+  return out;
+}
+
+/// Asymptotically stable with a margin: Re(lambda) < -margin |lambda| (continuous), |lambda| < 1 - margin
+/// (discrete). An eigenvalue pair that the exact problem puts on the axis / circle is computed only to
+/// O(sqrt(eps)) (CAREX 2.5 with eps = 0 lands at -2e-9 +- 1i): near-boundary cases go to boundary_check.
+bool stable(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev, double margin = 0.0) {
+  for (const auto& l : ev)
+    if (is_continuous(p) ? !(l.real() < -margin * std::abs(l)) : !(std::abs(l) < 1.0 - margin)) return false;
+  return true;
+}
+
+
+/// Fills X, K, eigenvalues, residual, stability and status of a candidate solution.
+void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
+  const double nx = std::max(X.norm(), 1e-300);
+  r.symmetry_error = (X - X.transpose()).norm() / nx;
+  r.X = 0.5 * (X + X.transpose());
+  r.K = gain(p, r.X);
+  r.closed_loop_eigenvalues = eigenvalues(p.A - p.B * r.K);
+  r.stabilizing = stable(p, r.closed_loop_eigenvalues);
+  r.boundary_distance = INFINITY;
+  for (const auto& l : r.closed_loop_eigenvalues)
+    r.boundary_distance =
+        std::min(r.boundary_distance, is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l)));
+  // Within 1e3 sqrt(eps) ||A - B K|| of the axis / circle the sign of the nearest eigenvalue is not
+  // certain at working precision (an on-axis defective pair is split by O(sqrt(eps))): flagged.
+  r.near_boundary = r.boundary_distance <
+                    1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, (p.A - p.B * r.K).norm());
+  r.residual_rel = riccati_residual(p, r.X);
+  if (!r.X.allFinite() || !std::isfinite(r.residual_rel)) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = "the solution is not finite";
+  } else if (!r.stabilizing) {
+    r.status = RiccatiStatus::kNoStabilizingSolution;
+    double worst = -INFINITY;
+    for (const auto& l : r.closed_loop_eigenvalues) worst = std::max(worst, is_continuous(p) ? l.real() : std::abs(l));
+    r.message = fmt::format("no stabilising solution: the closed loop of the computed X has an eigenvalue {} {:.3g}",
+                            is_continuous(p) ? "with real part" : "of modulus", worst);
+  } else if (r.residual_rel > tol) {
+    r.status = RiccatiStatus::kLargeResidual;
+    r.message = fmt::format("relative residual {:.3g} exceeds {:.3g}", r.residual_rel, tol);
+  } else {
+    r.status = RiccatiStatus::kOk;
+    r.message.clear();
+  }
+}
+
+Mat basis_solution(const Mat& V, int n, double& condition) {
+  const Mat V1 = V.topRows(n), V2 = V.middleRows(n, n);
+  Eigen::JacobiSVD<Mat> svd(V1);
+  const auto& sv = svd.singularValues();
+  condition = sv(n - 1) > 0 ? sv(0) / sv(n - 1) : std::numeric_limits<double>::infinity();
+  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
+  return V1.transpose().fullPivLu().solve(V2.transpose()).transpose();
+}
+
+RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
+  RiccatiResult r;
+  r.method = "schur";
+  const int n = static_cast<int>(p.A.rows());
+  const Eigen::LDLT<Mat> Rf(p.R);
+  if (Rf.info() != Eigen::Success || !(Rf.vectorD().minCoeff() > 0)) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = "R is singular: the Schur method needs R^-1 (use qz)";
+    return r;
+  }
+  const Mat At = p.A - p.B * Rf.solve(p.S.transpose());
+  const Mat Qt = p.Q - p.S * Rf.solve(p.S.transpose());
+  const Mat G = p.B * Rf.solve(p.B.transpose());
+  Mat H(2 * n, 2 * n);
+  solvers::Select sel;
+  if (is_continuous(p)) {
+    H << At, -G, -Qt, -At.transpose();
+    sel = solvers::Select::kOpenLeftHalfPlane;
+  } else {
+    Eigen::FullPivLU<Mat> lu(At);
+    if (!lu.isInvertible()) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "A - B R^-1 S^T is singular: the symplectic-matrix Schur method does not apply (use qz)";
+      return r;
+    }
+    const Mat AinvT = lu.inverse().transpose();
+    H << At + G * AinvT * Qt, -G * AinvT, -AinvT * Qt, AinvT;
+    sel = solvers::Select::kOpenUnitDisk;
+  }
+  Mat U;
+  Vec wr, wi;
+  int selected = 0;
+  const int info = solvers::real_schur(H, U, wr, wi, sel, selected);
+  if (info != 0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("LAPACK dgees INFO = {}", info);
+    return r;
+  }
+  if (selected != n) {
+    r.status = RiccatiStatus::kBoundaryEigenvalues;
+    r.message = fmt::format("{} of the {} eigenvalues are {}, not {}: eigenvalues on or too near the {}", selected,
+                            2 * n, is_continuous(p) ? "in the open left half plane" : "inside the unit circle", n,
+                            is_continuous(p) ? "imaginary axis" : "unit circle");
+    return r;
+  }
+  const Mat X = basis_solution(U.leftCols(n), n, r.condition);
+  certify(p, X, r, tol);
+  return r;
+}
+
+RiccatiResult qz_method(const RiccatiProblem& p, double tol) {
+  RiccatiResult r;
+  r.method = "qz";
+  const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
+  const int N = 2 * n + m;
+  Mat L = Mat::Zero(N, N), M = Mat::Zero(N, N);
+  L.block(0, 0, n, n) = p.A;
+  L.block(0, 2 * n, n, m) = p.B;
+  L.block(n, 0, n, n) = -p.Q;
+  L.block(n, 2 * n, n, m) = -p.S;
+  L.block(2 * n, 0, m, n) = p.S.transpose();
+  L.block(2 * n, 2 * n, m, m) = p.R;
+  M.block(0, 0, n, n).setIdentity();
+  if (is_continuous(p)) {
+    L.block(n, n, n, n) = -p.A.transpose();
+    L.block(2 * n, n, m, n) = p.B.transpose();
+    M.block(n, n, n, n).setIdentity();
+  } else {
+    L.block(n, n, n, n).setIdentity();
+    M.block(n, n, n, n) = p.A.transpose();
+    M.block(2 * n, n, m, n) = -p.B.transpose();
+  }
+  // Compress the input columns: an orthogonal Q_f with Q_f^T [B; -S; R] = [R_f; 0].
+  Eigen::HouseholderQR<Mat> qr(L.rightCols(m));
+  const Mat Qf = qr.householderQ() * Mat::Identity(N, N);
+  const Mat Q2 = Qf.rightCols(2 * n);
+  Mat Lh = Q2.transpose() * L.leftCols(2 * n), Mh = Q2.transpose() * M.leftCols(2 * n);
+  Mat QQ, Z;
+  Vec ar, ai, be;
+  int selected = 0;
+  const int info = solvers::generalized_schur(Lh, Mh, QQ, Z, ar, ai, be,
+                                              is_continuous(p) ? solvers::Select::kOpenLeftHalfPlane
+                                                               : solvers::Select::kOpenUnitDisk,
+                                              selected);
+  if (info != 0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("LAPACK dgges INFO = {}", info);
+    return r;
+  }
+  if (selected != n) {
+    r.status = RiccatiStatus::kBoundaryEigenvalues;
+    r.message = fmt::format("{} of the {} generalized eigenvalues are {}, not {}: eigenvalues on or too near the {}",
+                            selected, 2 * n, is_continuous(p) ? "stable" : "inside the unit circle", n,
+                            is_continuous(p) ? "imaginary axis" : "unit circle");
+    return r;
+  }
+  const Mat X = basis_solution(Z.leftCols(n), n, r.condition);
+  certify(p, X, r, tol);
+  return r;
+}
+
+LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
+
+/// Newton refinement in correction form: Res(X) in long double, then the closed-loop Lyapunov / Stein
+/// equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate, computed so that the
+/// rounding errors scale with the small correction, not with X). Accepted while the residual decreases.
+void refine(const RiccatiProblem& p, RiccatiResult& r, int steps, double tol) {
+  if (!r.stabilizing) return;
+  for (int k = 0; k < steps; ++k) {
+    const Mat Res = residual_matrix(p, r.X).cast<double>();
+    const Mat Ac = p.A - p.B * r.K;
+    const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Res) : solve_stein_doubling(Ac, Res);
+    if (!dX) return;
+    RiccatiResult c = r;
+    certify(p, r.X + *dX, c, tol);
+    if (!c.stabilizing || !(c.residual_rel < r.residual_rel)) return;
+    c.iterations = r.iterations + 1;
+    c.method = r.method + (r.method.find("+newton") == std::string::npos ? "+newton" : "");
+    r = c;
+  }
+}
+
+/// A stabilising gain without solving the ARE: 0 for a stable A; Bass's method in continuous time.
+std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) {
+  const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
+  if (stable(p, eigenvalues(p.A))) return Mat(Mat::Zero(m, n));
+  if (!is_continuous(p)) {
+    why = "A is not Schur stable: newton needs a stabilising K0 (options.K0 / K0 in the input)";
+    return std::nullopt;
+  }
+  double beta = 1.0;
+  for (const auto& l : eigenvalues(p.A)) beta = std::max(beta, l.real() + 1.0);
+  // -(A + beta I) Z - Z (A + beta I)^T + 2 B B^T = 0  =>  K = B^T Z^-1 (Bass)
+  const Mat Ab = -(p.A + beta * Mat::Identity(n, n)).transpose();
+  const auto Z = solve_lyapunov(Ab, 2.0 * p.B * p.B.transpose());
+  if (!Z) {
+    why = "Bass's Lyapunov equation is singular";
+    return std::nullopt;
+  }
+  return Mat(p.B.transpose() * Z->ldlt().solve(Mat::Identity(n, n)));
+}
+
+std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status, std::string& message) {
+  std::vector<std::string> d;
+  status = RiccatiStatus::kOk;
+  const int n = static_cast<int>(p.A.rows());
+  Eigen::SelfAdjointEigenSolver<Mat> er(0.5 * (p.R + p.R.transpose()));
+  const double rmin = er.eigenvalues().minCoeff(), rmax = er.eigenvalues().cwiseAbs().maxCoeff();
+  const bool pd = rmin > 1e-14 * std::max(rmax, 1e-300);
+  // Continuous time needs R^-1; discrete time only R + B^T X B > 0 (the extended pencil takes a singular R).
+  if (!pd && (is_continuous(p) || rmin < -1e-14 * std::max(rmax, 1e-300))) {
+    status = RiccatiStatus::kRNotPositiveDefinite;
+    message = fmt::format("R is not positive {}definite (smallest eigenvalue {:.3g}, largest {:.3g})",
+                          is_continuous(p) ? "" : "semi-", rmin, rmax);
+    d.push_back(message);
+    return d;
+  }
+  d.push_back(pd ? fmt::format("R positive definite, condition {:.3g}", rmax / rmin)
+                 : std::string("R singular (positive semi-definite): only the extended-pencil (qz) method applies"));
+  const double scale = std::max({p.A.norm(), p.B.norm(), 1e-300});
+  Eigen::EigenSolver<Mat> ea(p.A, false);
+  int unstable = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::complex<double> l = ea.eigenvalues()(i);
+    const bool bad = is_continuous(p) ? l.real() >= -1e-10 * (1.0 + std::abs(l)) : std::abs(l) >= 1.0 - 1e-10;
+    if (!bad) continue;
+    ++unstable;
+    Eigen::MatrixXcd PBH(n, n + p.B.cols());
+    PBH << p.A.cast<std::complex<double>>() - l * Eigen::MatrixXcd::Identity(n, n), p.B.cast<std::complex<double>>();
+    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(PBH);
+    const double smin = svd.singularValues()(n - 1);
+    if (smin <= 1e-12 * scale) {
+      status = RiccatiStatus::kNotStabilizable;
+      message = fmt::format("(A, B) is not stabilisable: the mode at lambda = {:.6g}{:+.6g}i is not reachable from B "
+                            "(PBH smallest singular value {:.3g})",
+                            l.real(), l.imag(), smin);
+      d.push_back(message);
+      return d;
+    }
+  }
+  d.push_back(fmt::format("(A, B) stabilisable ({} {} eigenvalue(s) of A, all reachable)", unstable,
+                          is_continuous(p) ? "non-negative-real-part" : "outside-or-on-the-unit-circle"));
+  return d;
+}
+
+}  // namespace
+
+const char* to_string(RiccatiMethod m) {
+  switch (m) {
+    case RiccatiMethod::kAuto: return "auto";
+    case RiccatiMethod::kSchur: return "schur";
+    case RiccatiMethod::kQz: return "qz";
+    case RiccatiMethod::kNewton: return "newton";
+    case RiccatiMethod::kIpoptP: return "ipopt-p";
+  }
+  return "?";
+}
+
+std::optional<RiccatiMethod> parse_riccati_method(const std::string& s) {
+  for (auto m : {RiccatiMethod::kAuto, RiccatiMethod::kSchur, RiccatiMethod::kQz, RiccatiMethod::kNewton,
+                 RiccatiMethod::kIpoptP})
+    if (s == to_string(m)) return m;
+  return std::nullopt;
+}
+
+const char* to_string(RiccatiStatus s) {
+  switch (s) {
+    case RiccatiStatus::kOk: return "ok";
+    case RiccatiStatus::kInvalidInput: return "invalid_input";
+    case RiccatiStatus::kRNotPositiveDefinite: return "R_not_positive_definite";
+    case RiccatiStatus::kNotStabilizable: return "not_stabilizable";
+    case RiccatiStatus::kBoundaryEigenvalues: return "boundary_eigenvalues";
+    case RiccatiStatus::kNoStabilizingSolution: return "no_stabilizing_solution";
+    case RiccatiStatus::kLargeResidual: return "large_residual";
+    case RiccatiStatus::kNotConverged: return "not_converged";
+    case RiccatiStatus::kNumericalFailure: return "numerical_failure";
+  }
+  return "?";
+}
+
+RiccatiProblem normalized(const RiccatiProblem& in) {
+  RiccatiProblem p = in;
+  const auto n = p.A.rows(), m = p.B.cols();
+  if (p.S.size() == 0) p.S = Mat::Zero(n, m);
+  if (is_continuous(p)) {
+    p.A -= 0.5 * p.discount_rate * Mat::Identity(n, n);
+  } else {
+    p.A *= std::sqrt(p.discount);
+    p.B *= std::sqrt(p.discount);
+  }
+  p.discount_rate = 0.0;
+  p.discount = 1.0;
+  return p;
+}
+
+namespace {
+/// Res(X) evaluated in long double (p must be normalized).
+LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd) {
+  const LMat A = p.A.cast<long double>(), B = p.B.cast<long double>(), Q = p.Q.cast<long double>(),
+             R = p.R.cast<long double>(), S = p.S.cast<long double>(), X = Xd.cast<long double>();
+  LMat res;
+  static_assert(sizeof(long double) > sizeof(double), "the residual needs extended precision");
+  if (is_continuous(p)) {
+    const LMat F = X * B + S;
+    res = Q + A.transpose() * X + X * A - F * R.ldlt().solve(F.transpose());
+  } else {
+    const LMat F = A.transpose() * X * B + S;
+    const LMat W = R + B.transpose() * X * B;
+    res = A.transpose() * X * A - X - F * W.ldlt().solve(F.transpose()) + Q;
+  }
+  return res;
+}
+}  // namespace
+
+double riccati_residual(const RiccatiProblem& in, const Mat& Xd) {
+  const RiccatiProblem p = normalized(in);
+  const LMat res = residual_matrix(p, Xd);
+  const long double nx = Xd.cast<long double>().norm();
+  return static_cast<double>(res.norm() / (nx > 0 ? nx : 1.0L));
+}
+
+std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C) {
+  Mat T = A, U;
+  Vec wr, wi;
+  int sel = 0;
+  if (solvers::real_schur(T, U, wr, wi, solvers::Select::kNone, sel) != 0) return std::nullopt;
+  Mat Y = -(U.transpose() * C * U);
+  double scale = 1.0;
+  // T^T Y + Y T = scale * (-U^T C U)
+  const int info = solvers::triangular_sylvester(true, false, 1, T, T, Y, scale);
+  if (info < 0 || !(scale > 0)) return std::nullopt;
+  Mat X = U * (Y / scale) * U.transpose();
+  return Mat(0.5 * (X + X.transpose()));
+}
+
+std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C) {
+  Eigen::EigenSolver<Mat> es(A, false);
+  if (!(es.eigenvalues().cwiseAbs().maxCoeff() < 1.0)) return std::nullopt;
+  Mat X = C, M = A;
+  for (int k = 0; k < 64; ++k) {
+    const Mat Xn = X + M.transpose() * X * M;
+    M = M * M;
+    const bool done = (Xn - X).norm() <= 1e-17 * Xn.norm() || M.norm() < 1e-300;
+    X = Xn;
+    if (done || M.norm() * M.norm() * X.norm() <= 1e-18 * X.norm()) break;
+  }
+  if (!X.allFinite()) return std::nullopt;
+  return Mat(0.5 * (X + X.transpose()));
+}
+
+std::vector<NewtonIterate> newton_iterates(const RiccatiProblem& in, const Mat& K0, int iterations) {
+  const RiccatiProblem p = normalized(in);
+  std::vector<NewtonIterate> out;
+  Mat K = K0;
+  for (int k = 0; k < iterations; ++k) {
+    const Mat Ac = p.A - p.B * K;
+    const Mat SK = p.S * K;
+    const Mat C = p.Q - SK - SK.transpose() + K.transpose() * p.R * K;
+    const auto X = is_continuous(p) ? solve_lyapunov(Ac, C) : solve_stein_doubling(Ac, C);
+    if (!X) break;
+    const Mat Kn = gain(p, *X);
+    out.push_back({*X, Kn});
+    const bool same = (Kn - K).norm() <= 4 * std::numeric_limits<double>::epsilon() * Kn.norm();
+    K = Kn;
+    if (same) break;
+  }
+  return out;
+}
+
+RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  RiccatiResult best;
+  auto finish = [&](RiccatiResult r) {
+    r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+  };
+  const auto n = in.A.rows(), m = in.B.cols();
+  auto shape = [&](const Mat& M, Eigen::Index r, Eigen::Index c, const char* name) {
+    if (M.rows() != r || M.cols() != c)
+      return fmt::format("{} is {}x{}, expected {}x{}", name, M.rows(), M.cols(), r, c);
+    if (!M.allFinite()) return fmt::format("{} has non-finite entries", name);
+    return std::string();
+  };
+  for (const auto& why : {shape(in.A, n, n, "A"), shape(in.B, n, m, "B"), shape(in.Q, n, n, "Q"),
+                          shape(in.R, m, m, "R"), in.S.size() ? shape(in.S, n, m, "S") : std::string()}) {
+    if (!why.empty() || n == 0 || m == 0) {
+      best.status = RiccatiStatus::kInvalidInput;
+      best.message = why.empty() ? "empty problem" : why;
+      return finish(best);
+    }
+  }
+  if (!(in.discount > 0 && in.discount <= 1) || !(in.discount_rate >= 0)) {
+    best.status = RiccatiStatus::kInvalidInput;
+    best.message = "discount must be in (0, 1] and discount_rate >= 0";
+    return finish(best);
+  }
+  const RiccatiProblem p = normalized(in);
+  RiccatiStatus st;
+  std::string why;
+  auto diag = diagnose(p, st, why);
+  if (st != RiccatiStatus::kOk) {
+    best.status = st;
+    best.message = why;
+    best.diagnostics = diag;
+    return finish(best);
+  }
+  const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
+  std::vector<RiccatiResult> candidates;
+  auto run_direct = [&](RiccatiResult r) {
+    refine(p, r, refine_steps, opt.residual_tol);
+    candidates.push_back(std::move(r));
+  };
+  switch (opt.method) {
+    case RiccatiMethod::kSchur: run_direct(schur_method(p, opt.residual_tol)); break;
+    case RiccatiMethod::kQz: run_direct(qz_method(p, opt.residual_tol)); break;
+    case RiccatiMethod::kNewton: {
+      RiccatiResult r;
+      r.method = "newton";
+      std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : stabilizing_gain(p, why);
+      if (!K0) {
+        r.status = RiccatiStatus::kInvalidInput;
+        r.message = why;
+      } else if (!stable(p, eigenvalues(p.A - p.B * *K0))) {
+        r.status = RiccatiStatus::kInvalidInput;
+        r.message = "K0 does not stabilise A - B K0";
+      } else {
+        const auto it = newton_iterates(p, *K0, opt.max_newton);
+        if (it.empty()) {
+          r.status = RiccatiStatus::kNumericalFailure;
+          r.message = "the first Lyapunov/Stein equation could not be solved";
+        } else {
+          certify(p, it.back().X, r, opt.residual_tol);
+          r.iterations = static_cast<int>(it.size());
+          if (r.ok() && static_cast<int>(it.size()) == opt.max_newton &&
+              (it.back().K - it[it.size() - 2].K).norm() > 1e-10 * it.back().K.norm()) {
+            r.status = RiccatiStatus::kNotConverged;
+            r.message = fmt::format("Newton did not converge in {} iterations", opt.max_newton);
+          }
+        }
+      }
+      candidates.push_back(r);
+      break;
+    }
+    case RiccatiMethod::kIpoptP:
+      FLEXARM_CHECK(false, "ipopt-p is dispatched by riccati/ipopt.hpp");
+      break;
+    case RiccatiMethod::kAuto:
+      run_direct(qz_method(p, opt.residual_tol));
+      run_direct(schur_method(p, opt.residual_tol));
+      break;
+  }
+  // Keep the best certified candidate: ok first, then stabilising, then the smallest residual.
+  auto rank = [](const RiccatiResult& r) { return r.ok() ? 0 : r.stabilizing ? 1 : 2; };
+  best = candidates.front();
+  for (const auto& c : candidates)
+    if (rank(c) < rank(best) || (rank(c) == rank(best) && c.residual_rel < best.residual_rel)) best = c;
+  if (opt.method == RiccatiMethod::kAuto) {
+    std::string tried;
+    for (const auto& c : candidates)
+      tried += fmt::format("{}{}: {} (residual {:.2g})", tried.empty() ? "" : "; ", c.method, to_string(c.status),
+                           c.residual_rel);
+    diag.push_back("auto tried " + tried);
+  }
+  if (best.near_boundary)
+    diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
+                               "working precision",
+                               best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle"));
+  best.diagnostics = diag;
+  return finish(best);
+}
+
+}  // namespace flexarm

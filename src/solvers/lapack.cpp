@@ -1,0 +1,86 @@
+#include "lapack.hpp"
+
+#include <vector>
+
+extern "C" {
+using lapack_select2 = int (*)(const double*, const double*);
+using lapack_select3 = int (*)(const double*, const double*, const double*);
+void dgees_(const char* jobvs, const char* sort, lapack_select2 select, const int* n, double* a, const int* lda,
+            int* sdim, double* wr, double* wi, double* vs, const int* ldvs, double* work, const int* lwork, int* bwork,
+            int* info, size_t, size_t);
+void dgges_(const char* jobvsl, const char* jobvsr, const char* sort, lapack_select3 selctg, const int* n, double* a,
+            const int* lda, double* b, const int* ldb, int* sdim, double* alphar, double* alphai, double* beta,
+            double* vsl, const int* ldvsl, double* vsr, const int* ldvsr, double* work, const int* lwork, int* bwork,
+            int* info, size_t, size_t, size_t);
+void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n, const double* a,
+             const int* lda, const double* b, const int* ldb, double* c, const int* ldc, double* scale, int* info,
+             size_t, size_t);
+}
+
+namespace flexarm::solvers {
+namespace {
+
+int lhp2(const double* wr, const double* /*wi*/) { return *wr < 0.0 ? 1 : 0; }
+int disk2(const double* wr, const double* wi) { return (*wr) * (*wr) + (*wi) * (*wi) < 1.0 ? 1 : 0; }
+int none2(const double*, const double*) { return 0; }
+// Generalized: lambda = (ar + i ai) / b. An infinite eigenvalue (b = 0) is never selected.
+int lhp3(const double* ar, const double* /*ai*/, const double* b) { return *b != 0.0 && (*ar) * (*b) < 0.0 ? 1 : 0; }
+int disk3(const double* ar, const double* ai, const double* b) {
+  return (*ar) * (*ar) + (*ai) * (*ai) < (*b) * (*b) ? 1 : 0;
+}
+int none3(const double*, const double*, const double*) { return 0; }
+
+}  // namespace
+
+int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected) {
+  const int n = static_cast<int>(A.rows());
+  U.resize(n, n);
+  wr.resize(n);
+  wi.resize(n);
+  const char jobvs = 'V', sort = sel == Select::kNone ? 'N' : 'S';
+  lapack_select2 f = sel == Select::kOpenLeftHalfPlane ? lhp2 : sel == Select::kOpenUnitDisk ? disk2 : none2;
+  std::vector<int> bwork(static_cast<size_t>(n));
+  int info = 0, lwork = -1;
+  double wq = 0.0;
+  selected = 0;
+  dgees_(&jobvs, &sort, f, &n, A.data(), &n, &selected, wr.data(), wi.data(), U.data(), &n, &wq, &lwork, bwork.data(),
+         &info, 1, 1);
+  lwork = static_cast<int>(wq);
+  std::vector<double> work(static_cast<size_t>(std::max(1, lwork)));
+  dgees_(&jobvs, &sort, f, &n, A.data(), &n, &selected, wr.data(), wi.data(), U.data(), &n, work.data(), &lwork,
+         bwork.data(), &info, 1, 1);
+  return info;
+}
+
+int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, Vec& beta, Select sel,
+                      int& selected) {
+  const int n = static_cast<int>(A.rows());
+  Q.resize(n, n);
+  Z.resize(n, n);
+  alphar.resize(n);
+  alphai.resize(n);
+  beta.resize(n);
+  const char v = 'V', sort = sel == Select::kNone ? 'N' : 'S';
+  lapack_select3 f = sel == Select::kOpenLeftHalfPlane ? lhp3 : sel == Select::kOpenUnitDisk ? disk3 : none3;
+  std::vector<int> bwork(static_cast<size_t>(n));
+  int info = 0, lwork = -1;
+  double wq = 0.0;
+  selected = 0;
+  dgges_(&v, &v, &sort, f, &n, A.data(), &n, B.data(), &n, &selected, alphar.data(), alphai.data(), beta.data(),
+         Q.data(), &n, Z.data(), &n, &wq, &lwork, bwork.data(), &info, 1, 1, 1);
+  lwork = static_cast<int>(wq);
+  std::vector<double> work(static_cast<size_t>(std::max(1, lwork)));
+  dgges_(&v, &v, &sort, f, &n, A.data(), &n, B.data(), &n, &selected, alphar.data(), alphai.data(), beta.data(),
+         Q.data(), &n, Z.data(), &n, work.data(), &lwork, bwork.data(), &info, 1, 1, 1);
+  return info;
+}
+
+int triangular_sylvester(bool t1, bool t2, int sign, const Mat& T1, const Mat& T2, Mat& C, double& scale) {
+  const int m = static_cast<int>(T1.rows()), n = static_cast<int>(T2.rows());
+  const char a = t1 ? 'T' : 'N', b = t2 ? 'T' : 'N';
+  int info = 0;
+  dtrsyl_(&a, &b, &sign, &m, &n, T1.data(), &m, T2.data(), &n, C.data(), &m, &scale, &info, 1, 1);
+  return info;
+}
+
+}  // namespace flexarm::solvers

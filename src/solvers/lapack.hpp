@@ -1,0 +1,28 @@
+#pragma once
+// Private adapter: LAPACK (OpenBLAS's build) for what Eigen lacks — the *ordered* real Schur and
+// generalized Schur (QZ) decompositions, and the triangular Sylvester solver.
+#include "flexarm/core/types.hpp"
+
+namespace flexarm::solvers {
+
+/// Which eigenvalues an ordered decomposition moves to the top-left block.
+enum class Select {
+  kNone,               ///< no ordering
+  kOpenLeftHalfPlane,  ///< Re(lambda) < 0
+  kOpenUnitDisk,       ///< |lambda| < 1
+};
+
+/// A = U T U^T, T quasi-triangular, the selected eigenvalues first (dgees). On return A holds T.
+/// @return LAPACK's INFO (0 ok); `selected` = how many eigenvalues satisfy the selection.
+int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected);
+
+/// (A, B) = (Q S Z^T, Q T Z^T), the selected generalized eigenvalues first (dgges). On return A, B hold
+/// S, T; Z the right Schur vectors. Eigenvalue j is (alphar + i alphai) / beta.
+int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, Vec& beta, Select sel,
+                      int& selected);
+
+/// Solves op(T1) X + sign X op(T2) = scale C for quasi-triangular T1, T2 (dtrsyl); C is overwritten by X.
+int triangular_sylvester(bool transpose_t1, bool transpose_t2, int sign, const Mat& T1, const Mat& T2, Mat& C,
+                         double& scale);
+
+}  // namespace flexarm::solvers

@@ -1,0 +1,263 @@
+// Riccati solvers against the CAREX/DAREX collection (../shared/data/riccati) and the reference
+// solvers' measured accuracy (its README's table), known answers, Newton iterates and bad inputs.
+#include "flexarm/riccati/riccati.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <regex>
+
+#include "flexarm/io/riccati_input.hpp"
+
+namespace flexarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path shared_data() {
+  if (const char* env = std::getenv("FLEXARM_SHARED_DATA")) return env;
+  return FLEXARM_SHARED_DATA_DEFAULT;
+}
+
+struct Reference {
+  double relres{INFINITY}, relerr{INFINITY};  // best of scipy, SB02MD, SB02OD
+};
+
+// The README's table: | file | n | m | scipy | SB02MD | SB02OD | Octave |, cells "relres / relerr" or FAIL.
+std::map<std::string, Reference> reference_table(const fs::path& readme) {
+  std::map<std::string, Reference> out;
+  std::ifstream in(readme);
+  std::string line;
+  const std::regex num(R"(([0-9.]+e[+-][0-9]+))");
+  while (std::getline(in, line)) {
+    if (line.rfind("| carex", 0) != 0 && line.rfind("| darex", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line.substr(1));
+    for (std::string c; std::getline(ss, c, '|');) cells.push_back(c);
+    if (cells.size() < 6) continue;
+    std::string name = cells[0];
+    name.erase(std::remove(name.begin(), name.end(), ' '), name.end());
+    Reference r;
+    for (int k = 3; k <= 5; ++k) {
+      std::vector<double> v;
+      for (std::sregex_iterator it(cells[static_cast<size_t>(k)].begin(), cells[static_cast<size_t>(k)].end(), num), e;
+           it != e; ++it)
+        v.push_back(std::stod((*it)[1]));
+      if (!v.empty()) r.relres = std::min(r.relres, v[0]);
+      if (v.size() > 1) r.relerr = std::min(r.relerr, v[1]);
+    }
+    out[name] = r;
+  }
+  return out;
+}
+
+TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
+  const fs::path root = shared_data() / "riccati";
+  if (!fs::exists(root / "README.md")) GTEST_SKIP() << "shared data not found at " << root;
+  const auto ref = reference_table(root / "README.md");
+  ASSERT_GE(ref.size(), 40u);
+  int checked = 0;
+  for (const char* dir : {"carex", "darex"})
+    for (const auto& e : fs::directory_iterator(root / dir)) {
+      const std::string name = e.path().stem().string();
+      SCOPED_TRACE(name);
+      const auto in = load_riccati_input(e.path().string());
+      const auto r = solve_riccati(in.problem);
+      const auto it = ref.find(name);
+      ASSERT_NE(it, ref.end());
+      const double relerr = in.X_known ? (r.X - *in.X_known).norm() / in.X_known->norm() : NAN;
+      std::printf("%-30s %-24s %-10s relres %.2e (best ref %.2e)  relerr %.2e (best ref %.2e)\n", name.c_str(),
+                  to_string(r.status), r.method.c_str(), r.residual_rel, it->second.relres, relerr,
+                  it->second.relerr);
+      if (name == "carex_2_5_eps0_default") {
+        // No stabilising solution (Hamiltonian eigenvalues exactly on the axis). In double precision it
+        // is indistinguishable from CAREX 2.8, whose stabilising solution is 1e-12 off the axis: flexarm
+        // flags both as near the boundary (known limitation: it cannot yet *refuse* 2.5, see the note).
+        EXPECT_TRUE(!r.ok() || r.near_boundary);
+        continue;
+      }
+      EXPECT_TRUE(r.ok()) << r.message;
+      EXPECT_TRUE(r.stabilizing);
+      EXPECT_LE(r.residual_rel, 10 * it->second.relres);
+      if (in.X_known && std::isfinite(it->second.relerr)) EXPECT_LE(relerr, 10 * it->second.relerr);
+      ++checked;
+    }
+  EXPECT_GE(checked, 49);
+}
+
+}  // namespace
+}  // namespace flexarm
+
+#include "flexarm/core/stein.hpp"
+#include "flexarm/learning/policy_iteration.hpp"
+
+namespace flexarm {
+namespace {
+
+RiccatiProblem double_integrator_care() {
+  RiccatiProblem p;
+  p.A = Mat::Zero(4, 4);
+  p.A.topRightCorner(2, 2).setIdentity();
+  p.B = Mat::Zero(4, 2);
+  p.B.bottomRows(2).setIdentity();
+  p.Q = Mat::Identity(4, 4);
+  p.R = Mat::Identity(2, 2);
+  return p;
+}
+
+Mat random_matrix(std::mt19937& g, int r, int c) {
+  std::normal_distribution<double> d;
+  Mat M(r, c);
+  for (int i = 0; i < r * c; ++i) M.data()[i] = d(g);
+  return M;
+}
+
+TEST(Riccati, DoubleIntegratorPerJointGivesKpOneKdSqrt3) {
+  for (auto m : {RiccatiMethod::kAuto, RiccatiMethod::kSchur, RiccatiMethod::kQz, RiccatiMethod::kNewton}) {
+    RiccatiOptions o;
+    o.method = m;
+    const auto r = solve_riccati(double_integrator_care(), o);
+    ASSERT_TRUE(r.ok()) << to_string(m) << ": " << r.message;
+    EXPECT_NEAR(r.K(0, 0), 1.0, 1e-13);
+    EXPECT_NEAR(r.K(0, 2), std::sqrt(3.0), 1e-13);
+    EXPECT_NEAR(r.K(1, 1), 1.0, 1e-13);
+    EXPECT_NEAR(r.K(1, 3), std::sqrt(3.0), 1e-13);
+    EXPECT_NEAR(r.K(0, 1), 0.0, 1e-13);
+  }
+}
+
+TEST(Riccati, RandomProblemsAgreeAcrossMethods) {
+  std::mt19937 g(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 2 + trial % 7, m = 1 + trial % 3;
+    RiccatiProblem p;
+    p.domain = trial % 2 ? TimeDomain::kDiscrete : TimeDomain::kContinuous;
+    p.A = random_matrix(g, n, n) * (p.domain == TimeDomain::kDiscrete ? 0.6 : 1.0);
+    p.B = random_matrix(g, n, m);
+    const Mat C = random_matrix(g, n, n);
+    p.Q = C.transpose() * C + 0.1 * Mat::Identity(n, n);
+    const Mat D = random_matrix(g, m, m);
+    p.R = D.transpose() * D + 0.5 * Mat::Identity(m, m);
+    if (trial % 4 == 3) p.S = 0.1 * random_matrix(g, n, m);
+    RiccatiOptions o;
+    o.method = RiccatiMethod::kQz;
+    const auto a = solve_riccati(p, o);
+    ASSERT_TRUE(a.ok()) << trial << ": " << a.message;
+    for (auto m2 : {RiccatiMethod::kSchur, RiccatiMethod::kAuto}) {
+      o.method = m2;
+      const auto b = solve_riccati(p, o);
+      ASSERT_TRUE(b.ok()) << trial << " " << to_string(m2) << ": " << b.message;
+      EXPECT_LE((a.X - b.X).norm(), 1e-9 * a.X.norm()) << trial;
+    }
+    EXPECT_LE(a.residual_rel, 1e-12) << trial;
+  }
+}
+
+TEST(Riccati, KleinmanIteratesFromAGivenGainAreReproducedIterateByIterate) {
+  // Newton's X_k against an independent evaluation: the Kronecker-form Lyapunov equation of K_{k-1}.
+  const RiccatiProblem p = double_integrator_care();
+  Mat K0 = Mat::Zero(2, 4);
+  K0(0, 0) = K0(1, 1) = 4.5;
+  K0(0, 2) = K0(1, 3) = 5.5;
+  const auto it = newton_iterates(p, K0, 8);
+  ASSERT_GE(it.size(), 6u);
+  Mat K = K0;
+  for (size_t k = 0; k < it.size(); ++k) {
+    const Mat Ac = p.A - p.B * K;
+    const Mat C = p.Q + K.transpose() * p.R * K;
+    // A_c^T X + X A_c + C = 0  <=>  (I (x) A_c^T + A_c^T (x) I) vec X = -vec C
+    const int n = 4;
+    Mat L = Mat::Zero(n * n, n * n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        L.block(i * n, j * n, n, n) += Ac(j, i) * Mat::Identity(n, n);
+        if (i == j) L.block(i * n, j * n, n, n) += Ac.transpose();
+      }
+    const Vec x = L.fullPivLu().solve(-Eigen::Map<const Vec>(C.data(), n * n));
+    const Mat X = Eigen::Map<const Mat>(x.data(), n, n);
+    EXPECT_LE((it[k].X - X).norm(), 1e-12 * X.norm()) << k;
+    K = p.R.ldlt().solve(p.B.transpose() * X);
+    EXPECT_LE((it[k].K - K).norm(), 1e-12 * K.norm()) << k;
+  }
+}
+
+TEST(Riccati, HewerIteratesAndTheDiscountedDareMatchThePolicyIterationOfTheLearningArea) {
+  // Two independent implementations: riccati's Newton (Stein by doubling) and learning's Hewer
+  // (Stein by Kronecker), on the sampled, discounted double integrator.
+  const double T = 0.01, gamma = 0.98;
+  RiccatiProblem p;
+  p.domain = TimeDomain::kDiscrete;
+  p.A = Mat::Identity(4, 4);
+  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
+  p.B = Mat::Zero(4, 2);
+  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
+  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  p.Q = T * Mat::Identity(4, 4);
+  p.R = T * Mat::Identity(2, 2);
+  p.discount = gamma;
+  Mat K0 = Mat::Zero(2, 4);
+  K0(0, 0) = K0(1, 1) = 4.5;
+  K0(0, 2) = K0(1, 3) = 5.5;
+  const auto mine = newton_iterates(p, K0, 5);
+  const auto ref = hewer_iterates(p.A, p.B, p.Q, p.R, K0, gamma, 5);
+  ASSERT_EQ(mine.size(), ref.size());
+  for (size_t k = 0; k < ref.size(); ++k) {
+    EXPECT_LE((mine[k].X - ref[k].P).norm(), 1e-9 * ref[k].P.norm()) << k;
+    EXPECT_LE((mine[k].K - ref[k].K).norm(), 1e-9 * ref[k].K.norm()) << k;
+  }
+  const auto r = solve_riccati(p);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto conv = hewer_iterates(p.A, p.B, p.Q, p.R, K0, gamma, 60);
+  EXPECT_LE((r.K - conv.back().K).norm(), 1e-9 * r.K.norm());
+}
+
+TEST(Riccati, ContinuousDiscountShiftsA) {
+  RiccatiProblem p = double_integrator_care();
+  p.discount_rate = 0.4;
+  RiccatiProblem q = double_integrator_care();
+  q.A -= 0.2 * Mat::Identity(4, 4);
+  const auto a = solve_riccati(p), b = solve_riccati(q);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LE((a.X - b.X).norm(), 1e-13 * b.X.norm());
+}
+
+TEST(Riccati, UnstabilisableAndBadInputsAreRejectedWithTheCause) {
+  RiccatiProblem p = double_integrator_care();
+  p.B(3, 1) = 0.0;  // joint 2 has no input: its double-integrator modes at 0 are unreachable
+  auto r = solve_riccati(p);
+  EXPECT_EQ(r.status, RiccatiStatus::kNotStabilizable);
+  EXPECT_NE(r.message.find("not stabilisable"), std::string::npos) << r.message;
+  p = double_integrator_care();
+  p.R(1, 1) = -1.0;
+  r = solve_riccati(p);
+  EXPECT_EQ(r.status, RiccatiStatus::kRNotPositiveDefinite);
+  p = double_integrator_care();
+  p.Q = Mat::Identity(3, 3);
+  r = solve_riccati(p);
+  EXPECT_EQ(r.status, RiccatiStatus::kInvalidInput);
+  EXPECT_NE(r.message.find("Q is 3x3, expected 4x4"), std::string::npos) << r.message;
+  RiccatiOptions o;
+  o.method = RiccatiMethod::kNewton;
+  o.K0 = Mat::Zero(2, 4);  // does not stabilise the double integrator
+  r = solve_riccati(double_integrator_care(), o);
+  EXPECT_EQ(r.status, RiccatiStatus::kInvalidInput);
+  EXPECT_NE(r.message.find("K0 does not stabilise"), std::string::npos);
+}
+
+TEST(Riccati, PaperDoubleIntegratorFileIfPresent) {
+  const fs::path f = shared_data() / "rl" / "subudhi_double_integrator.json";
+  if (!fs::exists(f)) GTEST_SKIP() << f << " not found";
+  const auto in = load_riccati_input(f.string());
+  const auto r = solve_riccati(in.problem);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_NEAR(r.K(0, 0), 1.0, 1e-12);
+  EXPECT_NEAR(r.K(0, 2), std::sqrt(3.0), 1e-12);
+}
+
+}  // namespace
+}  // namespace flexarm
