@@ -21,6 +21,7 @@ add_library(flexarm_core
   solvers/cvode_integrator.cpp
   solvers/lapack.cpp
   riccati/riccati.cpp
+  solvers/ipopt_lqr.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp
@@ -47,6 +48,7 @@ add_executable(flexarm
   cli/main.cpp
   cli/cmd_model.cpp
   cli/cmd_simulate.cpp
+  cli/cmd_riccati.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
 target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)

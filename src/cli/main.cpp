@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   int exit_code = flexarm::cli::kExitOk;
   flexarm::cli::add_model_command(app, exit_code);
   flexarm::cli::add_simulate_command(app, exit_code, argv[0]);
+  flexarm::cli::add_riccati_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

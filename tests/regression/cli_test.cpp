@@ -150,3 +150,45 @@ TEST(Cli, HelpAndVersion) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, RiccatiJsonHasTheDocumentedKeys) {
+  const std::string f = std::string(FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
+  if (!fs::exists(f)) GTEST_SKIP() << f;
+  const CmdResult r = run("riccati " + f + " --method all --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"status", "X", "K", "closed_loop_eigenvalues", "residual_rel", "stabilizing", "method", "methods"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_NEAR(j["K"][0][2].get<double>(), std::sqrt(3.0), 1e-12);
+  for (const char* m : {"schur", "qz", "newton", "ipopt-p"}) {
+    EXPECT_EQ(j["methods"][m]["status"], "ok") << m;
+    EXPECT_LE(j["methods"][m]["agreement_rel"].get<double>(), 1e-9) << m;
+  }
+}
+
+TEST(Cli, RiccatiBadInputNamesTheKey) {
+  const fs::path dir = scratch("ric");
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.json") << R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 1]], "R": [[1, 2]]})";
+  const CmdResult r = run("riccati " + (dir / "bad.json").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("key 'R' is 1x2, expected 1x1"), std::string::npos) << r.out;
+  std::ofstream(dir / "unstab.json") << R"({"A": [[1, 0], [0, 1]], "B": [[1], [0]], "Q": [[1, 0], [0, 1]], "R": [[1]]})";
+  const CmdResult u = run("riccati " + (dir / "unstab.json").string());
+  EXPECT_EQ(u.code, 3) << u.out;
+  EXPECT_NE(u.out.find("not stabilisable"), std::string::npos) << u.out;
+}
+
+TEST(Cli, RiccatiOfTheLinearisedArm) {
+  const CmdResult r = run("riccati --plant " + kSource + "/problems/paper.yaml --linearize-at 0.1,0.2,0,0,0,0 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["X"].size(), 12u);
+  EXPECT_TRUE(j["stabilizing"].get<bool>());
+}
+
+}  // namespace

@@ -261,3 +261,70 @@ TEST(Riccati, PaperDoubleIntegratorFileIfPresent) {
 
 }  // namespace
 }  // namespace flexarm
+
+#include "flexarm/riccati/ipopt_lqr.hpp"
+
+namespace flexarm {
+namespace {
+
+TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
+  const fs::path root = shared_data() / "riccati";
+  if (!fs::exists(root)) GTEST_SKIP() << "shared data not found at " << root;
+  int agreed = 0, refused = 0;
+  for (const char* dir : {"carex", "darex"})
+    for (const auto& e : fs::directory_iterator(root / dir)) {
+      const auto in = load_riccati_input(e.path().string());
+      if (in.problem.A.rows() > 12) continue;
+      const std::string name = e.path().stem().string();
+      SCOPED_TRACE(name);
+      const auto direct = solve_riccati(in.problem);
+      if (!direct.ok() || direct.near_boundary) continue;
+      RiccatiOptions o;
+      o.K0 = in.K0;
+      const auto ip = solve_lqr_ipopt(in.problem, o);
+      if (ip.status == RiccatiStatus::kInvalidInput) {  // no stabilising K0 available: says why
+        EXPECT_NE(ip.message.find("K0"), std::string::npos);
+        ++refused;
+        continue;
+      }
+      const double agree = (ip.X - direct.X).norm() / direct.X.norm();
+      std::printf("%-28s ipopt %-22s iterations %3d agreement %.2e residual %.2e\n", name.c_str(), to_string(ip.status),
+                  ip.iterations, agree, ip.residual_rel);
+      if (ip.ok() && agree <= 1e-9) {
+        ++agreed;
+      } else {
+        // the only acceptable other outcome is a status that says why (never a wrong "ok")
+        EXPECT_FALSE(ip.ok() && agree > 1e-9) << "ok but disagrees by " << agree;
+      }
+    }
+  std::printf("ipopt-p agreed on %d problems, refused %d (no stabilising K0)\n", agreed, refused);
+  EXPECT_GE(agreed, 15);
+}
+
+TEST(RiccatiIpopt, DoubleIntegratorInBothTimeDomains) {
+  RiccatiProblem p = double_integrator_care();
+  auto r = solve_lqr_ipopt(p);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_NEAR(r.K(0, 2), std::sqrt(3.0), 1e-9);
+  // sampled at 10 ms with Qd = Q T, Rd = R T, from Table II's stabilising 4.5 / 5.5
+  const double T = 0.01;
+  p.domain = TimeDomain::kDiscrete;
+  p.A = Mat::Identity(4, 4);
+  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
+  p.B = Mat::Zero(4, 2);
+  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
+  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  p.Q *= T;
+  p.R *= T;
+  RiccatiOptions o;
+  o.K0 = Mat::Zero(2, 4);
+  o.K0(0, 0) = o.K0(1, 1) = 4.5;
+  o.K0(0, 2) = o.K0(1, 3) = 5.5;
+  r = solve_lqr_ipopt(p, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto d = solve_riccati(p);
+  EXPECT_LE((r.X - d.X).norm(), 1e-9 * d.X.norm());
+}
+
+}  // namespace
+}  // namespace flexarm

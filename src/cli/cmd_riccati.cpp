@@ -1,0 +1,164 @@
+// flexarm riccati INPUT | --plant PROBLEM [--linearize-at q] [--method M|all] [--discount V] [--json]
+#include <iostream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/io/problem.hpp"
+#include "flexarm/io/riccati_input.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+#include "flexarm/riccati/ipopt_lqr.hpp"
+#include "flexarm/riccati/riccati.hpp"
+
+namespace flexarm::cli {
+namespace {
+
+struct RiccatiArgs {
+  std::string input, plant, method{"auto"};
+  std::vector<double> at;
+  double discount{-1.0};
+  bool json{false};
+};
+
+nlohmann::json rows(const Mat& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    std::vector<double> r(static_cast<size_t>(m.cols()));
+    for (Eigen::Index k = 0; k < m.cols(); ++k) r[static_cast<size_t>(k)] = m(i, k);
+    j.push_back(r);
+  }
+  return j;
+}
+
+nlohmann::json to_json(const RiccatiResult& r) {
+  nlohmann::json j;
+  j["status"] = r.ok() ? std::string("ok") : std::string(to_string(r.status)) + ": " + r.message;
+  j["method"] = r.method;
+  j["X"] = rows(r.X);
+  j["K"] = rows(r.K);
+  nlohmann::json ev = nlohmann::json::array();
+  for (const auto& l : r.closed_loop_eigenvalues) ev.push_back({l.real(), l.imag()});
+  j["closed_loop_eigenvalues"] = ev;
+  j["residual_rel"] = r.residual_rel;
+  j["symmetry_error"] = r.symmetry_error;
+  j["stabilizing"] = r.stabilizing;
+  j["near_boundary"] = r.near_boundary;
+  j["boundary_distance"] = r.boundary_distance;
+  j["condition_U11"] = r.condition;
+  j["iterations"] = r.iterations;
+  j["time_s"] = r.time_s;
+  j["diagnostics"] = r.diagnostics;
+  return j;
+}
+
+RiccatiInput plant_input(const RiccatiArgs& a) {
+  const Problem p = load_problem(a.plant);
+  const ArmModel model(p.plant);
+  const int n = model.nq();
+  Vec q = Vec::Zero(n);
+  if (!a.at.empty()) {
+    if (static_cast<int>(a.at.size()) != n)
+      throw InputError(fmt::format("--linearize-at has {} values, the model has nq = {}", a.at.size(), n));
+    q = Eigen::Map<const Vec>(a.at.data(), n);
+  }
+  // Equilibrium torque: with zero velocity the model has h = 0 and K q acts on deflections only, so an
+  // equilibrium needs zero deflections; the joints can be anywhere.
+  if (q.tail(n - 2).norm() > 0)
+    throw InputError("--linearize-at: deflections must be zero (the arm is only in equilibrium undeflected)");
+  const auto lin = linearize(model, model.nominal_inertia(), q, Vec::Zero(n), Vec2::Zero());
+  RiccatiInput in;
+  in.name = p.name + " linearised";
+  in.problem.A = lin.A;
+  in.problem.B = lin.Bu;
+  in.problem.Q = Mat::Identity(2 * n, 2 * n);
+  in.problem.R = Mat::Identity(2, 2);
+  return in;
+}
+
+void run_riccati(const RiccatiArgs& a, int& exit_code) {
+  if (a.input.empty() == a.plant.empty()) throw InputError("give either an INPUT file or --plant PROBLEM");
+  RiccatiInput in = a.plant.empty() ? load_riccati_input(a.input) : plant_input(a);
+  if (a.discount >= 0) {
+    if (in.problem.domain == TimeDomain::kContinuous) {
+      in.problem.discount_rate = a.discount;
+    } else {
+      if (!(a.discount > 0 && a.discount <= 1))
+        throw InputError(fmt::format("--discount for a discrete problem is the factor gamma in (0, 1], got {}", a.discount));
+      in.problem.discount = a.discount;
+    }
+  }
+  std::vector<std::string> methods;
+  if (a.method == "all") {
+    methods = {"auto", "schur", "qz", "newton", "ipopt-p"};
+  } else {
+    if (!parse_riccati_method(a.method))
+      throw InputError(fmt::format("--method must be auto, schur, qz, newton, ipopt-p or all, got '{}'", a.method));
+    methods = {a.method};
+  }
+  std::vector<RiccatiResult> results;
+  for (const auto& m : methods) {
+    RiccatiOptions o;
+    o.method = *parse_riccati_method(m);
+    o.K0 = in.K0;
+    results.push_back(o.method == RiccatiMethod::kIpoptP ? solve_lqr_ipopt(in.problem, o) : solve_riccati(in.problem, o));
+  }
+  const auto& first = results.front();
+  if (a.json) {
+    nlohmann::json j = to_json(first);
+    j["input"] = in.name;
+    j["time_domain"] = in.problem.domain == TimeDomain::kContinuous ? "continuous" : "discrete";
+    if (in.X_known) j["relerr_X_known"] = (first.X - *in.X_known).norm() / in.X_known->norm();
+    j["methods"] = nlohmann::json::object();
+    for (size_t i = 0; i < results.size(); ++i) {
+      nlohmann::json m = to_json(results[i]);
+      if (results[i].X.size() && first.X.size() && results[i].X.rows() == first.X.rows())
+        m["agreement_rel"] = (results[i].X - first.X).norm() / std::max(first.X.norm(), 1e-300);
+      j["methods"][methods[i]] = m;
+    }
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{} ({}, n = {}, m = {})\n", in.name,
+               in.problem.domain == TimeDomain::kContinuous ? "continuous" : "discrete", in.problem.A.rows(),
+               in.problem.B.cols());
+    for (const auto& d : first.diagnostics) fmt::print("  {}\n", d);
+    fmt::print("\n{:<10} {:<26} {:<16} {:>11} {:>11} {:>11} {:>9}\n", "method", "status", "solved by", "residual",
+               "agreement", "cond U11", "time ms");
+    for (size_t i = 0; i < results.size(); ++i) {
+      const auto& r = results[i];
+      const double agree = r.X.size() && first.X.size() && r.X.rows() == first.X.rows()
+                               ? (r.X - first.X).norm() / std::max(first.X.norm(), 1e-300)
+                               : NAN;
+      fmt::print("{:<10} {:<26} {:<16} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.3f}\n", methods[i], to_string(r.status),
+                 r.method, r.residual_rel, agree, r.condition, 1e3 * r.time_s);
+      if (!r.ok() && !r.message.empty()) fmt::print("           {}\n", r.message);
+    }
+    if (first.X.size()) {
+      fmt::print("\nK (u = -K x) of {}:\n", methods.front());
+      for (Eigen::Index i = 0; i < first.K.rows(); ++i) {
+        std::vector<double> row;
+        for (Eigen::Index k = 0; k < first.K.cols(); ++k) row.push_back(first.K(i, k));
+        fmt::print("  [{:.10g}]\n", fmt::join(row, ", "));
+      }
+    }
+  }
+  exit_code = first.ok() ? kExitOk : kExitNotOk;
+}
+
+}  // namespace
+
+void add_riccati_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<RiccatiArgs>();
+  CLI::App* sub = app.add_subcommand("riccati", "Solve a CARE/DARE (LQR): direct Schur/QZ, Newton, or Ipopt");
+  sub->add_option("input", a->input, "JSON/YAML with A, B, Q, R (S, kind/collection/time_domain, discount optional)");
+  sub->add_option("--plant", a->plant, "Problem YAML: the arm linearised (Q = I, R = I)");
+  sub->add_option("--linearize-at", a->at, "Configuration q for --plant (nq values; zero deflections)")->delimiter(',');
+  sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | all");
+  sub->add_option("--discount", a->discount, "continuous: rate alpha [1/s]; discrete: factor gamma");
+  sub->add_flag("--json", a->json, "One JSON object on stdout");
+  sub->callback([a, &exit_code] { run_riccati(*a, exit_code); });
+}
+
+}  // namespace flexarm::cli
