@@ -6,3 +6,12 @@ endfunction()
 
 flexarm_bench(bench_dynamics bench_dynamics.cpp)
 flexarm_bench(bench_simulation bench_simulation.cpp)
+
+find_library(FLEXARM_SLICOT NAMES slicot)
+if(FLEXARM_SLICOT)
+  flexarm_bench(bench_riccati bench_riccati.cpp)
+  target_link_libraries(bench_riccati PRIVATE ${FLEXARM_SLICOT} ${FLEXARM_OPENBLAS})
+  target_compile_definitions(bench_riccati PRIVATE FLEXARM_SHARED_DATA_DIR="${FLEXARM_SHARED_DATA}")
+else()
+  message(STATUS "libslicot not found: bench_riccati (flexarm vs SLICOT) not built")
+endif()

@@ -18,6 +18,7 @@ packages=(
   libbenchmark-dev
   libopenblas-dev liblapack-dev liblapacke-dev
   gnuplot-nox
+  libslicot-dev
 )
 
 missing=()

@@ -76,11 +76,11 @@ void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
 
 Mat basis_solution(const Mat& V, int n, double& condition) {
   const Mat V1 = V.topRows(n), V2 = V.middleRows(n, n);
-  Eigen::JacobiSVD<Mat> svd(V1);
-  const auto& sv = svd.singularValues();
-  condition = sv(n - 1) > 0 ? sv(0) / sv(n - 1) : std::numeric_limits<double>::infinity();
-  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
-  return V1.transpose().fullPivLu().solve(V2.transpose()).transpose();
+  // X = V2 V1^-1  <=>  V1^T X^T = V2^T; cond(V1) by LAPACK-style 1-norm estimation (Eigen's rcond)
+  const Eigen::PartialPivLU<Mat> lu(V1.transpose());
+  const double rc = lu.rcond();
+  condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
+  return lu.solve(V2.transpose()).transpose();
 }
 
 RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
@@ -186,21 +186,52 @@ RiccatiResult qz_method(const RiccatiProblem& p, double tol) {
 
 LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
 
-/// Newton refinement in correction form: Res(X) in long double, then the closed-loop Lyapunov / Stein
+Mat residual_matrix_double(const RiccatiProblem& p, const Mat& X) {
+  if (is_continuous(p)) {
+    const Mat F = X * p.B + p.S;
+    return p.Q + p.A.transpose() * X + X * p.A - F * p.R.ldlt().solve(F.transpose());
+  }
+  const Mat F = p.A.transpose() * X * p.B + p.S;
+  const Mat W = p.R + p.B.transpose() * X * p.B;
+  return p.A.transpose() * X * p.A - X - F * W.ldlt().solve(F.transpose()) + p.Q;
+}
+
+/// Newton refinement in correction form: Res(X), then the closed-loop Lyapunov / Stein
 /// equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate, computed so that the
 /// rounding errors scale with the small correction, not with X). Accepted while the residual decreases.
 void refine(const RiccatiProblem& p, RiccatiResult& r, int steps, double tol) {
   if (!r.stabilizing) return;
+  // The residual that drives (and judges) the corrections is evaluated in long double up to n = 60 and
+  // in double above, where the long-double products (Eigen does not block them) would cost more than the
+  // whole solve; the certified long-double residual, the closed-loop spectrum and the status are
+  // computed once, for the final iterate.
+  const bool extended = p.A.rows() <= 60;
+  auto residual = [&](const Mat& X) {
+    return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_matrix_double(p, X);
+  };
+  Mat X = r.X, K = r.K;
+  double res = residual(X).norm() / std::max(X.norm(), 1e-300);
+  int accepted = 0;
   for (int k = 0; k < steps; ++k) {
-    const Mat Res = residual_matrix(p, r.X).cast<double>();
-    const Mat Ac = p.A - p.B * r.K;
-    const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Res) : solve_stein_doubling(Ac, Res);
-    if (!dX) return;
-    RiccatiResult c = r;
-    certify(p, r.X + *dX, c, tol);
-    if (!c.stabilizing || !(c.residual_rel < r.residual_rel)) return;
-    c.iterations = r.iterations + 1;
-    c.method = r.method + (r.method.find("+newton") == std::string::npos ? "+newton" : "");
+    const Mat R = residual(X);
+    const Mat Ac = p.A - p.B * K;
+    const auto dX = is_continuous(p) ? solve_lyapunov(Ac, R) : solve_stein_doubling(Ac, R);
+    if (!dX) break;
+    const Mat Xn = 0.5 * ((X + *dX) + (X + *dX).transpose());
+    const double rn = residual(Xn).norm() / std::max(Xn.norm(), 1e-300);
+    if (!(rn < res) || !Xn.allFinite()) break;
+    X = Xn;
+    K = gain(p, X);
+    res = rn;
+    ++accepted;
+    if (rn <= 4 * std::numeric_limits<double>::epsilon()) break;
+  }
+  if (accepted == 0) return;
+  RiccatiResult c = r;
+  certify(p, X, c, tol);
+  if (c.stabilizing && c.residual_rel <= r.residual_rel) {
+    c.iterations = r.iterations + accepted;
+    c.method = r.method + "+newton";
     r = c;
   }
 }
@@ -242,6 +273,15 @@ std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status
   }
   d.push_back(pd ? fmt::format("R positive definite, condition {:.3g}", rmax / rmin)
                  : std::string("R singular (positive semi-definite): only the extended-pencil (qz) method applies"));
+  return d;
+}
+
+/// The PBH test of every non-decaying mode of A (costly: one SVD per mode). A stabilising solution
+/// proves stabilisability, so this only runs to explain a failure.
+std::vector<std::string> stabilizability(const RiccatiProblem& p, RiccatiStatus& status, std::string& message) {
+  std::vector<std::string> d;
+  status = RiccatiStatus::kOk;
+  const int n = static_cast<int>(p.A.rows());
   const double scale = std::max({p.A.norm(), p.B.norm(), 1e-300});
   Eigen::EigenSolver<Mat> ea(p.A, false);
   int unstable = 0;
@@ -429,6 +469,16 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     best.diagnostics = diag;
     return finish(best);
   }
+  auto explain_failure = [&](RiccatiResult& r) {
+    RiccatiStatus s2;
+    std::string w2;
+    const auto d2 = stabilizability(p, s2, w2);
+    r.diagnostics.insert(r.diagnostics.end(), d2.begin(), d2.end());
+    if (s2 != RiccatiStatus::kOk) {
+      r.status = s2;
+      r.message = w2;
+    }
+  };
   const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
   std::vector<RiccatiResult> candidates;
   auto run_direct = [&](RiccatiResult r) {
@@ -486,11 +536,15 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
                            c.residual_rel);
     diag.push_back("auto tried " + tried);
   }
+  if (best.ok() || best.stabilizing) {
+    diag.push_back("(A, B) stabilisable: a stabilising solution exists");
+  }
   if (best.near_boundary)
     diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
                                "working precision",
                                best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle"));
   best.diagnostics = diag;
+  if (!best.ok() && !best.stabilizing) explain_failure(best);
   return finish(best);
 }
 
