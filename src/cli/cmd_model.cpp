@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/json_util.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
@@ -19,15 +20,6 @@ struct ModelArgs {
   bool json{false};
 };
 
-nlohmann::json rows(const Mat& m) {
-  nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    std::vector<double> r(static_cast<size_t>(m.cols()));
-    for (Eigen::Index k = 0; k < m.cols(); ++k) r[static_cast<size_t>(k)] = m(i, k);
-    j.push_back(r);
-  }
-  return j;
-}
 std::vector<double> vec(const Vec& v) { return {v.data(), v.data() + v.size()}; }
 
 Vec state_arg(const std::vector<double>& v, int n, const char* name) {
@@ -75,9 +67,9 @@ void run_model(const ModelArgs& a) {
                             {"int_rho_phi", vec(m.int_rho_phi)},
                             {"int_rho_x_phi", vec(m.int_rho_x_phi)}});
     }
-    j["K"] = rows(model.stiffness());
-    j["D"] = rows(model.damping());
-    j["M"] = rows(B);
+    j["K"] = json_rows(model.stiffness());
+    j["D"] = json_rows(model.damping());
+    j["M"] = json_rows(B);
     j["h"] = vec(h);
     j["locked_joint_frequencies_hz"] = vec(locked);
     std::cout << j.dump(2) << "\n";

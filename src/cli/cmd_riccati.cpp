@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/json_util.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/io/riccati_input.hpp"
@@ -23,22 +24,13 @@ struct RiccatiArgs {
   bool json{false};
 };
 
-nlohmann::json rows(const Mat& m) {
-  nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    std::vector<double> r(static_cast<size_t>(m.cols()));
-    for (Eigen::Index k = 0; k < m.cols(); ++k) r[static_cast<size_t>(k)] = m(i, k);
-    j.push_back(r);
-  }
-  return j;
-}
 
 nlohmann::json to_json(const RiccatiResult& r) {
   nlohmann::json j;
   j["status"] = r.ok() ? std::string("ok") : std::string(to_string(r.status)) + ": " + r.message;
   j["method"] = r.method;
-  j["X"] = rows(r.X);
-  j["K"] = rows(r.K);
+  j["X"] = json_rows(r.X);
+  j["K"] = json_rows(r.K);
   nlohmann::json ev = nlohmann::json::array();
   for (const auto& l : r.closed_loop_eigenvalues) ev.push_back({l.real(), l.imag()});
   j["closed_loop_eigenvalues"] = ev;

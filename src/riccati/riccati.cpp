@@ -83,6 +83,24 @@ Mat basis_solution(const Mat& V, int n, double& condition) {
   return lu.solve(V2.transpose()).transpose();
 }
 
+/// Did the ordered decomposition succeed and select exactly n eigenvalues (an n-dimensional stable
+/// invariant / deflating subspace)? If not, says why in r.
+bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int selected, int n, RiccatiResult& r) {
+  if (info != 0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("LAPACK {} INFO = {}", routine, info);
+    return false;
+  }
+  if (selected != n) {
+    r.status = RiccatiStatus::kBoundaryEigenvalues;
+    r.message = fmt::format("{} of the {} eigenvalues are {}, not {}: eigenvalues on or too near the {}", selected,
+                            2 * n, is_continuous(p) ? "in the open left half plane" : "inside the unit circle", n,
+                            is_continuous(p) ? "imaginary axis" : "unit circle");
+    return false;
+  }
+  return true;
+}
+
 RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
   RiccatiResult r;
   r.method = "schur";
@@ -116,18 +134,7 @@ RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
   Vec wr, wi;
   int selected = 0;
   const int info = solvers::real_schur(H, U, wr, wi, sel, selected);
-  if (info != 0) {
-    r.status = RiccatiStatus::kNumericalFailure;
-    r.message = fmt::format("LAPACK dgees INFO = {}", info);
-    return r;
-  }
-  if (selected != n) {
-    r.status = RiccatiStatus::kBoundaryEigenvalues;
-    r.message = fmt::format("{} of the {} eigenvalues are {}, not {}: eigenvalues on or too near the {}", selected,
-                            2 * n, is_continuous(p) ? "in the open left half plane" : "inside the unit circle", n,
-                            is_continuous(p) ? "imaginary axis" : "unit circle");
-    return r;
-  }
+  if (!subspace_found(p, info, "dgees", selected, n, r)) return r;
   const Mat X = basis_solution(U.leftCols(n), n, r.condition);
   certify(p, X, r, tol);
   return r;
@@ -167,18 +174,7 @@ RiccatiResult qz_method(const RiccatiProblem& p, double tol) {
                                               is_continuous(p) ? solvers::Select::kOpenLeftHalfPlane
                                                                : solvers::Select::kOpenUnitDisk,
                                               selected);
-  if (info != 0) {
-    r.status = RiccatiStatus::kNumericalFailure;
-    r.message = fmt::format("LAPACK dgges INFO = {}", info);
-    return r;
-  }
-  if (selected != n) {
-    r.status = RiccatiStatus::kBoundaryEigenvalues;
-    r.message = fmt::format("{} of the {} generalized eigenvalues are {}, not {}: eigenvalues on or too near the {}",
-                            selected, 2 * n, is_continuous(p) ? "stable" : "inside the unit circle", n,
-                            is_continuous(p) ? "imaginary axis" : "unit circle");
-    return r;
-  }
+  if (!subspace_found(p, info, "dgges", selected, n, r)) return r;
   const Mat X = basis_solution(Z.leftCols(n), n, r.condition);
   certify(p, X, r, tol);
   return r;

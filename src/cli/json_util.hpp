@@ -1,0 +1,22 @@
+#pragma once
+// JSON helpers shared by the subcommands.
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "flexarm/core/types.hpp"
+
+namespace flexarm::cli {
+
+/// A matrix as an array of rows.
+inline nlohmann::json json_rows(const Mat& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    std::vector<double> r(static_cast<size_t>(m.cols()));
+    for (Eigen::Index k = 0; k < m.cols(); ++k) r[static_cast<size_t>(k)] = m(i, k);
+    j.push_back(r);
+  }
+  return j;
+}
+
+}  // namespace flexarm::cli
