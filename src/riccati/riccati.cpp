@@ -516,8 +516,11 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       FLEXARM_CHECK(false, "ipopt-p is dispatched by riccati/ipopt.hpp");
       break;
     case RiccatiMethod::kAuto:
-      run_direct(qz_method(p, opt.residual_tol));
+      // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
+      // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
+      // time) or its result is not certified.
       run_direct(schur_method(p, opt.residual_tol));
+      if (!candidates.back().ok()) run_direct(qz_method(p, opt.residual_tol));
       break;
   }
   // Keep the best certified candidate: ok first, then stabilising, then the smallest residual.

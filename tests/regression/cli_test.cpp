@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -154,7 +155,8 @@ TEST(Cli, HelpAndVersion) {
 namespace {
 
 TEST(Cli, RiccatiJsonHasTheDocumentedKeys) {
-  const std::string f = std::string(FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
+  const char* env = std::getenv("FLEXARM_SHARED_DATA");
+  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const CmdResult r = run("riccati " + f + " --method all --json");
   ASSERT_EQ(r.code, 0) << r.out;
