@@ -78,9 +78,10 @@ void read_plant(const YamlReader& r, Problem& p) {
     hubs.expect_sequence(2);
     for (size_t i = 0; i < 2; ++i) {
       const YamlReader h = hubs.item(i);
-      h.expect_map({"mass", "inertia"});
+      h.expect_map({"mass", "inertia", "stator_inertia"});
       a.hubs[i].mass = non_negative(h, "mass", a.hubs[i].mass);
       a.hubs[i].inertia = non_negative(h, "inertia", a.hubs[i].inertia);
+      a.hubs[i].stator_inertia = non_negative(h, "stator_inertia", a.hubs[i].stator_inertia);
     }
   }
   if (r.has("payload")) {
@@ -359,6 +360,7 @@ std::string to_yaml(const Problem& p) {
     YAML::Node h;
     h["mass"] = p.plant.hubs[i].mass;
     h["inertia"] = p.plant.hubs[i].inertia;
+    h["stator_inertia"] = p.plant.hubs[i].stator_inertia;
     plant["hubs"].push_back(h);
   }
   plant["payload"]["mass"] = p.plant.payload.mass;

@@ -30,6 +30,8 @@ void validate(const ArmParams& p) {
     require(std::isfinite(h.mass) && h.mass >= 0, fmt::format("plant.hubs[{}].mass", i), h.mass, "must be >= 0");
     require(std::isfinite(h.inertia) && h.inertia >= 0, fmt::format("plant.hubs[{}].inertia", i), h.inertia,
             "must be >= 0");
+    require(std::isfinite(h.stator_inertia) && h.stator_inertia >= 0, fmt::format("plant.hubs[{}].stator_inertia", i),
+            h.stator_inertia, "must be >= 0");
     const double b = p.damping.joint_viscous[static_cast<size_t>(i)];
     require(std::isfinite(b) && b >= 0, fmt::format("plant.damping.joint_viscous[{}]", i), b, "must be >= 0");
   }
@@ -49,8 +51,8 @@ ArmModel::ArmModel(const ArmParams& params) : params_(params) {
   // Link 2 carries the payload; link 1 carries hub 2 + link 2 + payload, link 2 taken as rigid.
   BeamSpec s2{L2.length, L2.mass_per_length, L2.EI, pl.mass, pl.inertia, L2.modes};
   BeamSpec s1{L1.length, L1.mass_per_length, L1.EI, params_.hubs[1].mass + m2 + pl.mass,
-              params_.hubs[1].inertia + L2.mass_per_length * std::pow(L2.length, 3) / 3.0 + pl.inertia +
-                  pl.mass * L2.length * L2.length,
+              params_.hubs[1].inertia + params_.hubs[1].stator_inertia +
+                  L2.mass_per_length * std::pow(L2.length, 3) / 3.0 + pl.inertia + pl.mass * L2.length * L2.length,
               L1.modes};
   // A link with 0 modes is rigid: no deflection coordinates.
   auto modes_of = [](const BeamSpec& s) {
@@ -125,6 +127,9 @@ InertiaTerms ArmModel::inertia_terms(const PayloadParams& payload) const {
   B += M2 * l1 * sym(ut1, Ew);
   B += M2 * Ew * Ew.transpose();
   B += (I2 + Jh2) * EO * EO.transpose();
+  // Hub 2's stator rotates with the tangent at link 1's tip: angular rate qd . (ut1 + Ea).
+  const Vec Es = ut1 + Ea;
+  B += params_.hubs[1].stator_inertia * Es * Es.transpose();
   B += sym(EO, Exi);
   B.block(d2, d2, n2, n2) += mbar;
 

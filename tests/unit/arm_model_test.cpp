@@ -32,6 +32,7 @@ ArmParams paper_like(int n1, int n2) {
   p.payload = {0.157, 0.0002};
   p.damping.modal_zeta = 0.02;
   p.damping.joint_viscous = {0.01, 0.002};
+  p.hubs[1].stator_inertia = 0.002;
   return p;
 }
 
@@ -72,6 +73,7 @@ double exact_kinetic_energy(const ArmModel& model, const PayloadParams& pl, cons
     return Vec2(v1e + Omega * R2 * S * Vec2(x, w(M2, d2, x, 0)) + R2 * Vec2(0.0, w(M2, dd2, x, 0)));
   };
   T += 0.5 * P.hubs[1].mass * v1e.squaredNorm() + 0.5 * P.hubs[1].inertia * Omega * Omega;
+  T += 0.5 * P.hubs[1].stator_inertia * (qd(0) + adot) * (qd(0) + adot);  // rotates with link 1's tip
   const auto r2 = composite_gauss_legendre(0.0, l2, 8, 16);
   for (size_t k = 0; k < r2.nodes.size(); ++k) T += 0.5 * r2.weights[k] * P.links[1].mass_per_length * v2(r2.nodes[k]).squaredNorm();
   const double Op = Omega + w(M2, dd2, l2, 1);

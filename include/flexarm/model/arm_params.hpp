@@ -18,6 +18,9 @@ struct LinkParams {
 struct HubParams {
   double mass{0.0};     ///< [kg] (hub 1's mass does not enter the planar dynamics)
   double inertia{0.1};  ///< rotational inertia about the joint axis [kg m^2], gear-reflected rotor included
+  /// Inertia of the part of hub 2 that rotates with the tip of link 1 (motor 2's stator and clamp)
+  /// [kg m^2]; hub 1's is fixed to the ground and does not matter.
+  double stator_inertia{0.0};
 };
 
 /// Rigid tip body carried by link 2.
