@@ -43,27 +43,8 @@ std::unique_ptr<Controller> make_controller(const std::string& name, const Probl
                                                inversion(c.ct_pid.inversion));
   if (name == "adaptive" && c.has_adaptive)
     return std::make_unique<SlotineLiAdaptive>(model, v2(c.adaptive.lambda), v2(c.adaptive.kd), v2(c.adaptive.gamma));
-  if (name == "rl" && c.has_rl) {
-    ActorCriticOptions o;
-    o.period = c.rl.period;
-    o.inversion = inversion(c.rl.inversion);
-    o.converge_tol = c.rl.converge_tol;
-    o.Q = Eigen::Map<const Vec>(c.rl.Q.data(), 4);
-    o.R = Eigen::Map<const Vec>(c.rl.R.data(), 2);
-    o.discount_rate = c.rl.discount_rate;
-    o.evaluation = c.rl.evaluation;
-    o.window = static_cast<int>(c.rl.window);
-    o.gradient_gain = c.rl.gradient_gain;
-    o.K0 = Mat::Zero(2, 4);
-    o.K0(0, 0) = c.rl.K0_kp[0];
-    o.K0(1, 1) = c.rl.K0_kp[1];
-    o.K0(0, 2) = c.rl.K0_kd[0];
-    o.K0(1, 3) = c.rl.K0_kd[1];
-    o.probing_std = c.rl.probing_std;
-    o.max_iterations = static_cast<int>(c.rl.max_iterations);
-    o.seed = p.seed;
-    return std::make_unique<ActorCriticRL>(model, o, p.simulation.control_period);
-  }
+  if (name == "rl" && c.has_rl)
+    return std::make_unique<ActorCriticRL>(model, rl_options(c.rl, p.seed), p.simulation.control_period);
   throw InputError(fmt::format("{}: controller '{}' is not defined under 'controllers' (defined: {}{}{}{}none)",
                                p.source, name, c.has_pd ? "pd, " : "", c.has_ct_pid ? "ct_pid, " : "",
                                c.has_adaptive ? "adaptive, " : "", c.has_rl ? "rl, " : ""));

@@ -9,7 +9,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/control/actor_critic.hpp"
 #include "yaml_reader.hpp"
 
 namespace flexarm {
@@ -256,16 +255,7 @@ void read_controllers(const YamlReader& r, Problem& p) {
     l.max_iterations = s.get_integer("max_iterations", l.max_iterations);
     if (l.max_iterations < 0) s.child("max_iterations").fail(fmt::format("must be >= 0, got {}", l.max_iterations));
     // The rest needs the sampled error model: K0 must stabilise it, the period must fit the hold.
-    ActorCriticOptions o;
-    o.period = l.period;
-    o.window = static_cast<int>(l.window);
-    o.K0 = Mat::Zero(2, 4);
-    o.K0(0, 0) = l.K0_kp[0];
-    o.K0(1, 1) = l.K0_kp[1];
-    o.K0(0, 2) = l.K0_kd[0];
-    o.K0(1, 3) = l.K0_kd[1];
-    o.discount_rate = l.discount_rate;
-    const std::string why = invalid_reason(o, p.simulation.control_period);
+    const std::string why = invalid_reason(rl_options(l, p.seed), p.simulation.control_period);
     if (!why.empty()) s.fail(why);
   }
 }
@@ -303,6 +293,28 @@ YAML::Node seq(const T& v) {
 }
 
 }  // namespace
+
+ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
+  ActorCriticOptions o;
+  o.period = l.period;
+  o.inversion = l.inversion == "rigid" ? Inversion::kRigid : Inversion::kJointRows;
+  o.converge_tol = l.converge_tol;
+  o.Q = Eigen::Map<const Vec>(l.Q.data(), 4);
+  o.R = Eigen::Map<const Vec>(l.R.data(), 2);
+  o.discount_rate = l.discount_rate;
+  o.evaluation = l.evaluation;
+  o.window = static_cast<int>(l.window);
+  o.gradient_gain = l.gradient_gain;
+  o.K0 = Mat::Zero(2, 4);
+  o.K0(0, 0) = l.K0_kp[0];
+  o.K0(1, 1) = l.K0_kp[1];
+  o.K0(0, 2) = l.K0_kd[0];
+  o.K0(1, 3) = l.K0_kd[1];
+  o.probing_std = l.probing_std;
+  o.max_iterations = static_cast<int>(l.max_iterations);
+  o.seed = seed;
+  return o;
+}
 
 Problem load_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);

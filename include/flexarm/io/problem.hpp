@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/control/actor_critic.hpp"
 #include "flexarm/control/trajectory.hpp"
 #include "flexarm/model/arm_params.hpp"
 #include "flexarm/simulation/payload_schedule.hpp"
@@ -85,6 +86,9 @@ struct Problem {
   PayloadSchedule schedule() const { return PayloadSchedule(plant.payload, payload_schedule); }
   std::shared_ptr<const ReferenceTrajectory> reference() const;
 };
+
+/// The RL controller's options from its spec (diagonal K0 from kp/kd per joint); seed is the job's.
+ActorCriticOptions rl_options(const RlSpec& spec, std::uint64_t seed);
 
 /// Reads and validates a problem file.
 /// @throws InputError naming the file, line, key and value of the first problem found.
