@@ -11,7 +11,6 @@
 #include "flexarm/io/problem.hpp"
 #include "flexarm/io/riccati_input.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
-#include "flexarm/riccati/ipopt_lqr.hpp"
 #include "flexarm/riccati/riccati.hpp"
 
 namespace flexarm::cli {
@@ -95,7 +94,7 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
     RiccatiOptions o;
     o.method = *parse_riccati_method(m);
     o.K0 = in.K0;
-    results.push_back(o.method == RiccatiMethod::kIpoptP ? solve_lqr_ipopt(in.problem, o) : solve_riccati(in.problem, o));
+    results.push_back(solve_riccati(in.problem, o));
   }
   const auto& first = results.front();
   if (a.json) {

@@ -9,6 +9,7 @@
 
 #include "../solvers/lapack.hpp"
 #include "flexarm/core/error.hpp"
+#include "flexarm/riccati/ipopt_lqr.hpp"
 
 namespace flexarm {
 namespace {
@@ -233,11 +234,11 @@ void refine(const RiccatiProblem& p, RiccatiResult& r, int steps, double tol) {
 }
 
 /// A stabilising gain without solving the ARE: 0 for a stable A; Bass's method in continuous time.
-std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) {
+std::optional<Mat> bass_gain(const RiccatiProblem& p, std::string& why) {
   const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
   if (stable(p, eigenvalues(p.A))) return Mat(Mat::Zero(m, n));
   if (!is_continuous(p)) {
-    why = "A is not Schur stable: newton needs a stabilising K0 (options.K0 / K0 in the input)";
+    why = "A is not Schur stable: a stabilising K0 must be given (options.K0 / initial_gain_K0 in the input)";
     return std::nullopt;
   }
   double beta = 1.0;
@@ -255,7 +256,6 @@ std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) {
 std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status, std::string& message) {
   std::vector<std::string> d;
   status = RiccatiStatus::kOk;
-  const int n = static_cast<int>(p.A.rows());
   Eigen::SelfAdjointEigenSolver<Mat> er(0.5 * (p.R + p.R.transpose()));
   const double rmin = er.eigenvalues().minCoeff(), rmax = er.eigenvalues().cwiseAbs().maxCoeff();
   const bool pd = rmin > 1e-14 * std::max(rmax, 1e-300);
@@ -487,7 +487,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     case RiccatiMethod::kNewton: {
       RiccatiResult r;
       r.method = "newton";
-      std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : stabilizing_gain(p, why);
+      std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : bass_gain(p, why);
       if (!K0) {
         r.status = RiccatiStatus::kInvalidInput;
         r.message = why;
@@ -512,9 +512,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       candidates.push_back(r);
       break;
     }
-    case RiccatiMethod::kIpoptP:
-      FLEXARM_CHECK(false, "ipopt-p is dispatched by riccati/ipopt.hpp");
-      break;
+    case RiccatiMethod::kIpoptP: candidates.push_back(solve_lqr_ipopt(p, opt)); break;
     case RiccatiMethod::kAuto:
       // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
       // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
@@ -546,5 +544,9 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
   if (!best.ok() && !best.stabilizing) explain_failure(best);
   return finish(best);
 }
+
+std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) { return bass_gain(p, why); }
+
+void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, double tol) { certify(p, X, r, tol); }
 
 }  // namespace flexarm

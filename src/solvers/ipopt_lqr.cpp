@@ -200,7 +200,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   const RiccatiProblem p = normalized(in);
   RiccatiResult r;
   r.method = "ipopt-p";
-  const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
+  const int n = static_cast<int>(p.A.rows());
   auto done = [&] {
     r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
@@ -214,29 +214,24 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   // A stabilising K0 and its value P0.
   Mat K0 = opt.K0;
   const bool cont = p.domain == TimeDomain::kContinuous;
-  auto stable = [&](const Mat& M) {
-    Eigen::EigenSolver<Mat> es(M, false);
-    for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      const auto l = es.eigenvalues()(i);
-      if (cont ? !(l.real() < 0) : !(std::abs(l) < 1)) return false;
-    }
-    return true;
-  };
   if (K0.size() == 0) {
-    if (stable(p.A)) {
-      K0 = Mat::Zero(m, n);
-    } else if (cont) {
-      double beta = 1.0;
-      Eigen::EigenSolver<Mat> es(p.A, false);
-      for (Eigen::Index i = 0; i < n; ++i) beta = std::max(beta, es.eigenvalues()(i).real() + 1.0);
-      const auto Z = solve_lyapunov(-(p.A + beta * Mat::Identity(n, n)).transpose(), 2.0 * p.B * p.B.transpose());
-      if (Z) K0 = p.B.transpose() * Z->ldlt().solve(Mat::Identity(n, n));
+    std::string why;
+    const auto K = stabilizing_gain(p, why);
+    if (!K) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "ipopt-p: " + why;
+      return done();
     }
+    K0 = *K;
   }
-  if (K0.size() == 0 || !stable(p.A - p.B * K0)) {
-    r.status = RiccatiStatus::kInvalidInput;
-    r.message = "ipopt-p needs a stabilising K0 (give initial_gain_K0; A is not stable)";
-    return done();
+  {
+    Eigen::EigenSolver<Mat> es(p.A - p.B * K0, false);
+    const bool ok = cont ? (es.eigenvalues().real().array() < 0).all() : (es.eigenvalues().cwiseAbs().array() < 1).all();
+    if (!ok) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "ipopt-p needs a stabilising K0: the given K0 does not stabilise A - B K0";
+      return done();
+    }
   }
   const Mat Ac = p.A - p.B * K0;
   const Mat C = p.Q - p.S * K0 - K0.transpose() * p.S.transpose() + K0.transpose() * p.R * K0;
@@ -266,26 +261,11 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     r.message = fmt::format("Ipopt returned status {} without a solution", static_cast<int>(st));
     return done();
   }
-  // Certify exactly as the direct methods do.
-  RiccatiOptions o;
-  o.method = RiccatiMethod::kNewton;
-  o.max_newton = 0;
-  r.X = nlp->solution;
-  {
-    RiccatiResult c;
-    // reuse the certification through a zero-step Newton: compute K, eigenvalues, residual
-    const Mat X = 0.5 * (r.X + r.X.transpose());
-    c.X = X;
-    c.K = cont ? Mat(p.R.ldlt().solve(p.B.transpose() * X + p.S.transpose()))
-               : Mat((p.R + p.B.transpose() * X * p.B).ldlt().solve(p.B.transpose() * X * p.A + p.S.transpose()));
-    Eigen::EigenSolver<Mat> es(p.A - p.B * c.K, false);
-    for (Eigen::Index i = 0; i < n; ++i) c.closed_loop_eigenvalues.push_back(es.eigenvalues()(i));
-    c.stabilizing = stable(p.A - p.B * c.K);
-    c.residual_rel = riccati_residual(p, X);
-    c.method = r.method;
-    c.iterations = r.iterations;
-    r = c;
-  }
+  // Certify exactly as the direct methods do (with the stricter residual bound of an unrefined solution).
+  const int iterations = r.iterations;
+  certify_solution(p, nlp->solution, r, std::min(opt.residual_tol, 1e-12));
+  r.method = "ipopt-p";
+  r.iterations = iterations;
   const bool solved = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
   if (!solved) {
     r.status = RiccatiStatus::kNotConverged;
@@ -293,14 +273,11 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   } else if (!r.stabilizing) {
     r.status = RiccatiStatus::kNoStabilizingSolution;
     r.message = "Ipopt converged to a non-stabilising solution";
-  } else if (r.residual_rel > std::min(opt.residual_tol, 1e-12)) {
+  } else if (r.status == RiccatiStatus::kLargeResidual) {
     // An interior-point solution is not refined: certify it only when the residual is small enough for a
     // 1e-9 agreement with the direct methods on a reasonably conditioned problem.
-    r.status = RiccatiStatus::kLargeResidual;
     r.message = fmt::format("Ipopt stopped at relative residual {:.3g} (> 1e-12: too inaccurate to certify)",
                             r.residual_rel);
-  } else {
-    r.status = RiccatiStatus::kOk;
   }
   r.diagnostics.push_back(fmt::format("Ipopt: {} iterations, status {}", r.iterations, static_cast<int>(st)));
   return done();

@@ -84,7 +84,9 @@ TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
       EXPECT_TRUE(r.ok()) << r.message;
       EXPECT_TRUE(r.stabilizing);
       EXPECT_LE(r.residual_rel, 10 * it->second.relres);
-      if (in.X_known && std::isfinite(it->second.relerr)) EXPECT_LE(relerr, 10 * it->second.relerr);
+      if (in.X_known && std::isfinite(it->second.relerr)) {
+        EXPECT_LE(relerr, 10 * it->second.relerr);
+      }
       ++checked;
     }
   EXPECT_GE(checked, 49);

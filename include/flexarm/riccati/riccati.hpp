@@ -76,8 +76,8 @@ struct RiccatiResult {
   bool ok() const { return status == RiccatiStatus::kOk; }
 };
 
-/// Solves the problem with the chosen method (auto: QZ and, where it applies, Schur, each refined,
-/// keeping the best stabilising one).
+/// Solves the problem with the chosen method (auto: refined Schur, refined QZ as the fallback;
+/// ipopt-p: riccati/ipopt_lqr.hpp after the same up-front checks).
 RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions& options = {});
 
 /// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in long double.
@@ -97,5 +97,13 @@ std::vector<NewtonIterate> newton_iterates(const RiccatiProblem& problem, const 
 
 /// The problem after the discount transformation and with a zero S filled in.
 RiccatiProblem normalized(const RiccatiProblem& problem);
+
+/// For a normalized() problem: a stabilising gain that does not solve the ARE (0 for a stable A;
+/// Bass's method in continuous time); nullopt with the reason otherwise.
+std::optional<Mat> stabilizing_gain(const RiccatiProblem& normalized_problem, std::string& why);
+
+/// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the
+/// long-double residual, the stabilising and near-boundary checks, and the status against `tol`.
+void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol);
 
 }  // namespace flexarm
