@@ -33,7 +33,9 @@ ArmWorkspace::ArmWorkspace(const ArmModel& model)
       h(model.nq()),
       rhs(model.nq()),
       qdd(model.nq()),
-      tmp_nn(model.nq(), model.nq()) {
+      tmp_nn(model.nq(), model.nq()),
+      llt_dd(model.nq() - 2),
+      X_dt(model.nq() - 2, 2) {
   const size_t nt = model.nominal_inertia().terms.size();
   grad.assign(nt, Vec::Zero(model.nq()));
   alpha.assign(nt, 0.0);
@@ -206,11 +208,11 @@ JointSpaceDynamics joint_space_dynamics(const ArmModel& model, const InertiaTerm
   out.N = ws.rhs.head(2);
   if (nd > 0) {
     // Eliminate the deflection accelerations with the deflection rows: B_dd dd'' = -(B_dt th'' + n_d).
-    const Eigen::LLT<Mat> Bdd(ws.B.bottomRightCorner(nd, nd));
-    FLEXARM_CHECK(Bdd.info() == Eigen::Success, "deflection inertia block not positive definite");
-    const Mat X = Bdd.solve(ws.B.bottomLeftCorner(nd, 2));  // B_dd^-1 B_dt
-    out.M.noalias() -= ws.B.topRightCorner(2, nd) * X;
-    out.N.noalias() -= X.transpose() * ws.rhs.tail(nd);
+    ws.llt_dd.compute(ws.B.bottomRightCorner(nd, nd));
+    FLEXARM_CHECK(ws.llt_dd.info() == Eigen::Success, "deflection inertia block not positive definite");
+    ws.X_dt = ws.llt_dd.solve(ws.B.bottomLeftCorner(nd, 2));  // B_dd^-1 B_dt
+    out.M.noalias() -= ws.B.topRightCorner(2, nd) * ws.X_dt;
+    out.N.noalias() -= ws.X_dt.transpose() * ws.rhs.tail(nd);
   }
   return out;
 }

@@ -18,6 +18,8 @@ class ArmWorkspace {
   std::vector<Vec> grad;   ///< gradient of each alpha_m
   std::vector<double> alpha, xq, yq, gq;  ///< alpha_m, x_m.qd, y_m.qd, grad_m.qd
   Mat tmp_nn;              ///< scratch
+  Eigen::LLT<Mat> llt_dd;  ///< factor of the deflection block B_dd (joint_space_dynamics)
+  Mat X_dt;                ///< B_dd^-1 B_dt (joint_space_dynamics)
 };
 
 /// B(q), nq x nq, symmetric positive definite for physical parameters and small deflections.
