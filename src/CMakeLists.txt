@@ -13,9 +13,15 @@ add_library(flexarm_core
   core/stein.cpp
   learning/quadratic_critic.cpp
   learning/policy_iteration.cpp
+  learning/regression.cpp
+  learning/linear_plant.cpp
+  learning/learners.cpp
+  learning/learn_job.cpp
   simulation/metrics.cpp
   io/plots.cpp
   io/riccati_input.cpp
+  io/learn_problem.cpp
+  io/learn_output.cpp
   simulation/payload_schedule.cpp
   simulation/simulator.cpp
   solvers/cvode_integrator.cpp
@@ -49,6 +55,7 @@ add_executable(flexarm
   cli/cmd_model.cpp
   cli/cmd_simulate.cpp
   cli/cmd_riccati.cpp
+  cli/cmd_learn.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
 target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)

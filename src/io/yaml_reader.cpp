@@ -138,4 +138,21 @@ std::array<double, 2> YamlReader::get_pair(const std::string& key, std::optional
   return {v[0], v[1]};
 }
 
+Eigen::MatrixXd YamlReader::get_matrix(const std::string& key) const {
+  const YamlReader c = child(key);
+  if (!c.is_sequence() || c.size() == 0) c.fail("must be a non-empty list of rows");
+  const YamlReader first = c.item(0);
+  if (!first.is_sequence() || first.size() == 0) first.fail("must be a list of numbers (a row)");
+  const std::size_t cols = first.size();
+  Eigen::MatrixXd M(static_cast<Eigen::Index>(c.size()), static_cast<Eigen::Index>(cols));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const YamlReader row = c.item(i);
+    if (!row.is_sequence()) row.fail("must be a list of numbers (a row)");
+    if (row.size() != cols) row.fail(fmt::format("has {} entries, the first row has {}", row.size(), cols));
+    for (std::size_t j = 0; j < cols; ++j)
+      M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = row.item(j).as_double();
+  }
+  return M;
+}
+
 }  // namespace flexarm::io

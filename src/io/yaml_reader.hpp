@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
 namespace flexarm::io {
@@ -45,6 +46,8 @@ class YamlReader {
   std::string get_string(const std::string& key, std::optional<std::string> fallback = std::nullopt) const;
   std::vector<double> get_doubles(const std::string& key, long count,
                                   std::optional<std::vector<double>> fallback = std::nullopt) const;
+  /// A matrix as a list of equal-length rows of numbers.
+  Eigen::MatrixXd get_matrix(const std::string& key) const;
   std::array<double, 2> get_pair(const std::string& key, std::optional<std::array<double, 2>> fallback = std::nullopt) const;
 
   /// Throws InputError "file:line:col: key 'path': message".

@@ -9,6 +9,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/stein.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
+#include "flexarm/learning/regression.hpp"
 
 namespace flexarm {
 
@@ -62,21 +63,14 @@ CriticFit fit_critic_least_squares(const std::vector<Vec>& x, const std::vector<
     Phi.row(k) = (a - gamma * b).transpose();
     y(k) = r[static_cast<size_t>(k)];
   }
-  // Scale columns to unit norm so that rank and condition speak of the data, not of units.
-  Vec scale = Phi.colwise().norm().transpose();
-  for (int j = 0; j < m; ++j) scale(j) = scale(j) > 0 ? scale(j) : 1.0;
-  const Mat Phis = Phi * scale.cwiseInverse().asDiagonal();
-  Eigen::JacobiSVD<Mat> svd(Phis, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Vec& sv = svd.singularValues();
-  fit.rank = 0;
-  for (int j = 0; j < m; ++j) fit.rank += sv(j) > rank_tol * sv(0) ? 1 : 0;
-  fit.condition = sv(m - 1) > 0 ? sv(0) / sv(m - 1) : std::numeric_limits<double>::infinity();
-  if (fit.rank < m) {
-    fit.reason = fmt::format("regression rank {} < {} (condition {:.3g}): not enough excitation", fit.rank, m,
-                             fit.condition);
+  const Regression reg = solve_regression(Phi, y, rank_tol);
+  fit.rank = reg.rank;
+  fit.condition = reg.condition;
+  if (!reg.ok) {
+    fit.reason = reg.reason;
     return fit;
   }
-  fit.W = scale.cwiseInverse().asDiagonal() * svd.solve(y);
+  fit.W = reg.w;
   fit.P = weights_to_matrix(fit.W, n);
   fit.ok = true;
   return fit;

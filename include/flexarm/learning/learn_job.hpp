@@ -1,0 +1,75 @@
+#pragma once
+/// @file The validation job behind `flexarm learn`: run each learner on a linear plant and check every
+/// iterate against the Riccati solution of the *same* problem and against the model-based Newton
+/// (Kleinman / Hewer) iterate from the same K0.
+///
+/// A continuous-time learner on a continuous plant is checked against the CARE (with the discount rate).
+/// A discrete-time learner on a continuous plant learns the plant sampled with a zero-order hold at
+/// sample_time (exact, matrix exponential) and the cost sum (x^T Q x + u^T R u) dt, discount
+/// gamma = exp(-alpha dt): it is checked against that DARE, and the report says so.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "flexarm/learning/learners.hpp"
+#include "flexarm/riccati/riccati.hpp"
+
+namespace flexarm {
+
+/// A learning problem: the plant and its LQ cost, the learners and their settings. Plain data.
+struct LearnProblem {
+  std::string name{"learn"};
+  RiccatiProblem plant;     ///< domain, A, B, Q, R, discount_rate (continuous) or discount (discrete)
+  double sample_time{0.001};  ///< [s] ZOH period for discrete-time learners on a continuous plant
+  Mat K0;                   ///< initial gain (empty: computed from the model, and the report says so)
+  Vec x0;                   ///< initial state (empty: ones)
+  std::vector<LearnAlgorithm> algorithms;  ///< empty: the default for the plant's time domain
+  LearnSettings settings;
+  /// Exploration of the continuous-time off-policy learner's behaviour (default: Jiang & Jiang's
+  /// 100 sines per input, |w| <= 50 rad/s, integrated with CVODE).
+  Exploration exploration{Exploration::Kind::kMultiSine, 1.0, 100, 50.0, 1};
+  /// Probing noise of the discrete-time learners (default: i.i.d. Gaussian, std 1).
+  Exploration probing{Exploration::Kind::kGaussian, 1.0, 100, 50.0, 1};
+  std::uint64_t seed{1};
+};
+
+/// The default learner: off-policy ADP in continuous time, Q-learning (one batch) in discrete time —
+/// model-free, least squares, every sample reused by every iteration.
+LearnAlgorithm default_learn_algorithm(TimeDomain d);
+
+/// Every iterate against the reference.
+struct IterateCheck {
+  double rel_err_P{0}, rel_err_K{0};      ///< ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius)
+  double rel_dev_P{-1}, rel_dev_K{-1};    ///< against the model-based Newton iterate l (-1: none)
+  bool stabilizing{false};                ///< K_l stabilises the true plant (of the learner's problem)
+};
+
+struct LearnReport {
+  LearnAlgorithm algorithm{};
+  std::string problem_label;   ///< what the learner learned and is checked against, in words
+  RiccatiProblem problem;      ///< that problem (continuous or sampled)
+  RiccatiResult reference;     ///< its Riccati solution (P* = reference.X, K* = reference.K)
+  Mat K0;
+  std::vector<NewtonIterate> model_iterates;
+  LearnTrace trace;
+  std::vector<IterateCheck> checks;
+  double rel_err_P{-1}, rel_err_K{-1};   ///< of the last iterate
+  long samples_to_1e3{-1}, samples_to_1e8{-1};
+  double seconds_to_1e3{-1}, seconds_to_1e8{-1};
+  bool ok{false};        ///< learner ok, reference ok and the last iterate within 1e-8 of P*
+  std::string verdict;
+};
+
+struct LearnJob {
+  std::vector<LearnReport> reports;
+  std::vector<std::string> notes;  ///< e.g. "K0 was not given: computed from the model"
+};
+
+/// @throws InputError for a malformed problem (sizes, a K0 that does not stabilise, too few samples for
+/// the basis); a learner that stops or a reference that fails is a status in its report.
+LearnJob run_learning(const LearnProblem& problem);
+
+/// The unknowns of one policy evaluation of the algorithm (its regression's columns) for n states, m inputs.
+int learn_unknowns(LearnAlgorithm a, int n, int m);
+
+}  // namespace flexarm

@@ -1,0 +1,80 @@
+// flexarm learn PROBLEM [--algorithm NAME|all] [--seed N] [--json] [--out DIR] [--no-plots]
+#include <chrono>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/io/learn_output.hpp"
+#include "flexarm/io/learn_problem.hpp"
+
+namespace flexarm::cli {
+namespace {
+
+struct LearnArgs {
+  std::string problem, algorithm, out;
+  long seed{-1};
+  bool json{false}, no_plots{false};
+};
+
+void run_learn(const LearnArgs& a, int& exit_code) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LearnProblem lp = load_learn_problem(a.problem);
+  if (!a.algorithm.empty()) {
+    if (a.algorithm == "all") {
+      lp.algorithms = all_learn_algorithms();
+      // Only the learners of the plant's time domain, plus the discrete ones on the sampled plant.
+      if (lp.plant.domain == TimeDomain::kDiscrete)
+        std::erase_if(lp.algorithms, [](LearnAlgorithm x) { return learns_continuous_time(x); });
+    } else {
+      const auto alg = parse_learn_algorithm(a.algorithm);
+      if (!alg) {
+        std::string list;
+        for (auto x : all_learn_algorithms()) list += std::string(list.empty() ? "" : ", ") + to_string(x);
+        throw InputError(fmt::format("--algorithm must be one of {}, all; got '{}'", list, a.algorithm));
+      }
+      lp.algorithms = {*alg};
+    }
+  }
+  if (a.seed >= 0) lp.seed = static_cast<std::uint64_t>(a.seed);
+  const LearnJob job = run_learning(lp);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto out_path = a.out.empty() ? new_run_path("results", lp.name) : std::filesystem::path(a.out);
+  StagedDirectory dir(out_path);
+  const std::string plot_note = write_learn_files(dir, lp, job, wall, !a.no_plots);
+  dir.commit();
+  bool ok = !job.reports.empty();
+  for (const auto& r : job.reports) ok = ok && r.ok;
+  if (a.json) {
+    nlohmann::json j = learn_summary(lp, job, wall);
+    j["results"] = out_path.string();
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{} ({}; K0 {})\n", lp.name, lp.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete",
+               lp.K0.size() ? "given" : "computed");
+    for (const auto& n : job.notes) fmt::print("  note: {}\n", n);
+    fmt::print("\n{}", learn_table(job));
+    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
+    fmt::print("results: {}\n", out_path.string());
+  }
+  exit_code = ok ? kExitOk : kExitNotOk;
+}
+
+}  // namespace
+
+void add_learn_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<LearnArgs>();
+  CLI::App* sub = app.add_subcommand("learn", "Run policy-iteration learners on data and check them against the ARE");
+  sub->add_option("problem", a->problem, "Learning problem (YAML, or the JSON of ../shared/data/rl)")->required();
+  sub->add_option("--algorithm", a->algorithm,
+                  "off-policy | irl | q-learning | ls-pi | rls-pi | actor-critic | all (default: the file's, else "
+                  "off-policy in continuous time, q-learning in discrete time)");
+  sub->add_option("--seed", a->seed, "Seed of the exploration and resets (default: learn.seed, 1)");
+  sub->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
+  sub->add_flag("--json", a->json, "One JSON object on stdout");
+  sub->add_flag("--no-plots", a->no_plots, "Skip the convergence figure");
+  sub->callback([a, &exit_code] { run_learn(*a, exit_code); });
+}
+
+}  // namespace flexarm::cli

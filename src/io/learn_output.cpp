@@ -1,0 +1,180 @@
+#include "flexarm/io/learn_output.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "flexarm/io/learn_problem.hpp"
+#include "flexarm/io/run_output.hpp"
+
+namespace flexarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json rows(const Mat& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    nlohmann::json r = nlohmann::json::array();
+    for (Eigen::Index k = 0; k < m.cols(); ++k) r.push_back(m(i, k));
+    j.push_back(r);
+  }
+  return j;
+}
+
+nlohmann::json number_or_null(double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+nlohmann::json count_or_null(long v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+
+}  // namespace
+
+nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, double wall_time_s) {
+  nlohmann::json j;
+  bool all_ok = !job.reports.empty();
+  for (const auto& r : job.reports) all_ok = all_ok && r.ok;
+  j["status"] = all_ok ? std::string("ok") : std::string("not ok: see algorithms.*.verdict");
+  j["problem"] = problem.name;
+  j["time_domain"] = problem.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete";
+  j["notes"] = job.notes;
+  j["wall_time_s"] = wall_time_s;
+  j["algorithms"] = nlohmann::json::object();
+  for (const auto& r : job.reports) {
+    nlohmann::json a;
+    a["status"] = r.ok ? std::string("ok") : r.verdict;
+    a["learner_status"] = r.trace.status;
+    a["verdict"] = r.verdict;
+    a["checked_against"] = r.problem_label;
+    a["reference_status"] = r.reference.ok() ? std::string("ok") : std::string(to_string(r.reference.status));
+    a["reference_residual_rel"] = r.reference.residual_rel;
+    const bool any = !r.trace.iterates.empty();
+    a["P"] = any ? rows(r.trace.iterates.back().P) : nlohmann::json(nullptr);
+    a["K"] = any ? rows(r.trace.iterates.back().K) : nlohmann::json(nullptr);
+    a["P_star"] = rows(r.reference.X);
+    a["K_star"] = rows(r.reference.K);
+    a["K0"] = rows(r.K0);
+    a["rel_err_P"] = number_or_null(r.rel_err_P);
+    a["rel_err_K"] = number_or_null(r.rel_err_K);
+    a["samples"] = r.trace.samples;
+    a["seconds"] = r.trace.seconds;
+    a["samples_to_1e-3"] = count_or_null(r.samples_to_1e3);
+    a["samples_to_1e-8"] = count_or_null(r.samples_to_1e8);
+    a["seconds_to_1e-3"] = number_or_null(r.seconds_to_1e3);
+    a["seconds_to_1e-8"] = number_or_null(r.seconds_to_1e8);
+    nlohmann::json its = nlohmann::json::array();
+    for (size_t l = 0; l < r.trace.iterates.size(); ++l) {
+      const auto& it = r.trace.iterates[l];
+      const auto& c = r.checks[l];
+      nlohmann::json x;
+      x["iteration"] = it.iteration;
+      x["samples"] = it.samples;
+      x["seconds"] = it.seconds;
+      x["rank"] = it.rank;
+      x["unknowns"] = it.unknowns;
+      x["condition"] = it.condition;
+      x["rel_err_P"] = c.rel_err_P;
+      x["rel_err_K"] = c.rel_err_K;
+      x["rel_dev_P_newton"] = number_or_null(c.rel_dev_P);
+      x["rel_dev_K_newton"] = number_or_null(c.rel_dev_K);
+      x["stabilizing"] = c.stabilizing;
+      x["P"] = rows(it.P);
+      x["K"] = rows(it.K);
+      its.push_back(x);
+    }
+    a["iterations"] = its;
+    j["algorithms"][to_string(r.algorithm)] = a;
+  }
+  return j;
+}
+
+std::string learn_trace_csv(const LearnJob& job) {
+  size_t kcols = 0;
+  for (const auto& r : job.reports)
+    if (!r.trace.iterates.empty()) kcols = std::max(kcols, static_cast<size_t>(r.trace.iterates[0].K.size()));
+  std::string out =
+      "algorithm,iteration,samples,seconds,rank,unknowns,condition,rel_err_P,rel_err_K,rel_dev_P_newton,"
+      "rel_dev_K_newton,stabilizing";
+  for (size_t k = 0; k < kcols; ++k) out += fmt::format(",K{}", k);
+  out += "\n";
+  for (const auto& r : job.reports) {
+    for (size_t l = 0; l < r.trace.iterates.size(); ++l) {
+      const auto& it = r.trace.iterates[l];
+      const auto& c = r.checks[l];
+      out += fmt::format("{},{},{},{:.6g},{},{},{:.6g},{:.6e},{:.6e},{:.6e},{:.6e},{}", to_string(r.algorithm),
+                         it.iteration, it.samples, it.seconds, it.rank, it.unknowns, it.condition, c.rel_err_P,
+                         c.rel_err_K, c.rel_dev_P, c.rel_dev_K, c.stabilizing ? 1 : 0);
+      for (Eigen::Index i = 0; i < it.K.rows(); ++i)
+        for (Eigen::Index k = 0; k < it.K.cols(); ++k) out += fmt::format(",{:.17g}", it.K(i, k));
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figure";
+  const fs::path d = dir.path();
+  const fs::path png = d / "convergence.png", gp = d / "convergence.gp";
+  std::string s = fmt::format(
+      "set terminal pngcairo noenhanced size 1200,500 font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "set logscale y\nset format y '%.0e'\nset grid\nset key top right\nset ylabel 'relative error'\n"
+      "set multiplot layout 1,2 title 'Policy iterates against the Riccati solution (solid: P, dashed: K)'\n",
+      png.string());
+  std::string by_it = "plot ", by_samples = "plot ";
+  int color = 1;
+  const std::string csv = (d / "trace.csv").string();
+  for (const auto& r : job.reports) {
+    if (r.trace.iterates.empty()) continue;
+    const std::string name = to_string(r.algorithm);
+    const std::string sel = fmt::format("(strcol(1) eq '{}' ? ", name);
+    for (int which = 0; which < 2; ++which) {
+      std::string& p = which == 0 ? by_it : by_samples;
+      const char* x = which == 0 ? "$2" : "$3";
+      p += fmt::format(
+          "{}'{}' every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 pt 7 ps 0.6 title '{} P', "
+          "'{}' every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 dt 2 pt 6 ps 0.6 title '{} K'",
+          p == "plot " ? "" : ", ", csv, sel, x, sel, "$8", color, name, csv, sel, x, sel, "$9", color, name);
+    }
+    ++color;
+  }
+  if (color == 1) return "no iterates to plot";
+  s += "set title 'against policy iteration'\nset xlabel 'iteration l'\n" + by_it + "\n";
+  s += "set title 'against samples used'\nset xlabel 'samples (transitions or intervals)'\nset logscale x\n" +
+       by_samples + "\nunset multiplot\n";
+  write_file_atomic(gp, s);
+  const std::string cmd = fmt::format("gnuplot '{}' > '{}' 2>&1", gp.string(), (d / "gnuplot.log").string());
+  if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see gnuplot.log)";
+  return {};
+}
+
+}  // namespace
+
+std::string write_learn_files(const StagedDirectory& dir, const LearnProblem& problem, const LearnJob& job,
+                              double wall_time_s, bool plots) {
+  const fs::path d = dir.path();
+  write_file_atomic(d / "trace.csv", learn_trace_csv(job));
+  write_file_atomic(d / "summary.json", learn_summary(problem, job, wall_time_s).dump(2) + "\n");
+  write_file_atomic(d / "problem.resolved.yaml", to_yaml(problem));
+  write_file_atomic(d / "versions.json", versions_json());
+  return plots ? convergence_plot(dir, job) : std::string();
+}
+
+std::string learn_table(const LearnJob& job) {
+  std::string out = fmt::format("{:<13} {:>5} {:>8} {:>11} {:>11} {:>10} {:>10} {:>9}  {}\n", "algorithm", "iters",
+                                "samples", "|P-P*|/|P*|", "|K-K*|/|K*|", "n to 1e-3", "n to 1e-8", "time ms",
+                                "learner status");
+  for (const auto& r : job.reports) {
+    auto n = [](long v) { return v < 0 ? std::string("-") : std::to_string(v); };
+    out += fmt::format("{:<13} {:>5} {:>8} {:>11.3e} {:>11.3e} {:>10} {:>10} {:>9.2f}  {}\n", to_string(r.algorithm),
+                       r.trace.iterates.size(), r.trace.samples, r.rel_err_P, r.rel_err_K, n(r.samples_to_1e3),
+                       n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status);
+  }
+  out += "\n";
+  for (const auto& r : job.reports)
+    out += fmt::format("{}: checked against the {}\n  {}\n", to_string(r.algorithm), r.problem_label, r.verdict);
+  return out;
+}
+
+}  // namespace flexarm

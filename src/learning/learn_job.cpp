@@ -1,0 +1,202 @@
+#include "flexarm/learning/learn_job.hpp"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/learning/quadratic_critic.hpp"
+
+namespace flexarm {
+
+LearnAlgorithm default_learn_algorithm(TimeDomain d) {
+  return d == TimeDomain::kContinuous ? LearnAlgorithm::kOffPolicy : LearnAlgorithm::kQLearning;
+}
+
+int learn_unknowns(LearnAlgorithm a, int n, int m) {
+  switch (a) {
+    case LearnAlgorithm::kQLearning: return quadratic_basis_size(n + m);
+    case LearnAlgorithm::kOffPolicy: return quadratic_basis_size(n) + m * n;
+    default: return quadratic_basis_size(n);
+  }
+}
+
+namespace {
+
+bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
+
+/// Stability margin of the closed loop A - B K of a problem, after its discount transformation:
+/// < 0 means stable (spectral abscissa in continuous time, spectral radius - 1 in discrete time).
+double stability_margin(const RiccatiProblem& p, const Mat& K) {
+  const RiccatiProblem q = normalized(p);
+  const Eigen::VectorXcd ev = (q.A - q.B * K).eigenvalues();
+  return is_continuous(q) ? ev.real().maxCoeff() : ev.cwiseAbs().maxCoeff() - 1.0;
+}
+
+/// The problem a learner of the given time domain learns on this plant.
+RiccatiProblem learner_problem(const LearnProblem& lp, bool continuous_learner, std::string& label) {
+  const RiccatiProblem& p = lp.plant;
+  if (continuous_learner == is_continuous(p)) {
+    label = is_continuous(p) ? (p.discount_rate > 0 ? fmt::format("CARE (discount rate {} /s)", p.discount_rate)
+                                                    : std::string("CARE"))
+                             : (p.discount < 1 ? fmt::format("DARE (discount {})", p.discount) : std::string("DARE"));
+    return p;
+  }
+  if (continuous_learner)
+    throw InputError(fmt::format("{}: the plant is discrete-time; irl and off-policy learn continuous-time problems",
+                                 lp.name));
+  RiccatiProblem d;
+  d.domain = TimeDomain::kDiscrete;
+  const double dt = lp.sample_time;
+  Mat Ad, Bd;
+  zoh_discretize(p.A, p.B, dt, Ad, Bd);
+  d.A = Ad;
+  d.B = Bd;
+  d.Q = p.Q * dt;
+  d.R = p.R * dt;
+  d.discount = std::exp(-p.discount_rate * dt);
+  label = fmt::format("DARE of the plant sampled with a zero-order hold at {} s, cost sum (x'Qx + u'Ru) dt{}", dt,
+                      p.discount_rate > 0 ? fmt::format(", gamma = exp(-{} dt) = {:.10g}", p.discount_rate, d.discount)
+                                          : std::string());
+  return d;
+}
+
+double rel(const Mat& a, const Mat& b) { return (a - b).norm() / std::max(b.norm(), 1e-300); }
+
+}  // namespace
+
+LearnJob run_learning(const LearnProblem& lp) {
+  const RiccatiProblem& p = lp.plant;
+  const auto n = p.A.rows(), m = p.B.cols();
+  auto shape = [&](const Mat& M, Eigen::Index r, Eigen::Index c, const char* key) {
+    if (M.rows() != r || M.cols() != c)
+      throw InputError(fmt::format("{}: key '{}' is {}x{}, expected {}x{} (A is {}x{}, B has {} columns)", lp.name,
+                                   key, M.rows(), M.cols(), r, c, p.A.rows(), p.A.cols(), m));
+  };
+  if (n == 0 || m == 0) throw InputError(fmt::format("{}: A and B must not be empty", lp.name));
+  shape(p.A, n, n, "A");
+  shape(p.B, n, m, "B");
+  shape(p.Q, n, n, "Q");
+  shape(p.R, m, m, "R");
+  if (p.S.size() && !p.S.isZero()) throw InputError(fmt::format("{}: key 'S': the learners take S = 0", lp.name));
+  if (lp.x0.size() && lp.x0.size() != n)
+    throw InputError(fmt::format("{}: key 'x0' has {} entries, expected {}", lp.name, lp.x0.size(), n));
+  if (Eigen::SelfAdjointEigenSolver<Mat>(p.R).eigenvalues().minCoeff() <= 0)
+    throw InputError(fmt::format("{}: key 'R' is not positive definite", lp.name));
+  if (is_continuous(p) && !(lp.sample_time > 0))
+    throw InputError(fmt::format("{}: key 'sample_time' must be > 0, got {}", lp.name, lp.sample_time));
+
+  LearnJob job;
+  std::vector<LearnAlgorithm> algorithms = lp.algorithms;
+  if (algorithms.empty()) algorithms.push_back(default_learn_algorithm(p.domain));
+  const Vec x0 = lp.x0.size() ? lp.x0 : Vec::Ones(n);
+
+  Mat K0 = lp.K0;
+  if (K0.size()) {
+    shape(K0, m, n, "initial_gain_K0");
+  } else {
+    std::string why;
+    const auto K = stabilizing_gain(normalized(p), why);
+    if (!K)
+      throw InputError(fmt::format("{}: key 'initial_gain_K0' is missing and no stabilising gain could be computed "
+                                   "({}): give one",
+                                   lp.name, why));
+    K0 = *K;
+    job.notes.push_back(fmt::format("initial_gain_K0 not given: K0 computed from the model ({})",
+                                    K0.isZero() ? "0, A is stable" : "Bass's method"));
+  }
+
+  std::uint64_t seed = lp.seed;
+  for (const LearnAlgorithm a : algorithms) {
+    LearnReport rep;
+    rep.algorithm = a;
+    const bool ct = learns_continuous_time(a);
+    rep.problem = learner_problem(lp, ct, rep.problem_label);
+    rep.K0 = K0;
+    const double margin = stability_margin(rep.problem, K0);
+    if (!(margin < 0))
+      throw InputError(fmt::format("{}: key 'initial_gain_K0' does not stabilise the plant for {} ({} of A - B K0 "
+                                   "is {:.6g}; policy iteration needs a stabilising start)",
+                                   lp.name, to_string(a),
+                                   is_continuous(rep.problem) ? "spectral abscissa (after discounting)"
+                                                              : "spectral radius - 1 (after discounting)",
+                                   margin));
+    const int unknowns = learn_unknowns(a, static_cast<int>(n), static_cast<int>(m));
+    if (lp.settings.samples > 0 && lp.settings.samples < unknowns)
+      throw InputError(fmt::format("{}: key 'learn.samples' = {} is fewer than the {} unknowns of one {} regression",
+                                   lp.name, lp.settings.samples, unknowns, to_string(a)));
+    rep.reference = solve_riccati(rep.problem);
+    rep.model_iterates = newton_iterates(rep.problem, K0, lp.settings.max_iterations);
+
+    // The learner sees the plant only through data; it is told B where its method knows B.
+    const RiccatiProblem& q = rep.problem;
+    const double alpha = is_continuous(q) ? q.discount_rate : 0.0;
+    LinearPlant plant(is_continuous(q), q.A, q.B, alpha, is_continuous(q) ? lp.exploration : lp.probing, seed++);
+    if (!is_continuous(q)) plant.set_sample_time(is_continuous(p) ? lp.sample_time : 1.0);
+    const LearnSettings& s = lp.settings;
+    switch (a) {
+      case LearnAlgorithm::kActorCritic:
+        rep.trace = learn_actor_critic(plant, q.B, q.Q, q.R, q.discount, K0, x0, s);
+        break;
+      case LearnAlgorithm::kLsPi: rep.trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0, x0, s, false); break;
+      case LearnAlgorithm::kRlsPi: rep.trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0, x0, s, true); break;
+      case LearnAlgorithm::kQLearning: rep.trace = learn_q(plant, q.Q, q.R, q.discount, K0, x0, s); break;
+      case LearnAlgorithm::kIrl: rep.trace = learn_irl(plant, q.B, q.Q, q.R, K0, s); break;
+      case LearnAlgorithm::kOffPolicy: rep.trace = learn_off_policy(plant, q.Q, q.R, K0, x0, s); break;
+    }
+
+    const bool have_ref = rep.reference.ok();
+    for (size_t l = 0; l < rep.trace.iterates.size(); ++l) {
+      const LearnIterate& it = rep.trace.iterates[l];
+      IterateCheck c;
+      if (have_ref) {
+        c.rel_err_P = rel(it.P, rep.reference.X);
+        c.rel_err_K = rel(it.K, rep.reference.K);
+      }
+      if (l < rep.model_iterates.size()) {
+        c.rel_dev_P = rel(it.P, rep.model_iterates[l].X);
+        c.rel_dev_K = rel(it.K, rep.model_iterates[l].K);
+      }
+      c.stabilizing = stability_margin(q, it.K) < 0;
+      if (have_ref) {
+        if (rep.samples_to_1e3 < 0 && c.rel_err_P <= 1e-3) {
+          rep.samples_to_1e3 = it.samples;
+          rep.seconds_to_1e3 = it.seconds;
+        }
+        if (rep.samples_to_1e8 < 0 && c.rel_err_P <= 1e-8) {
+          rep.samples_to_1e8 = it.samples;
+          rep.seconds_to_1e8 = it.seconds;
+        }
+      }
+      rep.checks.push_back(c);
+    }
+    if (!rep.checks.empty()) {
+      rep.rel_err_P = rep.checks.back().rel_err_P;
+      rep.rel_err_K = rep.checks.back().rel_err_K;
+    }
+    if (!have_ref) {
+      rep.verdict = fmt::format("no reference: the Riccati solution failed ({}: {})", to_string(rep.reference.status),
+                                rep.reference.message);
+    } else if (rep.trace.iterates.empty()) {
+      rep.verdict = fmt::format("no iterate: {}", rep.trace.status);
+    } else if (rep.rel_err_P <= 1e-8 && rep.rel_err_K <= 1e-8) {
+      rep.ok = true;
+      rep.verdict = fmt::format("reached the Riccati solution: |P - P*|/|P*| = {:.2e}, |K - K*|/|K*| = {:.2e} after "
+                                "{} iterations and {} samples",
+                                rep.rel_err_P, rep.rel_err_K, rep.trace.iterates.size(), rep.trace.samples);
+    } else {
+      rep.verdict = fmt::format("did not reach the Riccati solution to 1e-8: |P - P*|/|P*| = {:.2e}, |K - K*|/|K*| = "
+                                "{:.2e} ({})",
+                                rep.rel_err_P, rep.rel_err_K, rep.trace.status);
+    }
+    if (!rep.trace.ok) {
+      rep.ok = false;
+      rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status);
+    }
+    job.reports.push_back(std::move(rep));
+  }
+  return job;
+}
+
+}  // namespace flexarm

@@ -1,0 +1,391 @@
+#include "flexarm/learning/learners.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/learning/policy_iteration.hpp"
+#include "flexarm/learning/quadratic_critic.hpp"
+
+namespace flexarm {
+
+const char* to_string(LearnAlgorithm a) {
+  switch (a) {
+    case LearnAlgorithm::kActorCritic: return "actor-critic";
+    case LearnAlgorithm::kLsPi: return "ls-pi";
+    case LearnAlgorithm::kRlsPi: return "rls-pi";
+    case LearnAlgorithm::kQLearning: return "q-learning";
+    case LearnAlgorithm::kIrl: return "irl";
+    case LearnAlgorithm::kOffPolicy: return "off-policy";
+  }
+  return "?";
+}
+
+std::vector<LearnAlgorithm> all_learn_algorithms() {
+  return {LearnAlgorithm::kOffPolicy, LearnAlgorithm::kIrl,   LearnAlgorithm::kQLearning,
+          LearnAlgorithm::kLsPi,      LearnAlgorithm::kRlsPi, LearnAlgorithm::kActorCritic};
+}
+
+std::optional<LearnAlgorithm> parse_learn_algorithm(const std::string& s) {
+  for (auto a : all_learn_algorithms())
+    if (s == to_string(a)) return a;
+  return std::nullopt;
+}
+
+bool learns_continuous_time(LearnAlgorithm a) {
+  return a == LearnAlgorithm::kIrl || a == LearnAlgorithm::kOffPolicy;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// Iteration bookkeeping shared by the learners: records an iterate and decides whether to stop.
+class Tracer {
+ public:
+  explicit Tracer(const char* name, const LearnSettings& s) : s_(s), t0_(Clock::now()) { trace_.algorithm = name; }
+  /// Records (P_l, K_l); returns true when the learner should stop (converged or out of iterations).
+  bool record(const Mat& P, const Mat& K, const Mat& K_prev, long samples, const Regression& reg, int unknowns) {
+    LearnIterate it;
+    it.iteration = static_cast<int>(trace_.iterates.size()) + 1;
+    it.P = P;
+    it.K = K;
+    it.samples = samples;
+    it.rank = reg.rank;
+    it.unknowns = unknowns;
+    it.condition = reg.condition;
+    it.seconds = seconds_since(t0_);
+    trace_.iterates.push_back(it);
+    trace_.samples = samples;
+    if ((K - K_prev).norm() <= s_.tol * K.norm()) return finish(true, "converged");
+    if (it.iteration >= s_.max_iterations) return finish(true, "max_iterations");
+    return false;
+  }
+  /// Stops with a refusal (the last accepted iterate stays).
+  LearnTrace refuse(const std::string& why, long samples) {
+    trace_.samples = samples;
+    finish(false, fmt::format("iteration {}: {}", trace_.iterates.size() + 1, why));
+    return take();
+  }
+  LearnTrace take() {
+    trace_.seconds = seconds_since(t0_);
+    return std::move(trace_);
+  }
+
+ private:
+  bool finish(bool ok, std::string status) {
+    trace_.ok = ok;
+    trace_.status = std::move(status);
+    return true;
+  }
+  const LearnSettings& s_;
+  Clock::time_point t0_;
+  LearnTrace trace_;
+};
+
+/// Positive semi-definite up to round-off (the value of a stabilising policy with Q >= 0, R > 0).
+bool positive_semidefinite(const Mat& P) {
+  const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(P).eigenvalues();
+  return ev.minCoeff() >= -1e-9 * std::max(1.0, ev.cwiseAbs().maxCoeff());
+}
+
+bool positive_definite(const Mat& P) {
+  const Vec ev = Eigen::SelfAdjointEigenSolver<Mat>(P).eigenvalues();
+  return ev.minCoeff() > 1e-12 * std::max(1.0, ev.cwiseAbs().maxCoeff());
+}
+
+int default_samples(const LearnSettings& s, int unknowns) { return s.samples > 0 ? s.samples : 2 * unknowns; }
+
+/// One on-policy window of discrete-time data under u = -K x + e.
+struct Window {
+  Mat X, Xn, U;  ///< columns x_k, x_{k+1}, u_k
+  Mat Xc;        ///< corrected transitions x_{k+1} - B e_k
+};
+
+bool collect_window(LinearPlant& plant, const Mat& B, const Mat& K, int N, Vec& x, Window& w, std::string& why,
+                    const LearnSettings& s) {
+  const int n = plant.n(), m = plant.m();
+  w.X.resize(n, N);
+  w.Xn.resize(n, N);
+  w.U.resize(m, N);
+  w.Xc.resize(n, N);
+  for (int k = 0; k < N; ++k) {
+    if (s.resets) x = plant.random_state(s.reset_scale);
+    const Vec e = plant.next_exploration();
+    const Vec u = -K * x + e;
+    const Vec xn = plant.step(x, u);
+    if (!xn.allFinite() || xn.norm() > 1e150) {
+      why = "the state diverged";
+      return false;
+    }
+    w.X.col(k) = x;
+    w.U.col(k) = u;
+    w.Xn.col(k) = xn;
+    w.Xc.col(k) = xn - B * e;
+    x = xn;
+  }
+  return true;
+}
+
+/// Hewer's improvement with B^T P A from the data: B^T P (x_{k+1} - B u_k) = B^T P A x_k.
+bool improve_from_data(const Window& w, const Mat& B, const Mat& P, const Mat& Rd, double gamma, Mat& K,
+                       std::string& why) {
+  const Mat target = (B.transpose() * P * (w.Xn - B * w.U)).transpose();  // N x m
+  Eigen::ColPivHouseholderQR<Mat> qr(w.X.transpose());
+  if (qr.rank() < w.X.rows()) {
+    why = "the states of the window do not span the state space (cannot form B^T P A)";
+    return false;
+  }
+  const Mat BtPA = qr.solve(target).transpose();
+  const Mat S = Rd + gamma * B.transpose() * P * B;
+  K = S.ldlt().solve(gamma * BtPA);
+  return true;
+}
+
+}  // namespace
+
+LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Qd, const Mat& Rd, double gamma,
+                                  const Mat& K0, const Vec& x0, const LearnSettings& s, bool recursive) {
+  FLEXARM_CHECK(!plant.continuous(), "ls-pi learns a discrete-time problem");
+  Tracer tr(recursive ? "rls-pi" : "ls-pi", s);
+  const int n = plant.n(), nb = quadratic_basis_size(n);
+  const int N = std::max(default_samples(s, nb), n);
+  Mat K = K0;
+  Vec x = x0;
+  long samples = 0;
+  Vec a(nb), b(nb);
+  std::string why;
+  for (;;) {
+    Window w;
+    if (!collect_window(plant, B, K, N, x, w, why, s)) return tr.refuse(why, samples);
+    samples += N;
+    const Mat Qk = Qd + K.transpose() * Rd * K;
+    Mat Phi(N, nb);
+    Vec y(N);
+    for (int k = 0; k < N; ++k) {
+      quadratic_basis(w.X.col(k), a);
+      quadratic_basis(w.Xc.col(k), b);
+      Phi.row(k) = (a - gamma * b).transpose();
+      y(k) = w.X.col(k).dot(Qk * w.X.col(k));
+    }
+    Regression reg;
+    if (!recursive) {
+      reg = solve_regression(Phi, y, s.rank_tol);
+    } else {
+      // Recursive least squares, started exactly from the batch solution of the first nb rows (no
+      // prior covariance, hence no regularisation bias), then one rank-one update per sample.
+      reg = solve_regression(Phi.topRows(nb), y.head(nb), s.rank_tol);
+      if (reg.ok) {
+        const Mat Ph = Phi.topRows(nb);
+        Mat Pc = (Ph.transpose() * Ph).inverse();
+        Vec W = reg.w;
+        for (int k = nb; k < N; ++k) {
+          const Vec phi = Phi.row(k).transpose();
+          const Vec g = Pc * phi / (1.0 + phi.dot(Pc * phi));
+          W += g * (y(k) - phi.dot(W));
+          Pc -= g * (phi.transpose() * Pc);
+        }
+        reg.w = W;
+      }
+    }
+    if (!reg.ok) return tr.refuse(reg.reason, samples);
+    const Mat P = weights_to_matrix(reg.w, n);
+    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
+    Mat Kn;
+    if (!improve_from_data(w, B, P, Rd, gamma, Kn, why)) return tr.refuse(why, samples);
+    if (tr.record(P, Kn, K, samples, reg, nb)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
+LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, const Mat& Rd, double gamma,
+                              const Mat& K0, const Vec& x0, const LearnSettings& s) {
+  FLEXARM_CHECK(!plant.continuous(), "actor-critic learns a discrete-time problem");
+  Tracer tr("actor-critic", s);
+  const int n = plant.n(), nb = quadratic_basis_size(n);
+  const int block = 10 * nb;
+  Mat K = K0;
+  Vec x = x0;
+  long samples = 0;
+  GradientCritic critic(n, s.gradient_gain, Vec::Zero(nb));
+  std::string why;
+  for (;;) {
+    const Mat Qk = Qd + K.transpose() * Rd * K;
+    // Policy evaluation by the gradient rule until W settles (or the sample budget is spent); the last
+    // block of data also gives B^T P A for the improvement.
+    long used = 0;
+    Window w;
+    for (;;) {
+      const Vec W_start = critic.weights();
+      if (!collect_window(plant, B, K, block, x, w, why, s)) return tr.refuse(why, samples + used);
+      for (int k = 0; k < block; ++k) {
+        const Vec xk = w.X.col(k);
+        critic.update(xk, w.Xc.col(k), xk.dot(Qk * xk), gamma);
+      }
+      used += block;
+      if (!critic.weights().allFinite())
+        return tr.refuse(fmt::format("the gradient critic diverged (Gamma = {} too large for this data)",
+                                     s.gradient_gain),
+                         samples + used);
+      if ((critic.weights() - W_start).norm() <= s.gradient_tol * critic.weights().norm()) break;
+      if (used >= s.gradient_max_samples) break;
+    }
+    samples += used;
+    const Mat P = weights_to_matrix(critic.weights(), n);
+    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
+    Mat Kn;
+    if (!improve_from_data(w, B, P, Rd, gamma, Kn, why)) return tr.refuse(why, samples);
+    Regression none;  // no regression: rank and condition are not defined for the gradient rule
+    if (tr.record(P, Kn, K, samples, none, nb)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
+LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K0, const Vec& x0,
+                   const LearnSettings& s) {
+  FLEXARM_CHECK(!plant.continuous(), "q-learning learns a discrete-time problem");
+  Tracer tr("q-learning", s);
+  const int n = plant.n(), m = plant.m(), nz = n + m, nb = quadratic_basis_size(nz);
+  const int N = default_samples(s, nb);
+  Mat K = K0;
+  Vec x = x0;
+  long samples = 0;
+  Mat X, U, Xn;
+  auto collect = [&](const Mat& Kb) {
+    X.resize(n, N);
+    U.resize(m, N);
+    Xn.resize(n, N);
+    for (int k = 0; k < N; ++k) {
+      if (s.resets) x = plant.random_state(s.reset_scale);
+      const Vec u = -Kb * x + plant.next_exploration();
+      const Vec xn = plant.step(x, u);
+      if (!xn.allFinite() || xn.norm() > 1e150) return false;
+      X.col(k) = x;
+      U.col(k) = u;
+      Xn.col(k) = xn;
+      x = xn;
+    }
+    samples += N;
+    return true;
+  };
+  Vec a(nb), b(nb), z(nz), zn(nz);
+  if (s.reuse_data && !collect(K0)) return tr.refuse("the state diverged", samples);
+  for (;;) {
+    if (!s.reuse_data && !collect(K)) return tr.refuse("the state diverged", samples);
+    Mat Phi(N, nb);
+    Vec y(N);
+    for (int k = 0; k < N; ++k) {
+      z << X.col(k), U.col(k);
+      zn << Xn.col(k), -K * Xn.col(k);
+      quadratic_basis(z, a);
+      quadratic_basis(zn, b);
+      Phi.row(k) = (a - gamma * b).transpose();
+      y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
+    }
+    const Regression reg = solve_regression(Phi, y, s.rank_tol);
+    if (!reg.ok) return tr.refuse(reg.reason, samples);
+    const Mat H = weights_to_matrix(reg.w, nz);
+    const Mat Huu = H.bottomRightCorner(m, m);
+    if (!positive_definite(Huu)) return tr.refuse("H_uu of the Q-function is not positive definite", samples);
+    const Mat Kn = Huu.ldlt().solve(H.bottomLeftCorner(m, n));
+    Mat T(nz, n);
+    T << Mat::Identity(n, n), -K;
+    const Mat P = T.transpose() * H * T;  // the value of the evaluated policy K
+    if (tr.record(0.5 * (P + P.transpose()), Kn, K, samples, reg, nb)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
+LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& R, const Mat& K0,
+                     const LearnSettings& s) {
+  FLEXARM_CHECK(plant.continuous(), "irl learns a continuous-time problem");
+  Tracer tr("irl", s);
+  const int n = plant.n(), nb = quadratic_basis_size(n);
+  const int N = default_samples(s, nb);
+  Mat K = K0;
+  long samples = 0;
+  Vec a(nb), b(nb);
+  const auto Rf = R.ldlt();
+  for (;;) {
+    const Mat Qk = Q + K.transpose() * R * K;
+    Mat Phi(N, nb);
+    Vec y(N);
+    for (int k = 0; k < N; ++k) {
+      const IntervalData d = plant.interval_without_exploration(plant.random_state(s.reset_scale), K, s.interval);
+      if (!d.ok()) return tr.refuse(d.error, samples);
+      quadratic_basis(d.x0, a);
+      quadratic_basis(d.x1, b);
+      Phi.row(k) = (a - b).transpose();
+      y(k) = (Qk.cwiseProduct(d.Ixx)).sum();
+    }
+    samples += N;
+    const Regression reg = solve_regression(Phi, y, s.rank_tol);
+    if (!reg.ok) return tr.refuse(reg.reason, samples);
+    const Mat P = weights_to_matrix(reg.w, n);
+    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
+    const Mat Kn = Rf.solve(B.transpose() * P);
+    if (tr.record(P, Kn, K, samples, reg, nb)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
+LearnTrace learn_off_policy(LinearPlant& plant, const Mat& Q, const Mat& R, const Mat& K0, const Vec& x0,
+                            const LearnSettings& s) {
+  FLEXARM_CHECK(plant.continuous(), "off-policy learns a continuous-time problem");
+  Tracer tr("off-policy", s);
+  const int n = plant.n(), m = plant.m(), nb = quadratic_basis_size(n), unknowns = nb + m * n;
+  const int N = default_samples(s, unknowns);
+  // One batch under the exploratory behaviour u = -K0 x + e, reused by every iteration.
+  std::vector<IntervalData> data;
+  data.reserve(static_cast<size_t>(N));
+  Vec x = x0;
+  for (int k = 0; k < N; ++k) {
+    if (s.resets) x = plant.random_state(s.reset_scale);
+    IntervalData d = plant.interval(x, K0, s.interval);
+    if (!d.ok()) return tr.refuse(d.error, k);
+    x = d.x_end;
+    data.push_back(std::move(d));
+  }
+  const long samples = N;
+  Mat Phi(N, unknowns);
+  Vec y(N), a(nb), b(nb);
+  for (int k = 0; k < N; ++k) {
+    quadratic_basis(data[static_cast<size_t>(k)].x1, a);
+    quadratic_basis(data[static_cast<size_t>(k)].x0, b);
+    Phi.row(k).head(nb) = (a - b).transpose();
+  }
+  Mat K = K0;
+  for (;;) {
+    const Mat Qk = Q + K.transpose() * R * K;
+    for (int k = 0; k < N; ++k) {
+      const IntervalData& d = data[static_cast<size_t>(k)];
+      const Mat CR = (d.Ixu + d.Ixx * K.transpose()) * R;  // int x (u + K x)^T R, n x m
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) Phi(k, nb + i * n + j) = -2.0 * CR(j, i);
+      y(k) = -(Qk.cwiseProduct(d.Ixx)).sum();
+    }
+    const Regression reg = solve_regression(Phi, y, s.rank_tol);
+    if (!reg.ok) return tr.refuse(reg.reason, samples);
+    const Mat P = weights_to_matrix(reg.w.head(nb), n);
+    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
+    Mat Kn(m, n);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < n; ++j) Kn(i, j) = reg.w(nb + i * n + j);
+    if (tr.record(P, Kn, K, samples, reg, unknowns)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
+}  // namespace flexarm
