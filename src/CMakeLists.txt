@@ -24,6 +24,7 @@ add_library(flexarm_core
   io/learn_output.cpp
   simulation/payload_schedule.cpp
   simulation/simulator.cpp
+  simulation/error_dynamics.cpp
   solvers/cvode_integrator.cpp
   solvers/lapack.cpp
   riccati/riccati.cpp

@@ -8,6 +8,8 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/learn_output.hpp"
 #include "flexarm/io/learn_problem.hpp"
+#include "flexarm/io/problem.hpp"
+#include "flexarm/simulation/error_dynamics.hpp"
 
 namespace flexarm::cli {
 namespace {
@@ -17,6 +19,44 @@ struct LearnArgs {
   long seed{-1};
   bool json{false}, no_plots{false};
 };
+
+/// Records the TLFM's joint error dynamics (problem file, payload mismatch) and learns from them.
+LearnJob run_on_tlfm(const LearnProblem& lp) {
+  const TlfmSource& src = *lp.tlfm;
+  const Problem p = load_problem(src.problem);
+  const ArmModel model(p.plant);
+  SimulationSetup setup;
+  setup.options = p.simulation;
+  setup.options.t_end = src.duration;
+  PayloadParams carried = p.plant.payload;
+  carried.mass = src.payload_mass;
+  setup.payload = PayloadSchedule(p.plant.payload, {PayloadStep{0.0, carried}});
+  if (src.reference == "problem") {
+    setup.trajectory = p.reference();
+  } else {
+    auto hold = std::make_shared<SineTrajectory>();
+    hold->amplitude_deg = {0.0, 0.0};
+    setup.trajectory = hold;
+  }
+  ActorCriticOptions o = rl_options(p.controllers.rl, lp.seed);
+  o.period = src.period;
+  o.probing_std = src.probing_std;
+  if (const auto why = invalid_reason(o, setup.options.control_period); !why.empty())
+    throw InputError(fmt::format("{}: tlfm: {}", lp.name, why));
+  const ErrorDynamicsRecord rec = record_error_dynamics(model, setup, o);
+  RecordedData d;
+  d.source = fmt::format("{}: {} s of the arm of {} carrying {} kg (inner loop assumes {} kg), reference {}", lp.name,
+                         src.duration, src.problem, src.payload_mass, p.plant.payload.mass, src.reference);
+  d.X = rec.X;
+  d.U = rec.U;
+  d.Xn = rec.Xn;
+  LearnJob job = run_learning_on_data(lp, d);
+  job.notes.push_back(d.source);
+  if (!rec.simulation.ok())
+    job.notes.push_back(fmt::format("the simulation stopped early ({}): learned from {} samples",
+                                    rec.simulation.message, rec.X.cols()));
+  return job;
+}
 
 void run_learn(const LearnArgs& a, int& exit_code) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -38,7 +78,9 @@ void run_learn(const LearnArgs& a, int& exit_code) {
     }
   }
   if (a.seed >= 0) lp.seed = static_cast<std::uint64_t>(a.seed);
-  const LearnJob job = run_learning(lp);
+  if (lp.tlfm && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
+    throw InputError("on recorded TLFM data only q-learning runs (the others need to query the plant)");
+  const LearnJob job = lp.tlfm ? run_on_tlfm(lp) : run_learning(lp);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto out_path = a.out.empty() ? new_run_path("results", lp.name) : std::filesystem::path(a.out);
   StagedDirectory dir(out_path);

@@ -64,6 +64,7 @@ ActorCriticRL::ActorCriticRL(const ArmModel& model, ActorCriticOptions options, 
     for (int j = i; j < 4; ++j) updates_.columns.push_back(fmt::format("P{}{}", i + 1, j + 1));
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 4; ++j) updates_.columns.push_back(fmt::format("K{}{}", i + 1, j + 1));
+  samples_.columns = {"t", "x1", "x2", "x3", "x4", "u1", "u2"};
   reset();
 }
 
@@ -78,7 +79,8 @@ void ActorCriticRL::reset() {
   updates_.rows.clear();
   sample_ = 0;
   u_hold_.setZero();
-  learning_ = true;
+  learning_ = opt_.learn;
+  samples_.rows.clear();
   stopped_.clear();
   // Start the gradient critic from the value of K0 on the nominal model (a stabilising policy's P).
   const auto P0 = evaluate_policy(A_, B_, Qd_, Rd_, K_, gamma_);
@@ -168,8 +170,9 @@ Vec2 ActorCriticRL::torque(double t, const Eigen::Ref<const Vec>& xs, const Join
       if (static_cast<int>(xs_.size()) >= opt_.window) finish_window(t);
     }
     Vec nvec = Vec::Zero(2);
-    if (learning_) nvec << opt_.probing_std * noise_(rng_), opt_.probing_std * noise_(rng_);
+    if (learning_ || !opt_.learn) nvec << opt_.probing_std * noise_(rng_), opt_.probing_std * noise_(rng_);
     u_hold_ = -K_ * x + nvec;
+    if (opt_.record) samples_.rows.push_back({t, x(0), x(1), x(2), x(3), u_hold_(0), u_hold_(1)});
     x_prev_ = x;
     u_prev_ = u_hold_;
     have_prev_ = true;

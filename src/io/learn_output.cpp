@@ -82,6 +82,19 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       its.push_back(x);
     }
     a["iterations"] = its;
+    if (r.identified) {
+      nlohmann::json id;
+      id["A"] = rows(r.A_id);
+      id["B"] = rows(r.B_id);
+      id["one_step_residual_rel"] = r.id_residual_rel;
+      id["status"] = r.identified_reference.ok() ? std::string("ok") : r.identified_reference.message;
+      id["P_star"] = rows(r.identified_reference.X);
+      id["K_star"] = rows(r.identified_reference.K);
+      id["rel_err_P"] = number_or_null(r.rel_err_P_identified);
+      id["rel_err_K"] = number_or_null(r.rel_err_K_identified);
+      a["identified_model"] = id;
+      a["nominal_model"] = {{"A", rows(r.problem.A)}, {"B", rows(r.problem.B)}};
+    }
     j["algorithms"][to_string(r.algorithm)] = a;
   }
   return j;
@@ -172,8 +185,18 @@ std::string learn_table(const LearnJob& job) {
                        n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status);
   }
   out += "\n";
-  for (const auto& r : job.reports)
+  for (const auto& r : job.reports) {
     out += fmt::format("{}: checked against the {}\n  {}\n", to_string(r.algorithm), r.problem_label, r.verdict);
+    if (r.identified && !r.trace.iterates.empty()) {
+      auto gains = [](const Mat& K) {
+        return fmt::format("Kp = ({:.4g}, {:.4g}), Kd = ({:.4g}, {:.4g})", K(0, 0), K(1, 1), K(0, 2), K(1, 3));
+      };
+      out += fmt::format("  learned K:            {}\n", gains(r.trace.iterates.back().K));
+      if (r.identified_reference.ok())
+        out += fmt::format("  identified model K*:  {}\n", gains(r.identified_reference.K));
+      if (r.reference.ok()) out += fmt::format("  nominal model K*:     {}\n", gains(r.reference.K));
+    }
+  }
   return out;
 }
 

@@ -1,11 +1,13 @@
 #include "flexarm/io/learn_problem.hpp"
 
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/problem.hpp"
 #include "yaml_reader.hpp"
 
 namespace flexarm {
@@ -102,11 +104,57 @@ void read_learn_section(const YamlReader& l, LearnProblem& lp) {
   }
 }
 
+void read_tlfm_source(const YamlReader& root, const std::string& path, LearnProblem& lp) {
+  for (const char* k : {"A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0"})
+    if (root.has(k))
+      root.child(k).fail("is taken from the TLFM problem's controllers.rl with tlfm: (remove it)");
+  const YamlReader t = root.child("tlfm");
+  t.expect_map({"problem", "payload_mass", "duration", "period", "probing_std", "reference"});
+  TlfmSource src;
+  const std::string rel = t.get_string("problem");
+  const auto file = std::filesystem::path(path).parent_path() / rel;
+  src.problem = file.lexically_normal().string();
+  if (!std::filesystem::exists(src.problem)) t.child("problem").fail(fmt::format("no such file: {}", src.problem));
+  const Problem tp = load_problem(src.problem);
+  if (!tp.controllers.has_rl) t.child("problem").fail("the problem defines no controllers.rl (its inner loop and K0)");
+  src.payload_mass = t.get_double("payload_mass", tp.plant.payload.mass);
+  if (!(src.payload_mass >= 0)) t.child("payload_mass").fail(fmt::format("must be >= 0, got {}", src.payload_mass));
+  auto positive = [&](const char* key, double fallback) {
+    const double v = t.get_double(key, fallback);
+    if (!(v > 0)) t.child(key).fail(fmt::format("must be > 0, got {}", v));
+    return v;
+  };
+  src.duration = positive("duration", src.duration);
+  src.period = positive("period", tp.controllers.rl.period);
+  src.probing_std = t.get_double("probing_std", src.probing_std);
+  src.reference = t.get_string("reference", src.reference);
+  if (src.reference != "hold" && src.reference != "problem")
+    t.child("reference").fail(fmt::format("must be hold or problem, got '{}'", src.reference));
+  if (!(src.probing_std >= 0)) t.child("probing_std").fail(fmt::format("must be >= 0, got {}", src.probing_std));
+  // The nominal sampled error model and the RL controller's cost and K0.
+  ActorCriticOptions o = rl_options(tp.controllers.rl, tp.seed);
+  const double T = src.period;
+  RiccatiProblem& p = lp.plant;
+  p.domain = TimeDomain::kDiscrete;
+  p.A = Mat::Identity(4, 4);
+  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
+  p.B = Mat::Zero(4, 2);
+  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
+  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  p.Q = Mat(o.Q.asDiagonal()) * T;
+  p.R = Mat(o.R.asDiagonal()) * T;
+  p.discount = std::exp(-o.discount_rate * T);
+  lp.K0 = o.K0;
+  lp.sample_time = T;
+  lp.tlfm = src;
+  lp.algorithms = {LearnAlgorithm::kQLearning};
+}
+
 }  // namespace
 
 LearnProblem load_learn_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
-  root.expect_map({"name", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
+  root.expect_map({"name", "tlfm", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
                    "sample_time", "learn",
                    // descriptive keys of ../shared/data/rl, accepted and ignored (data: see below)
                    "id", "source", "where_found", "paper", "problem", "algorithm", "printed_output", "computed_here",
@@ -114,6 +162,15 @@ LearnProblem load_learn_problem(const std::string& path) {
   LearnProblem lp;
   lp.name = root.get_string("name", root.has("id") ? root.get_string("id")
                                                    : std::filesystem::path(path).stem().string());
+  if (root.has("tlfm")) {
+    read_tlfm_source(root, path, lp);
+    if (root.has("learn")) read_learn_section(root.child("learn"), lp);
+    for (auto a : lp.algorithms)
+      if (a != LearnAlgorithm::kQLearning)
+        root.child("learn").child("algorithms").fail(fmt::format(
+            "'{}' needs to query the plant; on recorded TLFM data only q-learning runs", to_string(a)));
+    return lp;
+  }
   RiccatiProblem& p = lp.plant;
   p.A = root.get_matrix("A");
   p.B = root.get_matrix("B");
@@ -186,23 +243,33 @@ std::string to_yaml(const LearnProblem& lp) {
   YAML::Node root;
   root["name"] = lp.name;
   const RiccatiProblem& p = lp.plant;
-  root["time_domain"] = p.domain == TimeDomain::kDiscrete ? "discrete" : "continuous";
-  root["A"] = matrix_node(p.A);
-  root["B"] = matrix_node(p.B);
-  root["Q"] = matrix_node(p.Q);
-  root["R"] = matrix_node(p.R);
-  if (p.domain == TimeDomain::kDiscrete)
-    root["discount"] = p.discount;
-  else
-    root["discount_rate"] = p.discount_rate;
-  if (lp.K0.size()) root["initial_gain_K0"] = matrix_node(lp.K0);
+  if (!lp.tlfm) {  // with tlfm: the nominal model comes from the TLFM problem
+    root["time_domain"] = p.domain == TimeDomain::kDiscrete ? "discrete" : "continuous";
+    root["A"] = matrix_node(p.A);
+    root["B"] = matrix_node(p.B);
+    root["Q"] = matrix_node(p.Q);
+    root["R"] = matrix_node(p.R);
+    if (p.domain == TimeDomain::kDiscrete)
+      root["discount"] = p.discount;
+    else
+      root["discount_rate"] = p.discount_rate;
+    if (lp.K0.size()) root["initial_gain_K0"] = matrix_node(lp.K0);
+  }
   if (lp.x0.size()) {
     YAML::Node x(YAML::NodeType::Sequence);
     x.SetStyle(YAML::EmitterStyle::Flow);
     for (Eigen::Index i = 0; i < lp.x0.size(); ++i) x.push_back(lp.x0(i));
     root["x0"] = x;
   }
-  root["sample_time"] = lp.sample_time;
+  if (!lp.tlfm) root["sample_time"] = lp.sample_time;
+  if (lp.tlfm) {
+    root["tlfm"]["problem"] = std::filesystem::absolute(lp.tlfm->problem).string();
+    root["tlfm"]["payload_mass"] = lp.tlfm->payload_mass;
+    root["tlfm"]["duration"] = lp.tlfm->duration;
+    root["tlfm"]["period"] = lp.tlfm->period;
+    root["tlfm"]["probing_std"] = lp.tlfm->probing_std;
+    root["tlfm"]["reference"] = lp.tlfm->reference;
+  }
   YAML::Node l;
   YAML::Node algs(YAML::NodeType::Sequence);
   algs.SetStyle(YAML::EmitterStyle::Flow);

@@ -199,4 +199,77 @@ LearnJob run_learning(const LearnProblem& lp) {
   return job;
 }
 
+LearnJob run_learning_on_data(const LearnProblem& lp, const RecordedData& d) {
+  const RiccatiProblem& p = lp.plant;
+  FLEXARM_CHECK(p.domain == TimeDomain::kDiscrete, "recorded data are learned in discrete time");
+  const auto n = p.A.rows(), m = p.B.cols();
+  if (d.X.rows() != n || d.Xn.rows() != n || d.U.rows() != m || d.X.cols() != d.U.cols() ||
+      d.X.cols() != d.Xn.cols())
+    throw InputError(fmt::format("{}: the data have {} states and {} inputs, the problem {} and {}", d.source,
+                                 d.X.rows(), d.U.rows(), n, m));
+  const int unknowns = learn_unknowns(LearnAlgorithm::kQLearning, static_cast<int>(n), static_cast<int>(m));
+  if (d.X.cols() < std::max<Eigen::Index>(unknowns, n + m))
+    throw InputError(fmt::format("{}: {} samples for the {} unknowns of the Q-function", d.source, d.X.cols(),
+                                 unknowns));
+  Mat K0 = lp.K0;
+  if (K0.rows() != m || K0.cols() != n)
+    throw InputError(fmt::format("{}: key 'initial_gain_K0' must be {}x{}", lp.name, m, n));
+  LearnJob job;
+  LearnReport rep;
+  rep.algorithm = LearnAlgorithm::kQLearning;
+  rep.problem = p;
+  rep.problem_label = fmt::format("DARE of the nominal model ({}), and of the model identified from the same data",
+                                  lp.name);
+  rep.K0 = K0;
+  rep.reference = solve_riccati(p);
+  rep.model_iterates = newton_iterates(p, K0, lp.settings.max_iterations);
+  // The second reference: least squares [A B] [X; U] = Xn.
+  Mat Z(n + m, d.X.cols());
+  Z << d.X, d.U;
+  const Mat AB = Z.transpose().colPivHouseholderQr().solve(d.Xn.transpose()).transpose();
+  rep.identified = true;
+  rep.A_id = AB.leftCols(n);
+  rep.B_id = AB.rightCols(m);
+  rep.id_residual_rel = (d.Xn - AB * Z).norm() / std::max((d.Xn - d.X).norm(), 1e-300);
+  RiccatiProblem idp = p;
+  idp.A = rep.A_id;
+  idp.B = rep.B_id;
+  rep.identified_reference = solve_riccati(idp);
+  rep.trace = learn_q_batch(d.X, d.U, d.Xn, p.Q, p.R, p.discount, K0, lp.settings);
+  for (size_t l = 0; l < rep.trace.iterates.size(); ++l) {
+    const LearnIterate& it = rep.trace.iterates[l];
+    IterateCheck c;
+    if (rep.reference.ok()) {
+      c.rel_err_P = rel(it.P, rep.reference.X);
+      c.rel_err_K = rel(it.K, rep.reference.K);
+    }
+    c.stabilizing = stability_margin(idp, it.K) < 0;
+    rep.checks.push_back(c);
+  }
+  if (!rep.trace.iterates.empty()) {
+    const LearnIterate& last = rep.trace.iterates.back();
+    rep.rel_err_P = rep.checks.back().rel_err_P;
+    rep.rel_err_K = rep.checks.back().rel_err_K;
+    if (rep.identified_reference.ok()) {
+      rep.rel_err_P_identified = rel(last.P, rep.identified_reference.X);
+      rep.rel_err_K_identified = rel(last.K, rep.identified_reference.K);
+    }
+  }
+  if (rep.trace.iterates.empty()) {
+    rep.verdict = fmt::format("no iterate: {}", rep.trace.status);
+  } else if (!rep.identified_reference.ok()) {
+    rep.verdict = fmt::format("the identified model has no stabilising Riccati solution ({})",
+                              rep.identified_reference.message);
+  } else {
+    rep.ok = rep.trace.ok && rep.rel_err_K_identified <= 1e-3;
+    rep.verdict = fmt::format(
+        "learned K vs the identified model's K*: {:.2e} (P: {:.2e}); vs the nominal model's: {:.2e} (P: {:.2e}); "
+        "the identified model has a one-step residual {:.3g} % of the increments",
+        rep.rel_err_K_identified, rep.rel_err_P_identified, rep.rel_err_K, rep.rel_err_P, 100 * rep.id_residual_rel);
+  }
+  if (!rep.trace.ok) rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status);
+  job.reports.push_back(std::move(rep));
+  return job;
+}
+
 }  // namespace flexarm

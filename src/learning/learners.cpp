@@ -250,13 +250,66 @@ LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, c
   return tr.take();
 }
 
+namespace {
+
+/// One Q-learning policy evaluation of K on the batch and its improvement. Returns false (with why)
+/// when the regression is refused or H_uu is not positive definite.
+bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K,
+                 const LearnSettings& s, Mat& P, Mat& Kn, Regression& reg, std::string& why) {
+  const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
+  const int nb = quadratic_basis_size(static_cast<int>(nz));
+  Mat Phi(N, nb);
+  Vec y(N), a(nb), b(nb), z(nz), zn(nz);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    z << X.col(k), U.col(k);
+    zn << Xn.col(k), -K * Xn.col(k);
+    quadratic_basis(z, a);
+    quadratic_basis(zn, b);
+    Phi.row(k) = (a - gamma * b).transpose();
+    y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
+  }
+  reg = solve_regression(Phi, y, s.rank_tol);
+  if (!reg.ok) {
+    why = reg.reason;
+    return false;
+  }
+  const Mat H = weights_to_matrix(reg.w, static_cast<int>(nz));
+  const Mat Huu = H.bottomRightCorner(m, m);
+  if (!positive_definite(Huu)) {
+    why = "H_uu of the Q-function is not positive definite";
+    return false;
+  }
+  Kn = Huu.ldlt().solve(H.bottomLeftCorner(m, n));
+  Mat T(nz, n);
+  T << Mat::Identity(n, n), -K;
+  P = T.transpose() * H * T;  // the value of the evaluated policy K
+  P = 0.5 * (P + P.transpose());
+  return true;
+}
+
+}  // namespace
+
+LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma,
+                         const Mat& K0, const LearnSettings& s) {
+  Tracer tr("q-learning", s);
+  const int nb = quadratic_basis_size(static_cast<int>(X.rows() + U.rows()));
+  const long samples = X.cols();
+  Mat K = K0, P, Kn;
+  Regression reg;
+  std::string why;
+  for (;;) {
+    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why)) return tr.refuse(why, samples);
+    if (tr.record(P, Kn, K, samples, reg, nb)) break;
+    K = Kn;
+  }
+  return tr.take();
+}
+
 LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K0, const Vec& x0,
                    const LearnSettings& s) {
   FLEXARM_CHECK(!plant.continuous(), "q-learning learns a discrete-time problem");
-  Tracer tr("q-learning", s);
-  const int n = plant.n(), m = plant.m(), nz = n + m, nb = quadratic_basis_size(nz);
+  const int n = plant.n(), m = plant.m(), nb = quadratic_basis_size(n + m);
   const int N = default_samples(s, nb);
-  Mat K = K0;
   Vec x = x0;
   long samples = 0;
   Mat X, U, Xn;
@@ -277,30 +330,19 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
     samples += N;
     return true;
   };
-  Vec a(nb), b(nb), z(nz), zn(nz);
-  if (s.reuse_data && !collect(K0)) return tr.refuse("the state diverged", samples);
+  Tracer tr("q-learning", s);
+  if (s.reuse_data) {
+    if (!collect(K0)) return tr.refuse("the state diverged", samples);
+    return learn_q_batch(X, U, Xn, Qd, Rd, gamma, K0, s);
+  }
+  // Online (Bradtke et al.): fresh data under the current policy and probing for every evaluation.
+  Mat K = K0, P, Kn;
+  Regression reg;
+  std::string why;
   for (;;) {
-    if (!s.reuse_data && !collect(K)) return tr.refuse("the state diverged", samples);
-    Mat Phi(N, nb);
-    Vec y(N);
-    for (int k = 0; k < N; ++k) {
-      z << X.col(k), U.col(k);
-      zn << Xn.col(k), -K * Xn.col(k);
-      quadratic_basis(z, a);
-      quadratic_basis(zn, b);
-      Phi.row(k) = (a - gamma * b).transpose();
-      y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
-    }
-    const Regression reg = solve_regression(Phi, y, s.rank_tol);
-    if (!reg.ok) return tr.refuse(reg.reason, samples);
-    const Mat H = weights_to_matrix(reg.w, nz);
-    const Mat Huu = H.bottomRightCorner(m, m);
-    if (!positive_definite(Huu)) return tr.refuse("H_uu of the Q-function is not positive definite", samples);
-    const Mat Kn = Huu.ldlt().solve(H.bottomLeftCorner(m, n));
-    Mat T(nz, n);
-    T << Mat::Identity(n, n), -K;
-    const Mat P = T.transpose() * H * T;  // the value of the evaluated policy K
-    if (tr.record(0.5 * (P + P.transpose()), Kn, K, samples, reg, nb)) break;
+    if (!collect(K)) return tr.refuse("the state diverged", samples);
+    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why)) return tr.refuse(why, samples);
+    if (tr.record(P, Kn, K, samples, reg, nb)) break;
     K = Kn;
   }
   return tr.take();

@@ -193,4 +193,72 @@ TEST(Cli, RiccatiOfTheLinearisedArm) {
   EXPECT_TRUE(j["stabilizing"].get<bool>());
 }
 
+TEST(Cli, LearnReachesTheRiccatiSolutionAndWritesItsRunDirectory) {
+  const char* env = std::getenv("FLEXARM_SHARED_DATA");
+  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
+  if (!fs::exists(f)) GTEST_SKIP() << f;
+  const fs::path out = scratch("learn");
+  const CmdResult r = run("learn " + f + " --json --no-plots --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  ASSERT_TRUE(j["algorithms"].contains("off-policy")) << r.out;  // the default learner in continuous time
+  const auto& a = j["algorithms"]["off-policy"];
+  for (const char* k : {"status", "P", "K", "P_star", "K_star", "rel_err_P", "rel_err_K", "iterations"})
+    EXPECT_TRUE(a.contains(k)) << k;
+  // The goal for the default learner: 1e-8 within 5 policy iterations and 100 samples.
+  EXPECT_LE(a["rel_err_P"].get<double>(), 1e-8);
+  EXPECT_NEAR(a["K"][0][2].get<double>(), std::sqrt(3.0), 1e-8);
+  int reached = 0;
+  for (const auto& it : a["iterations"])
+    if (!reached && it["rel_err_P"].get<double>() <= 1e-8) reached = it["iteration"].get<int>();
+  EXPECT_GE(reached, 1);
+  EXPECT_LE(reached, 5);
+  EXPECT_LE(a["samples_to_1e-8"].get<long>(), 100);
+  for (const char* file : {"trace.csv", "summary.json", "problem.resolved.yaml", "versions.json"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  // The resolved problem reproduces the run exactly (same seed, same data).
+  const fs::path again = scratch("learn_again");
+  const CmdResult r2 = run("learn " + (out / "problem.resolved.yaml").string() + " --json --no-plots --out " +
+                           again.string());
+  ASSERT_EQ(r2.code, 0) << r2.out;
+  EXPECT_EQ(nlohmann::json::parse(r2.out)["algorithms"]["off-policy"]["K"], a["K"]);
+}
+
+TEST(Cli, LearnBadInputExitsWithTheKeyAndWritesNothing) {
+  const fs::path dir = scratch("learn_bad");
+  fs::create_directories(dir);
+  std::ofstream(dir / "k0.yaml") << "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n"
+                                    "initial_gain_K0: [[-1, 0]]\n";
+  const fs::path out = dir / "out";
+  const CmdResult r = run("learn " + (dir / "k0.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("initial_gain_K0"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  std::ofstream(dir / "size.yaml") << "A: [[0, 1], [0, 0]]\nB: [[0], [1], [2]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n";
+  const CmdResult s = run("learn " + (dir / "size.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(s.code, 2) << s.out;
+  EXPECT_NE(s.out.find("key 'B'"), std::string::npos) << s.out;
+  std::ofstream(dir / "few.yaml") << "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n"
+                                     "initial_gain_K0: [[1, 1]]\nlearn: {samples: 3}\n";
+  const CmdResult f = run("learn " + (dir / "few.yaml").string() + " --out " + out.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_NE(f.out.find("learn.samples"), std::string::npos) << f.out;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, LearnOnTheRigidArmFindsTheGainOfTheErrorDynamicsItReallyHas) {
+  // Payload mismatch (the arm carries 0.357 kg, the inner loop assumes 0.157 kg): Q-learning on the
+  // recorded error dynamics matches the DARE of the model identified from the same data, not the
+  // nominal double integrator's.
+  const CmdResult r = run("learn " + kSource + "/problems/learn/rigid_payload_mismatch.yaml --json --no-plots --out " +
+                          scratch("learn_rigid").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& q = j["algorithms"]["q-learning"];
+  EXPECT_LE(q["identified_model"]["one_step_residual_rel"].get<double>(), 1e-3);
+  EXPECT_LE(q["identified_model"]["rel_err_K"].get<double>(), 1e-2);
+  EXPECT_GE(q["rel_err_K"].get<double>(), 0.1);
+}
+
 }  // namespace

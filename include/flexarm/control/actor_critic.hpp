@@ -40,6 +40,8 @@ struct ActorCriticOptions {
   double rank_tol{1e-10};
   std::uint64_t seed{1};
   Inversion inversion{Inversion::kJointRows};  ///< the inner loop's model
+  bool learn{true};    ///< false: keep K0 (with probing) and only act, e.g. to record data
+  bool record{false};  ///< keep every RL sample (t, x, u applied) in samples()
 };
 
 class ActorCriticRL final : public Controller {
@@ -55,6 +57,8 @@ class ActorCriticRL final : public Controller {
   /// Every policy update (accepted or refused): t, iteration, samples, rank, condition, accepted, P (10
   /// weights, basis order), K (8 entries, row-major).
   const Table& updates() const { return updates_; }
+  /// With options.record: one row per RL sample, columns t, x1..x4, u1, u2 (u held until the next row).
+  const Table& samples() const { return samples_; }
   const Mat& gain() const { return K_; }
   bool learning() const { return learning_; }
   const Mat& A() const { return A_; }
@@ -83,6 +87,7 @@ class ActorCriticRL final : public Controller {
   GradientCritic grad_;
   int iteration_{0};
   Table updates_;
+  Table samples_;
   std::string stopped_;  ///< why learning stopped, if it did
 };
 

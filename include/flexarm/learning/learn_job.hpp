@@ -8,6 +8,7 @@
 /// sample_time (exact, matrix exponential) and the cost sum (x^T Q x + u^T R u) dt, discount
 /// gamma = exp(-alpha dt): it is checked against that DARE, and the report says so.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,19 @@
 #include "flexarm/riccati/riccati.hpp"
 
 namespace flexarm {
+
+/// Data from the TLFM instead of a linear plant: the arm of a problem file under the RL controller's
+/// inner loop (which assumes the problem's payload) carrying payload_mass, outer loop K0 + probing.
+struct TlfmSource {
+  std::string problem;        ///< the TLFM problem file
+  double payload_mass{-1.0};  ///< [kg] what the arm carries (< 0: the problem's payload, no mismatch)
+  double duration{10.0};      ///< [s] of recorded motion
+  double period{0.01};        ///< [s] RL sampling period (a multiple of the problem's control period)
+  double probing_std{0.5};    ///< [rad/s^2]
+  /// "problem": the problem's trajectory; "hold": theta_d = 0 (regulation, no exogenous reference
+  /// acceleration entering through the payload mismatch)
+  std::string reference{"hold"};
+};
 
 /// A learning problem: the plant and its LQ cost, the learners and their settings. Plain data.
 struct LearnProblem {
@@ -31,6 +45,9 @@ struct LearnProblem {
   /// Probing noise of the discrete-time learners (default: i.i.d. Gaussian, std 1).
   Exploration probing{Exploration::Kind::kGaussian, 1.0, 100, 50.0, 1};
   std::uint64_t seed{1};
+  /// Set when the data come from the TLFM: then `plant` is the nominal sampled error model
+  /// (A = [I T I; 0 I], B = [T^2/2 I; T I], Q T, R T, gamma = exp(-alpha T)) and K0 the RL controller's.
+  std::optional<TlfmSource> tlfm;
 };
 
 /// The default learner: off-policy ADP in continuous time, Q-learning (one batch) in discrete time —
@@ -58,6 +75,12 @@ struct LearnReport {
   double seconds_to_1e3{-1}, seconds_to_1e8{-1};
   bool ok{false};        ///< learner ok, reference ok and the last iterate within 1e-8 of P*
   std::string verdict;
+  // Recorded data only (run_learning_on_data): the second reference, from (A, B) identified by least squares.
+  bool identified{false};
+  Mat A_id, B_id;
+  double id_residual_rel{-1};  ///< ||Xn - A_id X - B_id U|| / ||Xn - X||: the one-step fit of the increments
+  RiccatiResult identified_reference;
+  double rel_err_P_identified{-1}, rel_err_K_identified{-1};
 };
 
 struct LearnJob {
@@ -68,6 +91,20 @@ struct LearnJob {
 /// @throws InputError for a malformed problem (sizes, a K0 that does not stabilise, too few samples for
 /// the basis); a learner that stops or a reference that fails is a status in its report.
 LearnJob run_learning(const LearnProblem& problem);
+
+/// Data recorded from a plant the job cannot query (the TLFM's joint error dynamics, a CSV log):
+/// x_{k+1} = Xn.col(k) followed x_k = X.col(k) under u_k = U.col(k).
+struct RecordedData {
+  std::string source;  ///< in words, for the report
+  Mat X, U, Xn;
+};
+
+/// Q-learning (needs neither the model nor interaction) on recorded data, checked against two
+/// references: the problem's DARE (the nominal model, lp.plant, discrete time) and the DARE of (A, B)
+/// identified from the same data by least squares, x_{k+1} = A x_k + B u_k. `verdict` and `ok` refer
+/// to the identified model, which is the error dynamics the plant really has (to the fit's residual).
+/// @throws InputError for sizes that do not match or too few samples.
+LearnJob run_learning_on_data(const LearnProblem& nominal, const RecordedData& data);
 
 /// The unknowns of one policy evaluation of the algorithm (its regression's columns) for n states, m inputs.
 int learn_unknowns(LearnAlgorithm a, int n, int m);

@@ -80,6 +80,9 @@ LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Q
                                   const Mat& K0, const Vec& x0, const LearnSettings& s, bool recursive);
 LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K0, const Vec& x0,
                    const LearnSettings& s);
+/// Q-learning on one recorded batch: x_{k+1} = Xn.col(k) followed x_k = X.col(k) under u_k = U.col(k).
+LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma,
+                         const Mat& K0, const LearnSettings& s);
 /// Continuous-time learners (plant.continuous() == true).
 LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& R, const Mat& K0,
                      const LearnSettings& s);
