@@ -6,6 +6,7 @@ endfunction()
 
 flexarm_bench(bench_dynamics bench_dynamics.cpp)
 flexarm_bench(bench_simulation bench_simulation.cpp)
+flexarm_bench(bench_learning bench_learning.cpp)
 
 find_library(FLEXARM_SLICOT NAMES slicot)
 if(FLEXARM_SLICOT)
