@@ -6,6 +6,7 @@
 
 #include "cli/commands.hpp"
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/csv.hpp"
 #include "flexarm/io/learn_output.hpp"
 #include "flexarm/io/learn_problem.hpp"
 #include "flexarm/io/problem.hpp"
@@ -58,6 +59,23 @@ LearnJob run_on_tlfm(const LearnProblem& lp) {
   return job;
 }
 
+/// Learns from a CSV log: consecutive rows are the transitions.
+LearnJob run_on_csv(const LearnProblem& lp) {
+  std::vector<std::string> names = lp.csv->states;
+  names.insert(names.end(), lp.csv->inputs.begin(), lp.csv->inputs.end());
+  const Mat M = read_csv_columns(lp.csv->file, names);
+  const auto n = static_cast<Eigen::Index>(lp.csv->states.size()), m = static_cast<Eigen::Index>(lp.csv->inputs.size());
+  if (M.rows() < 2) throw InputError(fmt::format("{}: {} rows, need at least 2", lp.csv->file, M.rows()));
+  RecordedData d;
+  d.source = fmt::format("{}: {} transitions", lp.csv->file, M.rows() - 1);
+  d.X = M.topLeftCorner(M.rows() - 1, n).transpose();
+  d.U = M.topRightCorner(M.rows() - 1, m).transpose();
+  d.Xn = M.bottomLeftCorner(M.rows() - 1, n).transpose();
+  LearnJob job = run_learning_on_data(lp, d);
+  job.notes.push_back(d.source);
+  return job;
+}
+
 void run_learn(const LearnArgs& a, int& exit_code) {
   const auto t0 = std::chrono::steady_clock::now();
   LearnProblem lp = load_learn_problem(a.problem);
@@ -78,9 +96,9 @@ void run_learn(const LearnArgs& a, int& exit_code) {
     }
   }
   if (a.seed >= 0) lp.seed = static_cast<std::uint64_t>(a.seed);
-  if (lp.tlfm && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
-    throw InputError("on recorded TLFM data only q-learning runs (the others need to query the plant)");
-  const LearnJob job = lp.tlfm ? run_on_tlfm(lp) : run_learning(lp);
+  if ((lp.tlfm || lp.csv) && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
+    throw InputError("on recorded data (tlfm:, csv:) only q-learning runs (the others need to query the plant)");
+  const LearnJob job = lp.tlfm ? run_on_tlfm(lp) : lp.csv ? run_on_csv(lp) : run_learning(lp);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto out_path = a.out.empty() ? new_run_path("results", lp.name) : std::filesystem::path(a.out);
   StagedDirectory dir(out_path);

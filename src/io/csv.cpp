@@ -1,6 +1,7 @@
 #include "flexarm/io/csv.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -42,6 +43,54 @@ std::string to_csv(const SimulationLog& log) {
   return out;
 }
 
+namespace {
+double parse_cell(const std::string& path, long row, const std::string& name, const std::string& s) {
+  size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (...) {
+    used = 0;
+  }
+  if (used == 0 || used != s.size())
+    throw InputError(fmt::format("{}:{}: column '{}': not a number: '{}'", path, row, name, s));
+  if (!std::isfinite(v)) throw InputError(fmt::format("{}:{}: column '{}': not finite: '{}'", path, row, name, s));
+  return v;
+}
+}  // namespace
+
+Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header row)", path));
+  const auto header = split(line);
+  std::vector<size_t> idx;
+  for (const auto& n : names) {
+    const auto it = std::find(header.begin(), header.end(), n);
+    if (it == header.end()) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, n, line));
+    idx.push_back(static_cast<size_t>(it - header.begin()));
+  }
+  std::vector<std::vector<double>> rows;
+  long row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line);
+    std::vector<double> r;
+    for (size_t k = 0; k < idx.size(); ++k) {
+      if (idx[k] >= cells.size())
+        throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, names[k]));
+      r.push_back(parse_cell(path, row, names[k], cells[idx[k]]));
+    }
+    rows.push_back(std::move(r));
+  }
+  Mat M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(names.size()));
+  for (size_t i = 0; i < rows.size(); ++i)
+    for (size_t k = 0; k < names.size(); ++k) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = rows[i][k];
+  return M;
+}
+
 TorqueProfile read_torque_profile(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot open the torque profile", path));
@@ -66,18 +115,7 @@ TorqueProfile read_torque_profile(const std::string& path) {
     auto cell = [&](int idx, const char* name) {
       if (idx >= static_cast<int>(cells.size()))
         throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, name));
-      const std::string& s = cells[static_cast<size_t>(idx)];
-      size_t used = 0;
-      double v = 0.0;
-      try {
-        v = std::stod(s, &used);
-      } catch (...) {
-        used = 0;
-      }
-      if (used == 0 || used != s.size())
-        throw InputError(fmt::format("{}:{}: column '{}': not a number: '{}'", path, row, name, s));
-      if (!std::isfinite(v)) throw InputError(fmt::format("{}:{}: column '{}': not finite: '{}'", path, row, name, s));
-      return v;
+      return parse_cell(path, row, name, cells[static_cast<size_t>(idx)]);
     };
     const double t = cell(it, "t");
     if (!times.empty() && !(t > times.back()))

@@ -154,7 +154,7 @@ void read_tlfm_source(const YamlReader& root, const std::string& path, LearnProb
 
 LearnProblem load_learn_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
-  root.expect_map({"name", "tlfm", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
+  root.expect_map({"name", "tlfm", "csv", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
                    "sample_time", "learn",
                    // descriptive keys of ../shared/data/rl, accepted and ignored (data: see below)
                    "id", "source", "where_found", "paper", "problem", "algorithm", "printed_output", "computed_here",
@@ -223,6 +223,22 @@ LearnProblem load_learn_problem(const std::string& path) {
     lp.settings.resets = false;  // the collection's runs are one trajectory from x0
   }
   if (root.has("learn")) read_learn_section(root.child("learn"), lp);
+  if (root.has("csv")) {
+    const YamlReader c = root.child("csv");
+    c.expect_map({"file", "states", "inputs"});
+    if (p.domain != TimeDomain::kDiscrete) c.fail("a CSV log is learned in discrete time: set time_domain: discrete");
+    CsvSource src;
+    src.file = (std::filesystem::path(path).parent_path() / c.get_string("file")).lexically_normal().string();
+    for (const char* key : {"states", "inputs"}) {
+      const YamlReader l = c.child(key);
+      l.expect_sequence(std::string(key) == "states" ? n : m);
+      for (std::size_t i = 0; i < l.size(); ++i)
+        (std::string(key) == "states" ? src.states : src.inputs).push_back(l.item(i).as_string());
+    }
+    if (lp.K0.size() == 0) root.fail("a CSV log needs initial_gain_K0 (the gain the log was recorded with)");
+    lp.csv = src;
+    lp.algorithms = {LearnAlgorithm::kQLearning};
+  }
   return lp;
 }
 
@@ -269,6 +285,11 @@ std::string to_yaml(const LearnProblem& lp) {
     root["tlfm"]["period"] = lp.tlfm->period;
     root["tlfm"]["probing_std"] = lp.tlfm->probing_std;
     root["tlfm"]["reference"] = lp.tlfm->reference;
+  }
+  if (lp.csv) {
+    root["csv"]["file"] = std::filesystem::absolute(lp.csv->file).string();
+    for (const auto& x : lp.csv->states) root["csv"]["states"].push_back(x);
+    for (const auto& x : lp.csv->inputs) root["csv"]["inputs"].push_back(x);
   }
   YAML::Node l;
   YAML::Node algs(YAML::NodeType::Sequence);

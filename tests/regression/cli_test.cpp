@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -259,6 +260,44 @@ TEST(Cli, LearnOnTheRigidArmFindsTheGainOfTheErrorDynamicsItReallyHas) {
   EXPECT_LE(q["identified_model"]["one_step_residual_rel"].get<double>(), 1e-3);
   EXPECT_LE(q["identified_model"]["rel_err_K"].get<double>(), 1e-2);
   EXPECT_GE(q["rel_err_K"].get<double>(), 0.1);
+}
+
+TEST(Cli, LearnFromACsvLogReachesTheDareOfThePlantThatProducedIt) {
+  // A log of x+ = A x + B u under u = -K0 x + noise (2 states, 1 input): q-learning on it reaches the DARE
+  // of (A, B), which is also what least squares identifies from the log.
+  const fs::path dir = scratch("learn_csv");
+  fs::create_directories(dir);
+  std::mt19937 g(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double x0 = 1.0, x1 = 0.0;
+  {
+    std::ofstream f(dir / "log.csv");
+    f << "t,pos,vel,force\n";
+    f.precision(17);
+    for (int k = 0; k <= 60; ++k) {
+      const double u = -(1.0 * x0 + 1.5 * x1) + noise(g);
+      f << 0.1 * k << "," << x0 << "," << x1 << "," << u << "\n";
+      const double n0 = x0 + 0.1 * x1 + 0.005 * u, n1 = x1 + 0.1 * u;
+      x0 = n0;
+      x1 = n1;
+    }
+  }
+  std::ofstream(dir / "p.yaml") << "time_domain: discrete\nA: [[1, 0.1], [0, 1]]\nB: [[0.005], [0.1]]\n"
+                                   "Q: [[1, 0], [0, 1]]\nR: [[1]]\ninitial_gain_K0: [[1.0, 1.5]]\n"
+                                   "csv: {file: log.csv, states: [pos, vel], inputs: [force]}\n";
+  const CmdResult r = run("learn " + (dir / "p.yaml").string() + " --json --no-plots --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& q = j["algorithms"]["q-learning"];
+  EXPECT_LE(q["rel_err_P"].get<double>(), 1e-8) << r.out;
+  EXPECT_LE(q["rel_err_K"].get<double>(), 1e-8) << r.out;
+  EXPECT_LE(q["identified_model"]["rel_err_K"].get<double>(), 1e-8);
+  // A bad cell names the row and the column.
+  std::ofstream(dir / "log.csv", std::ios::app) << "6.1,0.5,abc,0\n";
+  const CmdResult b = run("learn " + (dir / "p.yaml").string() + " --out " + (dir / "out2").string());
+  EXPECT_EQ(b.code, 2) << b.out;
+  EXPECT_NE(b.out.find("log.csv:63: column 'vel': not a number: 'abc'"), std::string::npos) << b.out;
+  EXPECT_FALSE(fs::exists(dir / "out2"));
 }
 
 }  // namespace

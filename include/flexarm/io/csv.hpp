@@ -1,6 +1,7 @@
 #pragma once
 /// @file CSV logs: the simulator's log out, torque profiles in.
 #include <string>
+#include <vector>
 
 #include "flexarm/control/controller.hpp"
 #include "flexarm/simulation/simulator.hpp"
@@ -9,6 +10,11 @@ namespace flexarm {
 
 /// The log as CSV text (header row, then one row per output time, %.10g).
 std::string to_csv(const SimulationLog& log);
+
+/// Reads the named columns (any order in the file, extra columns ignored) of a CSV with a header row
+/// into a rows x names matrix; blank lines are skipped.
+/// @throws InputError naming the file, row and column of a missing or bad cell.
+Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names);
 
 /// Reads a torque profile: header with columns t, tau1, tau2 (any order, extra columns ignored),
 /// strictly increasing t, finite values.

@@ -30,6 +30,13 @@ struct TlfmSource {
   std::string reference{"hold"};
 };
 
+/// Data from a CSV log (one row per sample, consecutive rows are transitions); the file's A, B (discrete
+/// time) are the nominal model checked against, Q, R, discount the cost.
+struct CsvSource {
+  std::string file;
+  std::vector<std::string> states, inputs;  ///< column names of x and u
+};
+
 /// A learning problem: the plant and its LQ cost, the learners and their settings. Plain data.
 struct LearnProblem {
   std::string name{"learn"};
@@ -48,6 +55,7 @@ struct LearnProblem {
   /// Set when the data come from the TLFM: then `plant` is the nominal sampled error model
   /// (A = [I T I; 0 I], B = [T^2/2 I; T I], Q T, R T, gamma = exp(-alpha T)) and K0 the RL controller's.
   std::optional<TlfmSource> tlfm;
+  std::optional<CsvSource> csv;
 };
 
 /// The default learner: off-policy ADP in continuous time, Q-learning (one batch) in discrete time —
