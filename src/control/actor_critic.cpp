@@ -8,17 +8,13 @@
 #include "flexarm/learning/quadratic_critic.hpp"
 
 namespace flexarm {
-namespace {
-
-void error_model(double dt, Mat& A, Mat& B) {
+void sampled_error_model(double dt, Mat& A, Mat& B) {
   A = Mat::Identity(4, 4);
   A.topRightCorner(2, 2) = dt * Mat::Identity(2, 2);
   B = Mat::Zero(4, 2);
   B.topRows(2) = 0.5 * dt * dt * Mat::Identity(2, 2);
   B.bottomRows(2) = dt * Mat::Identity(2, 2);
 }
-
-}  // namespace
 
 std::string invalid_reason(const ActorCriticOptions& o, double dt) {
   const double ratio = o.period / dt;
@@ -37,7 +33,7 @@ std::string invalid_reason(const ActorCriticOptions& o, double dt) {
   if (!(o.probing_std >= 0)) return fmt::format("probing_std must be >= 0, got {}", o.probing_std);
   if (o.K0.rows() != 2 || o.K0.cols() != 4) return "K0 must be 2 x 4";
   Mat A, B;
-  error_model(o.period, A, B);
+  sampled_error_model(o.period, A, B);
   const double gamma = std::exp(-o.discount_rate * o.period);
   const Mat Ac = A - B * o.K0;
   const double rho = Ac.eigenvalues().cwiseAbs().maxCoeff();
@@ -56,7 +52,7 @@ ActorCriticRL::ActorCriticRL(const ArmModel& model, ActorCriticOptions options, 
       grad_(4, opt_.gradient_gain, Vec::Zero(quadratic_basis_size(4))) {
   if (auto why = invalid_reason(opt_, dt); !why.empty()) throw InputError("controllers.rl: " + why);
   ratio_ = std::lround(opt_.period / dt);
-  error_model(opt_.period, A_, B_);
+  sampled_error_model(opt_.period, A_, B_);
   Qd_ = opt_.Q.asDiagonal() * opt_.period;
   Rd_ = opt_.R.asDiagonal() * opt_.period;
   updates_.columns = {"t", "iteration", "samples", "rank", "condition", "accepted", "refusal"};

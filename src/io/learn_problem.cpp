@@ -136,11 +136,7 @@ void read_tlfm_source(const YamlReader& root, const std::string& path, LearnProb
   const double T = src.period;
   RiccatiProblem& p = lp.plant;
   p.domain = TimeDomain::kDiscrete;
-  p.A = Mat::Identity(4, 4);
-  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
-  p.B = Mat::Zero(4, 2);
-  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
-  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  sampled_error_model(T, p.A, p.B);
   p.Q = Mat(o.Q.asDiagonal()) * T;
   p.R = Mat(o.R.asDiagonal()) * T;
   p.discount = std::exp(-o.discount_rate * T);

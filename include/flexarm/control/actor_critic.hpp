@@ -91,6 +91,10 @@ class ActorCriticRL final : public Controller {
   std::string stopped_;  ///< why learning stopped, if it did
 };
 
+/// The double integrator e'' = u of the inner loop sampled with u held over dt:
+/// A = [I dt I; 0 I], B = [dt^2/2 I; dt I].
+void sampled_error_model(double dt, Mat& A, Mat& B);
+
 /// Checks an ActorCriticOptions before any simulation; the message names the option.
 /// @return empty if valid.
 std::string invalid_reason(const ActorCriticOptions& o, double dt);
