@@ -46,13 +46,14 @@ RiccatiProblem heat_flow(int n) {
   return load_riccati_input(f.string()).problem;
 }
 
-void flexarm_solve(benchmark::State& st, const RiccatiProblem& p, RiccatiMethod m) {
+void flexarm_solve(benchmark::State& st, const RiccatiProblem& p, RiccatiMethod m, bool refine = true) {
   if (p.A.size() == 0) {
     st.SkipWithError("data not found");
     return;
   }
   RiccatiOptions o;
   o.method = m;
+  o.refine = refine;
   RiccatiResult r;
   for (auto _ : st) r = solve_riccati(p, o);
   st.counters["residual"] = r.residual_rel;
@@ -112,6 +113,8 @@ void sb02od(benchmark::State& st, const RiccatiProblem& p) {
 #define FLEXARM_RICCATI_BENCH(label, make)                                                                       \
   BENCHMARK_CAPTURE(flexarm_solve, label##_auto, make, RiccatiMethod::kAuto)->Unit(benchmark::kMicrosecond);    \
   BENCHMARK_CAPTURE(flexarm_solve, label##_schur, make, RiccatiMethod::kSchur)->Unit(benchmark::kMicrosecond);  \
+  BENCHMARK_CAPTURE(flexarm_solve, label##_schur_unrefined, make, RiccatiMethod::kSchur, false)                    \
+      ->Unit(benchmark::kMicrosecond);                                                                           \
   BENCHMARK_CAPTURE(flexarm_solve, label##_qz, make, RiccatiMethod::kQz)->Unit(benchmark::kMicrosecond);        \
   BENCHMARK_CAPTURE(sb02md, label##_SB02MD, make)->Unit(benchmark::kMicrosecond);                               \
   BENCHMARK_CAPTURE(sb02od, label##_SB02OD, make)->Unit(benchmark::kMicrosecond);

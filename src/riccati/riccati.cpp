@@ -24,9 +24,11 @@ Mat gain(const RiccatiProblem& p, const Mat& X) {
 }
 
 std::vector<std::complex<double>> eigenvalues(const Mat& M) {
-  Eigen::EigenSolver<Mat> es(M, false);
+  Vec wr, wi;
   std::vector<std::complex<double>> out;
-  for (Eigen::Index i = 0; i < M.rows(); ++i) out.push_back(es.eigenvalues()(i));
+  const bool ok = solvers::eigenvalues(M, wr, wi) == 0;
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    out.emplace_back(ok ? std::complex<double>(wr(i), wi(i)) : std::complex<double>(NAN, NAN));
   return out;
 }
 
@@ -75,13 +77,23 @@ void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
   }
 }
 
-Mat basis_solution(const Mat& V, int n, double& condition) {
-  const Mat V1 = V.topRows(n), V2 = V.middleRows(n, n);
-  // X = V2 V1^-1  <=>  V1^T X^T = V2^T; cond(V1) by LAPACK-style 1-norm estimation (Eigen's rcond)
-  const Eigen::PartialPivLU<Mat> lu(V1.transpose());
-  const double rc = lu.rcond();
-  condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
-  return lu.solve(V2.transpose()).transpose();
+/// A direct method's unrefined solution. For the continuous Schur method also the closed loop in Schur
+/// form: the stable invariant subspace [U1; U2] of the Hamiltonian with H [U1; U2] = [U1; U2] T gives
+/// X = U2 U1^-1 and A - B K(X) = U1 T U1^-1, so a Newton correction needs no new Schur decomposition.
+struct DirectSolution {
+  RiccatiResult r;  ///< method and condition; status and message when there is no X
+  Mat X;            ///< empty when the method failed
+  Mat T;            ///< stable n x n block of the ordered Schur form (empty: not available)
+  Eigen::PartialPivLU<Mat> U1t;  ///< LU factors of U1^T
+};
+
+/// X = V2 V1^-1 from the basis [V1; V2] of the stable subspace; cond(V1) by LAPACK-style 1-norm
+/// estimation (Eigen's rcond).
+void basis_solution(const Mat& V, int n, DirectSolution& d) {
+  d.U1t.compute(V.topRows(n).transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
+  const double rc = d.U1t.rcond();
+  d.r.condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
+  d.X = d.U1t.solve(V.middleRows(n, n).transpose()).transpose();
 }
 
 /// Did the ordered decomposition succeed and select exactly n eigenvalues (an n-dimensional stable
@@ -102,15 +114,16 @@ bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int 
   return true;
 }
 
-RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
-  RiccatiResult r;
+DirectSolution schur_method(const RiccatiProblem& p) {
+  DirectSolution d;
+  RiccatiResult& r = d.r;
   r.method = "schur";
   const int n = static_cast<int>(p.A.rows());
   const Eigen::LDLT<Mat> Rf(p.R);
   if (Rf.info() != Eigen::Success || !(Rf.vectorD().minCoeff() > 0)) {
     r.status = RiccatiStatus::kInvalidInput;
     r.message = "R is singular: the Schur method needs R^-1 (use qz)";
-    return r;
+    return d;
   }
   const Mat At = p.A - p.B * Rf.solve(p.S.transpose());
   const Mat Qt = p.Q - p.S * Rf.solve(p.S.transpose());
@@ -125,7 +138,7 @@ RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
     if (!lu.isInvertible()) {
       r.status = RiccatiStatus::kInvalidInput;
       r.message = "A - B R^-1 S^T is singular: the symplectic-matrix Schur method does not apply (use qz)";
-      return r;
+      return d;
     }
     const Mat AinvT = lu.inverse().transpose();
     H << At + G * AinvT * Qt, -G * AinvT, -AinvT * Qt, AinvT;
@@ -135,14 +148,15 @@ RiccatiResult schur_method(const RiccatiProblem& p, double tol) {
   Vec wr, wi;
   int selected = 0;
   const int info = solvers::real_schur(H, U, wr, wi, sel, selected);
-  if (!subspace_found(p, info, "dgees", selected, n, r)) return r;
-  const Mat X = basis_solution(U.leftCols(n), n, r.condition);
-  certify(p, X, r, tol);
-  return r;
+  if (!subspace_found(p, info, "dgees", selected, n, r)) return d;
+  basis_solution(U.leftCols(n), n, d);
+  if (is_continuous(p)) d.T = H.topLeftCorner(n, n);
+  return d;
 }
 
-RiccatiResult qz_method(const RiccatiProblem& p, double tol) {
-  RiccatiResult r;
+DirectSolution qz_method(const RiccatiProblem& p) {
+  DirectSolution d;
+  RiccatiResult& r = d.r;
   r.method = "qz";
   const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
   const int N = 2 * n + m;
@@ -175,10 +189,9 @@ RiccatiResult qz_method(const RiccatiProblem& p, double tol) {
                                               is_continuous(p) ? solvers::Select::kOpenLeftHalfPlane
                                                                : solvers::Select::kOpenUnitDisk,
                                               selected);
-  if (!subspace_found(p, info, "dgges", selected, n, r)) return r;
-  const Mat X = basis_solution(Z.leftCols(n), n, r.condition);
-  certify(p, X, r, tol);
-  return r;
+  if (!subspace_found(p, info, "dgges", selected, n, r)) return d;
+  basis_solution(Z.leftCols(n), n, d);
+  return d;
 }
 
 LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
@@ -186,18 +199,35 @@ LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
 Mat residual_matrix_double(const RiccatiProblem& p, const Mat& X) {
   if (is_continuous(p)) {
     const Mat F = X * p.B + p.S;
-    return p.Q + p.A.transpose() * X + X * p.A - F * p.R.ldlt().solve(F.transpose());
+    const Mat AX = p.A.transpose() * X;  // X symmetric: X A = (A^T X)^T
+    return p.Q + AX + AX.transpose() - F * p.R.ldlt().solve(F.transpose());
   }
   const Mat F = p.A.transpose() * X * p.B + p.S;
   const Mat W = p.R + p.B.transpose() * X * p.B;
   return p.A.transpose() * X * p.A - X - F * W.ldlt().solve(F.transpose()) + p.Q;
 }
 
-/// Newton refinement in correction form: Res(X), then the closed-loop Lyapunov / Stein
-/// equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate, computed so that the
-/// rounding errors scale with the small correction, not with X). Accepted while the residual decreases.
-void refine(const RiccatiProblem& p, RiccatiResult& r, int steps, double tol) {
-  if (!r.stabilizing) return;
+/// Solves Ac^T dX + dX Ac + Rm = 0 with Ac = U1 T U1^-1 known in Schur form: Y = U1^T dX U1 solves
+/// T^T Y + Y T + U1^T Rm U1 = 0 (LAPACK dtrsyl), dX = U1^-T Y U1^-1.
+std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& Rm) {
+  const Mat U1t = d.U1t.reconstructedMatrix();
+  Mat Y = -(U1t * Rm * U1t.transpose());
+  double scale = 1.0;
+  if (solvers::triangular_sylvester(true, false, 1, d.T, d.T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
+  const Mat Z = d.U1t.solve(Y / scale);
+  const Mat dX = d.U1t.solve(Z.transpose()).transpose();
+  return Mat(0.5 * (dX + dX.transpose()));
+}
+
+/// Newton refinement in correction form, then one certification: Res(X), then the closed-loop
+/// Lyapunov / Stein equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate,
+/// computed so that the rounding errors scale with the small correction, not with X). The closed loop
+/// of the Hamiltonian's Schur form is tried first (no new decomposition; a quasi-Newton step, since it
+/// is the closed loop of the unrefined X), the exact Newton step when that does not reduce the
+/// residual. Corrections are accepted while the residual decreases; the refined X is kept only if it
+/// certifies as stabilising.
+RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int steps, double tol) {
+  if (d.X.size() == 0) return std::move(d.r);
   // The residual that drives (and judges) the corrections is evaluated in long double up to n = 60 and
   // in double above, where the long-double products (Eigen does not block them) would cost more than the
   // whole solve; the certified long-double residual, the closed-loop spectrum and the status are
@@ -206,31 +236,41 @@ void refine(const RiccatiProblem& p, RiccatiResult& r, int steps, double tol) {
   auto residual = [&](const Mat& X) {
     return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_matrix_double(p, X);
   };
-  Mat X = r.X, K = r.K;
+  const Mat X0 = 0.5 * (d.X + d.X.transpose());
+  Mat X = X0;
   double res = residual(X).norm() / std::max(X.norm(), 1e-300);
   int accepted = 0;
-  for (int k = 0; k < steps; ++k) {
-    const Mat R = residual(X);
-    const Mat Ac = p.A - p.B * K;
-    const auto dX = is_continuous(p) ? solve_lyapunov(Ac, R) : solve_stein_doubling(Ac, R);
-    if (!dX) break;
-    const Mat Xn = 0.5 * ((X + *dX) + (X + *dX).transpose());
-    const double rn = residual(Xn).norm() / std::max(Xn.norm(), 1e-300);
-    if (!(rn < res) || !Xn.allFinite()) break;
+  for (int k = 0; k < steps && X.allFinite(); ++k) {
+    const Mat Rm = residual(X);
+    auto corrected = [&](const std::optional<Mat>& dX, Mat& Xn, double& rn) {
+      if (!dX) return false;
+      Xn = X + *dX;
+      rn = residual(Xn).norm() / std::max(Xn.norm(), 1e-300);
+      return Xn.allFinite() && rn < res;
+    };
+    Mat Xn;
+    double rn = INFINITY;
+    bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, Rm), Xn, rn);
+    if (!ok) {
+      const Mat Ac = p.A - p.B * gain(p, X);
+      ok = corrected(is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm), Xn, rn);
+    }
+    if (!ok) break;
     X = Xn;
-    K = gain(p, X);
     res = rn;
     ++accepted;
     if (rn <= 4 * std::numeric_limits<double>::epsilon()) break;
   }
-  if (accepted == 0) return;
-  RiccatiResult c = r;
-  certify(p, X, c, tol);
-  if (c.stabilizing && c.residual_rel <= r.residual_rel) {
-    c.iterations = r.iterations + accepted;
-    c.method = r.method + "+newton";
-    r = c;
+  RiccatiResult r = d.r;
+  certify(p, X, r, tol);
+  if (accepted > 0 && !r.stabilizing) {
+    r = d.r;
+    certify(p, X0, r, tol);
+  } else if (accepted > 0) {
+    r.iterations += accepted;
+    r.method += "+newton";
   }
+  return r;
 }
 
 /// A stabilising gain without solving the ARE: 0 for a stable A; Bass's method in continuous time.
@@ -363,7 +403,9 @@ LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd) {
   static_assert(sizeof(long double) > sizeof(double), "the residual needs extended precision");
   if (is_continuous(p)) {
     const LMat F = X * B + S;
-    res = Q + A.transpose() * X + X * A - F * R.ldlt().solve(F.transpose());
+    const LMat AX = A.transpose() * X;
+    // X A = (A^T X)^T for a symmetric X: one n^3 product in long double instead of two.
+    res = Q + AX + (Xd == Xd.transpose() ? LMat(AX.transpose()) : LMat(X * A)) - F * R.ldlt().solve(F.transpose());
   } else {
     const LMat F = A.transpose() * X * B + S;
     const LMat W = R + B.transpose() * X * B;
@@ -477,13 +519,12 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
   };
   const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
   std::vector<RiccatiResult> candidates;
-  auto run_direct = [&](RiccatiResult r) {
-    refine(p, r, refine_steps, opt.residual_tol);
-    candidates.push_back(std::move(r));
+  auto run_direct = [&](DirectSolution d) {
+    candidates.push_back(refine_and_certify(p, std::move(d), refine_steps, opt.residual_tol));
   };
   switch (opt.method) {
-    case RiccatiMethod::kSchur: run_direct(schur_method(p, opt.residual_tol)); break;
-    case RiccatiMethod::kQz: run_direct(qz_method(p, opt.residual_tol)); break;
+    case RiccatiMethod::kSchur: run_direct(schur_method(p)); break;
+    case RiccatiMethod::kQz: run_direct(qz_method(p)); break;
     case RiccatiMethod::kNewton: {
       RiccatiResult r;
       r.method = "newton";
@@ -517,8 +558,8 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
       // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
       // time) or its result is not certified.
-      run_direct(schur_method(p, opt.residual_tol));
-      if (!candidates.back().ok()) run_direct(qz_method(p, opt.residual_tol));
+      run_direct(schur_method(p));
+      if (!candidates.back().ok()) run_direct(qz_method(p));
       break;
   }
   // Keep the best certified candidate: ok first, then stabilising, then the smallest residual.

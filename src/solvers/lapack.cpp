@@ -12,6 +12,9 @@ void dgges_(const char* jobvsl, const char* jobvsr, const char* sort, lapack_sel
             const int* lda, double* b, const int* ldb, int* sdim, double* alphar, double* alphai, double* beta,
             double* vsl, const int* ldvsl, double* vsr, const int* ldvsr, double* work, const int* lwork, int* bwork,
             int* info, size_t, size_t, size_t);
+void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda, double* wr, double* wi,
+            double* vl, const int* ldvl, double* vr, const int* ldvr, double* work, const int* lwork, int* info, size_t,
+            size_t);
 void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n, const double* a,
              const int* lda, const double* b, const int* ldb, double* c, const int* ldc, double* scale, int* info,
              size_t, size_t);
@@ -72,6 +75,22 @@ int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, 
   std::vector<double> work(static_cast<size_t>(std::max(1, lwork)));
   dgges_(&v, &v, &sort, f, &n, A.data(), &n, B.data(), &n, &selected, alphar.data(), alphai.data(), beta.data(),
          Q.data(), &n, Z.data(), &n, work.data(), &lwork, bwork.data(), &info, 1, 1, 1);
+  return info;
+}
+
+int eigenvalues(const Mat& A, Vec& wr, Vec& wi) {
+  const int n = static_cast<int>(A.rows()), one = 1;
+  Mat a = A;
+  wr.resize(n);
+  wi.resize(n);
+  const char no = 'N';
+  double dummy = 0.0, wq = 0.0;
+  int info = 0, lwork = -1;
+  dgeev_(&no, &no, &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &wq, &lwork, &info, 1, 1);
+  lwork = static_cast<int>(wq);
+  std::vector<double> work(static_cast<size_t>(std::max(1, lwork)));
+  dgeev_(&no, &no, &n, a.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, work.data(), &lwork, &info, 1,
+         1);
   return info;
 }
 

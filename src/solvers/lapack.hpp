@@ -21,6 +21,10 @@ int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected);
 int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, Vec& beta, Select sel,
                       int& selected);
 
+/// Eigenvalues of a general real matrix (dgeev, no eigenvectors): blocked Hessenberg QR, several times
+/// faster than Eigen's EigenSolver above n ~ 20. @return LAPACK's INFO.
+int eigenvalues(const Mat& A, Vec& wr, Vec& wi);
+
 /// Solves op(T1) X + sign X op(T2) = scale C for quasi-triangular T1, T2 (dtrsyl); C is overwritten by X.
 int triangular_sylvester(bool transpose_t1, bool transpose_t2, int sign, const Mat& T1, const Mat& T2, Mat& C,
                          double& scale);
