@@ -1,4 +1,5 @@
 // flexarm riccati INPUT | --plant PROBLEM [--linearize-at q] [--method M|all] [--discount V] [--json]
+#include <cmath>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -39,6 +40,7 @@ nlohmann::json to_json(const RiccatiResult& r) {
   j["near_boundary"] = r.near_boundary;
   j["boundary_distance"] = r.boundary_distance;
   j["condition_U11"] = r.condition;
+  if (std::isfinite(r.forward_error)) j["forward_error_estimate"] = r.forward_error;
   j["iterations"] = r.iterations;
   j["time_s"] = r.time_s;
   j["diagnostics"] = r.diagnostics;

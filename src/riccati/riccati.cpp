@@ -32,15 +32,55 @@ std::vector<std::complex<double>> eigenvalues(const Mat& M) {
   return out;
 }
 
-/// Asymptotically stable with a margin: Re(lambda) < -margin |lambda| (continuous), |lambda| < 1 - margin
-/// (discrete). An eigenvalue pair that the exact problem puts on the axis / circle is computed only to
-/// O(sqrt(eps)) (CAREX 2.5 with eps = 0 lands at -2e-9 +- 1i): near-boundary cases go to boundary_check.
-bool stable(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev, double margin = 0.0) {
+/// Asymptotically stable: Re(lambda) < 0 (continuous), |lambda| < 1 (discrete). An eigenvalue pair that
+/// the exact problem puts on the axis / circle is computed only to O(sqrt(eps)) (CAREX 2.5 with eps = 0
+/// lands at -3.5e-9 +- 1i): such cases are caught by closed_loop_uncertainty below.
+bool stable(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev) {
   for (const auto& l : ev)
-    if (is_continuous(p) ? !(l.real() < -margin * std::abs(l)) : !(std::abs(l) < 1.0 - margin)) return false;
+    if (is_continuous(p) ? !(l.real() < 0.0) : !(std::abs(l) < 1.0)) return false;
   return true;
 }
 
+/// Stable beyond rounding: Re(lambda) < -1e-10 max(1, ||M||) (continuous), |lambda| < 1 - 1e-10
+/// (discrete). For gains that start an iteration: a computed -1e-17 for an eigenvalue that is exactly 0
+/// (CAREX 4.3's free translation) must not make K0 = 0 "stabilising".
+bool clearly_stable(const RiccatiProblem& p, const Mat& M) {
+  const double tol = 1e-10 * (is_continuous(p) ? std::max(1.0, M.norm()) : 1.0);
+  for (const auto& l : eigenvalues(M))
+    if (is_continuous(p) ? !(l.real() < -tol) : !(std::abs(l) < 1.0 - tol)) return false;
+  return true;
+}
+
+/// First-order uncertainty of the closed-loop spectrum of a computed X: its forward error, estimated as
+/// ||L^-1(I)|| ||Res(X)|| + eps ||X|| (L the closed-loop Lyapunov / Stein operator, ||L^-1(I)|| ~
+/// 1/(2 margin) for a normal closed loop; Res the residual of the stored X evaluated in long double,
+/// hence its true residual up to the long-double rounding floor), mapped to the closed loop through
+/// G = B R^-1 B^T (continuous) or B W^-1 B^T (.) Ac (discrete). Where the closed loop's distance from the
+/// boundary does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
+/// (closed loop exactly +-i, computed 3.5e-9 off) and CAREX 2.8 (a stabilising solution 5e-13 off) fall
+/// here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when the distance is below
+/// 1e-2 max(1, ||Ac||) (one extra Lyapunov / Stein solve).
+double closed_loop_uncertainty(const RiccatiProblem& p, const RiccatiResult& r) {
+  const int n = static_cast<int>(p.A.rows());
+  const Mat Ac = p.A - p.B * r.K;
+  if (!(r.boundary_distance < 1e-2 * std::max(1.0, Ac.norm()))) return 0.0;
+  const double eps = std::numeric_limits<double>::epsilon(), nx = r.X.norm();
+  const double ldeps = static_cast<double>(std::numeric_limits<long double>::epsilon());
+  const Mat I = Mat::Identity(n, n);
+  const bool cont = is_continuous(p);
+  const auto Li = cont ? solve_lyapunov(Ac, I) : solve_stein_doubling(Ac, I);
+  if (!Li) return INFINITY;
+  double g, floor;
+  if (cont) {
+    g = (p.B * p.R.ldlt().solve(p.B.transpose())).norm();
+    floor = ldeps * (p.Q.norm() + 2 * p.A.norm() * nx + g * nx * nx);
+  } else {
+    const Mat W = p.R + p.B.transpose() * r.X * p.B;
+    g = (p.B * W.ldlt().solve(p.B.transpose())).norm() * Ac.norm();
+    floor = ldeps * (p.Q.norm() + nx + p.A.norm() * p.A.norm() * nx);
+  }
+  return g * (Li->norm() * std::max(r.residual_rel * nx, floor) + eps * nx);
+}
 
 /// Fills X, K, eigenvalues, residual, stability and status of a candidate solution.
 void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
@@ -54,11 +94,8 @@ void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
   for (const auto& l : r.closed_loop_eigenvalues)
     r.boundary_distance =
         std::min(r.boundary_distance, is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l)));
-  // Within 1e3 sqrt(eps) ||A - B K|| of the axis / circle the sign of the nearest eigenvalue is not
-  // certain at working precision (an on-axis defective pair is split by O(sqrt(eps))): flagged.
-  r.near_boundary = r.boundary_distance <
-                    1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, (p.A - p.B * r.K).norm());
   r.residual_rel = riccati_residual(p, r.X);
+  r.near_boundary = r.stabilizing && r.boundary_distance <= closed_loop_uncertainty(p, r);
   if (!r.X.allFinite() || !std::isfinite(r.residual_rel)) {
     r.status = RiccatiStatus::kNumericalFailure;
     r.message = "the solution is not finite";
@@ -270,20 +307,67 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     r.iterations += accepted;
     r.method += "+newton";
   }
+  if (r.stabilizing) {
+    const Mat Rm = residual(r.X);
+    const auto dX = is_continuous(p) && d.T.size() ? lyapunov_in_schur_basis(d, Rm) : std::optional<Mat>();
+    if (dX) {
+      r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
+    } else {
+      estimate_forward_error(p, r);
+    }
+  }
   return r;
 }
 
-/// A stabilising gain without solving the ARE: 0 for a stable A; Bass's method in continuous time.
+double spectral_radius(const Mat& M) {
+  double r = 0.0;
+  for (const auto& l : eigenvalues(M)) r = std::max(r, std::abs(l));
+  return r;
+}
+
+/// Discrete time, A not Schur stable: a stabilising gain by discount continuation (policy iteration on
+/// discounted problems). For gamma < 1/rho(A)^2, K = 0 stabilises sqrt(gamma) A; Hewer's iteration on
+/// the gamma-discounted DARE with Q = I, R = I (a stabilising solution exists whenever (A, B) is
+/// stabilisable) gives K_gamma with rho(A - B K_gamma) < 1/sqrt(gamma); then gamma grows to
+/// (0.99 / rho(A - B K_gamma))^2 and again, until K_gamma stabilises A itself (gamma = 1 at the latest).
+/// Independent of the Schur / QZ solvers: only Stein equations.
+std::optional<Mat> discount_continuation_gain(const RiccatiProblem& p, std::string& why) {
+  const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
+  RiccatiProblem d;
+  d.domain = TimeDomain::kDiscrete;
+  d.A = p.A;
+  d.B = p.B;
+  d.Q = Mat::Identity(n, n);
+  d.R = Mat::Identity(m, m);
+  Mat K = Mat::Zero(m, n);
+  double gamma = std::pow(0.99 / spectral_radius(p.A), 2);
+  for (int stage = 0; stage < 200; ++stage) {
+    d.discount = std::min(gamma, 1.0);
+    const auto it = newton_iterates(d, K, 50);
+    if (it.empty()) break;
+    K = it.back().K;
+    const double rho = spectral_radius(p.A - p.B * K);
+    if (rho < 1.0) return K;
+    if (gamma >= 1.0) break;
+    const double next = std::pow(0.99 / rho, 2);
+    if (!(next > gamma * (1.0 + 1e-12))) break;  // no progress: the unstable modes are not reachable
+    gamma = next;
+  }
+  why = "no stabilising K0 found by discount continuation: (A, B) may not be stabilisable (give initial_gain_K0)";
+  return std::nullopt;
+}
+
+/// A stabilising gain without solving the ARE: 0 for a stable A; Bass's method in continuous time;
+/// discount continuation in discrete time.
 std::optional<Mat> bass_gain(const RiccatiProblem& p, std::string& why) {
   const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
-  if (stable(p, eigenvalues(p.A))) return Mat(Mat::Zero(m, n));
-  if (!is_continuous(p)) {
-    why = "A is not Schur stable: a stabilising K0 must be given (options.K0 / initial_gain_K0 in the input)";
-    return std::nullopt;
-  }
+  if (clearly_stable(p, p.A)) return Mat(Mat::Zero(m, n));
+  if (!is_continuous(p)) return discount_continuation_gain(p, why);
+  // -(A + beta I) Z - Z (A + beta I)^T + 2 B B^T = 0  =>  K = B^T Z^-1 (Bass), with Z > 0 when
+  // -(A + beta I) is Hurwitz, i.e. beta > -Re(lambda) for every eigenvalue; then A - B K has all its
+  // eigenvalues left of -beta (CAREX 4.3: eigenvalues 0 and -1, so beta > 1).
   double beta = 1.0;
-  for (const auto& l : eigenvalues(p.A)) beta = std::max(beta, l.real() + 1.0);
-  // -(A + beta I) Z - Z (A + beta I)^T + 2 B B^T = 0  =>  K = B^T Z^-1 (Bass)
+  for (const auto& l : eigenvalues(p.A)) beta = std::max(beta, 1.0 - l.real());
   const Mat Ab = -(p.A + beta * Mat::Identity(n, n)).transpose();
   const auto Z = solve_lyapunov(Ab, 2.0 * p.B * p.B.transpose());
   if (!Z) {
@@ -344,6 +428,56 @@ std::vector<std::string> stabilizability(const RiccatiProblem& p, RiccatiStatus&
   return d;
 }
 
+/// Does theory guarantee that a stabilising solution exists? Yes when R > 0, Q - S R^-1 S^T >= 0, (A, B)
+/// is stabilisable and (Q, A) has no unobservable mode on the imaginary axis / unit circle (checked with
+/// the margin sqrt(eps) ||A||, the splitting of a defective eigenvalue by rounding; a simple unobservable
+/// mode farther in, like DAREX 1.7's at 1.8e-5 from the circle, stays an exact closed-loop eigenvalue).
+/// Then a computed closed loop within rounding of the boundary is a genuine stabilising
+/// solution with a small margin (CAREX 2.8); otherwise (an indefinite Q, as in the H-infinity CAREX 2.5)
+/// nothing certifies that the eigenvalue is not on the boundary. Returns the reason when not guaranteed.
+std::optional<std::string> existence_not_guaranteed(const RiccatiProblem& p) {
+  const int n = static_cast<int>(p.A.rows());
+  const Eigen::LDLT<Mat> Rf(p.R);
+  if (Rf.info() != Eigen::Success || !(Rf.vectorD().minCoeff() > 0)) return std::string("R is not positive definite");
+  const Mat Qt = p.Q - p.S * Rf.solve(p.S.transpose());
+  const Eigen::SelfAdjointEigenSolver<Mat> eq(0.5 * (Qt + Qt.transpose()));
+  const double qmax = std::max(eq.eigenvalues().cwiseAbs().maxCoeff(), 1e-300);
+  if (eq.eigenvalues().minCoeff() < -1e-12 * qmax)
+    return fmt::format("Q - S R^-1 S^T is indefinite (smallest eigenvalue {:.3g})", eq.eigenvalues().minCoeff());
+  RiccatiStatus st;
+  std::string why;
+  stabilizability(p, st, why);
+  if (st != RiccatiStatus::kOk) return why;
+  // PBH observability of the near-boundary modes of A through Q^(1/2).
+  const Mat Qh = eq.eigenvectors() * eq.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
+                 eq.eigenvectors().transpose();
+  const double scale = std::max({p.A.norm(), Qh.norm(), 1e-300});
+  // An eigenvalue of A is "on the boundary" when it lies within its own first-order uncertainty
+  // 10 kappa eps ||A||_F of it (kappa = ||x|| ||y|| / |y^H x|, right / left eigenvectors).
+  Eigen::EigenSolver<Mat> ea(p.A, true);
+  const Eigen::MatrixXcd V = ea.eigenvectors();
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> luv(V);
+  const Eigen::MatrixXcd W = luv.inverse();  // rows: left eigenvectors with W V = I
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::complex<double> l = ea.eigenvalues()(i);
+    const double kappa = V.col(i).norm() * W.row(i).norm();
+    const double d = is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l));
+    // kappa capped at eps^-1/2: rounding splits a defective eigenvalue by O(sqrt(eps)), and a repeated
+    // semisimple one (CAREX 2.9's actuator poles at -20) has an arbitrary eigenvector basis.
+    const double eps = std::numeric_limits<double>::epsilon();
+    const double uncertainty = 10.0 * std::min(kappa, 1.0 / std::sqrt(eps)) * eps * p.A.norm();
+    if (std::isfinite(uncertainty) && d > uncertainty) continue;
+    Eigen::MatrixXcd PBH(2 * n, n);
+    PBH << p.A.cast<std::complex<double>>() - l * Eigen::MatrixXcd::Identity(n, n), Qh.cast<std::complex<double>>();
+    const double smin = Eigen::JacobiSVD<Eigen::MatrixXcd>(PBH).singularValues()(n - 1);
+    if (smin <= 1e-8 * scale)
+      return fmt::format("the mode of A at {:.6g}{:+.6g}i, on the {} within its uncertainty {:.2g}, is not "
+                         "observable through Q",
+                         l.real(), l.imag(), is_continuous(p) ? "imaginary axis" : "unit circle", uncertainty);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 const char* to_string(RiccatiMethod m) {
@@ -375,6 +509,7 @@ const char* to_string(RiccatiStatus s) {
     case RiccatiStatus::kLargeResidual: return "large_residual";
     case RiccatiStatus::kNotConverged: return "not_converged";
     case RiccatiStatus::kNumericalFailure: return "numerical_failure";
+    case RiccatiStatus::kIllConditioned: return "ill_conditioned";
   }
   return "?";
 }
@@ -532,7 +667,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       if (!K0) {
         r.status = RiccatiStatus::kInvalidInput;
         r.message = why;
-      } else if (!stable(p, eigenvalues(p.A - p.B * *K0))) {
+      } else if (!clearly_stable(p, p.A - p.B * *K0)) {
         r.status = RiccatiStatus::kInvalidInput;
         r.message = "K0 does not stabilise A - B K0";
       } else {
@@ -542,6 +677,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
           r.message = "the first Lyapunov/Stein equation could not be solved";
         } else {
           certify(p, it.back().X, r, opt.residual_tol);
+          estimate_forward_error(p, r);
           r.iterations = static_cast<int>(it.size());
           if (r.ok() && static_cast<int>(it.size()) == opt.max_newton &&
               (it.back().K - it[it.size() - 2].K).norm() > 1e-10 * it.back().K.norm()) {
@@ -577,6 +713,19 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
   if (best.ok() || best.stabilizing) {
     diag.push_back("(A, B) stabilisable: a stabilising solution exists");
   }
+  if (best.ok() && best.near_boundary) {
+    if (const auto why_not = existence_not_guaranteed(p)) {
+      best.status = RiccatiStatus::kBoundaryEigenvalues;
+      best.message = fmt::format(
+          "stabilising solution not certified: the closed loop has an eigenvalue {:.2g} from the {}, within the "
+          "first-order uncertainty of the computed X, and nothing guarantees that a stabilising solution exists ({}); the computed X may be the "
+          "marginally stabilising one",
+          best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle", *why_not);
+    } else {
+      diag.push_back("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
+                     "unobservable mode on the boundary): the small stability margin is genuine");
+    }
+  }
   if (best.near_boundary)
     diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
                                "working precision",
@@ -589,5 +738,14 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
 std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) { return bass_gain(p, why); }
 
 void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, double tol) { certify(p, X, r, tol); }
+
+void estimate_forward_error(const RiccatiProblem& p, RiccatiResult& r) {
+  r.forward_error = NAN;
+  if (!r.stabilizing) return;
+  const Mat Rm = residual_matrix(p, r.X).cast<double>();
+  const Mat Ac = p.A - p.B * r.K;
+  const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm);
+  if (dX) r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
+}
 
 }  // namespace flexarm

@@ -225,8 +225,11 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     K0 = *K;
   }
   {
-    Eigen::EigenSolver<Mat> es(p.A - p.B * K0, false);
-    const bool ok = cont ? (es.eigenvalues().real().array() < 0).all() : (es.eigenvalues().cwiseAbs().array() < 1).all();
+    const Mat Ac0 = p.A - p.B * K0;
+    Eigen::EigenSolver<Mat> es(Ac0, false);
+    const double tol = 1e-10 * (cont ? std::max(1.0, Ac0.norm()) : 1.0);  // stable beyond rounding
+    const bool ok = cont ? (es.eigenvalues().real().array() < -tol).all()
+                         : (es.eigenvalues().cwiseAbs().array() < 1 - tol).all();
     if (!ok) {
       r.status = RiccatiStatus::kInvalidInput;
       r.message = "ipopt-p needs a stabilising K0: the given K0 does not stabilise A - B K0";
@@ -266,6 +269,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   certify_solution(p, nlp->solution, r, std::min(opt.residual_tol, 1e-12));
   r.method = "ipopt-p";
   r.iterations = iterations;
+  estimate_forward_error(p, r);
   const bool solved = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
   if (!solved) {
     r.status = RiccatiStatus::kNotConverged;
@@ -278,6 +282,14 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     // 1e-9 agreement with the direct methods on a reasonably conditioned problem.
     r.message = fmt::format("Ipopt stopped at relative residual {:.3g} (> 1e-12: too inaccurate to certify)",
                             r.residual_rel);
+  } else if (r.ok() && !(r.forward_error <= 1e-10)) {
+    // A small residual does not make an accurate X on an ill-conditioned ARE (CAREX 2.4: residual 9e-16,
+    // forward error 3e-9). Unrefined, the interior-point X is certified only to the 1e-9 agreement the
+    // direct methods are held to, with a margin of 10.
+    r.status = RiccatiStatus::kIllConditioned;
+    r.message = fmt::format("Ipopt's X has relative residual {:.3g} but an estimated forward error {:.3g} (> 1e-10): "
+                            "the ARE is too ill-conditioned to certify an unrefined solution",
+                            r.residual_rel, r.forward_error);
   }
   r.diagnostics.push_back(fmt::format("Ipopt: {} iterations, status {}", r.iterations, static_cast<int>(st)));
   return done();

@@ -75,10 +75,12 @@ TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
                   to_string(r.status), r.method.c_str(), r.residual_rel, it->second.relres, relerr,
                   it->second.relerr);
       if (name == "carex_2_5_eps0_default") {
-        // No stabilising solution (Hamiltonian eigenvalues exactly on the axis). In double precision it
-        // is indistinguishable from CAREX 2.8, whose stabilising solution is 1e-12 off the axis: flexarm
-        // flags both as near the boundary (known limitation: it cannot yet *refuse* 2.5, see the note).
-        EXPECT_TRUE(!r.ok() || r.near_boundary);
+        // No stabilising solution (closed loop exactly +-i). Its computed closed loop is as near the axis
+        // as CAREX 2.8's, whose stabilising solution is 1e-12 off it; 2.8 is an LQR problem (Q >= 0,
+        // stabilisable, observable) whose stabilising solution exists by theory, 2.5 has an indefinite Q.
+        EXPECT_FALSE(r.ok());
+        EXPECT_EQ(r.status, RiccatiStatus::kBoundaryEigenvalues) << r.message;
+        EXPECT_NE(r.message.find("indefinite"), std::string::npos) << r.message;
         continue;
       }
       EXPECT_TRUE(r.ok()) << r.message;
@@ -226,6 +228,34 @@ TEST(Riccati, ContinuousDiscountShiftsA) {
   const auto a = solve_riccati(p), b = solve_riccati(q);
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_LE((a.X - b.X).norm(), 1e-13 * b.X.norm());
+}
+
+// CAREX 2.5 (Laub's H-infinity example) at margins the collection does not have: A = [3-e 1; 4 2-e],
+// B = [1; 1], R = 1, Q = [4e-11 2e-5; 2e-5 2e-2] (indefinite), solved by X = [2 1; 1 1] for every e (the
+// residual vanishes exactly: a known answer), with closed loop A - B B^T X = [-e -1; 1 -e], eigenvalues
+// -e +- i. For e > 0 X is the stabilising solution and must be reported, however small e; for e = 0
+// the closed loop is on the axis and no stabilising solution exists: the status must say so.
+TEST(Riccati, LaubHInfinityFamilyIsCertifiedDownToTinyMarginsAndRefusedOnTheAxis) {
+  for (const double e : {1e-2, 1e-4, 1e-6, 1e-7, 0.0}) {
+    SCOPED_TRACE(e);
+    RiccatiProblem p;
+    p.A = (Mat(2, 2) << 3 - e, 1, 4, 2 - e).finished();
+    p.B = (Mat(2, 1) << 1, 1).finished();
+    p.R = Mat::Identity(1, 1);
+    p.Q = (Mat(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+    const Mat X = (Mat(2, 2) << 2, 1, 1, 1).finished();
+    ASSERT_LE(riccati_residual(p, X), 1e-15);
+    const auto r = solve_riccati(p);
+    if (e == 0.0) {
+      EXPECT_EQ(r.status, RiccatiStatus::kBoundaryEigenvalues) << r.message;
+      continue;
+    }
+    ASSERT_TRUE(r.ok()) << r.message;
+    EXPECT_TRUE(r.stabilizing);
+    // Forward error of an ARE whose closed loop is e from the axis: O(eps / e).
+    EXPECT_LE((r.X - X).norm() / X.norm(), 1e-14 / e);
+    for (const auto& l : r.closed_loop_eigenvalues) EXPECT_NEAR(l.real(), -e, 1e-14 / e * 10);
+  }
 }
 
 TEST(Riccati, UnstabilisableAndBadInputsAreRejectedWithTheCause) {

@@ -52,6 +52,7 @@ enum class RiccatiStatus {
   kLargeResidual,
   kNotConverged,
   kNumericalFailure,
+  kIllConditioned,  ///< residual small, but the estimated forward error too large to certify X (ipopt-p)
 };
 const char* to_string(RiccatiStatus s);
 
@@ -65,11 +66,17 @@ struct RiccatiResult {
   double symmetry_error{0.0};  ///< ||X - X^T||_F / ||X||_F before symmetrisation
   bool stabilizing{false};
   double boundary_distance{0.0};  ///< min |Re lambda| (continuous) or |1 - |lambda|| (discrete) of the closed loop
-  /// The closed loop lies so near the imaginary axis / unit circle that its stability is not certain at
-  /// working precision (CAREX 2.5 with eps = 0, which has no stabilising solution, and 2.8, which has one
-  /// 1e-12 off the axis, are indistinguishable in double precision).
+  /// The closed loop's distance from the imaginary axis / unit circle does not exceed the first-order
+  /// uncertainty of its spectrum (forward error of X through the closed-loop Lyapunov operator): its
+  /// stability is not certain at working precision. Then "ok" needs the existence of a stabilising
+  /// solution guaranteed by theory (R > 0, Q - S R^-1 S^T >= 0, stabilisable, no unobservable mode on the
+  /// boundary): CAREX 2.8 passes, CAREX 2.5 with eps = 0 (indefinite Q, no stabilising solution) is
+  /// refused with status boundary_eigenvalues.
   bool near_boundary{false};
   double condition{0.0};      ///< cond(U11) of the invariant-subspace basis (direct methods), forward-error indicator
+  /// Estimated relative forward error ||L^-1(Res(X))||_F / ||X||_F: the size of one more Newton
+  /// correction (L the closed-loop Lyapunov / Stein operator, Res in long double); NaN if not computed.
+  double forward_error{NAN};
   int iterations{0};          ///< Newton / Ipopt iterations
   double time_s{0.0};
   std::vector<std::string> diagnostics;  ///< the up-front checks, in words
@@ -99,11 +106,15 @@ std::vector<NewtonIterate> newton_iterates(const RiccatiProblem& problem, const 
 RiccatiProblem normalized(const RiccatiProblem& problem);
 
 /// For a normalized() problem: a stabilising gain that does not solve the ARE (0 for a stable A;
-/// Bass's method in continuous time); nullopt with the reason otherwise.
+/// Bass's method in continuous time; discount continuation — Hewer's iteration on discounted DAREs with
+/// growing discount — in discrete time); nullopt with the reason otherwise.
 std::optional<Mat> stabilizing_gain(const RiccatiProblem& normalized_problem, std::string& why);
 
 /// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the
 /// long-double residual, the stabilising and near-boundary checks, and the status against `tol`.
 void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol);
+
+/// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error).
+void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiResult& r);
 
 }  // namespace flexarm
