@@ -66,8 +66,24 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
   in.name = p.name + " linearised";
   in.problem.A = lin.A;
   in.problem.B = lin.Bu;
-  in.problem.Q = Mat::Identity(2 * n, 2 * n);
-  in.problem.R = Mat::Identity(2, 2);
+  if (p.lqr_Q.size()) {
+    in.problem.Q = p.lqr_Q;
+    in.problem.R = p.lqr_R;
+    in.note = fmt::format("Q, R from the key 'lqr' of {}", a.plant);
+  } else {
+    // The RL controller's weights on [e1, e2, de1, de2] act on the joint angles and rates; deflections
+    // unweighted (the modes are observable through the joints: the LQR still stabilises them).
+    const RlSpec& rl = p.controllers.rl;
+    in.problem.Q = Mat::Zero(2 * n, 2 * n);
+    for (int j = 0; j < 2; ++j) {
+      in.problem.Q(j, j) = rl.Q[static_cast<size_t>(j)];
+      in.problem.Q(n + j, n + j) = rl.Q[static_cast<size_t>(2 + j)];
+    }
+    in.problem.R = Eigen::Vector2d(rl.R[0], rl.R[1]).asDiagonal();
+    in.note = fmt::format("no key 'lqr' in {}: Q, R are controllers.rl's {} weights on the joint angles and rates, "
+                          "deflections unweighted",
+                          a.plant, p.controllers.has_rl ? "" : "(default) ");
+  }
   return in;
 }
 
@@ -85,10 +101,11 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
   }
   std::vector<std::string> methods;
   if (a.method == "all") {
-    methods = {"auto", "schur", "qz", "newton", "ipopt-p"};
+    methods = {"auto", "schur", "qz", "newton", "ipopt-p", "ipopt-gain"};
   } else {
     if (!parse_riccati_method(a.method))
-      throw InputError(fmt::format("--method must be auto, schur, qz, newton, ipopt-p or all, got '{}'", a.method));
+      throw InputError(
+          fmt::format("--method must be auto, schur, qz, newton, ipopt-p, ipopt-gain or all, got '{}'", a.method));
     methods = {a.method};
   }
   std::vector<RiccatiResult> results;
@@ -102,8 +119,10 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
   if (a.json) {
     nlohmann::json j = to_json(first);
     j["input"] = in.name;
+    if (!in.note.empty()) j["weights"] = in.note;
     j["time_domain"] = in.problem.domain == TimeDomain::kContinuous ? "continuous" : "discrete";
-    if (in.X_known) j["relerr_X_known"] = (first.X - *in.X_known).norm() / in.X_known->norm();
+    if (in.X_known && first.X.rows() == in.X_known->rows() && first.X.cols() == in.X_known->cols())
+      j["relerr_X_known"] = (first.X - *in.X_known).norm() / in.X_known->norm();
     j["methods"] = nlohmann::json::object();
     for (size_t i = 0; i < results.size(); ++i) {
       nlohmann::json m = to_json(results[i]);
@@ -116,6 +135,7 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
     fmt::print("{} ({}, n = {}, m = {})\n", in.name,
                in.problem.domain == TimeDomain::kContinuous ? "continuous" : "discrete", in.problem.A.rows(),
                in.problem.B.cols());
+    if (!in.note.empty()) fmt::print("  {}\n", in.note);
     for (const auto& d : first.diagnostics) fmt::print("  {}\n", d);
     fmt::print("\n{:<10} {:<26} {:<16} {:>11} {:>11} {:>11} {:>9}\n", "method", "status", "solved by", "residual",
                "agreement", "cond U11", "time ms");
@@ -148,7 +168,7 @@ void add_riccati_command(CLI::App& app, int& exit_code) {
   sub->add_option("input", a->input, "JSON/YAML with A, B, Q, R (S, kind/collection/time_domain, discount optional)");
   sub->add_option("--plant", a->plant, "Problem YAML: the arm linearised (Q = I, R = I)");
   sub->add_option("--linearize-at", a->at, "Configuration q for --plant (nq values; zero deflections)")->delimiter(',');
-  sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | all");
+  sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | ipopt-gain | all");
   sub->add_option("--discount", a->discount, "continuous: rate alpha [1/s]; discrete: factor gamma");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->callback([a, &exit_code] { run_riccati(*a, exit_code); });

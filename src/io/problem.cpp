@@ -1,5 +1,7 @@
 #include "flexarm/io/problem.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -284,6 +286,35 @@ void read_initial(const YamlReader& r, Problem& p) {
   if (r.has("qdot")) p.qdot0 = r.get_doubles("qdot", nq);
 }
 
+/// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,
+/// positive semi-definite (Q) or definite (R).
+Mat read_weight(const YamlReader& r, const std::string& key, long size, bool definite) {
+  const YamlReader w = r.child(key);
+  w.expect_sequence();
+  Mat M;
+  if (w.size() > 0 && w.item(0).is_sequence()) {
+    M = r.get_matrix(key);
+    if (M.rows() != size || M.cols() != size)
+      w.fail(fmt::format("is {}x{}, expected {}x{} (or a list of the {} diagonal entries)", M.rows(), M.cols(), size,
+                         size, size));
+    if ((M - M.transpose()).norm() > 1e-12 * std::max(1.0, M.norm())) w.fail("must be symmetric");
+  } else {
+    const auto d = r.get_doubles(key, size);
+    M = Eigen::Map<const Vec>(d.data(), size).asDiagonal();
+  }
+  const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(M).eigenvalues().minCoeff();
+  if (definite ? !(lmin > 0) : lmin < -1e-12 * std::max(1.0, M.norm()))
+    w.fail(fmt::format("must be positive {}definite (smallest eigenvalue {:.3g})", definite ? "" : "semi-", lmin));
+  return M;
+}
+
+void read_lqr(const YamlReader& r, Problem& p) {
+  r.expect_map({"Q", "R"});
+  const long nq = 2 + p.plant.links[0].modes + p.plant.links[1].modes;
+  p.lqr_Q = read_weight(r, "Q", 2 * nq, false);
+  p.lqr_R = read_weight(r, "R", 2, true);
+}
+
 template <typename T>
 YAML::Node seq(const T& v) {
   YAML::Node n(YAML::NodeType::Sequence);
@@ -319,7 +350,7 @@ ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
 Problem load_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
   root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controllers", "run",
-                   "initial_state", "metrics"});
+                   "initial_state", "metrics", "lqr"});
   Problem p;
   p.source = path;
   p.name = root.get_string("name", std::filesystem::path(path).stem().string());
@@ -353,6 +384,7 @@ Problem load_problem(const std::string& path) {
     if (!why.empty()) root.child("trajectory").fail(why);
   }
   if (root.has("initial_state")) read_initial(root.child("initial_state"), p);
+  if (root.has("lqr")) read_lqr(root.child("lqr"), p);
   return p;
 }
 
@@ -458,6 +490,19 @@ std::string to_yaml(const Problem& p) {
   root["metrics"]["settling_band_rad"] = p.settling_band_rad;
   if (!p.q0.empty()) root["initial_state"]["q"] = seq(p.q0);
   if (!p.qdot0.empty()) root["initial_state"]["qdot"] = seq(p.qdot0);
+  auto rows = [](const Mat& M) {
+    YAML::Node n(YAML::NodeType::Sequence);
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      std::vector<double> row;
+      for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+      n.push_back(seq(row));
+    }
+    return n;
+  };
+  if (p.lqr_Q.size()) {
+    root["lqr"]["Q"] = rows(p.lqr_Q);
+    root["lqr"]["R"] = rows(p.lqr_R);
+  }
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << root;

@@ -18,6 +18,9 @@ using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 
 bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
 
+/// Res(X) evaluated in long double (p must be normalized).
+LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
+
 Mat gain(const RiccatiProblem& p, const Mat& X) {
   if (is_continuous(p)) return p.R.ldlt().solve(p.B.transpose() * X + p.S.transpose());
   return (p.R + p.B.transpose() * X * p.B).ldlt().solve(p.B.transpose() * X * p.A + p.S.transpose());
@@ -51,35 +54,30 @@ bool clearly_stable(const RiccatiProblem& p, const Mat& M) {
   return true;
 }
 
-/// First-order uncertainty of the closed-loop spectrum of a computed X: its forward error, estimated as
-/// ||L^-1(I)|| ||Res(X)|| + eps ||X|| (L the closed-loop Lyapunov / Stein operator, ||L^-1(I)|| ~
-/// 1/(2 margin) for a normal closed loop; Res the residual of the stored X evaluated in long double,
-/// hence its true residual up to the long-double rounding floor), mapped to the closed loop through
-/// G = B R^-1 B^T (continuous) or B W^-1 B^T (.) Ac (discrete). Where the closed loop's distance from the
-/// boundary does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
-/// (closed loop exactly +-i, computed 3.5e-9 off) and CAREX 2.8 (a stabilising solution 5e-13 off) fall
-/// here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when the distance is below
-/// 1e-2 max(1, ||Ac||) (one extra Lyapunov / Stein solve).
+double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev) {
+  double d = INFINITY;
+  for (const auto& l : ev) d = std::min(d, is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l)));
+  return d;
+}
+
+/// Uncertainty of the closed loop's distance from the boundary for a computed X: how far that distance
+/// moves when X takes one more Newton correction dX = L^-1(Res(X)) (L the closed-loop Lyapunov / Stein
+/// operator, Res in long double) — the first-order effect of X's own forward error, measured on the
+/// spectrum itself rather than bounded by norms — times 10, and at least eps ||A - B K||. Where the
+/// distance does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
+/// (closed loop exactly +-i, computed 3.5e-9 off, Newton converging linearly) and CAREX 2.8 (a
+/// stabilising solution 5e-13 off) fall here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when
+/// the distance is below 1e-2 max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum).
 double closed_loop_uncertainty(const RiccatiProblem& p, const RiccatiResult& r) {
-  const int n = static_cast<int>(p.A.rows());
   const Mat Ac = p.A - p.B * r.K;
-  if (!(r.boundary_distance < 1e-2 * std::max(1.0, Ac.norm()))) return 0.0;
-  const double eps = std::numeric_limits<double>::epsilon(), nx = r.X.norm();
-  const double ldeps = static_cast<double>(std::numeric_limits<long double>::epsilon());
-  const Mat I = Mat::Identity(n, n);
-  const bool cont = is_continuous(p);
-  const auto Li = cont ? solve_lyapunov(Ac, I) : solve_stein_doubling(Ac, I);
-  if (!Li) return INFINITY;
-  double g, floor;
-  if (cont) {
-    g = (p.B * p.R.ldlt().solve(p.B.transpose())).norm();
-    floor = ldeps * (p.Q.norm() + 2 * p.A.norm() * nx + g * nx * nx);
-  } else {
-    const Mat W = p.R + p.B.transpose() * r.X * p.B;
-    g = (p.B * W.ldlt().solve(p.B.transpose())).norm() * Ac.norm();
-    floor = ldeps * (p.Q.norm() + nx + p.A.norm() * p.A.norm() * nx);
-  }
-  return g * (Li->norm() * std::max(r.residual_rel * nx, floor) + eps * nx);
+  const double floor = std::numeric_limits<double>::epsilon() * Ac.norm();
+  if (!(r.boundary_distance < 1e-2 * std::max(1.0, Ac.norm()))) return floor;
+  const Mat Rm = residual_matrix(p, r.X).cast<double>();
+  const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm);
+  if (!dX || !dX->allFinite()) return INFINITY;
+  const Mat K1 = gain(p, r.X + *dX);
+  const double moved = std::abs(boundary_distance(p, eigenvalues(p.A - p.B * K1)) - r.boundary_distance);
+  return std::max(10.0 * moved, floor);
 }
 
 /// Fills X, K, eigenvalues, residual, stability and status of a candidate solution.
@@ -230,8 +228,6 @@ DirectSolution qz_method(const RiccatiProblem& p) {
   basis_solution(Z.leftCols(n), n, d);
   return d;
 }
-
-LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
 
 Mat residual_matrix_double(const RiccatiProblem& p, const Mat& X) {
   if (is_continuous(p)) {
@@ -487,13 +483,14 @@ const char* to_string(RiccatiMethod m) {
     case RiccatiMethod::kQz: return "qz";
     case RiccatiMethod::kNewton: return "newton";
     case RiccatiMethod::kIpoptP: return "ipopt-p";
+    case RiccatiMethod::kIpoptGain: return "ipopt-gain";
   }
   return "?";
 }
 
 std::optional<RiccatiMethod> parse_riccati_method(const std::string& s) {
   for (auto m : {RiccatiMethod::kAuto, RiccatiMethod::kSchur, RiccatiMethod::kQz, RiccatiMethod::kNewton,
-                 RiccatiMethod::kIpoptP})
+                 RiccatiMethod::kIpoptP, RiccatiMethod::kIpoptGain})
     if (s == to_string(m)) return m;
   return std::nullopt;
 }
@@ -679,17 +676,22 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
           certify(p, it.back().X, r, opt.residual_tol);
           estimate_forward_error(p, r);
           r.iterations = static_cast<int>(it.size());
-          if (r.ok() && static_cast<int>(it.size()) == opt.max_newton &&
+          // Not converged (the gain still moving after max_newton steps) is the diagnosis, whatever the
+          // last iterate certifies as (CAREX 2.8: margin 5e-13, Kleinman stalls on near-singular Lyapunov
+          // equations).
+          if (static_cast<int>(it.size()) == opt.max_newton && it.size() >= 2 &&
               (it.back().K - it[it.size() - 2].K).norm() > 1e-10 * it.back().K.norm()) {
             r.status = RiccatiStatus::kNotConverged;
-            r.message = fmt::format("Newton did not converge in {} iterations", opt.max_newton);
+            r.message = fmt::format("Newton did not converge in {} iterations (last iterate: residual {:.3g}, {})",
+                                    opt.max_newton, r.residual_rel, r.stabilizing ? "stabilising" : "not stabilising");
           }
         }
       }
       candidates.push_back(r);
       break;
     }
-    case RiccatiMethod::kIpoptP: candidates.push_back(solve_lqr_ipopt(p, opt)); break;
+    case RiccatiMethod::kIpoptP: candidates.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kP)); break;
+    case RiccatiMethod::kIpoptGain: candidates.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kGain)); break;
     case RiccatiMethod::kAuto:
       // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
       // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
@@ -730,6 +732,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
                                "working precision",
                                best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle"));
+  diag.insert(diag.end(), best.diagnostics.begin(), best.diagnostics.end());  // the method's own
   best.diagnostics = diag;
   if (!best.ok() && !best.stabilizing) explain_failure(best);
   return finish(best);

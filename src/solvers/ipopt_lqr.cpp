@@ -193,22 +193,248 @@ class AreNlp final : public Ipopt::TNLP {
   std::vector<std::vector<Pair>> basis_;
 };
 
+/// Gain form: minimise tr(P Sigma0) over (K, L), P = L L^T (L lower triangular), subject to the
+/// closed-loop Lyapunov / Stein equation F(K, P) = 0,
+///   continuous: F = Ac^T P + P Ac + Q + K^T R K - S K - K^T S^T,      Ac = A - B K,
+///   discrete:   F = Ac^T P Ac - P + Q + K^T R K - S K - K^T S^T.
+/// With Q - S R^-1 S^T > 0, P >= 0 solving F = 0 forces Ac stable (Lyapunov's theorem), so the feasible
+/// set is the set of stabilising gains and the minimum is the LQR gain for every Sigma0 > 0. (With P
+/// free instead of L L^T the problem is unbounded below: Ipopt walks to non-stabilising K.)
+/// Exact derivatives, Lambda the symmetric multiplier matrix (<Lambda, F> = sum_{i<=j} lambda_ij F_ij):
+///   dF/dK[E_ab] = E_ba G + G^T E_ab,  G = R K - S^T - B^T P (continuous), R K - S^T - B^T P Ac (discrete)
+///   dF/dP[D] = Ac^T D + D Ac (continuous), Ac^T D Ac - D (discrete), dP/dL[E_cd] = e_c l_d^T + l_d e_c^T
+///   H_KK[(a,b),(c,d)] = 2 Rk_ac Lambda_db,  Rk = R (continuous), R + B^T P B (discrete)
+///   H_KL[(a,b),(c,d)] = -2 (B^T dP Gamma)_ab = -2 (B_ca (Gamma^T l_d)_b + (B^T l_d)_a Gamma_cb),
+///                       Gamma = Lambda (continuous), Ac Lambda (discrete)
+///   H_LL[(c,d),(e,f)] = 2 delta_df (sigma Sigma0 + N)_ec,  N = Lambda Ac^T + Ac Lambda (continuous),
+///                       Ac Lambda Ac^T - Lambda (discrete).
+class GainNlp final : public Ipopt::TNLP {
+ public:
+  GainNlp(const RiccatiProblem& p, const Mat& K0, const Mat& L0, Mat Sigma0)
+      : p_(p), n_(static_cast<int>(p.A.rows())), m_(static_cast<int>(p.B.cols())), K0_(K0), L0_(L0),
+        Sigma_(std::move(Sigma0)) {
+    for (int i = 0; i < n_; ++i)
+      for (int j = i; j < n_; ++j) con_.push_back({i, j});
+    for (int d = 0; d < n_; ++d)
+      for (int c = d; c < n_; ++c) lidx_.push_back({c, d});
+    nk_ = m_ * n_;
+    nl_ = static_cast<int>(lidx_.size());
+    nc_ = static_cast<int>(con_.size());
+  }
+
+  Mat K, P;
+  Ipopt::SolverReturn status{Ipopt::UNASSIGNED};
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
+    n = nk_ + nl_;
+    m = nc_;
+    nnz_jac = nc_ * n;
+    nnz_h = n * (n + 1) / 2;
+    style = TNLP::C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
+    for (Index i = 0; i < n; ++i) {
+      xl[i] = -2e19;
+      xu[i] = 2e19;
+    }
+    for (Index i = 0; i < m; ++i) gl[i] = gu[i] = 0.0;
+    return true;
+  }
+  bool get_starting_point(Index, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+    if (!init_x) return true;
+    for (int b = 0; b < n_; ++b)
+      for (int a = 0; a < m_; ++a) x[a + m_ * b] = K0_(a, b);
+    for (int k = 0; k < nl_; ++k) x[nk_ + k] = L0_(lidx_[static_cast<size_t>(k)].u, lidx_[static_cast<size_t>(k)].v);
+    return true;
+  }
+  bool eval_f(Index, const Number* x, bool, Number& f) override {
+    const Mat L = lower(x);
+    f = (L.transpose() * Sigma_ * L).trace();
+    return true;
+  }
+  bool eval_grad_f(Index, const Number* x, bool, Number* g) override {
+    const Mat SL = 2.0 * Sigma_ * lower(x);
+    for (int k = 0; k < nk_; ++k) g[k] = 0.0;
+    for (int k = 0; k < nl_; ++k) g[nk_ + k] = SL(lidx_[static_cast<size_t>(k)].u, lidx_[static_cast<size_t>(k)].v);
+    return true;
+  }
+  bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+    prepare(x);
+    const Mat F = lyapunov_operator(P_) + cost_K();
+    for (int k = 0; k < nc_; ++k) g[k] = F(con_[static_cast<size_t>(k)].u, con_[static_cast<size_t>(k)].v);
+    return true;
+  }
+  bool eval_jac_g(Index nv, const Number* x, bool, Index, Index, Index* iRow, Index* jCol, Number* values) override {
+    if (!values) {
+      Index e = 0;
+      for (int r = 0; r < nc_; ++r)
+        for (int c = 0; c < nv; ++c) {
+          iRow[e] = r;
+          jCol[e] = c;
+          ++e;
+        }
+      return true;
+    }
+    prepare(x);
+    const Mat G = gradient_factor();
+    Mat J(nc_, nv);
+    for (int b = 0; b < n_; ++b)
+      for (int a = 0; a < m_; ++a)
+        for (int r = 0; r < nc_; ++r) {
+          const auto [i, j] = con_[static_cast<size_t>(r)];
+          J(r, a + m_ * b) = (i == b ? G(a, j) : 0.0) + (j == b ? G(a, i) : 0.0);
+        }
+    for (int k = 0; k < nl_; ++k) {
+      const Mat F = lyapunov_operator(dP(k));
+      for (int r = 0; r < nc_; ++r) J(r, nk_ + k) = F(con_[static_cast<size_t>(r)].u, con_[static_cast<size_t>(r)].v);
+    }
+    Index e = 0;
+    for (int r = 0; r < nc_; ++r)
+      for (int c = 0; c < nv; ++c) values[e++] = J(r, c);
+    return true;
+  }
+  bool eval_h(Index nv, const Number* x, bool, Number sigma, Index, const Number* lambda, bool, Index, Index* iRow,
+              Index* jCol, Number* values) override {
+    if (!values) {
+      Index e = 0;
+      for (int r = 0; r < nv; ++r)
+        for (int c = 0; c <= r; ++c) {
+          iRow[e] = r;
+          jCol[e] = c;
+          ++e;
+        }
+      return true;
+    }
+    prepare(x);
+    Mat Lam = Mat::Zero(n_, n_);
+    for (int k = 0; k < nc_; ++k) {
+      const auto [u, v] = con_[static_cast<size_t>(k)];
+      if (u == v) {
+        Lam(u, u) = lambda[k];
+      } else {
+        Lam(u, v) = Lam(v, u) = 0.5 * lambda[k];
+      }
+    }
+    const bool cont = p_.domain == TimeDomain::kContinuous;
+    const Mat Rk = cont ? p_.R : Mat(p_.R + p_.B.transpose() * P_ * p_.B);
+    const Mat Gam = cont ? Lam : Mat(Ac_ * Lam);
+    const Mat N = cont ? Mat(Lam * Ac_.transpose() + Ac_ * Lam) : Mat(Ac_ * Lam * Ac_.transpose() - Lam);
+    const Mat GL = Gam.transpose() * L_, BL = p_.B.transpose() * L_;
+    Mat H = Mat::Zero(nv, nv);
+    for (int b = 0; b < n_; ++b)
+      for (int a = 0; a < m_; ++a) {
+        const int r = a + m_ * b;
+        for (int d = 0; d < n_; ++d)
+          for (int c = 0; c < m_; ++c) H(r, c + m_ * d) = 2.0 * Rk(a, c) * Lam(d, b);
+        for (int k = 0; k < nl_; ++k) {
+          const auto [cc, dd] = lidx_[static_cast<size_t>(k)];
+          H(nk_ + k, r) = -2.0 * (p_.B(cc, a) * GL(b, dd) + BL(a, dd) * Gam(cc, b));
+        }
+      }
+    for (int k1 = 0; k1 < nl_; ++k1)
+      for (int k2 = 0; k2 <= k1; ++k2) {
+        const auto [c, d] = lidx_[static_cast<size_t>(k2)];
+        const auto [e, f] = lidx_[static_cast<size_t>(k1)];
+        if (d == f) H(nk_ + k1, nk_ + k2) = 2.0 * (sigma * Sigma_(e, c) + N(e, c));
+      }
+    Index e = 0;
+    for (int r = 0; r < nv; ++r)
+      for (int c = 0; c <= r; ++c) values[e++] = H(r, c);
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn st, Index, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    status = st;
+    prepare(x);
+    K = K_;
+    P = P_;
+  }
+
+ private:
+  Mat lower(const Number* x) const {
+    Mat L = Mat::Zero(n_, n_);
+    for (int k = 0; k < nl_; ++k) L(lidx_[static_cast<size_t>(k)].u, lidx_[static_cast<size_t>(k)].v) = x[nk_ + k];
+    return L;
+  }
+  void prepare(const Number* x) {
+    K_.resize(m_, n_);
+    for (int b = 0; b < n_; ++b)
+      for (int a = 0; a < m_; ++a) K_(a, b) = x[a + m_ * b];
+    L_ = lower(x);
+    P_ = L_ * L_.transpose();
+    Ac_ = p_.A - p_.B * K_;
+  }
+  Mat lyapunov_operator(const Mat& D) const {
+    if (p_.domain == TimeDomain::kContinuous) return Ac_.transpose() * D + D * Ac_;
+    return Ac_.transpose() * D * Ac_ - D;
+  }
+  Mat cost_K() const {
+    const Mat SK = p_.S * K_;
+    return p_.Q + K_.transpose() * p_.R * K_ - SK - SK.transpose();
+  }
+  Mat gradient_factor() const {
+    const Mat base = p_.R * K_ - p_.S.transpose();
+    if (p_.domain == TimeDomain::kContinuous) return base - p_.B.transpose() * P_;
+    return base - p_.B.transpose() * P_ * Ac_;
+  }
+  Mat dP(int k) const {
+    const auto [c, d] = lidx_[static_cast<size_t>(k)];
+    Mat D = Mat::Zero(n_, n_);
+    D.row(c) += L_.col(d).transpose();
+    D.col(c) += L_.col(d);
+    return D;
+  }
+
+  RiccatiProblem p_;
+  int n_, m_, nk_{0}, nl_{0}, nc_{0};
+  Mat K0_, L0_, Sigma_, K_, L_, P_, Ac_;
+  std::vector<Pair> con_, lidx_;
+};
+
 }  // namespace
 
-RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& opt) {
+namespace {
+
+/// Runs Ipopt on the TNLP with the project's settings; returns its status and iteration count.
+/// The gain form uses Ipopt's adaptive barrier update: measured on CAREX/DAREX (n <= 12), the monotone
+/// one takes a first step out of the stabilising set from Bass's K0 and reports local infeasibility
+/// (CAREX 4.3), or runs out of iterations, more often.
+Ipopt::ApplicationReturnStatus run_ipopt(Ipopt::TNLP* nlp, int& iterations, bool& initialised, bool adaptive_mu,
+                                         bool exact_hessian = true) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetNumericValue("tol", 1e-14);
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-14);
+  app->Options()->SetIntegerValue("max_iter", 500);
+  app->Options()->SetStringValue("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
+  if (adaptive_mu) app->Options()->SetStringValue("mu_strategy", "adaptive");
+  initialised = app->Initialize("") == Ipopt::Solve_Succeeded;
+  if (!initialised) return Ipopt::Internal_Error;
+  const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+  iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : 0;
+  return st;
+}
+
+}  // namespace
+
+RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& opt, IpoptForm form) {
   const auto start = std::chrono::steady_clock::now();
   const RiccatiProblem p = normalized(in);
   RiccatiResult r;
-  r.method = "ipopt-p";
+  const std::string name = form == IpoptForm::kP ? "ipopt-p" : "ipopt-gain";
+  r.method = name;
   const int n = static_cast<int>(p.A.rows());
   auto done = [&] {
     r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   };
+  const int unknowns = form == IpoptForm::kP ? n * (n + 1) / 2 : n * (n + 1) / 2 + n * static_cast<int>(p.B.cols());
   if (n > 40) {
     r.status = RiccatiStatus::kInvalidInput;
-    r.message = fmt::format("ipopt-p uses dense derivatives of n(n+1)/2 = {} unknowns; refused for n = {} > 40",
-                            n * (n + 1) / 2, n);
+    r.message = fmt::format("{} uses dense derivatives of {} unknowns; refused for n = {} > 40", name, unknowns, n);
     return done();
   }
   // A stabilising K0 and its value P0.
@@ -219,7 +445,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     const auto K = stabilizing_gain(p, why);
     if (!K) {
       r.status = RiccatiStatus::kInvalidInput;
-      r.message = "ipopt-p: " + why;
+      r.message = name + ": " + why;
       return done();
     }
     K0 = *K;
@@ -232,7 +458,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
                          : (es.eigenvalues().cwiseAbs().array() < 1 - tol).all();
     if (!ok) {
       r.status = RiccatiStatus::kInvalidInput;
-      r.message = "ipopt-p needs a stabilising K0: the given K0 does not stabilise A - B K0";
+      r.message = name + " needs a stabilising K0: the given K0 does not stabilise A - B K0";
       return done();
     }
   }
@@ -244,33 +470,67 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     r.message = "the Lyapunov/Stein equation of K0 could not be solved";
     return done();
   }
-  Ipopt::SmartPtr<AreNlp> nlp = new AreNlp(p, *P0);
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetNumericValue("tol", 1e-14);
-  app->Options()->SetNumericValue("constr_viol_tol", 1e-14);
-  app->Options()->SetIntegerValue("max_iter", 500);
-  app->Options()->SetStringValue("hessian_approximation", "exact");
-  if (app->Initialize("") != Ipopt::Solve_Succeeded) {
+  bool initialised = false;
+  Ipopt::ApplicationReturnStatus st;
+  Mat X;
+  if (form == IpoptForm::kP) {
+    Ipopt::SmartPtr<AreNlp> nlp = new AreNlp(p, *P0);
+    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, false);
+    X = nlp->solution;
+  } else {
+    // L0 = chol(P0), with a jitter of 1e-12 ||P0|| where Q is only semi-definite and P0 singular.
+    Eigen::LLT<Mat> llt(*P0);
+    if (llt.info() != Eigen::Success) llt.compute(*P0 + 1e-12 * P0->norm() * Mat::Identity(n, n));
+    if (llt.info() != Eigen::Success) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "ipopt-gain: the value P0 of K0 is not positive semi-definite (is Q - S R^-1 S^T >= 0?)";
+      return done();
+    }
+    Ipopt::SmartPtr<GainNlp> nlp = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
+    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, true);
+    X = nlp->P;
+    // The problem is non-convex in (K, L): from a far K0 the exact-Hessian steps can leave the set of
+    // stabilising gains, where P = L L^T >= 0 is infeasible, and Ipopt ends in local infeasibility (the
+    // double integrator from Bass's K0: status 2 after 111 iterations). Then a second run from the same
+    // start with Ipopt's limited-memory (positive-definite) Hessian, whose shorter steps stay inside
+    // (the double integrator: 12 iterations). Measured on CAREX/DAREX: see docs/RICCATI.md.
+    if (initialised && !(st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level)) {
+      int it2 = 0;
+      bool init2 = false;
+      Ipopt::SmartPtr<GainNlp> nlp2 = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
+      const auto st2 = run_ipopt(GetRawPtr(nlp2), it2, init2, true, false);
+      r.diagnostics.push_back(fmt::format("Ipopt with the exact Hessian: status {} after {} iterations; rerun with "
+                                          "the limited-memory Hessian: status {} after {} iterations",
+                                          static_cast<int>(st), r.iterations, static_cast<int>(st2), it2));
+      r.iterations += it2;
+      if (init2 && (st2 == Ipopt::Solve_Succeeded || st2 == Ipopt::Solved_To_Acceptable_Level)) {
+        st = st2;
+        X = nlp2->P;
+      }
+    }
+  }
+  if (!initialised) {
     r.status = RiccatiStatus::kNumericalFailure;
     r.message = "Ipopt could not be initialised";
     return done();
   }
-  const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
-  r.iterations = IsValid(app->Statistics()) ? app->Statistics()->IterationCount() : 0;
-  if (nlp->solution.size() == 0) {
+  if (X.size() == 0) {
     r.status = RiccatiStatus::kNumericalFailure;
     r.message = fmt::format("Ipopt returned status {} without a solution", static_cast<int>(st));
     return done();
   }
   // Certify exactly as the direct methods do (with the stricter residual bound of an unrefined solution).
+  // Gain form: X = L L^T of the optimal gain, checked against the ARE (not only the Lyapunov constraint),
+  // and K recomputed from X as for every method.
   const int iterations = r.iterations;
-  certify_solution(p, nlp->solution, r, std::min(opt.residual_tol, 1e-12));
-  r.method = "ipopt-p";
+  certify_solution(p, X, r, std::min(opt.residual_tol, 1e-12));
+  r.method = name;
   r.iterations = iterations;
   estimate_forward_error(p, r);
-  const bool solved = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
+  // "Search direction too small" means Ipopt's own test cannot be met at working precision; the
+  // certification below (residual <= 1e-12, stabilising, forward error <= 1e-10) decides instead.
+  const bool solved = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level ||
+                      st == Ipopt::Search_Direction_Becomes_Too_Small;
   if (!solved) {
     r.status = RiccatiStatus::kNotConverged;
     r.message = fmt::format("Ipopt status {} after {} iterations", static_cast<int>(st), r.iterations);

@@ -166,7 +166,7 @@ TEST(Cli, RiccatiJsonHasTheDocumentedKeys) {
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["status"], "ok");
   EXPECT_NEAR(j["K"][0][2].get<double>(), std::sqrt(3.0), 1e-12);
-  for (const char* m : {"schur", "qz", "newton", "ipopt-p"}) {
+  for (const char* m : {"schur", "qz", "newton", "ipopt-p", "ipopt-gain"}) {
     EXPECT_EQ(j["methods"][m]["status"], "ok") << m;
     EXPECT_LE(j["methods"][m]["agreement_rel"].get<double>(), 1e-9) << m;
   }
@@ -192,6 +192,42 @@ TEST(Cli, RiccatiOfTheLinearisedArm) {
   EXPECT_EQ(j["status"], "ok");
   EXPECT_EQ(j["X"].size(), 12u);
   EXPECT_TRUE(j["stabilizing"].get<bool>());
+}
+
+TEST(Cli, RiccatiOfTheLinearisedArmTakesQAndRFromTheProblemFile) {
+  // The paper's problem with an lqr key: the full 12-state Q (diagonal) and R; a wrong size is refused
+  // with the key named, and nothing else changes.
+  const fs::path dir = scratch("ric_lqr");
+  fs::create_directories(dir);
+  std::ifstream src(kSource + "/problems/paper.yaml");
+  const std::string paper((std::istreambuf_iterator<char>(src)), std::istreambuf_iterator<char>());
+  std::ofstream(dir / "lqr.yaml") << paper << "\nlqr: {Q: [100, 100, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0], R: [1, 1]}\n";
+  const CmdResult r = run("riccati --plant " + (dir / "lqr.yaml").string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NE(j["weights"].get<std::string>().find("key 'lqr'"), std::string::npos);
+  // Against the default weights (rl's Q = 1 on the joints), Q = 100 on the angles raises the angle gains.
+  const CmdResult d = run("riccati --plant " + kSource + "/problems/paper.yaml --json");
+  ASSERT_EQ(d.code, 0) << d.out;
+  const auto jd = nlohmann::json::parse(d.out);
+  EXPECT_NE(jd["weights"].get<std::string>().find("controllers.rl"), std::string::npos);
+  EXPECT_GT(std::abs(j["K"][0][0].get<double>()), 5 * std::abs(jd["K"][0][0].get<double>()));
+  std::ofstream(dir / "bad.yaml") << paper << "\nlqr: {Q: [1, 1, 1], R: [1, 1]}\n";
+  const CmdResult b = run("riccati --plant " + (dir / "bad.yaml").string());
+  EXPECT_EQ(b.code, 2) << b.out;
+  EXPECT_NE(b.out.find("lqr.Q"), std::string::npos) << b.out;
+}
+
+TEST(Cli, RiccatiJsonOfAFailedMethodIsStillJson) {
+  // DAREX 1.4 has a singular R and a known X: ipopt-gain refuses it; the JSON says why (exit 3).
+  const char* env = std::getenv("FLEXARM_SHARED_DATA");
+  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/riccati/darex/darex_1_4.json";
+  if (!fs::exists(f)) GTEST_SKIP() << f;
+  const CmdResult r = run("riccati " + f + " --method ipopt-gain --json");
+  EXPECT_EQ(r.code, 3) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NE(j["status"].get<std::string>(), "ok");
+  EXPECT_FALSE(j.contains("relerr_X_known"));
 }
 
 TEST(Cli, LearnReachesTheRiccatiSolutionAndWritesItsRunDirectory) {

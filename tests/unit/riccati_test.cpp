@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -160,6 +162,48 @@ TEST(Riccati, RandomProblemsAgreeAcrossMethods) {
     }
     EXPECT_LE(a.residual_rel, 1e-12) << trial;
   }
+}
+
+// Discrete time with an unstable A and no K0 given: the discount-continuation gain must stabilise, and
+// Newton (Hewer) from it must reach the Schur solution; a K0-free ipopt-p likewise.
+TEST(Riccati, DiscreteUnstablePlantsGetAStabilisingK0ByDiscountContinuation) {
+  std::mt19937 g(11);
+  int unstable = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const int n = 2 + trial % 5, m = 1 + trial % 2;
+    RiccatiProblem p;
+    p.domain = TimeDomain::kDiscrete;
+    p.A = random_matrix(g, n, n) * (1.0 + 0.3 * (trial % 3));
+    p.B = random_matrix(g, n, m);
+    p.Q = Mat::Identity(n, n);
+    p.R = Mat::Identity(m, m);
+    const double rho = Eigen::EigenSolver<Mat>(p.A).eigenvalues().cwiseAbs().maxCoeff();
+    if (rho < 1.05) continue;
+    ++unstable;
+    std::string why;
+    const auto K0 = stabilizing_gain(normalized(p), why);
+    ASSERT_TRUE(K0) << trial << ": " << why;
+    const double rho_c = Eigen::EigenSolver<Mat>(p.A - p.B * *K0).eigenvalues().cwiseAbs().maxCoeff();
+    EXPECT_LT(rho_c, 1.0) << trial;
+    const auto direct = solve_riccati(p);
+    ASSERT_TRUE(direct.ok()) << direct.message;
+    RiccatiOptions o;
+    o.method = RiccatiMethod::kNewton;
+    const auto nt = solve_riccati(p, o);
+    ASSERT_TRUE(nt.ok()) << trial << ": " << nt.message;
+    EXPECT_LE((nt.X - direct.X).norm(), 1e-9 * direct.X.norm()) << trial;
+  }
+  EXPECT_GE(unstable, 6);
+  // An unreachable unstable mode: no stabilising gain, and the reason says so.
+  RiccatiProblem p;
+  p.domain = TimeDomain::kDiscrete;
+  p.A = (Mat(2, 2) << 1.5, 0, 0, 0.5).finished();
+  p.B = (Mat(2, 1) << 0, 1).finished();
+  p.Q = Mat::Identity(2, 2);
+  p.R = Mat::Identity(1, 1);
+  std::string why;
+  EXPECT_FALSE(stabilizing_gain(normalized(p), why));
+  EXPECT_NE(why.find("stabilisable"), std::string::npos) << why;
 }
 
 TEST(Riccati, KleinmanIteratesFromAGivenGainAreReproducedIterateByIterate) {
@@ -331,6 +375,52 @@ TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
     }
   std::printf("ipopt-p agreed on %d problems, refused %d (no stabilising K0)\n", agreed, refused);
   EXPECT_GE(agreed, 15);
+}
+
+// The gain form (min tr P over K and L, P = L L^T, s.t. the closed-loop Lyapunov / Stein equation):
+// the same contract as the P-form — agreement with the direct solution to 1e-9 or a status saying why.
+TEST(RiccatiIpopt, GainFormAgreesWithTheDirectSolutionOrSaysWhy) {
+  const fs::path root = shared_data() / "riccati";
+  if (!fs::exists(root)) GTEST_SKIP() << "shared data not found at " << root;
+  int agreed = 0, other = 0;
+  for (const char* dir : {"carex", "darex"})
+    for (const auto& e : fs::directory_iterator(root / dir)) {
+      const auto in = load_riccati_input(e.path().string());
+      if (in.problem.A.rows() > 12) continue;
+      const std::string name = e.path().stem().string();
+      SCOPED_TRACE(name);
+      const auto direct = solve_riccati(in.problem);
+      if (!direct.ok()) continue;
+      RiccatiOptions o;
+      o.K0 = in.K0;
+      const auto ip = solve_lqr_ipopt(in.problem, o, IpoptForm::kGain);
+      const double agree = ip.X.size() ? (ip.X - direct.X).norm() / direct.X.norm() : NAN;
+      std::printf("%-28s ipopt-gain %-22s iterations %3d agreement %.2e\n", name.c_str(), to_string(ip.status),
+                  ip.iterations, agree);
+      if (ip.ok()) {
+        EXPECT_LE(agree, 1e-9);  // never a wrong "ok"
+        ++agreed;
+      } else {
+        EXPECT_FALSE(ip.message.empty());
+        ++other;
+      }
+    }
+  std::printf("ipopt-gain agreed on %d problems, said why on %d\n", agreed, other);
+  EXPECT_GE(agreed, 15);
+}
+
+// Known answer K = [1, sqrt 3] per joint, from Bass's K0 (the exact-Hessian run ends in local
+// infeasibility there; the limited-memory rerun finds it). The double integrator sampled at 10 ms with
+// Q T, R T is not in this test: measured, both runs end in local infeasibility (docs/RICCATI.md).
+TEST(RiccatiIpopt, GainFormFindsTheDoubleIntegratorGain) {
+  const RiccatiProblem p = double_integrator_care();
+  const auto r = solve_lqr_ipopt(p, {}, IpoptForm::kGain);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_NEAR(r.K(0, 0), 1.0, 1e-9);
+  EXPECT_NEAR(r.K(1, 1), 1.0, 1e-9);
+  EXPECT_NEAR(r.K(0, 2), std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(r.K(1, 3), std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(r.K(0, 1), 0.0, 1e-9);
 }
 
 TEST(RiccatiIpopt, DoubleIntegratorInBothTimeDomains) {

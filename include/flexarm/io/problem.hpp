@@ -82,6 +82,9 @@ struct Problem {
   ControllersSpec controllers;
   double settling_band_rad{1e-3};  ///< metrics.settling_band_rad: |e| band for settling after a step
   std::vector<double> q0, qdot0;  ///< empty = zero
+  /// lqr: the weights of an LQR on the linearised arm (`flexarm riccati --plant`), state x = [q; qdot]
+  /// (2 nq), input the two joint torques. Empty = not given.
+  Mat lqr_Q, lqr_R;
 
   PayloadSchedule schedule() const { return PayloadSchedule(plant.payload, payload_schedule); }
   std::shared_ptr<const ReferenceTrajectory> reference() const;

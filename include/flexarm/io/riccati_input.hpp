@@ -14,6 +14,7 @@ struct RiccatiInput {
   RiccatiProblem problem;
   std::optional<Mat> X_known;
   Mat K0;  ///< initial_gain_K0 if given
+  std::string note;  ///< where Q and R came from, when not from the file itself (--plant)
 };
 
 /// @throws InputError naming the file and the key of a missing or malformed entry.

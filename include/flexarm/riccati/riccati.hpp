@@ -29,9 +29,9 @@ struct RiccatiProblem {
   double discount{1.0};       ///< discrete per-step factor gamma in (0, 1]
 };
 
-enum class RiccatiMethod { kAuto, kSchur, kQz, kNewton, kIpoptP };
+enum class RiccatiMethod { kAuto, kSchur, kQz, kNewton, kIpoptP, kIpoptGain };
 const char* to_string(RiccatiMethod m);
-/// Parses schur | qz | newton | ipopt-p | auto; nullopt otherwise.
+/// Parses schur | qz | newton | ipopt-p | ipopt-gain | auto; nullopt otherwise.
 std::optional<RiccatiMethod> parse_riccati_method(const std::string& s);
 
 struct RiccatiOptions {
