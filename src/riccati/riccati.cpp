@@ -67,11 +67,15 @@ double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex
 /// distance does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
 /// (closed loop exactly +-i, computed 3.5e-9 off, Newton converging linearly) and CAREX 2.8 (a
 /// stabilising solution 5e-13 off) fall here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when
-/// the distance is below 1e-2 max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum).
+/// the distance is below 1e3 sqrt(eps) max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum).
 double closed_loop_uncertainty(const RiccatiProblem& p, const RiccatiResult& r) {
   const Mat Ac = p.A - p.B * r.K;
   const double floor = std::numeric_limits<double>::epsilon() * Ac.norm();
-  if (!(r.boundary_distance < 1e-2 * std::max(1.0, Ac.norm()))) return floor;
+  // Prefilter: rounding moves a defective boundary eigenvalue by O(sqrt(eps) ||Ac||); 1e3 times that
+  // leaves a wide margin and skips stiff problems whose slow closed-loop modes are far from it in
+  // relative terms (CAREX 4.2 heat flow: ||Ac|| ~ 1e4).
+  if (!(r.boundary_distance < 1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, Ac.norm())))
+    return floor;
   const Mat Rm = residual_matrix(p, r.X).cast<double>();
   const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm);
   if (!dX || !dX->allFinite()) return INFINITY;
@@ -119,13 +123,15 @@ struct DirectSolution {
   RiccatiResult r;  ///< method and condition; status and message when there is no X
   Mat X;            ///< empty when the method failed
   Mat T;            ///< stable n x n block of the ordered Schur form (empty: not available)
+  Mat U1;                        ///< top block of the basis
   Eigen::PartialPivLU<Mat> U1t;  ///< LU factors of U1^T
 };
 
 /// X = V2 V1^-1 from the basis [V1; V2] of the stable subspace; cond(V1) by LAPACK-style 1-norm
 /// estimation (Eigen's rcond).
 void basis_solution(const Mat& V, int n, DirectSolution& d) {
-  d.U1t.compute(V.topRows(n).transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
+  d.U1 = V.topRows(n);
+  d.U1t.compute(d.U1.transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
   const double rc = d.U1t.rcond();
   d.r.condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
   d.X = d.U1t.solve(V.middleRows(n, n).transpose()).transpose();
@@ -243,8 +249,7 @@ Mat residual_matrix_double(const RiccatiProblem& p, const Mat& X) {
 /// Solves Ac^T dX + dX Ac + Rm = 0 with Ac = U1 T U1^-1 known in Schur form: Y = U1^T dX U1 solves
 /// T^T Y + Y T + U1^T Rm U1 = 0 (LAPACK dtrsyl), dX = U1^-T Y U1^-1.
 std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& Rm) {
-  const Mat U1t = d.U1t.reconstructedMatrix();
-  Mat Y = -(U1t * Rm * U1t.transpose());
+  Mat Y = -(d.U1.transpose() * Rm * d.U1);
   double scale = 1.0;
   if (solvers::triangular_sylvester(true, false, 1, d.T, d.T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
   const Mat Z = d.U1t.solve(Y / scale);

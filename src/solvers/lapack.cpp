@@ -1,8 +1,11 @@
 #include "lapack.hpp"
 
+#include <cstdlib>
+#include <mutex>
 #include <vector>
 
 extern "C" {
+void openblas_set_num_threads(int);
 using lapack_select2 = int (*)(const double*, const double*);
 using lapack_select3 = int (*)(const double*, const double*, const double*);
 void dgees_(const char* jobvs, const char* sort, lapack_select2 select, const int* n, double* a, const int* lda,
@@ -23,6 +26,17 @@ void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m
 namespace flexarm::solvers {
 namespace {
 
+/// OpenBLAS single-threaded unless the user says otherwise (OPENBLAS_NUM_THREADS / OMP_NUM_THREADS):
+/// measured on the 2-core machine (bench_riccati), every CARE of n <= 200 solves 1.4-1.7x faster with
+/// one BLAS thread (the decompositions make many small BLAS calls whose threads only spin and yield),
+/// and the project's parallelism is over scenarios and jobs, not inside one factorisation.
+void single_threaded_blas() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (!std::getenv("OPENBLAS_NUM_THREADS") && !std::getenv("OMP_NUM_THREADS")) openblas_set_num_threads(1);
+  });
+}
+
 int lhp2(const double* wr, const double* /*wi*/) { return *wr < 0.0 ? 1 : 0; }
 int disk2(const double* wr, const double* wi) { return (*wr) * (*wr) + (*wi) * (*wi) < 1.0 ? 1 : 0; }
 int none2(const double*, const double*) { return 0; }
@@ -36,6 +50,7 @@ int none3(const double*, const double*, const double*) { return 0; }
 }  // namespace
 
 int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected) {
+  single_threaded_blas();
   const int n = static_cast<int>(A.rows());
   U.resize(n, n);
   wr.resize(n);
@@ -57,6 +72,7 @@ int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected) {
 
 int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, Vec& beta, Select sel,
                       int& selected) {
+  single_threaded_blas();
   const int n = static_cast<int>(A.rows());
   Q.resize(n, n);
   Z.resize(n, n);
@@ -79,6 +95,7 @@ int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, 
 }
 
 int eigenvalues(const Mat& A, Vec& wr, Vec& wi) {
+  single_threaded_blas();
   const int n = static_cast<int>(A.rows()), one = 1;
   Mat a = A;
   wr.resize(n);
@@ -95,6 +112,7 @@ int eigenvalues(const Mat& A, Vec& wr, Vec& wi) {
 }
 
 int triangular_sylvester(bool t1, bool t2, int sign, const Mat& T1, const Mat& T2, Mat& C, double& scale) {
+  single_threaded_blas();
   const int m = static_cast<int>(T1.rows()), n = static_cast<int>(T2.rows());
   const char a = t1 ? 'T' : 'N', b = t2 ? 'T' : 'N';
   int info = 0;
