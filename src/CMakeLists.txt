@@ -29,6 +29,9 @@ add_library(flexarm_core
   solvers/lapack.cpp
   riccati/riccati.cpp
   solvers/ipopt_lqr.cpp
+  identification/subspace.cpp
+  identification/modal_model.cpp
+  solvers/ceres_modal.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp

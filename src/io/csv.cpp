@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "flexarm/core/error.hpp"
 
@@ -126,6 +127,32 @@ TorqueProfile read_torque_profile(const std::string& path) {
   }
   if (times.empty()) throw InputError(fmt::format("{}: no data rows", path));
   return TorqueProfile(std::move(times), std::move(taus));
+}
+
+Mat read_whitespace_columns(const std::string& path, const std::vector<std::string>& names) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  long row = 0;
+  while (std::getline(in, line)) {
+    ++row;
+    std::stringstream ss(line);
+    std::vector<std::string> cells;
+    for (std::string c; ss >> c;) cells.push_back(c);
+    if (cells.empty()) continue;
+    if (cells.size() != names.size())
+      throw InputError(fmt::format("{}:{}: {} values, expected {} (columns {})", path, row, cells.size(), names.size(),
+                                   fmt::join(names, ",")));
+    std::vector<double> r;
+    for (size_t j = 0; j < cells.size(); ++j) r.push_back(parse_cell(path, row, names[j], cells[j]));
+    rows.push_back(std::move(r));
+  }
+  if (rows.empty()) throw InputError(fmt::format("{}: no data rows", path));
+  Mat M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(names.size()));
+  for (size_t i = 0; i < rows.size(); ++i)
+    for (size_t j = 0; j < names.size(); ++j) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = rows[i][j];
+  return M;
 }
 
 }  // namespace flexarm

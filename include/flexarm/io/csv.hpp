@@ -16,6 +16,12 @@ std::string to_csv(const SimulationLog& log);
 /// @throws InputError naming the file, row and column of a missing or bad cell.
 Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names);
 
+/// Reads a whitespace-separated numeric table without a header (tabs or spaces, CRLF or LF line ends,
+/// blank lines skipped) whose columns are named by `names` (one name per column, all columns required);
+/// returns the rows x names matrix.
+/// @throws InputError naming the file, row and column of a short row or a bad / non-finite cell.
+Mat read_whitespace_columns(const std::string& path, const std::vector<std::string>& names);
+
 /// Reads a torque profile: header with columns t, tau1, tau2 (any order, extra columns ignored),
 /// strictly increasing t, finite values.
 /// @throws InputError naming the file, row and column of a bad cell.

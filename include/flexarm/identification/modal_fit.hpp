@@ -1,0 +1,35 @@
+#pragma once
+/// @file Output-error fit of the modal model (identification/modal_model.hpp) with Ceres: minimise
+/// sum_t ||y(t) - yhat(t)||^2 of the free-run simulation from the estimated x0, over every modal
+/// parameter, exact derivatives by automatic differentiation (Ceres Jets), Levenberg–Marquardt.
+/// The formal covariance is sigma^2 (J^T J)^-1 with sigma^2 = SSR / (residuals - parameters): valid only
+/// for independent N(0, sigma^2) output errors, which a real record seldom has.
+#include <string>
+
+#include "flexarm/identification/modal_model.hpp"
+
+namespace flexarm {
+
+struct ModalFitOptions {
+  int max_iterations{500};
+  double function_tolerance{1e-14};
+  bool covariance{true};
+};
+
+struct ModalFit {
+  bool converged{false};
+  std::string message;    ///< Ceres' termination in words
+  Vec theta;              ///< fitted parameters (layout of modal_model.hpp)
+  Mat covariance;         ///< of theta, scaled by sigma^2; empty if Ceres could not compute it
+  std::string covariance_note;
+  double sigma{0.0};      ///< residual standard deviation
+  double cost{0.0};       ///< 0.5 SSR
+  int iterations{0};
+  double time_s{0.0};
+};
+
+/// u: N x m, y: N x p on the estimation segment; theta0 e.g. from state_space_to_modal(po_moesp(...)).
+ModalFit fit_modal_output_error(const ModalLayout& layout, const Mat& u, const Mat& y, const Vec& theta0,
+                                const ModalFitOptions& options = {});
+
+}  // namespace flexarm

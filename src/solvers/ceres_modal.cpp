@@ -1,0 +1,131 @@
+// Ceres adapter for the modal output-error fit. The only file with Ceres headers for it.
+#include <chrono>
+#include <mutex>
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include "flexarm/identification/modal_fit.hpp"
+
+namespace flexarm {
+namespace {
+
+/// 1 / (1 + e^-x) without overflow for either sign (its Jet derivative too).
+template <typename T>
+T logistic(const T& x) {
+  using std::exp;
+  if (x >= T(0.0)) return T(1.0) / (T(1.0) + exp(-x));
+  const T e = exp(x);
+  return e / (T(1.0) + e);
+}
+
+/// Ceres reports through glog; the fit reports through its result. Only fatal messages pass.
+void quiet_glog() {
+  static std::once_flag once;
+  std::call_once(once, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
+}
+
+/// Free-run output error of the modal model over the whole segment; one parameter block (theta).
+struct OutputError {
+  ModalLayout L;
+  const Mat* u;
+  const Mat* y;
+
+  template <typename T>
+  bool operator()(T const* const* params, T* res) const {
+    using std::cos;
+    using std::sin;
+    const T* th = params[0];
+    const int N = L.modes, m = L.inputs, p = L.outputs, n = 2 * N;
+    std::vector<T> a11(N), a12(N), B(static_cast<size_t>(n * m)), C(static_cast<size_t>(p * n)), x(n), xn(n);
+    for (int k = 0; k < N; ++k) {
+      const int o = k * L.per_mode();
+      const T r = T(kModalRadiusMax) * logistic(th[o]);
+      const T ang = T(M_PI) * logistic(th[o + 1]);
+      a11[k] = r * cos(ang);
+      a12[k] = r * sin(ang);  // A_k = [a11 -a12; a12 a11]
+      B[static_cast<size_t>(2 * k)] = T(1.0);
+      B[static_cast<size_t>(2 * k + 1)] = T(0.0);
+      for (int j = 1; j < m; ++j) {
+        B[static_cast<size_t>(j * n + 2 * k)] = th[o + 2 + 2 * (j - 1)];
+        B[static_cast<size_t>(j * n + 2 * k + 1)] = th[o + 3 + 2 * (j - 1)];
+      }
+      const int oc = o + 2 + 2 * (m - 1);
+      for (int c = 0; c < 2; ++c)
+        for (int i = 0; i < p; ++i) C[static_cast<size_t>((2 * k + c) * p + i)] = th[oc + c * p + i];
+    }
+    const T* D = th + L.d_offset();
+    for (int i = 0; i < n; ++i) x[static_cast<size_t>(i)] = th[L.x0_offset() + i];
+    const auto Ns = u->rows();
+    for (Eigen::Index t = 0; t < Ns; ++t) {
+      for (int i = 0; i < p; ++i) {
+        T yh = T(0.0);
+        for (int s = 0; s < n; ++s) yh += C[static_cast<size_t>(s * p + i)] * x[static_cast<size_t>(s)];
+        for (int j = 0; j < m; ++j) yh += D[j * p + i] * (*u)(t, j);
+        res[t * p + i] = (*y)(t, i) - yh;
+      }
+      for (int k = 0; k < N; ++k) {
+        const T x1 = x[static_cast<size_t>(2 * k)], x2 = x[static_cast<size_t>(2 * k + 1)];
+        xn[static_cast<size_t>(2 * k)] = a11[k] * x1 - a12[k] * x2;
+        xn[static_cast<size_t>(2 * k + 1)] = a12[k] * x1 + a11[k] * x2;
+      }
+      for (int j = 0; j < m; ++j)
+        for (int s = 0; s < n; ++s) xn[static_cast<size_t>(s)] += B[static_cast<size_t>(j * n + s)] * (*u)(t, j);
+      x.swap(xn);
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y, const Vec& theta0,
+                                const ModalFitOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  quiet_glog();
+  ModalFit out;
+  out.theta = theta0;
+  const int P = L.size();
+  const auto R = static_cast<int>(y.size());
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputError, 8>(new OutputError{L, &u, &y});
+  cost->AddParameterBlock(P);
+  cost->SetNumResiduals(R);
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, out.theta.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = opt.max_iterations;
+  so.function_tolerance = opt.function_tolerance;
+  so.gradient_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-14;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.message = summary.message;
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out.cost = summary.final_cost;
+  const int dof = R - P;
+  out.sigma = dof > 0 ? std::sqrt(2.0 * summary.final_cost / dof) : NAN;
+  if (opt.covariance && dof > 0) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = 0;  // fail rather than pseudo-invert: a rank deficiency is reported
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> blocks{{out.theta.data(), out.theta.data()}};
+    if (cov.Compute(blocks, &problem)) {
+      Mat C(P, P);
+      cov.GetCovarianceBlock(out.theta.data(), out.theta.data(), C.data());  // row-major: C symmetric
+      out.covariance = out.sigma * out.sigma * C;
+    } else {
+      out.covariance_note = "Ceres could not compute the covariance: the Jacobian is rank deficient "
+                            "(a parameter combination is not identifiable from these data)";
+    }
+  }
+  out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace flexarm
