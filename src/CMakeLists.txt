@@ -22,6 +22,7 @@ add_library(flexarm_core
   io/riccati_input.cpp
   io/learn_problem.cpp
   io/learn_output.cpp
+  io/identify_output.cpp
   simulation/payload_schedule.cpp
   simulation/simulator.cpp
   simulation/error_dynamics.cpp
@@ -31,6 +32,7 @@ add_library(flexarm_core
   solvers/ipopt_lqr.cpp
   identification/subspace.cpp
   identification/modal_model.cpp
+  identification/modal_job.cpp
   solvers/ceres_modal.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
@@ -60,6 +62,7 @@ add_executable(flexarm
   cli/cmd_simulate.cpp
   cli/cmd_riccati.cpp
   cli/cmd_learn.cpp
+  cli/cmd_identify.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
 target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -14,5 +14,6 @@ void add_model_command(CLI::App& app, int& exit_code);
 void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv0);
 void add_riccati_command(CLI::App& app, int& exit_code);
 void add_learn_command(CLI::App& app, int& exit_code);
+void add_identify_command(CLI::App& app, int& exit_code);
 
 }  // namespace flexarm::cli

@@ -155,4 +155,29 @@ Mat read_whitespace_columns(const std::string& path, const std::vector<std::stri
   return M;
 }
 
+std::vector<std::string> read_csv_header(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::string line;
+  if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos)
+    throw InputError(fmt::format("{}: empty file (expected a header row)", path));
+  return split(line);
+}
+
+double uniform_sample_time(const std::string& path, const Vec& t) {
+  if (t.size() < 2) throw InputError(fmt::format("{}: {} rows: too few to have a sample time", path, t.size()));
+  const double dt = t(1) - t(0);
+  for (Eigen::Index i = 1; i < t.size(); ++i) {
+    const double step = t(i) - t(i - 1);
+    if (!(step > 0))
+      throw InputError(fmt::format("{}:{}: column 't': time {} does not increase (previous {})", path, i + 2, t(i),
+                                   t(i - 1)));
+    if (std::abs(step - dt) > 1e-6 * dt)
+      throw InputError(fmt::format("{}:{}: column 't': time step {:.9g} differs from the first one {:.9g} (gap or "
+                                   "jitter): the record is not uniformly sampled; cut it into uniform pieces",
+                                   path, i + 2, step, dt));
+  }
+  return dt;
+}
+
 }  // namespace flexarm

@@ -1,5 +1,7 @@
 #include "flexarm/io/learn_output.hpp"
 
+#include "flexarm/io/plots.hpp"
+
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -127,9 +129,8 @@ std::string learn_trace_csv(const LearnJob& job) {
 namespace {
 
 std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figure";
   const fs::path d = dir.path();
-  const fs::path png = d / "convergence.png", gp = d / "convergence.gp";
+  const fs::path png = d / "convergence.png";
   std::string s = fmt::format(
       "set terminal pngcairo noenhanced size 1200,500 font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
       "set logscale y\nset format y '%.0e'\nset grid\nset key top right\nset ylabel 'relative error'\n"
@@ -156,10 +157,7 @@ std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
   s += "set title 'against policy iteration'\nset xlabel 'iteration l'\n" + by_it + "\n";
   s += "set title 'against samples used'\nset xlabel 'samples (transitions or intervals)'\nset logscale x\n" +
        by_samples + "\nunset multiplot\n";
-  write_file_atomic(gp, s);
-  const std::string cmd = fmt::format("gnuplot '{}' > '{}' 2>&1", gp.string(), (d / "gnuplot.log").string());
-  if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see gnuplot.log)";
-  return {};
+  return run_gnuplot(d, "convergence", s);
 }
 
 }  // namespace

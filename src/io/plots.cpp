@@ -101,4 +101,13 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   return {};
 }
 
+std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figure";
+  const auto gp = dir / (name + ".gp");
+  write_file_atomic(gp, script);
+  const std::string cmd = fmt::format("gnuplot '{}' > '{}' 2>&1", gp.string(), (dir / "gnuplot.log").string());
+  if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see gnuplot.log)";
+  return {};
+}
+
 }  // namespace flexarm

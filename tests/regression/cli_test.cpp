@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 namespace {
@@ -337,3 +339,79 @@ TEST(Cli, LearnFromACsvLogReachesTheDareOfThePlantThatProducedIt) {
 }
 
 }  // namespace
+
+namespace flexarm {
+namespace {
+
+std::string daisy(const std::string& rel) {
+  const char* env = std::getenv("FLEXARM_SHARED_DATA");
+  return std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/" + rel;
+}
+
+TEST(Cli, IdentifyModalOnTheDaisyRobotArmWritesItsRunDirectory) {
+  const std::string f = daisy("daisy_robot_arm/robot_arm.dat");
+  if (!fs::exists(f)) GTEST_SKIP() << f;
+  const fs::path out = scratch("identify_arm");
+  const CmdResult r = run("identify " + f + " --modal 2 --columns u,y --json --no-plots --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"status", "parameters", "fit_percent", "vaf_percent", "frequencies_per_sample", "damping",
+                        "protocol", "split_record", "singular_values", "uncertainty"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_GE(j["fit_percent"]["y"].get<double>(), 96.43);
+  EXPECT_GE(j["vaf_percent"]["y"].get<double>(), 99.8);
+  EXPECT_NEAR(j["frequencies_per_sample"][1].get<double>(), 0.1267, 5e-4);
+  EXPECT_GT(j["parameters"]["mode2.damping"]["sigma"].get<double>(), 0.0);
+  EXPECT_NE(j["time"].get<std::string>().find("cycles/sample"), std::string::npos);
+  for (const char* file : {"summary.json", "validation.csv", "model.yaml", "job.yaml", "versions.json"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+}
+
+TEST(Cli, IdentifyModalMimoCdPlayerArmReportsPerOutputFit) {
+  const std::string f = daisy("daisy_cd_player_arm/CD_player_arm.csv");
+  if (!fs::exists(f)) GTEST_SKIP() << f;
+  const fs::path out = scratch("identify_cd");
+  const CmdResult r =
+      run("identify " + f + " --modal 2 --inputs u1,u2 --outputs y1,y2 --json --no-plots --out " + out.string());
+  ASSERT_TRUE(r.code == 0 || r.code == 3) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  // Two outputs, each with its own FIT and VAF, better than nothing and not above 100.
+  for (const char* y : {"y1", "y2"}) {
+    EXPECT_GT(j["fit_percent"][y].get<double>(), 50.0) << y;
+    EXPECT_LT(j["fit_percent"][y].get<double>(), 100.0) << y;
+    EXPECT_GT(j["vaf_percent"][y].get<double>(), 80.0) << y;
+  }
+}
+
+TEST(Cli, IdentifyBadLogsGiveAClearErrorAndNoOutput) {
+  const fs::path dir = scratch("identify_bad");
+  fs::create_directories(dir);
+  const auto check = [&](const std::string& name, const std::string& content, const std::string& args,
+                         const std::string& expected) {
+    SCOPED_TRACE(name);
+    std::ofstream(dir / name) << content;
+    const fs::path out = dir / (name + ".out");
+    const CmdResult r = run("identify " + (dir / name).string() + " --modal 1 " + args + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(expected), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out));
+  };
+  std::string good = "t,u,y\n";
+  for (int i = 0; i < 40; ++i) good += fmt::format("{},{},{}\n", 0.01 * i, std::sin(i), std::cos(0.3 * i));
+  check("empty.csv", "", "--inputs u --outputs y", "empty file");
+  check("missing.csv", good, "--inputs u --outputs z", "'z': no such column");
+  std::string nan = good;
+  nan.replace(nan.find("\n0.05,"), 6, "\n0.05,nan,");
+  check("nan.csv", nan, "--inputs u --outputs y", ":7: column 'u': not finite");
+  std::string zero = good;
+  zero.replace(zero.find("\n0.05,"), 6, "\n0.04,");
+  check("zero_step.csv", zero, "--inputs u --outputs y", "does not increase");
+  std::string gap = good;
+  gap.replace(gap.find("\n0.05,"), 6, "\n0.055,");
+  check("jitter.csv", gap, "--inputs u --outputs y", "differs from the first one");
+  check("short_row.dat", "1 2\n3\n", "--columns u,y", ":2: 1 values, expected 2");
+}
+
+}  // namespace
+}  // namespace flexarm

@@ -16,6 +16,16 @@ std::string to_csv(const SimulationLog& log);
 /// @throws InputError naming the file, row and column of a missing or bad cell.
 Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names);
 
+/// The header row of a CSV file (trimmed cell names).
+/// @throws InputError for a missing or empty file.
+std::vector<std::string> read_csv_header(const std::string& path);
+
+/// The sample time of a time column: strictly increasing, uniform to 1e-6 relative (a time step that
+/// differs — a gap, jitter, a repeated or decreasing stamp — is reported with its row, counted like the
+/// file's rows with the header as row 1).
+/// @throws InputError naming the file, row and the two steps.
+double uniform_sample_time(const std::string& path, const Vec& t);
+
 /// Reads a whitespace-separated numeric table without a header (tabs or spaces, CRLF or LF line ends,
 /// blank lines skipped) whose columns are named by `names` (one name per column, all columns required);
 /// returns the rows x names matrix.

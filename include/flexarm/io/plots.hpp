@@ -2,6 +2,7 @@
 /// @file Figures of a run with gnuplot (Debian's gnuplot-nox, pngcairo): per controller the paper's
 /// Fig. 5-7 set (a)-(h), the payload (Fig. 8), the adaptive estimate and the RL gains, and one overlay
 /// figure per quantity comparing the controllers. The scripts stay beside the PNGs (plots/*.gp).
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -13,5 +14,9 @@ namespace flexarm {
 /// Writes plots/ into the staged run directory. Returns an empty string on success, else why the
 /// figures are missing (gnuplot absent or failed); the run itself is not affected.
 std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs);
+
+/// Writes `script` to `<dir>/<name>.gp` and runs gnuplot on it (log in `<dir>/gnuplot.log`). Returns an
+/// empty string on success, else why there is no figure (gnuplot absent or failed).
+std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script);
 
 }  // namespace flexarm

@@ -1,0 +1,127 @@
+// flexarm identify LOG --modal N [--columns u,y] [--inputs ...] [--outputs ...] [--dt T] [--split F]
+//                  [--detrend] [--block-rows S] [--json] [--out DIR] [--no-plots]
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "cli/commands.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/identification/modal_job.hpp"
+#include "flexarm/io/csv.hpp"
+#include "flexarm/io/identify_output.hpp"
+
+namespace flexarm::cli {
+namespace {
+
+struct IdentifyArgs {
+  std::string log, problem, estimate, out;
+  std::vector<std::string> columns, inputs, outputs;
+  int modal{0}, block_rows{0};
+  double dt{0.0}, split{0.5};
+  bool json{false}, no_plots{false}, detrend{false};
+};
+
+bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+
+/// The log as a ModalJob: whitespace columns named by --columns, or a CSV with a header (and then a time
+/// column `t` if present gives the sample time).
+ModalJob load_job(const IdentifyArgs& a) {
+  ModalJob job;
+  std::vector<std::string> names;
+  Mat data;
+  double dt = a.dt;
+  if (!a.columns.empty()) {
+    names = a.columns;
+    data = read_whitespace_columns(a.log, names);
+  } else {
+    names = read_csv_header(a.log);
+    data = read_csv_columns(a.log, names);
+  }
+  if (data.rows() < 2) throw InputError(fmt::format("{}: {} data rows", a.log, data.rows()));
+  if (contains(names, "t")) {
+    const auto c = std::find(names.begin(), names.end(), "t") - names.begin();
+    const double ft = uniform_sample_time(a.log, data.col(c));
+    if (a.dt > 0 && std::abs(ft - a.dt) > 1e-6 * ft)
+      throw InputError(fmt::format("--dt {} contradicts the time column of {} (step {})", a.dt, a.log, ft));
+    dt = ft;
+  }
+  job.inputs = a.inputs;
+  job.outputs = a.outputs;
+  if (job.inputs.empty() && job.outputs.empty() && !a.columns.empty()) {
+    job.inputs = {names.front()};  // --columns u,y,...: the first is the input, the rest the outputs
+    job.outputs.assign(names.begin() + 1, names.end());
+  }
+  if (job.inputs.empty()) throw InputError(fmt::format("{}: name the input column(s) with --inputs (columns: {})", a.log, fmt::join(names, ",")));
+  if (job.outputs.empty()) throw InputError(fmt::format("{}: name the output column(s) with --outputs (columns: {})", a.log, fmt::join(names, ",")));
+  auto pick = [&](const std::vector<std::string>& which, const char* opt) {
+    Mat M(data.rows(), static_cast<Eigen::Index>(which.size()));
+    for (size_t j = 0; j < which.size(); ++j) {
+      const auto it = std::find(names.begin(), names.end(), which[j]);
+      if (it == names.end())
+        throw InputError(fmt::format("{} '{}': no such column in {} (columns: {})", opt, which[j], a.log, fmt::join(names, ",")));
+      M.col(static_cast<Eigen::Index>(j)) = data.col(it - names.begin());
+    }
+    return M;
+  };
+  job.u = pick(job.inputs, "--inputs");
+  job.y = pick(job.outputs, "--outputs");
+  job.modes = a.modal;
+  job.split = a.split;
+  job.sample_time = dt;
+  job.block_rows = a.block_rows;
+  job.detrend = a.detrend;
+  return job;
+}
+
+void run_identify(const IdentifyArgs& a, int& exit_code) {
+  if (a.modal <= 0) {
+    throw InputError(a.problem.empty() ? "identify: give --modal N (black-box modal model with N modes)"
+                                       : "identify --problem/--estimate (grey-box TLFM parameters) is not implemented "
+                                         "yet; use --modal N for a black-box modal model");
+  }
+  if (!(a.dt >= 0)) throw InputError(fmt::format("--dt must be > 0, got {}", a.dt));
+  const ModalJob job = load_job(a);
+  const ModalReport rep = run_modal_identification(job);
+  const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
+                                      : std::filesystem::path(a.out);
+  StagedDirectory dir(out_path);
+  const std::string plot_note = write_modal_files(dir, job, rep, a.log, !a.no_plots);
+  dir.commit();
+  if (a.json) {
+    nlohmann::json j = modal_summary(job, rep, a.log);
+    j["results"] = out_path.string();
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{}\n{}", a.log, modal_table(job, rep));
+    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
+    fmt::print("results: {}\n", out_path.string());
+  }
+  exit_code = rep.ok ? kExitOk : kExitNotOk;
+}
+
+}  // namespace
+
+void add_identify_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<IdentifyArgs>();
+  CLI::App* sub = app.add_subcommand("identify", "Identify a modal model from a recorded run (Ceres output error)");
+  sub->add_option("log", a->log, "Log: CSV with a header row, or whitespace columns with --columns")->required();
+  sub->add_option("--modal", a->modal, "Black-box modal model with N modes (state order 2N)");
+  sub->add_option("--columns", a->columns, "Names of the columns of a whitespace file without header")->delimiter(',');
+  sub->add_option("--inputs", a->inputs, "Input columns (default with --columns: the first)")->delimiter(',');
+  sub->add_option("--outputs", a->outputs, "Output columns (default with --columns: the rest)")->delimiter(',');
+  sub->add_option("--dt", a->dt, "Sample time [s] when the log has no time column (default: normalised time)");
+  sub->add_option("--split", a->split, "Fraction of the record that estimates; the rest validates (default 0.5)");
+  sub->add_option("--block-rows", a->block_rows, "PO-MOESP block rows (default max(20, 2N + 2))");
+  sub->add_flag("--detrend", a->detrend, "Remove the estimation part's means from inputs and outputs (recorded)");
+  sub->add_option("--problem", a->problem, "Grey-box: the TLFM problem file (not implemented yet)");
+  sub->add_option("--estimate", a->estimate, "Grey-box: parameter key paths (not implemented yet)");
+  sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");
+  sub->add_flag("--json", a->json, "One JSON object on stdout");
+  sub->add_flag("--no-plots", a->no_plots, "Skip the validation figure");
+  sub->callback([a, &exit_code] { run_identify(*a, exit_code); });
+}
+
+}  // namespace flexarm::cli

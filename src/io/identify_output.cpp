@@ -1,0 +1,199 @@
+#include "flexarm/io/identify_output.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "flexarm/io/plots.hpp"
+#include "flexarm/io/run_output.hpp"
+
+namespace flexarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json rows(const Mat& M) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    nlohmann::json r = nlohmann::json::array();
+    for (Eigen::Index k = 0; k < M.cols(); ++k) r.push_back(M(i, k));
+    j.push_back(r);
+  }
+  return j;
+}
+
+nlohmann::json per_output(const ModalJob& job, const Vec& v) {
+  nlohmann::json j;
+  for (Eigen::Index i = 0; i < v.size(); ++i) j[job.outputs[static_cast<size_t>(i)]] = v(i);
+  return j;
+}
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+std::string freq_unit(const ModalJob& job) { return job.sample_time > 0 ? "Hz" : "cycles/sample"; }
+
+}  // namespace
+
+nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const std::string& log_path) {
+  nlohmann::json j;
+  j["status"] = r.status;
+  j["log"] = log_path;
+  j["inputs"] = job.inputs;
+  j["outputs"] = job.outputs;
+  j["model"] = fmt::format("{} modes (state order {}), discrete time, stable by construction", job.modes, 2 * job.modes);
+  j["protocol"] = r.protocol;
+  j["frequency_unit"] = freq_unit(job);
+  if (job.sample_time <= 0) j["time"] = "normalised (no time column and no --dt): frequencies in cycles/sample";
+  nlohmann::json params, freqs = nlohmann::json::array(), damp = nlohmann::json::array();
+  for (size_t k = 0; k < r.modes.size(); ++k) {
+    const auto& m = r.modes[k];
+    params[fmt::format("mode{}.frequency", k + 1)] = {{"value", m.frequency}, {"sigma", number(m.frequency_sigma)}};
+    params[fmt::format("mode{}.damping", k + 1)] = {{"value", m.damping}, {"sigma", number(m.damping_sigma)}};
+    freqs.push_back(m.frequency);
+    damp.push_back(m.damping);
+  }
+  const ModalLayout& L = r.layout;
+  for (int i = 0; i < L.outputs; ++i)
+    for (int q = 0; q < L.inputs; ++q) {
+      const int idx = L.d_offset() + q * L.outputs + i;
+      const double sd = r.fit.covariance.size() ? std::sqrt(std::max(0.0, r.fit.covariance(idx, idx))) : NAN;
+      params[fmt::format("D[{}][{}]", job.outputs[static_cast<size_t>(i)], job.inputs[static_cast<size_t>(q)])] = {
+          {"value", r.fit.theta(idx)}, {"sigma", number(sd)}};
+    }
+  j["parameters"] = params;
+  j[job.sample_time > 0 ? "frequencies_hz" : "frequencies_per_sample"] = freqs;
+  j["damping"] = damp;
+  j["fit_percent"] = per_output(job, r.fit_validation);
+  j["vaf_percent"] = per_output(job, r.vaf_validation);
+  j["estimation_fit_percent"] = per_output(job, r.fit_estimation);
+  j["subspace_fit_percent"] = per_output(job, r.subspace_fit_validation);
+  j["sigma_residual"] = r.fit.sigma;
+  j["uncertainty"] =
+      "sigma = formal 1-sigma from Ceres' covariance scaled by the residual variance (delta method for frequency and "
+      "damping): valid only for independent N(0, sigma^2) output errors; compare the split-record spread";
+  if (!r.fit.covariance_note.empty()) j["covariance_note"] = r.fit.covariance_note;
+  nlohmann::json halves = nlohmann::json::array();
+  for (const auto& h : r.halves) {
+    nlohmann::json hj = nlohmann::json::array();
+    for (const auto& m : h) hj.push_back({{"frequency", m.frequency}, {"damping", m.damping}});
+    halves.push_back(hj);
+  }
+  nlohmann::json split = {{"halves", halves}};
+  if (r.halves.size() == 2) {
+    nlohmann::json spread = nlohmann::json::array();
+    for (size_t k = 0; k < r.modes.size(); ++k) {
+      const double df = std::abs(r.halves[0][k].frequency - r.halves[1][k].frequency);
+      const double dz = std::abs(r.halves[0][k].damping - r.halves[1][k].damping);
+      spread.push_back({{"frequency", df},
+                        {"damping", dz},
+                        {"frequency_spread_over_sigma", number(df / r.modes[k].frequency_sigma)},
+                        {"damping_spread_over_sigma", number(dz / r.modes[k].damping_sigma)}});
+    }
+    split["spread"] = spread;
+  }
+  split["protocol"] = "each half of the estimation part fitted alone from the full fit (x0 refitted)";
+  j["split_record"] = split;
+  j["singular_values"] = std::vector<double>(r.singular_values.data(), r.singular_values.data() + r.singular_values.size());
+  j["block_rows"] = r.block_rows;
+  j["iterations"] = r.fit.iterations;
+  j["ceres"] = r.fit.message;
+  j["notes"] = r.notes;
+  j["time_s"] = r.time_s;
+  j["state_space"] = {{"A", rows(r.model.A)}, {"B", rows(r.model.B)}, {"C", rows(r.model.C)}, {"D", rows(r.model.D)}};
+  return j;
+}
+
+std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, const ModalReport& r,
+                              const std::string& log_path, bool plots) {
+  const fs::path d = dir.path();
+  write_file_atomic(d / "summary.json", modal_summary(job, r, log_path).dump(2) + "\n");
+  write_file_atomic(d / "versions.json", versions_json());
+  // validation.csv
+  std::string csv = job.sample_time > 0 ? "t" : "sample";
+  for (const auto& o : job.outputs) csv += fmt::format(",{0},{0}_sim", o);
+  csv += "\n";
+  for (Eigen::Index t = 0; t < r.y_validation.rows(); ++t) {
+    const auto k = static_cast<double>(r.n_estimation + t);
+    const double x = job.sample_time > 0 ? k * job.sample_time : k + 1.0;
+    csv += fmt::format("{:.10g}", x);
+    for (Eigen::Index i = 0; i < r.y_validation.cols(); ++i)
+      csv += fmt::format(",{:.10g},{:.10g}", r.y_validation(t, i), r.yhat_validation(t, i));
+    csv += "\n";
+  }
+  write_file_atomic(d / "validation.csv", csv);
+  // model.yaml and job.yaml
+  auto yaml_rows = [](const Mat& M) {
+    std::string s = "[";
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      s += i ? ", [" : "[";
+      for (Eigen::Index k = 0; k < M.cols(); ++k) s += fmt::format("{}{:.17g}", k ? ", " : "", M(i, k));
+      s += "]";
+    }
+    return s + "]";
+  };
+  std::string model = fmt::format(
+      "# Identified by flexarm identify --modal {} from {}\n# x(t+1) = A x(t) + B u(t), y(t) = C x(t) + D u(t); "
+      "sample time {}\ntime_domain: discrete\nsample_time: {}\ninputs: [{}]\noutputs: [{}]\n",
+      job.modes, log_path, job.sample_time > 0 ? fmt::format("{} s", job.sample_time) : "normalised (1 sample)",
+      job.sample_time > 0 ? job.sample_time : 1.0, fmt::join(job.inputs, ", "), fmt::join(job.outputs, ", "));
+  model += "A: " + yaml_rows(r.model.A) + "\nB: " + yaml_rows(r.model.B) + "\nC: " + yaml_rows(r.model.C) +
+           "\nD: " + yaml_rows(r.model.D) + "\nmodes:\n";
+  for (const auto& m : r.modes)
+    model += fmt::format("  - {{frequency: {:.10g}, frequency_sigma: {:.3g}, damping: {:.10g}, damping_sigma: {:.3g}}}\n",
+                         m.frequency, m.frequency_sigma, m.damping, m.damping_sigma);
+  model += fmt::format("frequency_unit: {}\n", freq_unit(job));
+  write_file_atomic(d / "model.yaml", model);
+  write_file_atomic(d / "job.yaml",
+                    fmt::format("# Resolved options of this run\nlog: {}\ninputs: [{}]\noutputs: [{}]\nmodal: {}\n"
+                                "split: {}\nsample_time: {}\nblock_rows: {}\ndetrend: {}\n",
+                                log_path, fmt::join(job.inputs, ", "), fmt::join(job.outputs, ", "), job.modes,
+                                job.split, job.sample_time, r.block_rows, job.detrend));
+  if (!plots) return {};
+  const int p = static_cast<int>(job.outputs.size());
+  std::string s = fmt::format(
+      "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "set grid\nset key top right\nset multiplot layout {},2 title 'Validation ({}): measured vs simulated, and "
+      "the residual'\n",
+      300 * p, (d / "validation.png").string(), p, r.protocol.substr(0, r.protocol.find(';')));
+  const std::string f = (d / "validation.csv").string();
+  for (int i = 0; i < p; ++i) {
+    const int c = 2 + 2 * i;
+    s += fmt::format(
+        "set title '{0}: FIT {1:.2f} %, VAF {2:.3f} %'\nset xlabel '{3}'\nplot '{4}' every ::1 using 1:{5} with lines "
+        "lw 1.5 title 'measured', '' every ::1 using 1:{6} with lines lw 1.2 dt 2 title 'simulated'\n"
+        "set title '{0}: residual'\nplot '{4}' every ::1 using 1:(${5} - ${6}) with lines lw 1 title 'measured - "
+        "simulated'\n",
+        job.outputs[static_cast<size_t>(i)], r.fit_validation(i), r.vaf_validation(i),
+        job.sample_time > 0 ? "t [s]" : "sample", f, c, c + 1);
+  }
+  s += "unset multiplot\n";
+  return run_gnuplot(d, "validation", s);
+}
+
+std::string modal_table(const ModalJob& job, const ModalReport& r) {
+  std::string s = fmt::format("{} modes, {} inputs, {} outputs: {}\n  {}\n", job.modes, job.inputs.size(),
+                              job.outputs.size(), r.status, r.protocol);
+  s += "  singular values:";
+  for (Eigen::Index i = 0; i < std::min<Eigen::Index>(r.singular_values.size(), 2 * job.modes + 4); ++i)
+    s += fmt::format(" {:.4g}{}", r.singular_values(i), i + 1 == 2 * job.modes ? " |" : "");
+  s += fmt::format("\n\n  {:<6} {:>14} {:>11} {:>11} {:>11}   split halves (f, zeta)\n", "mode",
+                   "f [" + std::string(job.sample_time > 0 ? "Hz" : "cyc/smp") + "]", "sigma", "zeta", "sigma");
+  for (size_t k = 0; k < r.modes.size(); ++k) {
+    const auto& m = r.modes[k];
+    s += fmt::format("  {:<6} {:>14.6g} {:>11.2g} {:>11.4g} {:>11.2g}", k + 1, m.frequency, m.frequency_sigma,
+                     m.damping, m.damping_sigma);
+    for (const auto& h : r.halves) s += fmt::format("   ({:.5g}, {:.4g})", h[k].frequency, h[k].damping);
+    s += "\n";
+  }
+  s += "\n  output         FIT %      VAF %   (validation; subspace FIT %, estimation FIT %)\n";
+  for (size_t i = 0; i < job.outputs.size(); ++i)
+    s += fmt::format("  {:<10} {:>9.3f} {:>10.4f}   ({:.3f}, {:.3f})\n", job.outputs[i],
+                     r.fit_validation(static_cast<Eigen::Index>(i)), r.vaf_validation(static_cast<Eigen::Index>(i)),
+                     r.subspace_fit_validation(static_cast<Eigen::Index>(i)), r.fit_estimation(static_cast<Eigen::Index>(i)));
+  s += fmt::format("  residual sigma {:.4g}; {} Ceres iterations, {:.3f} s\n", r.fit.sigma, r.fit.iterations, r.time_s);
+  for (const auto& n : r.notes) s += "  note: " + n + "\n";
+  return s;
+}
+
+}  // namespace flexarm
