@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_data.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -21,10 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path shared_data() {
-  if (const char* env = std::getenv("FLEXARM_SHARED_DATA")) return env;
-  return FLEXARM_SHARED_DATA_DEFAULT;
-}
+using testing::shared_data;
 
 /// The paper's joint error dynamics: two double integrators, x = [e1, e2, de1, de2], Q = R = I.
 RiccatiProblem double_integrator() {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_data.hpp"
+
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
@@ -21,10 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path shared_data() {
-  if (const char* env = std::getenv("FLEXARM_SHARED_DATA")) return env;
-  return FLEXARM_SHARED_DATA_DEFAULT;
-}
+using testing::shared_data;
 
 struct Reference {
   double relres{INFINITY}, relerr{INFINITY};  // best of scipy, SB02MD, SB02OD
