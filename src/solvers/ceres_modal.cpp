@@ -3,7 +3,10 @@
 #include <mutex>
 #include <vector>
 
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 #include <glog/logging.h>
 
 #include "flexarm/identification/modal_fit.hpp"
@@ -110,18 +113,34 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y
   const int dof = R - P;
   out.sigma = dof > 0 ? std::sqrt(2.0 * summary.final_cost / dof) : NAN;
   if (opt.covariance && dof > 0) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = 0;  // fail rather than pseudo-invert: a rank deficiency is reported
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> blocks{{out.theta.data(), out.theta.data()}};
-    if (cov.Compute(blocks, &problem)) {
-      Mat C(P, P);
-      cov.GetCovarianceBlock(out.theta.data(), out.theta.data(), C.data());  // row-major: C symmetric
-      out.covariance = out.sigma * out.sigma * C;
+    // Covariance from the Jacobian at the solution, column-scaled (the parameters differ by orders of
+    // magnitude: residues of 1e-6 m next to pole angles) before the rank test, so that a refusal means
+    // a direction the data do not determine, not bad units.
+    std::vector<double> res(static_cast<size_t>(R));
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(R, P);
+    const double* params[] = {out.theta.data()};
+    double* jac[] = {J.data()};
+    if (cost->Evaluate(params, res.data(), jac)) {
+      const Vec scale = J.colwise().norm().transpose().cwiseMax(1e-300);
+      const Mat Js = J * scale.cwiseInverse().asDiagonal();
+      const Eigen::HouseholderQR<Mat> qr(Js);
+      const Mat Rf = qr.matrixQR().topRows(P).triangularView<Eigen::Upper>();
+      const Eigen::JacobiSVD<Mat> svd(Rf, Eigen::ComputeFullV);
+      const Vec sv = svd.singularValues();
+      out.scaled_condition = sv(0) / std::max(sv(P - 1), 1e-300);
+      if (sv(P - 1) > 1e-10 * sv(0)) {
+        const Mat V = svd.matrixV();
+        const Mat inv = V * sv.cwiseAbs2().cwiseInverse().asDiagonal() * V.transpose();
+        out.covariance = out.sigma * out.sigma * scale.cwiseInverse().asDiagonal() * inv * scale.cwiseInverse().asDiagonal();
+      } else {
+        out.null_direction = svd.matrixV().col(P - 1).cwiseQuotient(scale);
+        out.covariance_note = fmt::format(
+            "the Jacobian is rank deficient (column-scaled condition {:.3g}): a parameter combination is not "
+            "identifiable from these data; no covariance",
+            out.scaled_condition);
+      }
     } else {
-      out.covariance_note = "Ceres could not compute the covariance: the Jacobian is rank deficient "
-                            "(a parameter combination is not identifiable from these data)";
+      out.covariance_note = "the Jacobian could not be evaluated at the solution: no covariance";
     }
   }
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

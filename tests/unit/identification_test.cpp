@@ -10,7 +10,12 @@
 #include <Eigen/Eigenvalues>
 
 #include "flexarm/identification/modal_fit.hpp"
+#include "flexarm/control/controller.hpp"
+#include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
+#include "flexarm/io/problem.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+#include "flexarm/simulation/simulator.hpp"
 #include "test_data.hpp"
 
 namespace flexarm {
@@ -89,6 +94,91 @@ TEST(Identification, ModalOutputErrorReachesTheTrueParametersAndIsStableByConstr
     const Eigen::EigenSolver<Mat> es(modal_to_state_space(L, wild).A, false);
     EXPECT_LT(es.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
     EXPECT_TRUE(fit_modal_output_error(L, u, y, wild).theta.allFinite());  // no NaN from the extreme start
+  }
+}
+
+// A simulated arm (the paper's plant, modal damping 0.02, joints free) driven by a random-phase
+// multisine (1-90 Hz) on both joints, logged at 200 Hz; the four modal deflections identified from the
+// torques with 5 % and 1 % output noise (of each output's standard deviation). Known answer: the flexible modes of the arm linearised at the run's mean
+// elbow angle (the rigid modes cancel from torque to deflection). Goals of the issue: frequencies
+// within 0.5 %, damping within 10 % at 5 % noise.
+TEST(Identification, ModalFitOfASimulatedArmRecoversItsLinearisedModes) {
+  Problem p = load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml");
+  p.plant.damping.modal_zeta = 0.02;
+  const ArmModel model(p.plant);
+  const double dt = 0.005, T = 10.0;
+  std::mt19937 g(7);
+  std::uniform_real_distribution<double> phase(0, 2 * M_PI);
+  std::vector<double> freqs;
+  for (double f = 1.0; f <= 90.0; f += 1.0) freqs.push_back(f);
+  std::vector<std::vector<double>> ph(2);
+  for (auto& v : ph)
+    for (size_t i = 0; i < freqs.size(); ++i) v.push_back(phase(g));
+  std::vector<double> times;
+  std::vector<Vec2> torques;
+  for (int k = 0; k * dt < T; ++k) {
+    Vec2 tau = Vec2::Zero();
+    for (int j = 0; j < 2; ++j)
+      for (size_t i = 0; i < freqs.size(); ++i) tau(j) += 0.001 * std::sin(2 * M_PI * freqs[i] * k * dt + ph[j][i]);
+    times.push_back(k * dt);
+    torques.push_back(tau);
+  }
+  TorqueProfile ctl(times, torques);
+  SimulationSetup s;
+  s.options = p.simulation;
+  s.options.t_end = T;
+  s.options.control_period = dt;
+  s.options.output_period = dt;
+  s.payload = PayloadSchedule(p.plant.payload, {});
+  const auto res = simulate(model, s, ctl);
+  ASSERT_TRUE(res.ok()) << res.message;
+  const auto& log = res.log;
+  const auto col = [&](const char* c) {
+    Vec v(static_cast<Eigen::Index>(log.rows.size()));
+    for (size_t i = 0; i < log.rows.size(); ++i) v(static_cast<Eigen::Index>(i)) = log.rows[i][static_cast<size_t>(log.column(c))];
+    return v;
+  };
+  const double theta2 = col("theta2").mean();
+  std::printf("elbow angle over the run: mean %.4f rad, range %.4f\n", theta2, col("theta2").maxCoeff() - col("theta2").minCoeff());
+  Vec q = Vec::Zero(model.nq());
+  q(1) = theta2;
+  const auto lin = linearize(model, model.nominal_inertia(), q, Vec::Zero(model.nq()), Vec2::Zero());
+  const Eigen::EigenSolver<Mat> es(lin.A, false);
+  std::vector<std::pair<double, double>> truth;  // (f [Hz], zeta)
+  for (const auto& l : es.eigenvalues())
+    if (l.imag() > 1e-6) truth.emplace_back(l.imag() / (2 * M_PI), -l.real() / std::abs(l));
+  std::sort(truth.begin(), truth.end());
+  ASSERT_EQ(truth.size(), 4u);
+  ModalJob job;
+  job.u.resize(static_cast<Eigen::Index>(log.rows.size()), 2);
+  job.u << col("tau1"), col("tau2");
+  Mat y(job.u.rows(), 4);
+  y << col("delta1_1"), col("delta1_2"), col("delta2_1"), col("delta2_2");
+  job.inputs = {"tau1", "tau2"};
+  job.outputs = {"delta1_1", "delta1_2", "delta2_1", "delta2_2"};
+  job.modes = 4;
+  job.sample_time = dt;
+  for (const double noise : {0.05, 0.01}) {
+    SCOPED_TRACE(noise);
+    std::normal_distribution<double> d;
+    job.y = y;
+    for (Eigen::Index j = 0; j < y.cols(); ++j) {
+      const double sd = std::sqrt((y.col(j).array() - y.col(j).mean()).square().mean());
+      for (Eigen::Index t = 0; t < y.rows(); ++t) job.y(t, j) += noise * sd * d(g);
+    }
+    const auto rep = run_modal_identification(job);
+    EXPECT_TRUE(rep.ok) << rep.status;
+    for (size_t k = 0; k < 4; ++k) {
+      std::printf("noise %.0f %%: mode %zu f %.4f Hz (true %.4f), zeta %.4f (true %.4f), sigma f %.2g zeta %.2g\n",
+                  100 * noise, k + 1, rep.modes[k].frequency, truth[k].first, rep.modes[k].damping, truth[k].second,
+                  rep.modes[k].frequency_sigma, rep.modes[k].damping_sigma);
+      EXPECT_NEAR(rep.modes[k].frequency, truth[k].first, 0.005 * truth[k].first) << k;
+      EXPECT_NEAR(rep.modes[k].damping, truth[k].second, 0.1 * truth[k].second) << k;
+      // The noise is white and Gaussian, so the formal sigma should cover the error (4 sigma: the elbow
+      // drifts by 0.09 rad, a small model error the linear model does not have).
+      EXPECT_LE(std::abs(rep.modes[k].frequency - truth[k].first), 4 * rep.modes[k].frequency_sigma) << k;
+      EXPECT_LE(std::abs(rep.modes[k].damping - truth[k].second), 4 * rep.modes[k].damping_sigma) << k;
+    }
   }
 }
 

@@ -2,8 +2,10 @@
 /// @file Output-error fit of the modal model (identification/modal_model.hpp) with Ceres: minimise
 /// sum_t ||y(t) - yhat(t)||^2 of the free-run simulation from the estimated x0, over every modal
 /// parameter, exact derivatives by automatic differentiation (Ceres Jets), Levenberg–Marquardt.
-/// The formal covariance is sigma^2 (J^T J)^-1 with sigma^2 = SSR / (residuals - parameters): valid only
-/// for independent N(0, sigma^2) output errors, which a real record seldom has.
+/// The formal covariance is sigma^2 (J^T J)^-1 with sigma^2 = SSR / (residuals - parameters), from the
+/// Jacobian at the solution (column-scaled, QR, SVD; refused below a scaled reciprocal condition of
+/// 1e-10): valid only for independent N(0, sigma^2) output errors, which a real record seldom has.
+#include <cmath>
 #include <string>
 
 #include "flexarm/identification/modal_model.hpp"
@@ -20,8 +22,10 @@ struct ModalFit {
   bool converged{false};
   std::string message;    ///< Ceres' termination in words
   Vec theta;              ///< fitted parameters (layout of modal_model.hpp)
-  Mat covariance;         ///< of theta, scaled by sigma^2; empty if Ceres could not compute it
+  Mat covariance;         ///< of theta, scaled by sigma^2; empty when the Jacobian is rank deficient
   std::string covariance_note;
+  double scaled_condition{NAN};  ///< of the column-scaled Jacobian at the solution
+  Vec null_direction;     ///< when rank deficient: the parameter combination the data do not determine
   double sigma{0.0};      ///< residual standard deviation
   double cost{0.0};       ///< 0.5 SSR
   int iterations{0};
