@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -18,7 +19,7 @@ namespace {
 
 struct IdentifyArgs {
   std::string log, problem, estimate, out;
-  std::vector<std::string> columns, inputs, outputs;
+  std::vector<std::string> columns, inputs, outputs, segments;
   int modal{0}, block_rows{0};
   double dt{0.0}, split{0.5};
   bool json{false}, no_plots{false}, detrend{false};
@@ -73,6 +74,14 @@ ModalJob load_job(const IdentifyArgs& a) {
   job.sample_time = dt;
   job.block_rows = a.block_rows;
   job.detrend = a.detrend;
+  for (const auto& seg : a.segments) {
+    long b = 0, e = 0;
+    char dash = 0, extra = 0;
+    std::istringstream ss(seg);
+    if (!(ss >> b >> dash >> e) || dash != '-' || (ss >> extra))
+      throw InputError(fmt::format("--segments: '{}' is not FIRST-LAST (1-based sample rows, inclusive)", seg));
+    job.segments.emplace_back(b - 1, e);
+  }
   return job;
 }
 
@@ -115,6 +124,10 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   sub->add_option("--dt", a->dt, "Sample time [s] when the log has no time column (default: normalised time)");
   sub->add_option("--split", a->split, "Fraction of the record that estimates; the rest validates (default 0.5)");
   sub->add_option("--block-rows", a->block_rows, "PO-MOESP block rows (default max(20, 2N + 2))");
+  sub->add_option("--segments", a->segments,
+                  "Keep only these sample ranges FIRST-LAST (1-based, inclusive), e.g. 1-400,521-1024; each piece "
+                  "has its own initial state, nothing is joined across a cut")
+      ->delimiter(',');
   sub->add_flag("--detrend", a->detrend, "Remove the estimation part's means from inputs and outputs (recorded)");
   sub->add_option("--problem", a->problem, "Grey-box: the TLFM problem file (not implemented yet)");
   sub->add_option("--estimate", a->estimate, "Grey-box: parameter key paths (not implemented yet)");

@@ -48,6 +48,26 @@ std::vector<ModeEstimate> sorted_modes(const ModalLayout& L, const Vec& th, cons
 
 }  // namespace
 
+namespace {
+
+struct Piece {
+  Eigen::Index begin, end;  // rows [begin, end) of the record
+};
+
+Mat stack(const std::vector<Mat>& parts, Eigen::Index cols) {
+  Eigen::Index rows = 0;
+  for (const auto& p : parts) rows += p.rows();
+  Mat M(rows, cols);
+  Eigen::Index r = 0;
+  for (const auto& p : parts) {
+    M.middleRows(r, p.rows()) = p;
+    r += p.rows();
+  }
+  return M;
+}
+
+}  // namespace
+
 ModalReport run_modal_identification(const ModalJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto N = job.u.rows(), m = job.u.cols(), p = job.y.cols();
@@ -58,68 +78,131 @@ ModalReport run_modal_identification(const ModalJob& job) {
   ModalReport rep;
   rep.layout = ModalLayout{job.modes, static_cast<int>(m), static_cast<int>(p)};
   const ModalLayout& L = rep.layout;
-  const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
+  const int n = 2 * job.modes;
+  // The kept pieces, then the split over the kept samples in order.
+  std::vector<Piece> pieces;
+  if (job.segments.empty()) pieces.push_back({0, N});
+  for (const auto& [b, e] : job.segments) {
+    if (!(b >= 0 && e <= N && b < e))
+      throw InputError(fmt::format("identify: segment {}-{} is not within the record's rows 1-{}", b + 1, e, N));
+    if (!pieces.empty() && b < pieces.back().end)
+      throw InputError(fmt::format("identify: segment {}-{} overlaps or precedes the one before", b + 1, e));
+    pieces.push_back({b, e});
+  }
+  Eigen::Index total = 0;
+  for (const auto& pc : pieces) total += pc.end - pc.begin;
+  const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(total)));
+  std::vector<Piece> est, val;
+  Eigen::Index seen = 0;
+  for (const auto& pc : pieces) {
+    const Eigen::Index len = pc.end - pc.begin, cut = std::clamp<Eigen::Index>(ne - seen, 0, len);
+    if (cut > 0) est.push_back({pc.begin, pc.begin + cut});
+    if (cut < len) val.push_back({pc.begin + cut, pc.end});
+    seen += len;
+  }
   rep.n_estimation = static_cast<int>(ne);
-  rep.n_validation = static_cast<int>(N - ne);
+  rep.n_validation = static_cast<int>(total - ne);
+  rep.estimation_pieces = static_cast<int>(est.size());
+  rep.validation_pieces = static_cast<int>(val.size());
+  if (est.empty() || val.empty()) throw InputError("identify: the split leaves no estimation or no validation samples");
   Mat u = job.u, y = job.y;
   rep.u_mean = Vec::Zero(m);
   rep.y_mean = Vec::Zero(p);
   if (job.detrend) {
-    rep.u_mean = u.topRows(ne).colwise().mean().transpose();
-    rep.y_mean = y.topRows(ne).colwise().mean().transpose();
+    for (const auto& pc : est) {
+      rep.u_mean += u.middleRows(pc.begin, pc.end - pc.begin).colwise().sum().transpose();
+      rep.y_mean += y.middleRows(pc.begin, pc.end - pc.begin).colwise().sum().transpose();
+    }
+    rep.u_mean /= static_cast<double>(ne);
+    rep.y_mean /= static_cast<double>(ne);
     u.rowwise() -= rep.u_mean.transpose();
     y.rowwise() -= rep.y_mean.transpose();
   }
-  const Mat ue = u.topRows(ne), ye = y.topRows(ne), uv = u.bottomRows(N - ne), yv = y.bottomRows(N - ne);
-  const int n = 2 * job.modes;
+  auto experiment = [&](const Piece& pc) {
+    return Experiment{u.middleRows(pc.begin, pc.end - pc.begin), y.middleRows(pc.begin, pc.end - pc.begin)};
+  };
+  std::vector<Experiment> ex;
+  for (const auto& pc : est) ex.push_back(experiment(pc));
   if (L.size() >= ne * p)
     throw InputError(fmt::format("identify: {} estimation samples cannot determine {} parameters ({} modes)", ne,
                                  L.size(), job.modes));
-  // Block rows: enough for the order, as many as the estimation part allows up to the default.
+  // PO-MOESP on the longest estimation piece; block rows enough for the order, as many as it allows.
+  size_t longest = 0;
+  for (size_t i = 0; i < ex.size(); ++i)
+    if (ex[i].u.rows() > ex[longest].u.rows()) longest = i;
+  const Experiment& sx = ex[longest];
+  const auto ns = sx.u.rows();
   int s = job.block_rows > 0 ? job.block_rows : std::max(20, n + 2);
   const int min_s = n / static_cast<int>(p) + 1;
-  while (s > min_s && static_cast<int>(ne) - 2 * s + 1 < 2 * s * static_cast<int>(m + p)) --s;
+  while (s > min_s && static_cast<int>(ns) - 2 * s + 1 < 2 * s * static_cast<int>(m + p)) --s;
   rep.block_rows = s;
-  const SubspaceResult sub = po_moesp(ue, ye, n, s);
+  const SubspaceResult sub = po_moesp(sx.u, sx.y, n, s);
   rep.singular_values = sub.singular_values;
-  const Vec th0 = state_space_to_modal(L, sub.model, rep.notes);
-  rep.fit = fit_modal_output_error(L, ue, ye, th0);
+  Vec th0 = state_space_to_modal(L, sub.model, rep.notes);
+  const StateSpaceModel m0 = modal_to_state_space(L, th0);
+  std::vector<Vec> x0s;
+  for (const auto& e : ex) x0s.push_back(fit_initial_state(m0, e.u, e.y));
+  th0.segment(L.x0_offset(), n) = x0s.front();
+  rep.fit = fit_modal_output_error(L, ex, th0, std::vector<Vec>(x0s.begin() + 1, x0s.end()));
   rep.model = modal_to_state_space(L, rep.fit.theta);
   rep.modes = sorted_modes(L, rep.fit.theta, rep.fit.covariance, job.sample_time);
   if (!rep.fit.covariance_note.empty()) rep.notes.push_back(rep.fit.covariance_note);
-  // Split-record consistency: each half of the estimation part, from the full fit.
-  const auto h = ne / 2;
-  if (L.size() < h * p) {
-    for (int half = 0; half < 2; ++half) {
-      const Mat uh = half ? Mat(ue.bottomRows(ne - h)) : Mat(ue.topRows(h));
-      const Mat yh = half ? Mat(ye.bottomRows(ne - h)) : Mat(ye.topRows(h));
-      Vec th = rep.fit.theta;
-      StateSpaceModel mh = rep.model;
-      th.segment(L.x0_offset(), n) = fit_initial_state(mh, uh, yh);
-      ModalFitOptions o;
-      o.covariance = false;
-      const ModalFit fh = fit_modal_output_error(L, uh, yh, th, o);
-      rep.halves.push_back(sorted_modes(L, fh.theta, Mat(), job.sample_time));
-    }
+  // Split-record consistency: each estimation piece alone, or the two halves of a single one.
+  std::vector<Experiment> checks;
+  if (ex.size() >= 2) {
+    checks = ex;
   } else {
-    rep.notes.push_back("estimation part too short for the split-record check");
+    const auto h = ne / 2;
+    checks.push_back({ex[0].u.topRows(h), ex[0].y.topRows(h)});
+    checks.push_back({ex[0].u.bottomRows(ne - h), ex[0].y.bottomRows(ne - h)});
   }
-  // Validation: free run from the least-squares initial state.
-  rep.fit_estimation = fit_percent(ye, simulate(rep.model, ue));
-  StateSpaceModel val = rep.model;
-  rep.validation_x0 = val.x0 = fit_initial_state(val, uv, yv);
-  rep.y_validation = yv;
-  rep.yhat_validation = simulate(val, uv);
-  rep.fit_validation = fit_percent(yv, rep.yhat_validation);
-  rep.vaf_validation = vaf_percent(yv, rep.yhat_validation);
-  StateSpaceModel sv = sub.model;
-  sv.x0 = fit_initial_state(sv, uv, yv);
-  rep.subspace_fit_validation = fit_percent(yv, simulate(sv, uv));
+  for (const auto& c : checks) {
+    if (L.size() >= c.y.size()) {
+      rep.notes.push_back("a piece is too short for the split-record check");
+      rep.halves.clear();
+      break;
+    }
+    Vec th = rep.fit.theta;
+    th.segment(L.x0_offset(), n) = fit_initial_state(rep.model, c.u, c.y);
+    ModalFitOptions o;
+    o.covariance = false;
+    rep.halves.push_back(sorted_modes(L, fit_modal_output_error(L, c.u, c.y, th, o).theta, Mat(), job.sample_time));
+  }
+  // Estimation fit, and validation: each validation piece a free run from its least-squares x0.
+  std::vector<Mat> ye_parts, yhe_parts, yv_parts, yhv_parts, ysv_parts;
+  for (size_t i = 0; i < ex.size(); ++i) {
+    StateSpaceModel me = rep.model;
+    if (i > 0) me.x0 = rep.fit.extra_x0[i - 1];
+    ye_parts.push_back(ex[i].y);
+    yhe_parts.push_back(simulate(me, ex[i].u));
+  }
+  for (const auto& pc : val) {
+    const Experiment e = experiment(pc);
+    StateSpaceModel mv = rep.model, sv = sub.model;
+    mv.x0 = fit_initial_state(mv, e.u, e.y);
+    sv.x0 = fit_initial_state(sv, e.u, e.y);
+    yv_parts.push_back(e.y);
+    yhv_parts.push_back(simulate(mv, e.u));
+    ysv_parts.push_back(simulate(sv, e.u));
+    for (Eigen::Index r = pc.begin; r < pc.end; ++r) rep.validation_rows.push_back(r);
+  }
+  rep.fit_estimation = fit_percent(stack(ye_parts, p), stack(yhe_parts, p));
+  rep.y_validation = stack(yv_parts, p);
+  rep.yhat_validation = stack(yhv_parts, p);
+  rep.fit_validation = fit_percent(rep.y_validation, rep.yhat_validation);
+  rep.vaf_validation = vaf_percent(rep.y_validation, rep.yhat_validation);
+  rep.subspace_fit_validation = fit_percent(rep.y_validation, stack(ysv_parts, p));
+  auto ranges = [](const std::vector<Piece>& v) {
+    std::string out;
+    for (const auto& pc : v) out += fmt::format("{}{}-{}", out.empty() ? "" : ", ", pc.begin + 1, pc.end);
+    return out;
+  };
   rep.protocol = fmt::format(
-      "estimation samples 1-{} ({} of {}; x0 estimated with the parameters), validation samples {}-{} by free-run "
-      "simulation with the validation initial state fitted by least squares{}; PO-MOESP with {} block rows "
-      "initialises the output-error fit",
-      ne, job.split, N, ne + 1, N, job.detrend ? "; estimation-part means removed from u and y" : "", s);
+      "estimation samples {} ({} of {} kept; x0 of each piece estimated with the parameters), validation samples {} "
+      "by free-run simulation with each piece's initial state fitted by least squares{}; PO-MOESP with {} block rows "
+      "on samples {} initialises the output-error fit",
+      ranges(est), job.split, total, ranges(val), job.detrend ? "; estimation means removed from u and y" : "", s,
+      ranges({est[longest]}));
   rep.ok = rep.fit.converged && rep.fit_validation.allFinite();
   rep.status = rep.ok ? "ok" : "not_converged: " + rep.fit.message;
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

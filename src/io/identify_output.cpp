@@ -92,7 +92,9 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
     }
     split["spread"] = spread;
   }
-  split["protocol"] = "each half of the estimation part fitted alone from the full fit (x0 refitted)";
+  split["protocol"] = r.estimation_pieces > 1
+                          ? "each estimation piece (segment) fitted alone from the full fit (x0 refitted)"
+                          : "each half of the estimation part fitted alone from the full fit (x0 refitted)";
   j["split_record"] = split;
   j["singular_values"] = std::vector<double>(r.singular_values.data(), r.singular_values.data() + r.singular_values.size());
   j["block_rows"] = r.block_rows;
@@ -114,7 +116,7 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
   for (const auto& o : job.outputs) csv += fmt::format(",{0},{0}_sim", o);
   csv += "\n";
   for (Eigen::Index t = 0; t < r.y_validation.rows(); ++t) {
-    const auto k = static_cast<double>(r.n_estimation + t);
+    const auto k = static_cast<double>(r.validation_rows[static_cast<size_t>(t)]);
     const double x = job.sample_time > 0 ? k * job.sample_time : k + 1.0;
     csv += fmt::format("{:.10g}", x);
     for (Eigen::Index i = 0; i < r.y_validation.cols(); ++i)

@@ -29,11 +29,11 @@ void quiet_glog() {
   std::call_once(once, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
 }
 
-/// Free-run output error of the modal model over the whole segment; one parameter block (theta).
+/// Free-run output error of the modal model over every experiment (segment), residuals one after the
+/// other; parameter blocks: theta (with experiment 0's x0), then the x0 of experiments 1, 2, ...
 struct OutputError {
   ModalLayout L;
-  const Mat* u;
-  const Mat* y;
+  const std::vector<Experiment>* experiments;
 
   template <typename T>
   bool operator()(T const* const* params, T* res) const {
@@ -59,23 +59,29 @@ struct OutputError {
         for (int i = 0; i < p; ++i) C[static_cast<size_t>((2 * k + c) * p + i)] = th[oc + c * p + i];
     }
     const T* D = th + L.d_offset();
-    for (int i = 0; i < n; ++i) x[static_cast<size_t>(i)] = th[L.x0_offset() + i];
-    const auto Ns = u->rows();
-    for (Eigen::Index t = 0; t < Ns; ++t) {
-      for (int i = 0; i < p; ++i) {
-        T yh = T(0.0);
-        for (int s = 0; s < n; ++s) yh += C[static_cast<size_t>(s * p + i)] * x[static_cast<size_t>(s)];
-        for (int j = 0; j < m; ++j) yh += D[j * p + i] * (*u)(t, j);
-        res[t * p + i] = (*y)(t, i) - yh;
+    Eigen::Index offset = 0;
+    for (size_t e = 0; e < experiments->size(); ++e) {
+      const Mat& u = (*experiments)[e].u;
+      const Mat& y = (*experiments)[e].y;
+      const T* x0 = e == 0 ? th + L.x0_offset() : params[e];
+      for (int i = 0; i < n; ++i) x[static_cast<size_t>(i)] = x0[i];
+      for (Eigen::Index t = 0; t < u.rows(); ++t) {
+        for (int i = 0; i < p; ++i) {
+          T yh = T(0.0);
+          for (int s = 0; s < n; ++s) yh += C[static_cast<size_t>(s * p + i)] * x[static_cast<size_t>(s)];
+          for (int j = 0; j < m; ++j) yh += D[j * p + i] * u(t, j);
+          res[offset + t * p + i] = y(t, i) - yh;
+        }
+        for (int k = 0; k < N; ++k) {
+          const T x1 = x[static_cast<size_t>(2 * k)], x2 = x[static_cast<size_t>(2 * k + 1)];
+          xn[static_cast<size_t>(2 * k)] = a11[k] * x1 - a12[k] * x2;
+          xn[static_cast<size_t>(2 * k + 1)] = a12[k] * x1 + a11[k] * x2;
+        }
+        for (int j = 0; j < m; ++j)
+          for (int s = 0; s < n; ++s) xn[static_cast<size_t>(s)] += B[static_cast<size_t>(j * n + s)] * u(t, j);
+        x.swap(xn);
       }
-      for (int k = 0; k < N; ++k) {
-        const T x1 = x[static_cast<size_t>(2 * k)], x2 = x[static_cast<size_t>(2 * k + 1)];
-        xn[static_cast<size_t>(2 * k)] = a11[k] * x1 - a12[k] * x2;
-        xn[static_cast<size_t>(2 * k + 1)] = a12[k] * x1 + a11[k] * x2;
-      }
-      for (int j = 0; j < m; ++j)
-        for (int s = 0; s < n; ++s) xn[static_cast<size_t>(s)] += B[static_cast<size_t>(j * n + s)] * (*u)(t, j);
-      x.swap(xn);
+      offset += y.size();
     }
     return true;
   }
@@ -83,19 +89,28 @@ struct OutputError {
 
 }  // namespace
 
-ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y, const Vec& theta0,
-                                const ModalFitOptions& opt) {
+ModalFit fit_modal_output_error(const ModalLayout& L, const std::vector<Experiment>& experiments, const Vec& theta0,
+                                const std::vector<Vec>& extra_x0, const ModalFitOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   quiet_glog();
   ModalFit out;
   out.theta = theta0;
+  out.extra_x0 = extra_x0;
+  const int n = 2 * L.modes;
+  out.extra_x0.resize(experiments.size() - 1, Vec::Zero(n));
   const int P = L.size();
-  const auto R = static_cast<int>(y.size());
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputError, 8>(new OutputError{L, &u, &y});
+  int R = 0;
+  for (const auto& e : experiments) R += static_cast<int>(e.y.size());
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<OutputError, 8>(new OutputError{L, &experiments});
   cost->AddParameterBlock(P);
+  std::vector<double*> blocks{out.theta.data()};
+  for (auto& x0 : out.extra_x0) {
+    cost->AddParameterBlock(n);
+    blocks.push_back(x0.data());
+  }
   cost->SetNumResiduals(R);
   ceres::Problem problem;
-  problem.AddResidualBlock(cost, nullptr, out.theta.data());
+  problem.AddResidualBlock(cost, nullptr, blocks);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = opt.max_iterations;
@@ -110,30 +125,40 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y
   out.message = summary.message;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
   out.cost = summary.final_cost;
-  const int dof = R - P;
+  const int Pall = P + static_cast<int>(out.extra_x0.size()) * n;
+  const int dof = R - Pall;
   out.sigma = dof > 0 ? std::sqrt(2.0 * summary.final_cost / dof) : NAN;
   if (opt.covariance && dof > 0) {
     // Covariance from the Jacobian at the solution, column-scaled (the parameters differ by orders of
     // magnitude: residues of 1e-6 m next to pole angles) before the rank test, so that a refusal means
     // a direction the data do not determine, not bad units.
     std::vector<double> res(static_cast<size_t>(R));
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(R, P);
-    const double* params[] = {out.theta.data()};
-    double* jac[] = {J.data()};
-    if (cost->Evaluate(params, res.data(), jac)) {
+    using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    std::vector<RowMat> Jb;
+    Jb.emplace_back(R, P);
+    for (size_t e = 0; e < out.extra_x0.size(); ++e) Jb.emplace_back(R, n);
+    std::vector<const double*> params(blocks.begin(), blocks.end());
+    std::vector<double*> jac;
+    for (auto& M : Jb) jac.push_back(M.data());
+    if (cost->Evaluate(params.data(), res.data(), jac.data())) {
+      Mat J(R, Pall);
+      J.leftCols(P) = Jb[0];
+      for (size_t e = 1; e < Jb.size(); ++e) J.middleCols(P + static_cast<Eigen::Index>(e - 1) * n, n) = Jb[e];
       const Vec scale = J.colwise().norm().transpose().cwiseMax(1e-300);
       const Mat Js = J * scale.cwiseInverse().asDiagonal();
       const Eigen::HouseholderQR<Mat> qr(Js);
-      const Mat Rf = qr.matrixQR().topRows(P).triangularView<Eigen::Upper>();
+      const Mat Rf = qr.matrixQR().topRows(Pall).triangularView<Eigen::Upper>();
       const Eigen::JacobiSVD<Mat> svd(Rf, Eigen::ComputeFullV);
       const Vec sv = svd.singularValues();
-      out.scaled_condition = sv(0) / std::max(sv(P - 1), 1e-300);
-      if (sv(P - 1) > 1e-10 * sv(0)) {
+      out.scaled_condition = sv(0) / std::max(sv(Pall - 1), 1e-300);
+      if (sv(Pall - 1) > 1e-10 * sv(0)) {
         const Mat V = svd.matrixV();
         const Mat inv = V * sv.cwiseAbs2().cwiseInverse().asDiagonal() * V.transpose();
-        out.covariance = out.sigma * out.sigma * scale.cwiseInverse().asDiagonal() * inv * scale.cwiseInverse().asDiagonal();
+        const Mat full =
+            out.sigma * out.sigma * scale.cwiseInverse().asDiagonal() * inv * scale.cwiseInverse().asDiagonal();
+        out.covariance = full.topLeftCorner(P, P);
       } else {
-        out.null_direction = svd.matrixV().col(P - 1).cwiseQuotient(scale);
+        out.null_direction = svd.matrixV().col(Pall - 1).cwiseQuotient(scale);
         out.covariance_note = fmt::format(
             "the Jacobian is rank deficient (column-scaled condition {:.3g}): a parameter combination is not "
             "identifiable from these data; no covariance",
@@ -145,6 +170,11 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y
   }
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+ModalFit fit_modal_output_error(const ModalLayout& L, const Mat& u, const Mat& y, const Vec& theta0,
+                                const ModalFitOptions& opt) {
+  return fit_modal_output_error(L, std::vector<Experiment>{{u, y}}, theta0, {}, opt);
 }
 
 }  // namespace flexarm

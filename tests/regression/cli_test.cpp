@@ -411,6 +411,8 @@ TEST(Cli, IdentifyBadLogsGiveAClearErrorAndNoOutput) {
   gap.replace(gap.find("\n0.05,"), 6, "\n0.055,");
   check("jitter.csv", gap, "--inputs u --outputs y", "differs from the first one");
   check("short_row.dat", "1 2\n3\n", "--columns u,y", ":2: 1 values, expected 2");
+  check("bad_segment.csv", good, "--inputs u --outputs y --segments 1-10,5-40", "overlaps");
+  check("bad_segment2.csv", good, "--inputs u --outputs y --segments 1:10", "is not FIRST-LAST");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "flexarm/identification/modal_fit.hpp"
 #include "flexarm/control/controller.hpp"
+#include "flexarm/core/error.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/problem.hpp"
@@ -180,6 +181,38 @@ TEST(Identification, ModalFitOfASimulatedArmRecoversItsLinearisedModes) {
       EXPECT_LE(std::abs(rep.modes[k].damping - truth[k].second), 4 * rep.modes[k].damping_sigma) << k;
     }
   }
+}
+
+// A record with a corrupted stretch (a sensor dropout: the output stuck at zero for 60 samples in the
+// estimation part): fitted whole, the model is wrong; with the stretch cut out (two pieces, each its
+// own initial state, nothing joined) the known system is recovered exactly.
+TEST(Identification, SegmentsCutOutABadStretchWithoutJoiningAcrossIt) {
+  const StateSpaceModel sys = known_system(1, 1);
+  const Mat u = random_input(1200, 1, 3);
+  Mat y = simulate(sys, u);
+  y.middleRows(200, 60).setZero();
+  ModalJob job;
+  job.u = u;
+  job.y = y;
+  job.inputs = {"u"};
+  job.outputs = {"y"};
+  job.modes = 2;
+  const auto whole = run_modal_identification(job);
+  job.segments = {{0, 200}, {260, 1200}};
+  const auto cut = run_modal_identification(job);
+  ASSERT_TRUE(cut.ok) << cut.status;
+  EXPECT_EQ(cut.estimation_pieces, 2);
+  EXPECT_EQ(cut.n_estimation + cut.n_validation, 1140);
+  EXPECT_NEAR(cut.modes[0].frequency, 0.05, 1e-8);
+  EXPECT_NEAR(cut.modes[1].frequency, 0.13, 1e-8);
+  EXPECT_NEAR(cut.modes[0].damping, 0.02, 1e-7);
+  EXPECT_GT(cut.fit_validation(0), 100 - 1e-5);
+  EXPECT_LT(whole.fit_validation(0), 99.0);  // the dropout spoils the whole-record fit
+  // Overlapping or out-of-range segments are refused.
+  job.segments = {{0, 300}, {260, 1200}};
+  EXPECT_THROW(run_modal_identification(job), InputError);
+  job.segments = {{0, 1300}};
+  EXPECT_THROW(run_modal_identification(job), InputError);
 }
 
 TEST(Identification, DaisyRobotArmOrderFourMeetsTheGoal) {

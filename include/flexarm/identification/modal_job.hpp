@@ -19,6 +19,10 @@ struct ModalJob {
   double sample_time{0};  ///< [s]; 0: normalised time (frequencies in cycles/sample)
   int block_rows{0};      ///< PO-MOESP block rows; 0: max(20, 2 modes + 2), as many as the data allow
   bool detrend{false};    ///< remove the estimation part's means from u and y (both parts)
+  /// Row ranges [begin, end) kept (sorted, disjoint); empty: the whole record. Each piece is its own
+  /// experiment with its own initial state: nothing is joined or interpolated across a cut. The split
+  /// applies to the kept samples in order (a piece straddling it is cut there).
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> segments;
 };
 
 struct ModeEstimate {
@@ -37,11 +41,12 @@ struct ModalReport {
   ModalLayout layout;
   ModalFit fit;
   std::vector<ModeEstimate> modes;  ///< sorted by frequency
-  std::vector<std::vector<ModeEstimate>> halves;  ///< split-record check: the two halves' fits
+  std::vector<std::vector<ModeEstimate>> halves;  ///< split-record check: the two halves' (or pieces') fits
   Vec fit_estimation, fit_validation, vaf_validation, subspace_fit_validation;  ///< per output [%]
   StateSpaceModel model;            ///< identified (estimation x0)
-  Vec validation_x0;
-  Mat y_validation, yhat_validation;  ///< for plots and files
+  int estimation_pieces{1}, validation_pieces{1};
+  Mat y_validation, yhat_validation;  ///< for plots and files (validation pieces one after the other)
+  std::vector<Eigen::Index> validation_rows;  ///< record row (0-based) of each validation sample
   Vec u_mean, y_mean;                 ///< removed when detrend
   double time_s{0};
 };
