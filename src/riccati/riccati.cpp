@@ -652,16 +652,35 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     if (s2 != RiccatiStatus::kOk) {
       r.status = s2;
       r.message = w2;
+    } else if (const auto why_not = existence_not_guaranteed(p)) {
+      // Stabilisable, yet no stabilising solution found: say which sufficient condition fails
+      // (an indefinite Q, or a mode on the boundary that Q does not see).
+      r.diagnostics.push_back("the sufficient conditions for a stabilising solution fail: " + *why_not);
     }
   };
   const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
   std::vector<RiccatiResult> candidates;
+  // Cost scaling (SB02MD's SCAL = 'G' idea, exact for both equations): Q, R, S divided by
+  // s = sqrt(||Q|| ||R||) / ||B|| balance the Hamiltonian's Q and G blocks; X = s X_s, K unchanged.
+  RiccatiProblem ps = p;
+  double cost_scale = 1.0;
+  if (opt.scale) {
+    const double nq = p.Q.norm(), nr = p.R.norm(), nb = p.B.norm();
+    if (nq > 0 && nr > 0 && nb > 0) cost_scale = std::sqrt(nq * nr) / nb;
+    ps.Q /= cost_scale;
+    ps.R /= cost_scale;
+    ps.S /= cost_scale;
+  }
+  auto scaled = [&](DirectSolution d) {
+    if (d.X.size()) d.X *= cost_scale;
+    return d;
+  };
   auto run_direct = [&](DirectSolution d) {
     candidates.push_back(refine_and_certify(p, std::move(d), refine_steps, opt.residual_tol));
   };
   switch (opt.method) {
-    case RiccatiMethod::kSchur: run_direct(schur_method(p)); break;
-    case RiccatiMethod::kQz: run_direct(qz_method(p)); break;
+    case RiccatiMethod::kSchur: run_direct(scaled(schur_method(ps))); break;
+    case RiccatiMethod::kQz: run_direct(scaled(qz_method(ps))); break;
     case RiccatiMethod::kNewton: {
       RiccatiResult r;
       r.method = "newton";
@@ -701,8 +720,8 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
       // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
       // time) or its result is not certified.
-      run_direct(schur_method(p));
-      if (!candidates.back().ok()) run_direct(qz_method(p));
+      run_direct(scaled(schur_method(ps)));
+      if (!candidates.back().ok()) run_direct(scaled(qz_method(ps)));
       break;
   }
   // Keep the best certified candidate: ok first, then stabilising, then the smallest residual.

@@ -301,6 +301,22 @@ TEST(Riccati, LaubHInfinityFamilyIsCertifiedDownToTinyMarginsAndRefusedOnTheAxis
   }
 }
 
+// A mode on the imaginary axis that Q does not see (A = diag(0, -1), Q = diag(0, 1)): stabilisable,
+// but the Hamiltonian has eigenvalues on the axis and no stabilising solution exists; the status says
+// so and the diagnostics name the unobservable mode.
+TEST(Riccati, UnobservableModeOnTheAxisIsNamed) {
+  RiccatiProblem p;
+  p.A = (Mat(2, 2) << 0, 0, 0, -1).finished();
+  p.B = (Mat(2, 1) << 1, 1).finished();
+  p.Q = (Mat(2, 2) << 0, 0, 0, 1).finished();
+  p.R = Mat::Identity(1, 1);
+  const auto r = solve_riccati(p);
+  EXPECT_FALSE(r.ok());
+  std::string all;
+  for (const auto& d : r.diagnostics) all += d + "\n";
+  EXPECT_NE(all.find("is not observable through Q"), std::string::npos) << all << r.message;
+}
+
 TEST(Riccati, UnstabilisableAndBadInputsAreRejectedWithTheCause) {
   RiccatiProblem p = double_integrator_care();
   p.B(3, 1) = 0.0;  // joint 2 has no input: its double-integrator modes at 0 are unreachable

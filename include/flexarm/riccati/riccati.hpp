@@ -37,6 +37,7 @@ std::optional<RiccatiMethod> parse_riccati_method(const std::string& s);
 struct RiccatiOptions {
   RiccatiMethod method{RiccatiMethod::kAuto};
   bool refine{true};           ///< Newton refinement of the direct solutions
+  bool scale{true};            ///< cost scaling of Q, R, S before the direct methods (see docs/RICCATI.md)
   int max_newton{60};          ///< Newton iterations (method newton) / refinement steps (at most 6 used)
   Mat K0;                      ///< stabilising initial gain for newton / ipopt (empty: computed)
   double residual_tol{1e-8};   ///< relative residual above which the result is not "ok"
