@@ -34,6 +34,7 @@ add_library(flexarm_core
   identification/modal_model.cpp
   identification/modal_job.cpp
   solvers/ceres_modal.cpp
+  solvers/nlopt_optimizer.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp

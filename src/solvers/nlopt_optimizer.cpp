@@ -1,0 +1,156 @@
+// NLopt adapter (C API: the C++ wrapper turns an exception in the objective into a stop). The only
+// file with NLopt headers.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+
+#include <fmt/format.h>
+#include <nlopt.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/tuning/optimizer.hpp"
+
+namespace flexarm {
+namespace {
+
+struct Context {
+  const Objective* f;
+  const SearchSpace* space;
+  const OptimizerSettings* s;
+  OptimizeResult* out;
+};
+
+bool is_log(const SearchSpace& sp, Eigen::Index i) {
+  return !sp.log_scale.empty() && sp.log_scale[static_cast<size_t>(i)];
+}
+
+Vec from_unit(const SearchSpace& sp, const double* z) {
+  Vec x(sp.lower.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double zi = std::clamp(z[i], 0.0, 1.0);
+    x(i) = is_log(sp, i) ? sp.lower(i) * std::pow(sp.upper(i) / sp.lower(i), zi)
+                         : sp.lower(i) + zi * (sp.upper(i) - sp.lower(i));
+  }
+  return x;
+}
+
+double to_unit(const SearchSpace& sp, Eigen::Index i, double x) {
+  if (sp.upper(i) == sp.lower(i)) return 0.0;
+  return is_log(sp, i) ? std::log(x / sp.lower(i)) / std::log(sp.upper(i) / sp.lower(i))
+                       : (x - sp.lower(i)) / (sp.upper(i) - sp.lower(i));
+}
+
+double callback(unsigned n, const double* z, double* grad, void* data) {
+  auto* c = static_cast<Context*>(data);
+  if (grad)
+    for (unsigned i = 0; i < n; ++i) grad[i] = 0.0;  // derivative-free algorithms only (checked)
+  EvaluationRecord e;
+  e.index = c->out->evaluations++;
+  e.x = from_unit(*c->space, z);
+  try {
+    e.value = (*c->f)(e.x);
+    if (!std::isfinite(e.value)) {
+      e.ok = false;
+      e.reason = fmt::format("objective value {}", e.value);
+    }
+  } catch (const std::exception& ex) {
+    e.ok = false;
+    e.reason = ex.what();
+  } catch (...) {
+    e.ok = false;
+    e.reason = "unknown exception";
+  }
+  if (!e.ok) {
+    e.value = c->s->failure_value;
+    ++c->out->failures;
+  } else if (!c->out->found || e.value < c->out->best_value) {
+    c->out->found = true;
+    c->out->best_value = e.value;
+    c->out->best_x = e.x;
+  }
+  const double v = e.value;
+  c->out->history.push_back(std::move(e));
+  return v;
+}
+
+const char* result_name(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS: return "SUCCESS";
+    case NLOPT_STOPVAL_REACHED: return "STOPVAL_REACHED";
+    case NLOPT_FTOL_REACHED: return "FTOL_REACHED";
+    case NLOPT_XTOL_REACHED: return "XTOL_REACHED";
+    case NLOPT_MAXEVAL_REACHED: return "MAXEVAL_REACHED";
+    case NLOPT_MAXTIME_REACHED: return "MAXTIME_REACHED";
+    case NLOPT_FAILURE: return "FAILURE";
+    case NLOPT_INVALID_ARGS: return "INVALID_ARGS";
+    case NLOPT_OUT_OF_MEMORY: return "OUT_OF_MEMORY";
+    case NLOPT_ROUNDOFF_LIMITED: return "ROUNDOFF_LIMITED";
+    case NLOPT_FORCED_STOP: return "FORCED_STOP";
+    default: return "UNKNOWN";
+  }
+}
+
+nlopt_algorithm parse(const std::string& name, const char* key) {
+  const nlopt_algorithm a = nlopt_algorithm_from_string(name.c_str());
+  if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS)
+    throw InputError(fmt::format("{} '{}' is not an NLopt algorithm name (e.g. LN_BOBYQA, GN_DIRECT_L)", key, name));
+  const std::string n = name;
+  if (n.rfind("LD_", 0) == 0 || n.rfind("GD_", 0) == 0)
+    throw InputError(fmt::format("{} '{}' needs gradients; the gain search is derivative-free (LN_*, GN_*, G_MLSL*)",
+                                 key, name));
+  return a;
+}
+
+}  // namespace
+
+OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp, const OptimizerSettings& s) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto n = x0.size();
+  if (n == 0) throw InputError("minimize: no variables");
+  if (sp.lower.size() != n || sp.upper.size() != n ||
+      (!sp.log_scale.empty() && static_cast<Eigen::Index>(sp.log_scale.size()) != n))
+    throw InputError("minimize: bounds and initial point differ in size");
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!(std::isfinite(sp.lower(i)) && std::isfinite(sp.upper(i)) && sp.lower(i) < sp.upper(i)))
+      throw InputError(fmt::format("variable {}: bounds [{}, {}] are empty or not finite", i, sp.lower(i), sp.upper(i)));
+    if (is_log(sp, i) && !(sp.lower(i) > 0))
+      throw InputError(fmt::format("variable {}: log scale needs lower > 0, got {}", i, sp.lower(i)));
+    if (!(x0(i) >= sp.lower(i) && x0(i) <= sp.upper(i)))
+      throw InputError(fmt::format("variable {}: initial value {} outside [{}, {}]", i, x0(i), sp.lower(i), sp.upper(i)));
+  }
+  if (s.max_evaluations < 1) throw InputError(fmt::format("max_evaluations must be >= 1, got {}", s.max_evaluations));
+  const nlopt_algorithm alg = parse(s.algorithm, "algorithm");
+  OptimizeResult out;
+  Context ctx{&f, &sp, &s, &out};
+  nlopt_srand(static_cast<unsigned long>(s.seed));
+  nlopt_opt o = nlopt_create(alg, static_cast<unsigned>(n));
+  nlopt_opt local = nullptr;
+  std::vector<double> lo(static_cast<size_t>(n), 0.0), hi(static_cast<size_t>(n), 1.0), z(static_cast<size_t>(n)),
+      step(static_cast<size_t>(n), s.initial_step);
+  for (Eigen::Index i = 0; i < n; ++i) z[static_cast<size_t>(i)] = to_unit(sp, i, x0(i));
+  nlopt_set_lower_bounds(o, lo.data());
+  nlopt_set_upper_bounds(o, hi.data());
+  nlopt_set_min_objective(o, callback, &ctx);
+  nlopt_set_maxeval(o, s.max_evaluations);
+  if (s.max_time_s > 0) nlopt_set_maxtime(o, s.max_time_s);
+  if (s.xtol_rel > 0) nlopt_set_xtol_rel(o, s.xtol_rel);
+  if (s.ftol_rel > 0) nlopt_set_ftol_rel(o, s.ftol_rel);
+  nlopt_set_initial_step(o, step.data());
+  if (alg == NLOPT_G_MLSL || alg == NLOPT_G_MLSL_LDS) {
+    local = nlopt_create(parse(s.local_algorithm, "local_algorithm"), static_cast<unsigned>(n));
+    if (s.xtol_rel > 0) nlopt_set_xtol_rel(local, s.xtol_rel);
+    if (s.ftol_rel > 0) nlopt_set_ftol_rel(local, s.ftol_rel);
+    nlopt_set_initial_step(local, step.data());
+    nlopt_set_local_optimizer(o, local);
+  }
+  double fz = 0.0;
+  const nlopt_result r = nlopt_optimize(o, z.data(), &fz);
+  out.status = result_name(r);
+  nlopt_destroy(o);
+  if (local) nlopt_destroy(local);
+  out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace flexarm
