@@ -38,6 +38,7 @@ add_library(flexarm_core
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp
+  io/problem_keys.cpp
   io/csv.cpp
   io/atomic_output.cpp
   io/run_output.cpp

@@ -347,8 +347,18 @@ ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
   return o;
 }
 
-Problem load_problem(const std::string& path) {
-  const YamlReader root = YamlReader::load_file(path);
+namespace {
+Problem load_problem_from(const YamlReader& root, const std::string& path);
+}  // namespace
+
+Problem load_problem(const std::string& path) { return load_problem_from(YamlReader::load_file(path), path); }
+
+Problem load_problem_text(const std::string& text, const std::string& source) {
+  return load_problem_from(YamlReader::load_text(text, source), source);
+}
+
+namespace {
+Problem load_problem_from(const YamlReader& root, const std::string& path) {
   root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controllers", "run",
                    "initial_state", "metrics", "lqr"});
   Problem p;
@@ -387,6 +397,7 @@ Problem load_problem(const std::string& path) {
   if (root.has("lqr")) read_lqr(root.child("lqr"), p);
   return p;
 }
+}  // namespace
 
 std::string to_yaml(const Problem& p) {
   YAML::Node root;

@@ -15,9 +15,13 @@ YamlReader YamlReader::load_file(const std::string& file) {
   if (!in) throw InputError(fmt::format("{}: cannot open the problem file", file));
   std::stringstream ss;
   ss << in.rdbuf();
+  return load_text(ss.str(), file);
+}
+
+YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
   YAML::Node root;
   try {
-    root = YAML::Load(ss.str());
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}", file, e.mark.line + 1, e.mark.column + 1, e.msg));
   }

@@ -19,6 +19,8 @@ class YamlReader {
 
   /// Parses a whole file (or throws InputError naming it).
   static YamlReader load_file(const std::string& file);
+  /// Parses YAML text; errors name `file` (a path or a description of where the text came from).
+  static YamlReader load_text(const std::string& text, const std::string& file);
 
   const YAML::Node& node() const { return node_; }
   const std::string& path() const { return path_; }

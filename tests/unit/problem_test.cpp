@@ -141,3 +141,49 @@ TEST(Problem, MissingFileIsAnInputError) {
 
 }  // namespace
 }  // namespace flexarm
+
+#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/model/arm_model.hpp"
+
+namespace flexarm {
+namespace {
+
+TEST(ProblemKeys, ValuesAreReadAndSetByKeyPathAndRevalidated) {
+  const Problem p = load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml");
+  EXPECT_EQ(problem_value(p, "plant.links[0].EI"), p.plant.links[0].EI);
+  EXPECT_EQ(problem_value(p, "controllers.ct_pid.kp[1]"), p.controllers.ct_pid.kp[1]);
+  // A default the file does not spell out is addressable (the resolved problem has it).
+  EXPECT_EQ(problem_value(p, "plant.damping.modal_zeta"), p.plant.damping.modal_zeta);
+  // Four times the stiffness doubles every clamped-mass frequency of that link (omega ~ sqrt(EI)).
+  const Problem q = with_problem_values(p, {{"plant.links[0].EI", 4 * p.plant.links[0].EI},
+                                           {"controllers.ct_pid.kp[1]", 123.5}});
+  EXPECT_DOUBLE_EQ(q.plant.links[0].EI, 4 * p.plant.links[0].EI);
+  EXPECT_EQ(q.controllers.ct_pid.kp[1], 123.5);
+  const ArmModel a(p.plant), b(q.plant);
+  for (int j = 0; j < a.n_modes(0); ++j)
+    EXPECT_NEAR(b.modes(0).freq_hz[static_cast<size_t>(j)] / a.modes(0).freq_hz[static_cast<size_t>(j)], 2.0, 1e-9);
+  EXPECT_EQ(b.modes(1).freq_hz, a.modes(1).freq_hz);  // link 2 untouched
+}
+
+TEST(ProblemKeys, BadKeysAndValuesNameTheKey) {
+  const Problem p = load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml");
+  auto message = [&](const std::string& key, double v) {
+    try {
+      (void)with_problem_values(p, {{key, v}});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("plant.links[0].stiffness", 1).find("'plant.links[0].stiffness' is not in the problem"), std::string::npos);
+  EXPECT_NE(message("plant.links[5].EI", 1).find("has no item [5]"), std::string::npos);
+  EXPECT_NE(message("controllers.ct_pid.inversion", 1).find("is not a number"), std::string::npos);
+  EXPECT_NE(message("plant.links[0", 1).find("unclosed"), std::string::npos);
+  // A value the problem's own validation refuses: the message names the key and the value.
+  const std::string neg = message("plant.links[0].EI", -2);
+  EXPECT_NE(neg.find("plant.links[0].EI = -2"), std::string::npos) << neg;
+  EXPECT_NE(neg.find("EI"), std::string::npos) << neg;
+}
+
+}  // namespace
+}  // namespace flexarm

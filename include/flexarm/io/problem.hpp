@@ -96,6 +96,8 @@ ActorCriticOptions rl_options(const RlSpec& spec, std::uint64_t seed);
 /// Reads and validates a problem file.
 /// @throws InputError naming the file, line, key and value of the first problem found.
 Problem load_problem(const std::string& path);
+/// The same from YAML text; `source` names it in errors (and becomes Problem::source).
+Problem load_problem_text(const std::string& text, const std::string& source);
 
 /// The fully resolved problem (every default filled in) as YAML that load_problem() reads back.
 std::string to_yaml(const Problem& problem);
