@@ -39,6 +39,7 @@ add_library(flexarm_core
   io/yaml_reader.cpp
   io/problem.cpp
   io/problem_keys.cpp
+  io/problem_setup.cpp
   io/csv.cpp
   io/atomic_output.cpp
   io/run_output.cpp

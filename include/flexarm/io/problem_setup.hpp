@@ -1,0 +1,23 @@
+#pragma once
+/// @file What a problem file sets up for a simulation: the controller named in it, built from its spec
+/// (model-dependent checks included), and the simulation setup (options, payload schedule, reference,
+/// initial state). Shared by `flexarm simulate`/`run` and every job that simulates a problem (tuning).
+#include <memory>
+#include <string>
+
+#include "flexarm/control/controller.hpp"
+#include "flexarm/io/problem.hpp"
+#include "flexarm/model/arm_model.hpp"
+#include "flexarm/simulation/simulator.hpp"
+
+namespace flexarm {
+
+/// The controller `name` (pd, ct_pid, adaptive, rl, none) of the problem.
+/// @throws InputError when it is not defined in the problem or its spec does not fit the model.
+std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& problem, const ArmModel& model);
+
+/// The problem's simulation setup (options validated, payload schedule, reference, x0 from
+/// initial_state). @throws InputError naming the key of an invalid option.
+SimulationSetup simulation_setup(const Problem& problem, const ArmModel& model);
+
+}  // namespace flexarm
