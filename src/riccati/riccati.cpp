@@ -18,8 +18,11 @@ using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 
 bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
 
-/// Res(X) evaluated in long double (p must be normalized).
-LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd);
+/// Res(X) evaluated in the scalar type S (p must be normalized): long double for the certified residual,
+/// double for the corrections of large problems.
+template <typename S>
+Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> residual_in(const RiccatiProblem& p, const Mat& Xd);
+LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd) { return residual_in<long double>(p, Xd); }
 
 Mat gain(const RiccatiProblem& p, const Mat& X) {
   if (is_continuous(p)) return p.R.ldlt().solve(p.B.transpose() * X + p.S.transpose());
@@ -54,6 +57,11 @@ bool clearly_stable(const RiccatiProblem& p, const Mat& M) {
   return true;
 }
 
+/// The closed loop's Lyapunov (continuous) or Stein (discrete) equation.
+std::optional<Mat> closed_loop_equation(const RiccatiProblem& p, const Mat& Ac, const Mat& C) {
+  return is_continuous(p) ? solve_lyapunov(Ac, C) : solve_stein_doubling(Ac, C);
+}
+
 double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev) {
   double d = INFINITY;
   for (const auto& l : ev) d = std::min(d, is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l)));
@@ -67,8 +75,9 @@ double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex
 /// distance does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
 /// (closed loop exactly +-i, computed 3.5e-9 off, Newton converging linearly) and CAREX 2.8 (a
 /// stabilising solution 5e-13 off) fall here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when
-/// the distance is below 1e3 sqrt(eps) max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum).
-double closed_loop_uncertainty(const RiccatiProblem& p, const RiccatiResult& r) {
+/// the distance is below 1e3 sqrt(eps) max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum;
+/// that correction also gives r.forward_error).
+double closed_loop_uncertainty(const RiccatiProblem& p, RiccatiResult& r) {
   const Mat Ac = p.A - p.B * r.K;
   const double floor = std::numeric_limits<double>::epsilon() * Ac.norm();
   // Prefilter: rounding moves a defective boundary eigenvalue by O(sqrt(eps) ||Ac||); 1e3 times that
@@ -77,8 +86,9 @@ double closed_loop_uncertainty(const RiccatiProblem& p, const RiccatiResult& r) 
   if (!(r.boundary_distance < 1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, Ac.norm())))
     return floor;
   const Mat Rm = residual_matrix(p, r.X).cast<double>();
-  const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm);
+  const auto dX = closed_loop_equation(p, Ac, Rm);
   if (!dX || !dX->allFinite()) return INFINITY;
+  r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);  // the same correction estimates it
   const Mat K1 = gain(p, r.X + *dX);
   const double moved = std::abs(boundary_distance(p, eigenvalues(p.A - p.B * K1)) - r.boundary_distance);
   return std::max(10.0 * moved, floor);
@@ -92,10 +102,8 @@ void certify(const RiccatiProblem& p, Mat X, RiccatiResult& r, double tol) {
   r.K = gain(p, r.X);
   r.closed_loop_eigenvalues = eigenvalues(p.A - p.B * r.K);
   r.stabilizing = stable(p, r.closed_loop_eigenvalues);
-  r.boundary_distance = INFINITY;
-  for (const auto& l : r.closed_loop_eigenvalues)
-    r.boundary_distance =
-        std::min(r.boundary_distance, is_continuous(p) ? std::abs(l.real()) : std::abs(1.0 - std::abs(l)));
+  r.boundary_distance = boundary_distance(p, r.closed_loop_eigenvalues);
+  r.forward_error = NAN;
   r.residual_rel = riccati_residual(p, r.X);
   r.near_boundary = r.stabilizing && r.boundary_distance <= closed_loop_uncertainty(p, r);
   if (!r.X.allFinite() || !std::isfinite(r.residual_rel)) {
@@ -235,17 +243,6 @@ DirectSolution qz_method(const RiccatiProblem& p) {
   return d;
 }
 
-Mat residual_matrix_double(const RiccatiProblem& p, const Mat& X) {
-  if (is_continuous(p)) {
-    const Mat F = X * p.B + p.S;
-    const Mat AX = p.A.transpose() * X;  // X symmetric: X A = (A^T X)^T
-    return p.Q + AX + AX.transpose() - F * p.R.ldlt().solve(F.transpose());
-  }
-  const Mat F = p.A.transpose() * X * p.B + p.S;
-  const Mat W = p.R + p.B.transpose() * X * p.B;
-  return p.A.transpose() * X * p.A - X - F * W.ldlt().solve(F.transpose()) + p.Q;
-}
-
 /// Solves Ac^T dX + dX Ac + Rm = 0 with Ac = U1 T U1^-1 known in Schur form: Y = U1^T dX U1 solves
 /// T^T Y + Y T + U1^T Rm U1 = 0 (LAPACK dtrsyl), dX = U1^-T Y U1^-1.
 std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& Rm) {
@@ -272,7 +269,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
   // computed once, for the final iterate.
   const bool extended = p.A.rows() <= 60;
   auto residual = [&](const Mat& X) {
-    return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_matrix_double(p, X);
+    return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_in<double>(p, X);
   };
   const Mat X0 = 0.5 * (d.X + d.X.transpose());
   Mat X = X0;
@@ -291,7 +288,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, Rm), Xn, rn);
     if (!ok) {
       const Mat Ac = p.A - p.B * gain(p, X);
-      ok = corrected(is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm), Xn, rn);
+      ok = corrected(closed_loop_equation(p, Ac, Rm), Xn, rn);
     }
     if (!ok) break;
     X = Xn;
@@ -308,7 +305,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     r.iterations += accepted;
     r.method += "+newton";
   }
-  if (r.stabilizing) {
+  if (r.stabilizing && std::isnan(r.forward_error)) {
     const Mat Rm = residual(r.X);
     const auto dX = is_continuous(p) && d.T.size() ? lyapunov_in_schur_basis(d, Rm) : std::optional<Mat>();
     if (dX) {
@@ -532,23 +529,20 @@ RiccatiProblem normalized(const RiccatiProblem& in) {
 }
 
 namespace {
-/// Res(X) evaluated in long double (p must be normalized).
-LMat residual_matrix(const RiccatiProblem& p, const Mat& Xd) {
-  const LMat A = p.A.cast<long double>(), B = p.B.cast<long double>(), Q = p.Q.cast<long double>(),
-             R = p.R.cast<long double>(), S = p.S.cast<long double>(), X = Xd.cast<long double>();
-  LMat res;
-  static_assert(sizeof(long double) > sizeof(double), "the residual needs extended precision");
+template <typename S>
+Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> residual_in(const RiccatiProblem& p, const Mat& Xd) {
+  using M = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+  const M A = p.A.cast<S>(), B = p.B.cast<S>(), Q = p.Q.cast<S>(), R = p.R.cast<S>(), Sx = p.S.cast<S>(),
+          X = Xd.cast<S>();
   if (is_continuous(p)) {
-    const LMat F = X * B + S;
-    const LMat AX = A.transpose() * X;
-    // X A = (A^T X)^T for a symmetric X: one n^3 product in long double instead of two.
-    res = Q + AX + (Xd == Xd.transpose() ? LMat(AX.transpose()) : LMat(X * A)) - F * R.ldlt().solve(F.transpose());
-  } else {
-    const LMat F = A.transpose() * X * B + S;
-    const LMat W = R + B.transpose() * X * B;
-    res = A.transpose() * X * A - X - F * W.ldlt().solve(F.transpose()) + Q;
+    const M F = X * B + Sx;
+    const M AX = A.transpose() * X;
+    // X A = (A^T X)^T for a symmetric X: one n^3 product instead of two.
+    return Q + AX + (Xd == Xd.transpose() ? M(AX.transpose()) : M(X * A)) - F * R.ldlt().solve(F.transpose());
   }
-  return res;
+  const M F = A.transpose() * X * B + Sx;
+  const M W = R + B.transpose() * X * B;
+  return A.transpose() * X * A - X - F * W.ldlt().solve(F.transpose()) + Q;
 }
 }  // namespace
 
@@ -596,7 +590,7 @@ std::vector<NewtonIterate> newton_iterates(const RiccatiProblem& in, const Mat& 
     const Mat Ac = p.A - p.B * K;
     const Mat SK = p.S * K;
     const Mat C = p.Q - SK - SK.transpose() + K.transpose() * p.R * K;
-    const auto X = is_continuous(p) ? solve_lyapunov(Ac, C) : solve_stein_doubling(Ac, C);
+    const auto X = closed_loop_equation(p, Ac, C);
     if (!X) break;
     const Mat Kn = gain(p, *X);
     out.push_back({*X, Kn});
@@ -767,12 +761,13 @@ std::optional<Mat> stabilizing_gain(const RiccatiProblem& p, std::string& why) {
 void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, double tol) { certify(p, X, r, tol); }
 
 void estimate_forward_error(const RiccatiProblem& p, RiccatiResult& r) {
-  r.forward_error = NAN;
-  if (!r.stabilizing) return;
-  const Mat Rm = residual_matrix(p, r.X).cast<double>();
-  const Mat Ac = p.A - p.B * r.K;
-  const auto dX = is_continuous(p) ? solve_lyapunov(Ac, Rm) : solve_stein_doubling(Ac, Rm);
+  if (!r.stabilizing || std::isfinite(r.forward_error)) return;  // certify's near-boundary test may have it
+  const auto dX = closed_loop_equation(p, p.A - p.B * r.K, residual_matrix(p, r.X).cast<double>());
   if (dX) r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
+}
+
+std::optional<Mat> solve_closed_loop_equation(const RiccatiProblem& p, const Mat& Ac, const Mat& C) {
+  return closed_loop_equation(p, Ac, C);
 }
 
 }  // namespace flexarm

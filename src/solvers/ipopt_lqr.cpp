@@ -464,7 +464,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   }
   const Mat Ac = p.A - p.B * K0;
   const Mat C = p.Q - p.S * K0 - K0.transpose() * p.S.transpose() + K0.transpose() * p.R * K0;
-  const auto P0 = cont ? solve_lyapunov(Ac, C) : solve_stein_doubling(Ac, C);
+  const auto P0 = solve_closed_loop_equation(p, Ac, C);
   if (!P0) {
     r.status = RiccatiStatus::kNumericalFailure;
     r.message = "the Lyapunov/Stein equation of K0 could not be solved";

@@ -96,6 +96,9 @@ std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C);
 /// A^T X A - X + C = 0 by Smith's doubling (A must be Schur stable); nullopt if it does not converge.
 std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C);
 
+/// Ac^T X + X Ac + C = 0 (continuous problem) or Ac^T X Ac - X + C = 0 (discrete problem).
+std::optional<Mat> solve_closed_loop_equation(const RiccatiProblem& problem, const Mat& Ac, const Mat& C);
+
 /// One Newton (Kleinman / Hewer) step from gain K: the X of the closed loop, then the improved gain.
 struct NewtonIterate {
   Mat X, K;
@@ -115,7 +118,8 @@ std::optional<Mat> stabilizing_gain(const RiccatiProblem& normalized_problem, st
 /// long-double residual, the stabilising and near-boundary checks, and the status against `tol`.
 void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol);
 
-/// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error).
+/// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error,
+/// unless certification already did).
 void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiResult& r);
 
 }  // namespace flexarm
