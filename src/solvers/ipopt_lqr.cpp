@@ -22,7 +22,55 @@ struct Pair {
   int u, v;
 };
 
-class AreNlp final : public Ipopt::TNLP {
+/// What both formulations share: free variables, equality constraints g(x) = 0, dense Jacobian and
+/// Hessian (lower triangle) structures, and the multipliers of the upper-triangle constraints of a
+/// symmetric matrix equation as one symmetric matrix.
+class EqualityNlp : public Ipopt::TNLP {
+ public:
+  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
+    for (Index i = 0; i < n; ++i) {
+      xl[i] = -2e19;
+      xu[i] = 2e19;
+    }
+    for (Index i = 0; i < m; ++i) gl[i] = gu[i] = 0.0;
+    return true;
+  }
+
+ protected:
+  static void dense_structure(Index rows, Index cols, Index* iRow, Index* jCol) {
+    Index e = 0;
+    for (Index r = 0; r < rows; ++r)
+      for (Index c = 0; c < cols; ++c) {
+        iRow[e] = r;
+        jCol[e] = c;
+        ++e;
+      }
+  }
+  static void lower_triangle_structure(Index n, Index* iRow, Index* jCol) {
+    Index e = 0;
+    for (Index r = 0; r < n; ++r)
+      for (Index c = 0; c <= r; ++c) {
+        iRow[e] = r;
+        jCol[e] = c;
+        ++e;
+      }
+  }
+  /// sum_k lambda_k F(u_k, v_k) over the upper triangle = <Lambda, F> for a symmetric F.
+  static Mat symmetric_multipliers(const std::vector<Pair>& idx, const Number* lambda, int n) {
+    Mat L = Mat::Zero(n, n);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const auto [u, v] = idx[k];
+      if (u == v) {
+        L(u, u) = lambda[k];
+      } else {
+        L(u, v) = L(v, u) = 0.5 * lambda[k];
+      }
+    }
+    return L;
+  }
+};
+
+class AreNlp final : public EqualityNlp {
  public:
   AreNlp(const RiccatiProblem& p, Mat P0) : p_(p), n_(static_cast<int>(p.A.rows())), P0_(std::move(P0)) {
     for (int i = 0; i < n_; ++i)
@@ -40,7 +88,6 @@ class AreNlp final : public Ipopt::TNLP {
   }
 
   Mat solution;
-  Ipopt::SolverReturn status{Ipopt::UNASSIGNED};
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = nv_;
@@ -48,14 +95,6 @@ class AreNlp final : public Ipopt::TNLP {
     nnz_jac = nv_ * nv_;
     nnz_h = nv_ * (nv_ + 1) / 2;
     style = TNLP::C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
-    for (Index i = 0; i < n; ++i) {
-      xl[i] = -2e19;
-      xu[i] = 2e19;
-    }
-    for (Index i = 0; i < m; ++i) gl[i] = gu[i] = 0.0;
     return true;
   }
   bool get_starting_point(Index, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
@@ -80,13 +119,7 @@ class AreNlp final : public Ipopt::TNLP {
   }
   bool eval_jac_g(Index, const Number* x, bool, Index, Index, Index* iRow, Index* jCol, Number* values) override {
     if (!values) {
-      Index e = 0;
-      for (int r = 0; r < nv_; ++r)
-        for (int c = 0; c < nv_; ++c) {
-          iRow[e] = r;
-          jCol[e] = c;
-          ++e;
-        }
+      dense_structure(nv_, nv_, iRow, jCol);
       return true;
     }
     prepare(matrix(x));
@@ -101,26 +134,11 @@ class AreNlp final : public Ipopt::TNLP {
   bool eval_h(Index, const Number* x, bool, Number, Index, const Number* lambda, bool, Index, Index* iRow, Index* jCol,
               Number* values) override {
     if (!values) {
-      Index e = 0;
-      for (int r = 0; r < nv_; ++r)
-        for (int c = 0; c <= r; ++c) {
-          iRow[e] = r;
-          jCol[e] = c;
-          ++e;
-        }
+      lower_triangle_structure(nv_, iRow, jCol);
       return true;
     }
     prepare(matrix(x));
-    // Lambda as a symmetric matrix: sum_kl lambda_kl F_kl = <Ls, F> for symmetric F.
-    Mat Ls = Mat::Zero(n_, n_);
-    for (int k = 0; k < nv_; ++k) {
-      const auto [u, v] = idx_[static_cast<size_t>(k)];
-      if (u == v) {
-        Ls(u, u) = lambda[k];
-      } else {
-        Ls(u, v) = Ls(v, u) = 0.5 * lambda[k];
-      }
-    }
+    const Mat Ls = symmetric_multipliers(idx_, lambda, n_);
     // H_{rc} = <Ls, d2F[E_r, E_c]> = -2 tr(Ls M_r N M_c^T) with the dense factors of each form.
     std::vector<Mat> left(static_cast<size_t>(nv_)), right(static_cast<size_t>(nv_));
     for (int k = 0; k < nv_; ++k) second_factors(k, left[static_cast<size_t>(k)], right[static_cast<size_t>(k)]);
@@ -131,10 +149,9 @@ class AreNlp final : public Ipopt::TNLP {
     }
     return true;
   }
-  void finalize_solution(Ipopt::SolverReturn st, Index, const Number* x, const Number*, const Number*, Index,
+  void finalize_solution(Ipopt::SolverReturn, Index, const Number* x, const Number*, const Number*, Index,
                          const Number*, const Number*, Number, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
-    status = st;
     solution = matrix(x);
   }
 
@@ -208,7 +225,7 @@ class AreNlp final : public Ipopt::TNLP {
 ///                       Gamma = Lambda (continuous), Ac Lambda (discrete)
 ///   H_LL[(c,d),(e,f)] = 2 delta_df (sigma Sigma0 + N)_ec,  N = Lambda Ac^T + Ac Lambda (continuous),
 ///                       Ac Lambda Ac^T - Lambda (discrete).
-class GainNlp final : public Ipopt::TNLP {
+class GainNlp final : public EqualityNlp {
  public:
   GainNlp(const RiccatiProblem& p, const Mat& K0, const Mat& L0, Mat Sigma0)
       : p_(p), n_(static_cast<int>(p.A.rows())), m_(static_cast<int>(p.B.cols())), K0_(K0), L0_(L0),
@@ -223,7 +240,6 @@ class GainNlp final : public Ipopt::TNLP {
   }
 
   Mat K, P;
-  Ipopt::SolverReturn status{Ipopt::UNASSIGNED};
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = nk_ + nl_;
@@ -231,14 +247,6 @@ class GainNlp final : public Ipopt::TNLP {
     nnz_jac = nc_ * n;
     nnz_h = n * (n + 1) / 2;
     style = TNLP::C_STYLE;
-    return true;
-  }
-  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
-    for (Index i = 0; i < n; ++i) {
-      xl[i] = -2e19;
-      xu[i] = 2e19;
-    }
-    for (Index i = 0; i < m; ++i) gl[i] = gu[i] = 0.0;
     return true;
   }
   bool get_starting_point(Index, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
@@ -267,13 +275,7 @@ class GainNlp final : public Ipopt::TNLP {
   }
   bool eval_jac_g(Index nv, const Number* x, bool, Index, Index, Index* iRow, Index* jCol, Number* values) override {
     if (!values) {
-      Index e = 0;
-      for (int r = 0; r < nc_; ++r)
-        for (int c = 0; c < nv; ++c) {
-          iRow[e] = r;
-          jCol[e] = c;
-          ++e;
-        }
+      dense_structure(nc_, nv, iRow, jCol);
       return true;
     }
     prepare(x);
@@ -297,25 +299,11 @@ class GainNlp final : public Ipopt::TNLP {
   bool eval_h(Index nv, const Number* x, bool, Number sigma, Index, const Number* lambda, bool, Index, Index* iRow,
               Index* jCol, Number* values) override {
     if (!values) {
-      Index e = 0;
-      for (int r = 0; r < nv; ++r)
-        for (int c = 0; c <= r; ++c) {
-          iRow[e] = r;
-          jCol[e] = c;
-          ++e;
-        }
+      lower_triangle_structure(nv, iRow, jCol);
       return true;
     }
     prepare(x);
-    Mat Lam = Mat::Zero(n_, n_);
-    for (int k = 0; k < nc_; ++k) {
-      const auto [u, v] = con_[static_cast<size_t>(k)];
-      if (u == v) {
-        Lam(u, u) = lambda[k];
-      } else {
-        Lam(u, v) = Lam(v, u) = 0.5 * lambda[k];
-      }
-    }
+    const Mat Lam = symmetric_multipliers(con_, lambda, n_);
     const bool cont = p_.domain == TimeDomain::kContinuous;
     const Mat Rk = cont ? p_.R : Mat(p_.R + p_.B.transpose() * P_ * p_.B);
     const Mat Gam = cont ? Lam : Mat(Ac_ * Lam);
@@ -343,10 +331,9 @@ class GainNlp final : public Ipopt::TNLP {
       for (int c = 0; c <= r; ++c) values[e++] = H(r, c);
     return true;
   }
-  void finalize_solution(Ipopt::SolverReturn st, Index, const Number* x, const Number*, const Number*, Index,
+  void finalize_solution(Ipopt::SolverReturn, Index, const Number* x, const Number*, const Number*, Index,
                          const Number*, const Number*, Number, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
-    status = st;
     prepare(x);
     K = K_;
     P = P_;
