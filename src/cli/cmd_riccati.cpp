@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
-#include "cli/json_util.hpp"
+#include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/io/riccati_input.hpp"

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "flexarm/io/json.hpp"
 #include "flexarm/io/plots.hpp"
 #include "flexarm/io/run_output.hpp"
 
@@ -12,16 +13,6 @@ namespace flexarm {
 namespace {
 
 namespace fs = std::filesystem;
-
-nlohmann::json rows(const Mat& M) {
-  nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json r = nlohmann::json::array();
-    for (Eigen::Index k = 0; k < M.cols(); ++k) r.push_back(M(i, k));
-    j.push_back(r);
-  }
-  return j;
-}
 
 nlohmann::json per_output(const ModalJob& job, const Vec& v) {
   nlohmann::json j;
@@ -102,7 +93,7 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
   j["ceres"] = r.fit.message;
   j["notes"] = r.notes;
   j["time_s"] = r.time_s;
-  j["state_space"] = {{"A", rows(r.model.A)}, {"B", rows(r.model.B)}, {"C", rows(r.model.C)}, {"D", rows(r.model.D)}};
+  j["state_space"] = {{"A", json_rows(r.model.A)}, {"B", json_rows(r.model.B)}, {"C", json_rows(r.model.C)}, {"D", json_rows(r.model.D)}};
   return j;
 }
 

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "flexarm/io/json.hpp"
 #include "flexarm/io/learn_problem.hpp"
 #include "flexarm/io/run_output.hpp"
 
@@ -15,16 +16,6 @@ namespace flexarm {
 namespace {
 
 namespace fs = std::filesystem;
-
-nlohmann::json rows(const Mat& m) {
-  nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    nlohmann::json r = nlohmann::json::array();
-    for (Eigen::Index k = 0; k < m.cols(); ++k) r.push_back(m(i, k));
-    j.push_back(r);
-  }
-  return j;
-}
 
 nlohmann::json number_or_null(double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
 nlohmann::json count_or_null(long v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
@@ -50,11 +41,11 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
     a["reference_status"] = r.reference.ok() ? std::string("ok") : std::string(to_string(r.reference.status));
     a["reference_residual_rel"] = r.reference.residual_rel;
     const bool any = !r.trace.iterates.empty();
-    a["P"] = any ? rows(r.trace.iterates.back().P) : nlohmann::json(nullptr);
-    a["K"] = any ? rows(r.trace.iterates.back().K) : nlohmann::json(nullptr);
-    a["P_star"] = rows(r.reference.X);
-    a["K_star"] = rows(r.reference.K);
-    a["K0"] = rows(r.K0);
+    a["P"] = any ? json_rows(r.trace.iterates.back().P) : nlohmann::json(nullptr);
+    a["K"] = any ? json_rows(r.trace.iterates.back().K) : nlohmann::json(nullptr);
+    a["P_star"] = json_rows(r.reference.X);
+    a["K_star"] = json_rows(r.reference.K);
+    a["K0"] = json_rows(r.K0);
     a["rel_err_P"] = number_or_null(r.rel_err_P);
     a["rel_err_K"] = number_or_null(r.rel_err_K);
     a["samples"] = r.trace.samples;
@@ -79,23 +70,23 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       x["rel_dev_P_newton"] = number_or_null(c.rel_dev_P);
       x["rel_dev_K_newton"] = number_or_null(c.rel_dev_K);
       x["stabilizing"] = c.stabilizing;
-      x["P"] = rows(it.P);
-      x["K"] = rows(it.K);
+      x["P"] = json_rows(it.P);
+      x["K"] = json_rows(it.K);
       its.push_back(x);
     }
     a["iterations"] = its;
     if (r.identified) {
       nlohmann::json id;
-      id["A"] = rows(r.A_id);
-      id["B"] = rows(r.B_id);
+      id["A"] = json_rows(r.A_id);
+      id["B"] = json_rows(r.B_id);
       id["one_step_residual_rel"] = r.id_residual_rel;
       id["status"] = r.identified_reference.ok() ? std::string("ok") : r.identified_reference.message;
-      id["P_star"] = rows(r.identified_reference.X);
-      id["K_star"] = rows(r.identified_reference.K);
+      id["P_star"] = json_rows(r.identified_reference.X);
+      id["K_star"] = json_rows(r.identified_reference.K);
       id["rel_err_P"] = number_or_null(r.rel_err_P_identified);
       id["rel_err_K"] = number_or_null(r.rel_err_K_identified);
       a["identified_model"] = id;
-      a["nominal_model"] = {{"A", rows(r.problem.A)}, {"B", rows(r.problem.B)}};
+      a["nominal_model"] = {{"A", json_rows(r.problem.A)}, {"B", json_rows(r.problem.B)}};
     }
     j["algorithms"][to_string(r.algorithm)] = a;
   }

@@ -1,12 +1,12 @@
 #pragma once
-// JSON helpers shared by the subcommands.
+/// @file JSON helpers shared by the outputs (summaries, --json).
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "flexarm/core/types.hpp"
 
-namespace flexarm::cli {
+namespace flexarm {
 
 /// A matrix as an array of rows.
 inline nlohmann::json json_rows(const Mat& m) {
@@ -19,4 +19,4 @@ inline nlohmann::json json_rows(const Mat& m) {
   return j;
 }
 
-}  // namespace flexarm::cli
+}  // namespace flexarm
