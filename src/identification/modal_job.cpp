@@ -12,13 +12,11 @@
 namespace flexarm {
 namespace {
 
-double logistic(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
-
 /// Frequency and damping of mode k with their delta-method sigmas from the covariance of (rho, phi).
 ModeEstimate mode_estimate(const ModalLayout& L, const Vec& th, const Mat& cov, int k, double dt) {
   const int o = k * L.per_mode();
-  const double sr = logistic(th(o)), sp = logistic(th(o + 1));
-  const double r = kModalRadiusMax * sr, a = M_PI * sp, l = std::log(r);
+  const double sr = modal_logistic(th(o)), sp = modal_logistic(th(o + 1));
+  const double r = modal_radius(th(o)), a = modal_angle(th(o + 1)), l = std::log(r);
   const double h = std::pow(l * l + a * a, 1.5);
   // f = a / (2 pi dt); zeta = -l / sqrt(l^2 + a^2); dl/drho = 1 - sr, da/dphi = pi sp (1 - sp).
   const double scale = dt > 0 ? 1.0 / dt : 1.0;
@@ -26,8 +24,8 @@ ModeEstimate mode_estimate(const ModalLayout& L, const Vec& th, const Mat& cov, 
   const double dz_dl = -a * a / h, dz_da = l * a / h;
   const double dz_drho = dz_dl * (1 - sr), dz_dphi = dz_da * M_PI * sp * (1 - sp);
   ModeEstimate m;
-  m.frequency = a / (2 * M_PI) * scale;
-  m.damping = -l / std::sqrt(l * l + a * a);
+  m.frequency = modal_frequency(th, L, k) * scale;
+  m.damping = modal_damping(th, L, k);
   if (cov.size()) {
     const Mat2 C = cov.block(o, o, 2, 2);
     const Vec2 gz(dz_drho, dz_dphi);

@@ -10,7 +10,6 @@
 namespace flexarm {
 namespace {
 
-double logistic(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
 double logit(double p) { return std::log(p / (1.0 - p)); }
 
 }  // namespace
@@ -23,7 +22,7 @@ StateSpaceModel modal_to_state_space(const ModalLayout& L, const Vec& th) {
   md.C = Mat::Zero(p, n);
   for (int k = 0; k < N; ++k) {
     const int o = k * L.per_mode();
-    const double r = kModalRadiusMax * logistic(th(o)), a = M_PI * logistic(th(o + 1));
+    const double r = modal_radius(th(o)), a = modal_angle(th(o + 1));
     md.A.block(2 * k, 2 * k, 2, 2) << r * std::cos(a), -r * std::sin(a), r * std::sin(a), r * std::cos(a);
     md.B(2 * k, 0) = 1.0;
     for (int j = 1; j < m; ++j) {
@@ -126,11 +125,11 @@ Vec state_space_to_modal(const ModalLayout& L, const StateSpaceModel& md, std::v
 }
 
 double modal_frequency(const Vec& th, const ModalLayout& L, int k) {
-  return 0.5 * logistic(th(k * L.per_mode() + 1));  // theta / (2 pi)
+  return modal_angle(th(k * L.per_mode() + 1)) / (2 * M_PI);
 }
 
 double modal_damping(const Vec& th, const ModalLayout& L, int k) {
-  const double r = kModalRadiusMax * logistic(th(k * L.per_mode())), a = M_PI * logistic(th(k * L.per_mode() + 1));
+  const double r = modal_radius(th(k * L.per_mode())), a = modal_angle(th(k * L.per_mode() + 1));
   const double lr = std::log(r);
   return -lr / std::sqrt(lr * lr + a * a);
 }

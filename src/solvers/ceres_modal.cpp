@@ -14,15 +14,6 @@
 namespace flexarm {
 namespace {
 
-/// 1 / (1 + e^-x) without overflow for either sign (its Jet derivative too).
-template <typename T>
-T logistic(const T& x) {
-  using std::exp;
-  if (x >= T(0.0)) return T(1.0) / (T(1.0) + exp(-x));
-  const T e = exp(x);
-  return e / (T(1.0) + e);
-}
-
 /// Ceres reports through glog; the fit reports through its result. Only fatal messages pass.
 void quiet_glog() {
   static std::once_flag once;
@@ -44,8 +35,8 @@ struct OutputError {
     std::vector<T> a11(N), a12(N), B(static_cast<size_t>(n * m)), C(static_cast<size_t>(p * n)), x(n), xn(n);
     for (int k = 0; k < N; ++k) {
       const int o = k * L.per_mode();
-      const T r = T(kModalRadiusMax) * logistic(th[o]);
-      const T ang = T(M_PI) * logistic(th[o + 1]);
+      const T r = modal_radius(th[o]);
+      const T ang = modal_angle(th[o + 1]);
       a11[k] = r * cos(ang);
       a12[k] = r * sin(ang);  // A_k = [a11 -a12; a12 a11]
       B[static_cast<size_t>(2 * k)] = T(1.0);

@@ -8,6 +8,7 @@
 /// Parameter vector: per mode [rho, phi, B_k(:, 1..m-1) column-major, C_k column-major], then vec(D),
 /// then x0 (2N). A per-sample frequency f = theta / (2 pi) cycles/sample (or Hz with a sample time),
 /// damping zeta = -ln r / sqrt(ln^2 r + theta^2) (the continuous-time pole's).
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,24 @@
 namespace flexarm {
 
 inline constexpr double kModalRadiusMax = 1.0 - 1e-9;
+
+/// 1 / (1 + e^-x) without overflow for either sign; a template so that Ceres Jets go through it too.
+template <typename T>
+T modal_logistic(const T& x) {
+  using std::exp;
+  if (x >= T(0.0)) return T(1.0) / (T(1.0) + exp(-x));
+  const T e = exp(x);
+  return e / (T(1.0) + e);
+}
+/// The pole radius r of parameter rho and the pole angle theta of parameter phi.
+template <typename T>
+T modal_radius(const T& rho) {
+  return T(kModalRadiusMax) * modal_logistic(rho);
+}
+template <typename T>
+T modal_angle(const T& phi) {
+  return T(M_PI) * modal_logistic(phi);
+}
 
 struct ModalLayout {
   int modes{0}, inputs{0}, outputs{0};
