@@ -124,6 +124,18 @@ Vec state_space_to_modal(const ModalLayout& L, const StateSpaceModel& md, std::v
   return th;
 }
 
+std::string modal_parameter_name(const ModalLayout& L, int i) {
+  if (i >= L.x0_offset()) return fmt::format("x0[{}]", i - L.x0_offset());
+  if (i >= L.d_offset()) return fmt::format("D[{}][{}]", (i - L.d_offset()) % L.outputs, (i - L.d_offset()) / L.outputs);
+  const int k = i / L.per_mode(), o = i % L.per_mode();
+  if (o == 0) return fmt::format("mode{}.rho", k + 1);
+  if (o == 1) return fmt::format("mode{}.phi", k + 1);
+  const int nb = 2 * (L.inputs - 1);
+  if (o - 2 < nb) return fmt::format("mode{}.B[{}][{}]", k + 1, (o - 2) % 2, (o - 2) / 2 + 1);
+  const int c = o - 2 - nb;
+  return fmt::format("mode{}.C[{}][{}]", k + 1, c % L.outputs, c / L.outputs);
+}
+
 double modal_frequency(const Vec& th, const ModalLayout& L, int k) {
   return modal_angle(th(k * L.per_mode() + 1)) / (2 * M_PI);
 }

@@ -34,6 +34,12 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
   j["outputs"] = job.outputs;
   j["model"] = fmt::format("{} modes (state order {}), discrete time, stable by construction", job.modes, 2 * job.modes);
   j["protocol"] = r.protocol;
+  if (job.detrend) {
+    nlohmann::json um;
+    for (size_t q = 0; q < job.inputs.size(); ++q) um[job.inputs[q]] = r.u_mean(static_cast<Eigen::Index>(q));
+    j["detrend"] = {{"u_mean", um}, {"y_mean", per_output(job, r.y_mean)},
+                    {"use", "the model maps u - u_mean to y - y_mean"}};
+  }
   j["frequency_unit"] = freq_unit(job);
   if (job.sample_time <= 0) j["time"] = "normalised (no time column and no --dt): frequencies in cycles/sample";
   nlohmann::json params, freqs = nlohmann::json::array(), damp = nlohmann::json::array();
@@ -136,6 +142,9 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
     model += fmt::format("  - {{frequency: {:.10g}, frequency_sigma: {:.3g}, damping: {:.10g}, damping_sigma: {:.3g}}}\n",
                          m.frequency, m.frequency_sigma, m.damping, m.damping_sigma);
   model += fmt::format("frequency_unit: {}\n", freq_unit(job));
+  if (job.detrend)
+    model += fmt::format("# detrended: the model maps u - u_mean to y - y_mean\nu_mean: [{:.17g}]\ny_mean: [{:.17g}]\n",
+                         fmt::join(r.u_mean, ", "), fmt::join(r.y_mean, ", "));
   write_file_atomic(d / "model.yaml", model);
   write_file_atomic(d / "job.yaml",
                     fmt::format("# Resolved options of this run\nlog: {}\ninputs: [{}]\noutputs: [{}]\nmodal: {}\n"

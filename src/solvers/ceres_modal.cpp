@@ -1,4 +1,5 @@
 // Ceres adapter for the modal output-error fit. The only file with Ceres headers for it.
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 #include <vector>
@@ -149,11 +150,27 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const std::vector<Experime
             out.sigma * out.sigma * scale.cwiseInverse().asDiagonal() * inv * scale.cwiseInverse().asDiagonal();
         out.covariance = full.topLeftCorner(P, P);
       } else {
-        out.null_direction = svd.matrixV().col(Pall - 1).cwiseQuotient(scale);
+        // The undetermined combination, named by its largest components (in scaled units, where the
+        // sizes compare).
+        const Vec v = svd.matrixV().col(Pall - 1);
+        out.null_direction = v.cwiseQuotient(scale);
+        std::vector<int> order(static_cast<size_t>(Pall));
+        for (int i = 0; i < Pall; ++i) order[static_cast<size_t>(i)] = i;
+        std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(v(a)) > std::abs(v(b)); });
+        int deficiency = 0;
+        for (int i = 0; i < Pall; ++i) deficiency += sv(i) <= 1e-10 * sv(0) ? 1 : 0;
+        std::string combo;
+        for (size_t k = 0; k < std::min<size_t>(4, order.size()); ++k) {
+          const int i = order[k];
+          if (std::abs(v(i)) < 0.1 * std::abs(v(order[0]))) break;
+          const std::string name = i < P ? modal_parameter_name(L, i)
+                                         : fmt::format("segment{}.x0[{}]", (i - P) / n + 2, (i - P) % n);
+          combo += fmt::format("{}{:+.2f} {}", k ? " " : "", v(i), name);
+        }
         out.covariance_note = fmt::format(
-            "the Jacobian is rank deficient (column-scaled condition {:.3g}): a parameter combination is not "
-            "identifiable from these data; no covariance",
-            out.scaled_condition);
+            "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}), "
+            "e.g. the parameter combination {}: not identifiable from these data; no covariance",
+            deficiency, Pall, out.scaled_condition, combo);
       }
     } else {
       out.covariance_note = "the Jacobian could not be evaluated at the solution: no covariance";

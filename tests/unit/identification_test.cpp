@@ -215,6 +215,23 @@ TEST(Identification, SegmentsCutOutABadStretchWithoutJoiningAcrossIt) {
   EXPECT_THROW(run_modal_identification(job), InputError);
 }
 
+// An input that never moves (u2 = 0): its residues and feed-through are not determined by the data.
+// The fit still runs, but no covariance is claimed and the note names the undetermined parameters.
+TEST(Identification, ADeadInputIsReportedAsNotIdentifiable) {
+  const ModalLayout L{2, 2, 1};
+  const StateSpaceModel sys = known_system(2, 1);
+  Mat u = random_input(400, 2, 4);
+  u.col(1).setZero();
+  const Mat y = simulate(sys, u);
+  std::vector<std::string> notes;
+  const auto fit = fit_modal_output_error(L, u, y, state_space_to_modal(L, po_moesp(u, y, 4, 10).model, notes));
+  EXPECT_EQ(fit.covariance.size(), 0);
+  EXPECT_NE(fit.covariance_note.find("not identifiable"), std::string::npos) << fit.covariance_note;
+  // Every parameter of input 2 (index 1) is a B column or D entry; the named combination is made of them.
+  EXPECT_TRUE(fit.covariance_note.find("][1]") != std::string::npos) << fit.covariance_note;
+  EXPECT_NEAR(modal_frequency(fit.theta, L, 1), 0.13, 1e-8);  // what the data do determine is still right
+}
+
 TEST(Identification, DaisyRobotArmOrderFourMeetsTheGoal) {
   const auto f = testing::shared_data() / "daisy_robot_arm" / "robot_arm.dat";
   if (!std::filesystem::exists(f)) GTEST_SKIP() << "DaISy data not found at " << f;

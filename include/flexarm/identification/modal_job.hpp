@@ -47,7 +47,7 @@ struct ModalReport {
   int estimation_pieces{1}, validation_pieces{1};
   Mat y_validation, yhat_validation;  ///< for plots and files (validation pieces one after the other)
   std::vector<Eigen::Index> validation_rows;  ///< record row (0-based) of each validation sample
-  Vec u_mean, y_mean;                 ///< removed when detrend
+  Vec u_mean, y_mean;                 ///< removed when detrend (written to summary.json and model.yaml)
   double time_s{0};
 };
 

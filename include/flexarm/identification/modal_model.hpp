@@ -52,6 +52,9 @@ StateSpaceModel modal_to_state_space(const ModalLayout& layout, const Vec& theta
 /// same modulus at a small angle, r >= 1 by 0.999) and `notes` says so.
 Vec state_space_to_modal(const ModalLayout& layout, const StateSpaceModel& model, std::vector<std::string>& notes);
 
+/// The name of parameter i: mode1.rho, mode1.phi, mode1.B[r][j], mode1.C[i][c], D[i][j], x0[i].
+std::string modal_parameter_name(const ModalLayout& layout, int index);
+
 /// Natural frequency (cycles per sample) and damping ratio of mode k.
 double modal_frequency(const Vec& theta, const ModalLayout& layout, int k);
 double modal_damping(const Vec& theta, const ModalLayout& layout, int k);
