@@ -14,6 +14,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "test_data.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -158,8 +160,7 @@ TEST(Cli, HelpAndVersion) {
 namespace {
 
 TEST(Cli, RiccatiJsonHasTheDocumentedKeys) {
-  const char* env = std::getenv("FLEXARM_SHARED_DATA");
-  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
+  const std::string f = (flexarm::testing::shared_data() / "rl/subudhi_double_integrator.json").string();
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const CmdResult r = run("riccati " + f + " --method all --json");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -222,8 +223,7 @@ TEST(Cli, RiccatiOfTheLinearisedArmTakesQAndRFromTheProblemFile) {
 
 TEST(Cli, RiccatiJsonOfAFailedMethodIsStillJson) {
   // DAREX 1.4 has a singular R and a known X: ipopt-gain refuses it; the JSON says why (exit 3).
-  const char* env = std::getenv("FLEXARM_SHARED_DATA");
-  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/riccati/darex/darex_1_4.json";
+  const std::string f = (flexarm::testing::shared_data() / "riccati/darex/darex_1_4.json").string();
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const CmdResult r = run("riccati " + f + " --method ipopt-gain --json");
   EXPECT_EQ(r.code, 3) << r.out;
@@ -233,8 +233,7 @@ TEST(Cli, RiccatiJsonOfAFailedMethodIsStillJson) {
 }
 
 TEST(Cli, LearnReachesTheRiccatiSolutionAndWritesItsRunDirectory) {
-  const char* env = std::getenv("FLEXARM_SHARED_DATA");
-  const std::string f = std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/rl/subudhi_double_integrator.json";
+  const std::string f = (flexarm::testing::shared_data() / "rl/subudhi_double_integrator.json").string();
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const fs::path out = scratch("learn");
   const CmdResult r = run("learn " + f + " --json --no-plots --out " + out.string());
@@ -343,13 +342,8 @@ TEST(Cli, LearnFromACsvLogReachesTheDareOfThePlantThatProducedIt) {
 namespace flexarm {
 namespace {
 
-std::string daisy(const std::string& rel) {
-  const char* env = std::getenv("FLEXARM_SHARED_DATA");
-  return std::string(env ? env : FLEXARM_SHARED_DATA_DEFAULT) + "/" + rel;
-}
-
 TEST(Cli, IdentifyModalOnTheDaisyRobotArmWritesItsRunDirectory) {
-  const std::string f = daisy("daisy_robot_arm/robot_arm.dat");
+  const std::string f = (flexarm::testing::shared_data() / "daisy_robot_arm/robot_arm.dat").string();
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const fs::path out = scratch("identify_arm");
   const CmdResult r = run("identify " + f + " --modal 2 --columns u,y --json --no-plots --out " + out.string());
@@ -369,7 +363,7 @@ TEST(Cli, IdentifyModalOnTheDaisyRobotArmWritesItsRunDirectory) {
 }
 
 TEST(Cli, IdentifyModalMimoCdPlayerArmReportsPerOutputFit) {
-  const std::string f = daisy("daisy_cd_player_arm/CD_player_arm.csv");
+  const std::string f = (flexarm::testing::shared_data() / "daisy_cd_player_arm/CD_player_arm.csv").string();
   if (!fs::exists(f)) GTEST_SKIP() << f;
   const fs::path out = scratch("identify_cd");
   const CmdResult r =
