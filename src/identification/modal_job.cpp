@@ -82,7 +82,7 @@ ModalReport run_modal_identification(const ModalJob& job) {
   if (job.segments.empty()) pieces.push_back({0, N});
   for (const auto& [b, e] : job.segments) {
     if (!(b >= 0 && e <= N && b < e))
-      throw InputError(fmt::format("identify: segment {}-{} is not within the record's rows 1-{}", b + 1, e, N));
+      throw InputError(fmt::format("identify: segment {}-{} is empty or not within the record's rows 1-{}", b + 1, e, N));
     if (!pieces.empty() && b < pieces.back().end)
       throw InputError(fmt::format("identify: segment {}-{} overlaps or precedes the one before", b + 1, e));
     pieces.push_back({b, e});
