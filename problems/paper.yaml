@@ -36,7 +36,10 @@ payload_schedule:
   - {t: 35.0, mass: 0.157}
 # Tolerances: rtol 1e-6, atol 1e-9 give the same metrics as 1e-8 / 1e-10 to 3 significant digits (max
 # difference 0.1 %, measured on this scenario) in half the time; the benchmarks use 1e-8.
-simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, output_period: 0.01}
+# Adams with fixed-point iteration: the same metrics as BDF/Newton to 3-4 digits, 2x faster (no Jacobian
+# or LU at each of the 50 000 ZOH restarts; docs/MODEL.md).
+simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, output_period: 0.01, method: adams,
+             nonlinear_solver: fixed_point}
 # Eq. (25): theta_d1 = theta_d2 = 10 sin(0.05 t); "10" must be degrees (10 rad would leave +-90 deg).
 trajectory: {type: sine, amplitude_deg: [10, 10], omega: [0.05, 0.05]}
 # The paper's three controllers (docs/PAPER_REPRODUCTION.md explains every choice).

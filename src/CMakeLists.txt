@@ -35,6 +35,12 @@ add_library(flexarm_core
   identification/modal_job.cpp
   solvers/ceres_modal.cpp
   solvers/nlopt_optimizer.cpp
+  tuning/run_terms.cpp
+  tuning/tune_job.cpp
+  tuning/tune_evaluator.cpp
+  tuning/tune_journal.cpp
+  tuning/tune_search.cpp
+  tuning/tune_output.cpp
   solvers/versions.cpp
   io/yaml_reader.cpp
   io/problem.cpp
@@ -66,6 +72,7 @@ add_executable(flexarm
   cli/cmd_riccati.cpp
   cli/cmd_learn.cpp
   cli/cmd_identify.cpp
+  cli/cmd_tune.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
 target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -1,7 +1,5 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
-#include <atomic>
 #include <chrono>
-#include <future>
 #include <iostream>
 #include <memory>
 
@@ -9,6 +7,7 @@
 
 #include "cli/commands.hpp"
 #include "flexarm/core/error.hpp"
+#include "flexarm/core/parallel.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/plots.hpp"
 #include "flexarm/io/problem.hpp"
@@ -58,8 +57,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
     }
   }
 
-  // Everything is validated: stage the output, run (in parallel, one thread per controller, at most 2
-  // at a time on this machine's 2 cores), write, plot, commit.
+  // Everything is validated: stage the output, run (in parallel), write, plot, commit.
   const auto out_path = a.out.empty() ? new_run_path("results", p.name) : std::filesystem::path(a.out);
   StagedDirectory dir(out_path);
   const auto start = std::chrono::steady_clock::now();
@@ -71,16 +69,9 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
                                       runs[i].result.saturated_samples, p.simulation.control_period);
     if (const auto* rl = dynamic_cast<const ActorCriticRL*>(controllers[i].get())) runs[i].updates = rl->updates();
   };
-  // A work queue on at most 2 threads (this machine's cores): a slow run does not hold up the others.
-  const unsigned workers = static_cast<unsigned>(
-      std::min<size_t>(names.size(), std::max(1u, std::min(2u, std::thread::hardware_concurrency()))));
-  std::atomic<size_t> next{0};
-  std::vector<std::future<void>> pool;
-  for (unsigned w = 0; w < workers; ++w)
-    pool.push_back(std::async(std::launch::async, [&] {
-      for (size_t i = next++; i < names.size(); i = next++) one(i);
-    }));
-  for (auto& f : pool) f.get();
+  // At most 2 at a time (this machine's cores): a slow run does not hold up the others.
+  const unsigned workers = static_cast<unsigned>(std::min<size_t>(names.size(), std::min(2u, resolve_threads(0))));
+  parallel_for(names.size(), workers, one);
   const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_run_files(dir, p, runs, sim_wall);
   std::string plot_note = "plots skipped (--no-plots)";

@@ -15,5 +15,6 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
 void add_riccati_command(CLI::App& app, int& exit_code);
 void add_learn_command(CLI::App& app, int& exit_code);
 void add_identify_command(CLI::App& app, int& exit_code);
+void add_tune_command(CLI::App& app, int& exit_code);
 
 }  // namespace flexarm::cli

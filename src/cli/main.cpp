@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   flexarm::cli::add_riccati_command(app, exit_code);
   flexarm::cli::add_learn_command(app, exit_code);
   flexarm::cli::add_identify_command(app, exit_code);
+  flexarm::cli::add_tune_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -132,7 +132,7 @@ void read_schedule(const YamlReader& r, Problem& p) {
 
 void read_simulation(const YamlReader& r, Problem& p) {
   r.expect_map({"t_end", "control_period", "rtol", "atol", "output_period", "jacobian", "saturate",
-                "reinit_torque_jump", "max_steps", "method", "warm_restart"});
+                "reinit_torque_jump", "max_steps", "method", "nonlinear_solver", "warm_restart"});
   auto& s = p.simulation;
   s.t_end = positive(r, "t_end", s.t_end);
   s.control_period = positive(r, "control_period", s.control_period);
@@ -149,6 +149,9 @@ void read_simulation(const YamlReader& r, Problem& p) {
   s.method = r.get_string("method", s.method);
   if (s.method != "bdf" && s.method != "adams")
     r.child("method").fail(fmt::format("must be 'bdf' or 'adams', got '{}'", s.method));
+  s.nonlinear_solver = r.get_string("nonlinear_solver", s.nonlinear_solver);
+  if (s.nonlinear_solver != "newton" && s.nonlinear_solver != "fixed_point")
+    r.child("nonlinear_solver").fail(fmt::format("must be 'newton' or 'fixed_point', got '{}'", s.nonlinear_solver));
   s.warm_restart = r.get_bool("warm_restart", s.warm_restart);
   s.saturate = r.get_bool("saturate", s.saturate);
   s.reinit_torque_jump = non_negative(r, "reinit_torque_jump", s.reinit_torque_jump);
@@ -446,6 +449,7 @@ std::string to_yaml(const Problem& p) {
   root["simulation"]["output_period"] = s.output_period;
   root["simulation"]["jacobian"] = s.analytic_jacobian ? "analytic" : "difference_quotient";
   root["simulation"]["method"] = s.method;
+  root["simulation"]["nonlinear_solver"] = s.nonlinear_solver;
   root["simulation"]["warm_restart"] = s.warm_restart;
   root["simulation"]["saturate"] = s.saturate;
   root["simulation"]["reinit_torque_jump"] = s.reinit_torque_jump;

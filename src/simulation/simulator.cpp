@@ -70,6 +70,8 @@ std::string SimulationOptions::invalid_reason() const {
   if (!(std::isfinite(reinit_torque_jump) && reinit_torque_jump >= 0))
     return fmt::format("reinit_torque_jump must be >= 0, got {}", reinit_torque_jump);
   if (method != "bdf" && method != "adams") return fmt::format("method must be 'bdf' or 'adams', got '{}'", method);
+  if (nonlinear_solver != "newton" && nonlinear_solver != "fixed_point")
+    return fmt::format("nonlinear_solver must be 'newton' or 'fixed_point', got '{}'", nonlinear_solver);
   if (max_steps < 1) return fmt::format("max_steps must be >= 1, got {}", max_steps);
   return {};
 }
@@ -87,7 +89,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   ArmOde ode(model, opt.analytic_jacobian);
   InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
   ode.terms = &terms;
-  solvers::CvodeIntegrator integ(ode, 2 * n, solvers::CvodeOptions{opt.method == "bdf", opt.warm_restart, opt.rtol, opt.atol, opt.max_steps, 0.0});
+  solvers::CvodeIntegrator integ(ode, 2 * n, solvers::CvodeOptions{opt.method == "bdf", opt.nonlinear_solver == "fixed_point", opt.warm_restart, opt.rtol, opt.atol, opt.max_steps, 0.0});
 
   // Log layout.
   auto& cols = res.log.columns;

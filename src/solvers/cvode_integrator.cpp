@@ -4,6 +4,7 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <fmt/format.h>
@@ -48,6 +49,7 @@ struct CvodeIntegrator::Impl {
   N_Vector y{nullptr};
   SUNMatrix A{nullptr};
   SUNLinearSolver LS{nullptr};
+  SUNNonlinearSolver NLS{nullptr};  // fixed point (else CVODE's default Newton)
   void* mem{nullptr};
   int n{0};
   bool initialised{false};
@@ -60,6 +62,7 @@ struct CvodeIntegrator::Impl {
   ~Impl() {
     if (mem) CVodeFree(&mem);
     if (LS) SUNLinSolFree(LS);
+    if (NLS) SUNNonlinSolFree(NLS);
     if (A) SUNMatDestroy(A);
     if (y) N_VDestroy(y);
     if (ctx) SUNContext_Free(&ctx);
@@ -87,8 +90,15 @@ CvodeIntegrator::CvodeIntegrator(OdeSystem& system, int n, const CvodeOptions& o
   I.check(CVodeInit(I.mem, rhs_trampoline, 0.0, I.y), "CVodeInit");
   I.check(CVodeSetUserData(I.mem, &system), "CVodeSetUserData");
   I.check(CVodeSStolerances(I.mem, options.rtol, options.atol), "CVodeSStolerances");
-  I.check(CVodeSetLinearSolver(I.mem, I.LS, I.A), "CVodeSetLinearSolver");
-  if (system.has_jacobian()) I.check(CVodeSetJacFn(I.mem, jac_trampoline), "CVodeSetJacFn");
+  if (options.fixed_point) {
+    // Functional iteration: no Jacobian, no linear solve (CVODE cuts the step where it does not converge).
+    I.NLS = SUNNonlinSol_FixedPoint(I.y, 0, I.ctx);
+    if (!I.NLS) throw InternalError("SUNNonlinSol_FixedPoint failed");
+    I.check(CVodeSetNonlinearSolver(I.mem, I.NLS), "CVodeSetNonlinearSolver");
+  } else {
+    I.check(CVodeSetLinearSolver(I.mem, I.LS, I.A), "CVodeSetLinearSolver");
+    if (system.has_jacobian()) I.check(CVodeSetJacFn(I.mem, jac_trampoline), "CVodeSetJacFn");
+  }
   I.check(CVodeSetMaxNumSteps(I.mem, options.max_steps), "CVodeSetMaxNumSteps");
   if (options.max_step > 0) I.check(CVodeSetMaxStep(I.mem, options.max_step), "CVodeSetMaxStep");
 }

@@ -1,6 +1,6 @@
 #pragma once
-// Private adapter: the only place that includes SUNDIALS headers. BDF with a dense direct linear
-// solver; every SUNDIALS return code is checked and reported by its CVODE flag name.
+// Private adapter: the only place that includes SUNDIALS headers. BDF or Adams, with Newton and a
+// dense direct linear solver or with fixed-point iteration; every SUNDIALS return code is checked and reported by its CVODE flag name.
 #include <memory>
 #include <string>
 
@@ -20,7 +20,8 @@ class OdeSystem {
 };
 
 struct CvodeOptions {
-  bool bdf{true};           ///< BDF (stiff) or Adams–Moulton (non-stiff); both with Newton + dense solver
+  bool bdf{true};           ///< BDF (stiff) or Adams–Moulton (non-stiff)
+  bool fixed_point{false};  ///< fixed-point iteration instead of Newton with the dense solver (no Jacobian)
   bool warm_restart{true};  ///< after reinit(), start from the last step size instead of CVODE's estimate
   double rtol{1e-8};
   double atol{1e-10};

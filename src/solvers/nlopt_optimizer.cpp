@@ -104,6 +104,17 @@ nlopt_algorithm parse(const std::string& name, const char* key) {
 
 }  // namespace
 
+void validate_settings(const OptimizerSettings& s) {
+  const nlopt_algorithm a = parse(s.algorithm, "algorithm");
+  if (a == NLOPT_G_MLSL || a == NLOPT_G_MLSL_LDS) (void)parse(s.local_algorithm, "local_algorithm");
+  if (s.max_evaluations < 1) throw InputError(fmt::format("max_evaluations must be >= 1, got {}", s.max_evaluations));
+  if (!(s.max_time_s >= 0)) throw InputError(fmt::format("max_time_s must be >= 0, got {}", s.max_time_s));
+  if (!(s.xtol_rel >= 0) || !(s.ftol_rel >= 0))
+    throw InputError(fmt::format("xtol_rel and ftol_rel must be >= 0, got {} and {}", s.xtol_rel, s.ftol_rel));
+  if (!(s.initial_step > 0 && s.initial_step <= 1))
+    throw InputError(fmt::format("initial_step must be in (0, 1] (the unit cube), got {}", s.initial_step));
+}
+
 OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp, const OptimizerSettings& s) {
   const auto start = std::chrono::steady_clock::now();
   const auto n = x0.size();
@@ -119,7 +130,7 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
     if (!(x0(i) >= sp.lower(i) && x0(i) <= sp.upper(i)))
       throw InputError(fmt::format("variable {}: initial value {} outside [{}, {}]", i, x0(i), sp.lower(i), sp.upper(i)));
   }
-  if (s.max_evaluations < 1) throw InputError(fmt::format("max_evaluations must be >= 1, got {}", s.max_evaluations));
+  validate_settings(s);
   const nlopt_algorithm alg = parse(s.algorithm, "algorithm");
   OptimizeResult out;
   Context ctx{&f, &sp, &s, &out};

@@ -27,7 +27,8 @@ struct SimulationOptions {
   double atol{1e-10};           ///< CVODE absolute tolerance (all states)
   double output_period{0.01};   ///< log period [s]
   std::string method{"bdf"};     ///< CVODE linear multistep method: bdf | adams
-  bool analytic_jacobian{true};  ///< exact Jacobian, or CVODE's difference quotients
+  std::string nonlinear_solver{"newton"};  ///< newton (dense direct solver) | fixed_point (no Jacobian)
+  bool analytic_jacobian{true};  ///< exact Jacobian, or CVODE's difference quotients (Newton only)
   bool warm_restart{true};       ///< after a re-initialisation, first try half the last step size
   bool saturate{true};           ///< clip torques at the actuator limits
   double reinit_torque_jump{0.0};  ///< re-initialise CVODE when |dtau| > this fraction of the limit

@@ -55,6 +55,10 @@ struct OptimizeResult {
 
 using Objective = std::function<double(const Vec& x)>;
 
+/// Checks the settings alone (algorithm names known and derivative-free, budgets and tolerances valid).
+/// @throws InputError naming the setting and its value.
+void validate_settings(const OptimizerSettings& settings);
+
 /// @throws InputError for an unknown algorithm, bounds that are empty or not finite, a log scale with
 /// lower <= 0, or x0 outside the bounds.
 OptimizeResult minimize(const Objective& objective, const Vec& x0, const SearchSpace& space,

@@ -1,0 +1,280 @@
+// flexarm tune JOB | tune --resume DIR | merge DIR...: the gain search (docs/TUNING.md).
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "cli/commands.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/core/parallel.hpp"
+#include "flexarm/io/atomic_output.hpp"
+#include "flexarm/io/run_output.hpp"
+#include "flexarm/tuning/tune_output.hpp"
+
+namespace flexarm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TuneArgs {
+  std::string job, out, resume, progress{"auto"}, shard;
+  unsigned threads{0};
+  long seed{-1};
+  bool json{false}, no_plots{false};
+};
+
+struct MergeArgs {
+  std::vector<std::string> dirs;
+  std::string out;
+  unsigned threads{0};
+  bool json{false}, no_plots{false};
+};
+
+// A Ctrl-C says where the journal is (async-signal-safe: write and _exit only).
+char g_interrupt_note[1024] = "";
+extern "C" void on_interrupt(int) {
+  if (g_interrupt_note[0]) (void)!write(STDERR_FILENO, g_interrupt_note, std::strlen(g_interrupt_note));
+  _exit(130);
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open", p.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// "i/N" with 0 <= i < N.
+std::pair<int, int> parse_shard(const std::string& s) {
+  const auto slash = s.find('/');
+  int i = -1, n = -1;
+  try {
+    if (slash != std::string::npos) {
+      size_t a = 0, b = 0;
+      i = std::stoi(s.substr(0, slash), &a);
+      n = std::stoi(s.substr(slash + 1), &b);
+      if (a != slash || b != s.size() - slash - 1) i = -1;
+    }
+  } catch (...) {
+    i = -1;
+  }
+  if (i < 0 || n < 1 || i >= n) throw InputError(fmt::format("--shard '{}': expected i/N with 0 <= i < N", s));
+  return {i, n};
+}
+
+/// Progress: a line on a terminal (stderr), one JSON line per evaluation (stdout), or nothing.
+std::function<void(const TuneProgress&)> progress_printer(const std::string& mode) {
+  const bool line = mode == "auto" && isatty(STDERR_FILENO);
+  const bool js = mode == "json";
+  auto sim_time = std::make_shared<std::pair<double, int>>(0.0, 0);
+  return [=](const TuneProgress& p) {
+    const auto& e = p.entry->eval;
+    if (!e.replayed) {
+      sim_time->first += e.wall_time_s;
+      sim_time->second += 1;
+    }
+    const double per = sim_time->second ? sim_time->first / sim_time->second : 0.0;
+    const double remaining = per * std::max(0, p.budget - p.evaluations);
+    if (js) {
+      nlohmann::json j = {{"evaluation", p.evaluations}, {"budget", p.budget}, {"start", p.entry->start},
+                          {"index", p.entry->index},    {"status", e.status},  {"replayed", e.replayed},
+                          {"elapsed_s", p.elapsed_s},   {"remaining_s_at_most", remaining}};
+      j["value"] = std::isfinite(e.value) ? nlohmann::json(e.value) : nlohmann::json(nullptr);
+      j["best"] = p.best_value;
+      std::cout << j.dump() << "\n" << std::flush;
+    } else if (line) {
+      std::cerr << fmt::format("\r  evaluation {}/{} (start {}), best {:.6g}, {:.1f} s elapsed, at most {:.0f} s left   ",
+                               p.evaluations, p.budget, p.entry->start, p.best_value, p.elapsed_s, remaining)
+                << std::flush;
+    }
+  };
+}
+
+void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, const std::string& note, bool json,
+                  const std::string& progress) {
+  if (progress == "auto" && isatty(STDERR_FILENO)) std::cerr << "\n";
+  if (json) {
+    std::cout << read_text(dir / "summary.json") << std::flush;
+    return;
+  }
+  fmt::print("tune {}: {} on {} scenario(s), {} variable(s), {}\n\n{}", job.name, job.controller, job.scenarios.size(),
+             job.variables.size(), job.search.algorithm, tune_report(job, r));
+  if (!note.empty()) fmt::print("figures: {}\n", note);
+  fmt::print("results: {}\n", dir.string());
+}
+
+/// Runs (or continues) the search in `dir`; the directory is created only once the start point is
+/// known to be feasible, so a bad job leaves nothing behind.
+int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vector<JournalEntry> replay,
+           const TuneArgs& a) {
+  std::unique_ptr<JournalWriter> journal;
+  const bool fresh = replay.empty();
+  if (!fresh) journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), replay);
+  std::snprintf(g_interrupt_note, sizeof g_interrupt_note,
+                "\nflexarm: interrupted; the journal keeps every finished evaluation: flexarm tune --resume %s\n",
+                dir.string().c_str());
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+
+  TuneRunOptions opt;
+  opt.threads = info.threads;
+  opt.shard_index = info.shard_index;
+  opt.shard_count = info.shard_count;
+  opt.replay = std::move(replay);
+  auto printer = progress_printer(a.progress);
+  opt.on_evaluation = [&](const TuneProgress& p) {
+    if (!journal) {  // the first evaluation is the (feasible) start point: create the run directory now
+      fs::create_directories(dir);
+      write_file_atomic(dir / "job.yaml", to_yaml(job));
+      write_file_atomic(dir / "run.json", tune_run_json(info));
+      write_file_atomic(dir / "versions.json", versions_json());
+      write_file_atomic(dir / "problem.resolved.yaml", to_yaml(job.base));
+      journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), std::vector<JournalEntry>{});
+    }
+    if (!p.entry->eval.replayed) journal->append(*p.entry);
+    printer(p);
+  };
+  const TuneResult r = run_tune(job, opt);
+  const std::string note = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
+  print_result(job, r, dir, note, a.json, a.progress);
+  return r.status == "ok" ? kExitOk : kExitNotOk;
+}
+
+int execute_tune(const TuneArgs& a) {
+  if (a.progress != "auto" && a.progress != "json" && a.progress != "none")
+    throw InputError(fmt::format("--progress '{}': expected auto, json or none", a.progress));
+  TuneRunInfo info;
+  info.threads = resolve_threads(a.threads);
+  if (!a.resume.empty()) {
+    if (!a.job.empty() || !a.shard.empty() || a.seed >= 0 || !a.out.empty())
+      throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed or --out");
+    const fs::path dir = a.resume;
+    if (!fs::is_regular_file(dir / "job.yaml") || !fs::is_regular_file(dir / "journal.jsonl"))
+      throw InputError(fmt::format("--resume {}: not a flexarm tune run directory (no job.yaml and journal.jsonl)",
+                                   dir.string()));
+    const TuneJob job = load_tune_job_text(read_text(dir / "job.yaml"), (dir / "job.yaml").string(), dir.string());
+    const TuneRunInfo stored = read_tune_run_json(dir / "run.json");
+    info.shard_index = stored.shard_index;
+    info.shard_count = stored.shard_count;
+    int torn = 0;
+    auto entries = read_journal((dir / "journal.jsonl").string(), &torn);
+    if (entries.empty()) throw InputError(fmt::format("--resume {}: the journal is empty", dir.string()));
+    if (a.progress != "json")
+      std::cerr << fmt::format("resuming {}: {} journaled evaluation(s){}\n", dir.string(), entries.size(),
+                               torn ? ", 1 torn line dropped" : "");
+    return run_in(job, dir, info, std::move(entries), a);
+  }
+  if (a.job.empty()) throw InputError("tune: give a JOB file, or --resume DIR");
+  TuneJob job = load_tune_job(a.job);
+  if (a.seed >= 0) job.seed = job.search.seed = static_cast<std::uint64_t>(a.seed);
+  if (!a.shard.empty()) {
+    std::tie(info.shard_index, info.shard_count) = parse_shard(a.shard);
+    if (shard_starts(job.starts, info.shard_index, info.shard_count).empty())
+      throw InputError(fmt::format("--shard {}: no starts in this shard (the job has {} start(s))", a.shard, job.starts));
+  }
+  fs::path dir = a.out;
+  if (dir.empty()) {
+    const std::string name = info.shard_count > 1 ? fmt::format("{}-shard{}of{}", job.name, info.shard_index, info.shard_count)
+                                                  : job.name;
+    dir = new_run_path("results", name);
+  } else if (fs::exists(dir) && !fs::is_empty(dir)) {
+    throw InputError(fmt::format("--out {}: exists and is not empty (continue a run with --resume {})", dir.string(),
+                                 dir.string()));
+  }
+  return run_in(job, dir, info, {}, a);
+}
+
+int execute_merge(const MergeArgs& a) {
+  if (a.dirs.empty()) throw InputError("merge: give the shards' run directories");
+  std::string job_text;
+  int count = -1;
+  std::set<int> seen;
+  std::vector<JournalEntry> all;
+  std::vector<std::string> from;
+  for (const auto& d : a.dirs) {
+    const fs::path dir = d;
+    const std::string text = read_text(dir / "job.yaml");
+    if (job_text.empty()) job_text = text;
+    if (text != job_text)
+      throw InputError(fmt::format("merge: {} is a different job from {} (job.yaml differs)", d, a.dirs.front()));
+    const TuneRunInfo info = read_tune_run_json(dir / "run.json");
+    if (count < 0) count = info.shard_count;
+    if (info.shard_count != count)
+      throw InputError(fmt::format("merge: {} is shard {}/{}, the others are of {}", d, info.shard_index, info.shard_count, count));
+    if (!seen.insert(info.shard_index).second)
+      throw InputError(fmt::format("merge: shard {}/{} is given twice ({})", info.shard_index, count, d));
+    if (!fs::is_regular_file(dir / "summary.json"))
+      throw InputError(fmt::format("merge: {} has not finished (no summary.json; continue it with flexarm tune --resume {})", d, d));
+    auto e = read_journal((dir / "journal.jsonl").string());
+    all.insert(all.end(), e.begin(), e.end());
+    from.push_back(fs::absolute(dir).string());
+  }
+  std::string missing;
+  for (int i = 0; i < count; ++i)
+    if (!seen.count(i)) missing += fmt::format("{}{}/{}", missing.empty() ? "" : ", ", i, count);
+  if (!missing.empty()) throw InputError(fmt::format("merge: shard(s) {} missing", missing));
+  const TuneJob job = load_tune_job_text(job_text, (fs::path(a.dirs.front()) / "job.yaml").string(), a.dirs.front());
+
+  TuneRunInfo info;
+  info.threads = resolve_threads(a.threads);
+  info.merged_from = from;
+  TuneRunOptions opt;
+  opt.threads = info.threads;
+  opt.replay = all;
+  opt.replay_only = true;
+  const TuneResult r = run_tune(job, opt);  // every evaluation replayed: nothing is simulated
+
+  const fs::path out = a.out.empty() ? new_run_path("results", job.name + "-merged") : fs::path(a.out);
+  StagedDirectory dir(out);
+  write_file_atomic(dir.path() / "job.yaml", job_text);
+  write_file_atomic(dir.path() / "run.json", tune_run_json(info));
+  write_file_atomic(dir.path() / "versions.json", versions_json());
+  write_file_atomic(dir.path() / "problem.resolved.yaml", to_yaml(job.base));
+  std::string journal;
+  for (const auto& e : all) journal += journal_line(e) + "\n";
+  write_file_atomic(dir.path() / "journal.jsonl", journal);
+  const std::string note = write_tune_results(dir.path(), job, r, info, !a.no_plots, info.threads);
+  dir.commit();
+  TuneArgs ta;
+  ta.json = a.json;
+  ta.progress = "none";
+  print_result(job, r, out, note, a.json, "none");
+  return r.status == "ok" ? kExitOk : kExitNotOk;
+}
+
+}  // namespace
+
+void add_tune_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<TuneArgs>();
+  CLI::App* t = app.add_subcommand("tune", "Gain search with NLopt over the scenarios of a tuning job (problems/tune/)");
+  t->add_option("job", a->job, "Tuning job YAML");
+  t->add_option("--resume", a->resume, "Continue the interrupted run in this directory");
+  t->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
+  t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)");
+  t->add_option("--seed", a->seed, "Override the job's seed")->check(CLI::NonNegativeNumber);
+  t->add_option("--shard", a->shard, "Run only the starts s = i, i+N, ... (i/N, 0 <= i < N); combine with flexarm merge");
+  t->add_option("--progress", a->progress, "auto (a line on a terminal) | json (a line per evaluation on stdout) | none");
+  t->add_flag("--json", a->json, "Print summary.json instead of the report");
+  t->add_flag("--no-plots", a->no_plots, "Do not draw the figures");
+  t->callback([a, &exit_code] { exit_code = execute_tune(*a); });
+
+  auto m = std::make_shared<MergeArgs>();
+  CLI::App* mg = app.add_subcommand("merge", "Combine the run directories of the shards of one tuning job");
+  mg->add_option("dirs", m->dirs, "The shards' run directories")->required();
+  mg->add_option("--out", m->out, "Merged run directory (default results/<name>-merged-<UTC time>)");
+  mg->add_option("--threads", m->threads, "Threads for the comparison runs (default: the machine's cores)");
+  mg->add_flag("--json", m->json, "Print summary.json instead of the report");
+  mg->add_flag("--no-plots", m->no_plots, "Do not draw the figures");
+  mg->callback([m, &exit_code] { exit_code = execute_merge(*m); });
+}
+
+}  // namespace flexarm::cli

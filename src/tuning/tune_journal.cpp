@@ -1,0 +1,127 @@
+#include "flexarm/tuning/tune_journal.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/io/atomic_output.hpp"
+
+namespace flexarm {
+namespace {
+
+using nlohmann::json;
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+double number(const json& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>(); }
+
+json to_json(const std::map<std::string, double>& m) {
+  json j = json::object();
+  for (const auto& [k, v] : m) j[k] = number(v);
+  return j;
+}
+std::map<std::string, double> map_from(const json& j) {
+  std::map<std::string, double> m;
+  for (auto it = j.begin(); it != j.end(); ++it) m[it.key()] = number(it.value());
+  return m;
+}
+
+}  // namespace
+
+std::string journal_line(const JournalEntry& e) {
+  json j;
+  j["start"] = e.start;
+  j["index"] = e.index;
+  j["x"] = std::vector<double>(e.eval.x.data(), e.eval.x.data() + e.eval.x.size());
+  j["status"] = e.eval.status;
+  j["reason"] = e.eval.reason;
+  j["objective"] = number(e.eval.objective);
+  j["value"] = number(e.eval.value);
+  j["wall_time_s"] = e.eval.wall_time_s;
+  json sc = json::array();
+  for (const auto& o : e.eval.scenarios)
+    sc.push_back({{"name", o.name},
+                  {"status", o.status},
+                  {"reason", o.reason},
+                  {"objective", number(o.objective)},
+                  {"wall_time_s", o.wall_time_s},
+                  {"terms", to_json(o.terms)},
+                  {"constraints", to_json(o.constraints)}});
+  j["scenarios"] = sc;
+  return j.dump();
+}
+
+JournalEntry parse_journal_line(const std::string& line, const std::string& where) {
+  JournalEntry e;
+  try {
+    const json j = json::parse(line);
+    e.start = j.at("start").get<int>();
+    e.index = j.at("index").get<int>();
+    const auto x = j.at("x").get<std::vector<double>>();
+    e.eval.x = Eigen::Map<const Vec>(x.data(), static_cast<Eigen::Index>(x.size()));
+    e.eval.status = j.at("status").get<std::string>();
+    e.eval.reason = j.at("reason").get<std::string>();
+    e.eval.objective = number(j.at("objective"));
+    e.eval.value = number(j.at("value"));
+    e.eval.wall_time_s = j.at("wall_time_s").get<double>();
+    for (const auto& s : j.at("scenarios")) {
+      ScenarioOutcome o;
+      o.name = s.at("name").get<std::string>();
+      o.status = s.at("status").get<std::string>();
+      o.reason = s.at("reason").get<std::string>();
+      o.objective = number(s.at("objective"));
+      o.wall_time_s = s.at("wall_time_s").get<double>();
+      o.terms = map_from(s.at("terms"));
+      o.constraints = map_from(s.at("constraints"));
+      e.eval.scenarios.push_back(std::move(o));
+    }
+  } catch (const json::exception& ex) {
+    throw InputError(fmt::format("{}: not a journal entry ({})", where, ex.what()));
+  }
+  return e;
+}
+
+std::vector<JournalEntry> read_journal(const std::string& path, int* torn) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the journal", path));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<JournalEntry> out;
+  if (torn) *torn = 0;
+  size_t pos = 0;
+  int line = 0;
+  while (pos < text.size()) {
+    ++line;
+    const size_t end = text.find('\n', pos);
+    if (end == std::string::npos) {  // no newline: the write was cut short
+      if (torn) *torn = 1;
+      break;
+    }
+    const std::string l = text.substr(pos, end - pos);
+    if (!l.empty()) out.push_back(parse_journal_line(l, fmt::format("{}:{}", path, line)));
+    pos = end + 1;
+  }
+  return out;
+}
+
+JournalWriter::JournalWriter(const std::string& path, const std::vector<JournalEntry>& keep) : path_(path) {
+  std::string text;
+  for (const auto& e : keep) text += journal_line(e) + "\n";
+  write_file_atomic(path, text);
+  file_ = std::fopen(path.c_str(), "ab");
+  if (!file_) throw InputError(fmt::format("{}: cannot open the journal for appending", path));
+}
+
+JournalWriter::~JournalWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void JournalWriter::append(const JournalEntry& e) {
+  const std::string line = journal_line(e) + "\n";
+  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
+    throw InputError(fmt::format("{}: cannot write the journal", path_));
+}
+
+}  // namespace flexarm
