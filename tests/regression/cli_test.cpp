@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <csignal>
+#include <tuple>
+#include <unistd.h>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -411,3 +414,178 @@ TEST(Cli, IdentifyBadLogsGiveAClearErrorAndNoOutput) {
 
 }  // namespace
 }  // namespace flexarm
+
+// ---- flexarm tune / merge (issue #7) ----
+
+namespace {
+
+/// The known-optimum tuning job with a smaller budget, written into `dir`.
+fs::path small_tune_job(const fs::path& dir, const std::string& search) {
+  std::ifstream in(kSource + "/problems/tune/rigid_ct_lqr.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string from = "search: {algorithm: LN_BOBYQA, max_evaluations: 200, xtol_rel: 1.0e-6}";
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos);
+  text.replace(at, from.size(), "search: " + search);
+  fs::create_directories(dir);
+  const fs::path job = dir / "job_in.yaml";
+  std::ofstream(job) << text;
+  return job;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+size_t count_lines(const fs::path& p) {
+  std::ifstream in(p);
+  size_t n = 0;
+  std::string l;
+  while (std::getline(in, l)) ++n;
+  return n;
+}
+
+TEST(Cli, TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete) {
+  const fs::path d = scratch("tune_json");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 12}");
+  const CmdResult r = run("tune " + job.string() + " --json --progress none --no-plots --out " + (d / "run").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"status", "best", "objective", "evaluations", "scenarios", "starts", "start", "time_s"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["best"].size(), 4u);
+  ASSERT_EQ(j["scenarios"].size(), 2u);
+  for (const char* k : {"before", "after"}) {
+    EXPECT_TRUE(j["scenarios"][0][k]["terms"].contains("ise_joint")) << k;
+    EXPECT_TRUE(j["scenarios"][0][k]["constraints"].contains("peak_torque")) << k;
+  }
+  EXPECT_LE(j["objective"].get<double>(), j["start_objective"].get<double>());
+  for (const char* f : {"job.yaml", "run.json", "journal.jsonl", "versions.json", "problem.resolved.yaml", "summary.json",
+                        "history.csv", "scenarios.csv", "best.problem.yaml"})
+    EXPECT_TRUE(fs::exists(d / "run" / f)) << f;
+  EXPECT_EQ(count_lines(d / "run" / "journal.jsonl"), static_cast<size_t>(j["simulated"].get<int>()));
+  // The tuned problem is a problem: it simulates.
+  const CmdResult s = run("simulate " + (d / "run" / "best.problem.yaml").string() + " --t-end 1 --no-plots --out " +
+                          (d / "sim").string());
+  EXPECT_EQ(s.code, 0) << s.out;
+}
+
+TEST(Cli, TuneProgressJsonIsOneLinePerEvaluation) {
+  const fs::path d = scratch("tune_progress");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_NELDERMEAD, max_evaluations: 6}");
+  const CmdResult r = run("tune " + job.string() + " --progress json --no-plots --out " + (d / "run").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::istringstream lines(r.out);
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] != '{') continue;
+    const auto j = nlohmann::json::parse(line);
+    for (const char* k : {"evaluation", "budget", "start", "value", "best", "status", "elapsed_s"}) EXPECT_TRUE(j.contains(k)) << k;
+    ++n;
+  }
+  EXPECT_EQ(n, 1 + 6);  // the start point's reference, then the budget
+}
+
+TEST(Cli, TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds) {
+  const fs::path d = scratch("tune_resume");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 40, xtol_rel: 1.0e-6}");
+  const fs::path whole = d / "whole", cut = d / "cut";
+  ASSERT_EQ(run("tune " + job.string() + " --progress none --no-plots --out " + whole.string()).code, 0);
+
+  // Start the same job, kill -9 it once some evaluations are journaled, then resume.
+  const std::string start = "sh -c '" + kBinary + " tune " + job.string() + " --progress none --no-plots --out " +
+                            cut.string() + " > /dev/null 2>&1 & echo $!'";
+  FILE* p = popen(start.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  long pid = 0;
+  ASSERT_EQ(fscanf(p, "%ld", &pid), 1);
+  pclose(p);
+  for (int i = 0; i < 600 && count_lines(cut / "journal.jsonl") < 8; ++i) usleep(50000);
+  ASSERT_GE(count_lines(cut / "journal.jsonl"), 8u) << "the run did not start";
+  ASSERT_EQ(kill(static_cast<pid_t>(pid), SIGKILL), 0);
+  for (int i = 0; i < 200 && kill(static_cast<pid_t>(pid), 0) == 0; ++i) usleep(20000);
+  EXPECT_FALSE(fs::exists(cut / "summary.json"));
+  const size_t journaled = count_lines(cut / "journal.jsonl");
+  const CmdResult r = run("tune --resume " + cut.string() + " --progress none --no-plots");
+  ASSERT_EQ(r.code, 0) << r.out;
+
+  const auto a = read_json(whole / "summary.json"), b = read_json(cut / "summary.json");
+  EXPECT_EQ(a["best"], b["best"]);  // bit for bit: the JSON numbers round-trip
+  EXPECT_EQ(a["objective"], b["objective"]);
+  EXPECT_EQ(a["evaluations"], b["evaluations"]);
+  EXPECT_GE(b["replayed"].get<int>(), static_cast<int>(journaled));
+  EXPECT_EQ(count_lines(cut / "journal.jsonl"), count_lines(whole / "journal.jsonl"));  // nothing journaled twice
+}
+
+TEST(Cli, TuneShardsRunWithXargsAndMergedEqualTheSingleRun) {
+  const fs::path d = scratch("tune_shards");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 10, starts: 3}");
+  ASSERT_EQ(run("tune " + job.string() + " --progress none --no-plots --out " + (d / "single").string()).code, 0);
+  const std::string shards = "printf '0\\n1\\n' | xargs -P 2 -I{} " + kBinary + " tune " + job.string() +
+                             " --shard {}/2 --threads 1 --progress none --no-plots --out " + (d / "shard").string() +
+                             "{} > /dev/null";
+  ASSERT_EQ(std::system(shards.c_str()), 0);
+  const CmdResult m = run("merge " + (d / "shard0").string() + " " + (d / "shard1").string() + " --no-plots --out " +
+                          (d / "merged").string());
+  ASSERT_EQ(m.code, 0) << m.out;
+  const auto one = read_json(d / "single" / "summary.json"), merged = read_json(d / "merged" / "summary.json");
+  EXPECT_EQ(merged["best"], one["best"]);
+  EXPECT_EQ(merged["evaluations"], one["evaluations"]);
+  EXPECT_EQ(merged["simulated"], 0);  // a merge replays, it does not simulate
+  EXPECT_EQ(merged["starts"].size(), 3u);
+  EXPECT_EQ(read_json(d / "shard1" / "summary.json")["starts"].size(), 1u);  // starts 1 of 0, 1, 2
+
+  // A merge with a shard missing says which.
+  const CmdResult partial = run("merge " + (d / "shard0").string() + " --no-plots --out " + (d / "partial").string());
+  EXPECT_EQ(partial.code, 2) << partial.out;
+  EXPECT_NE(partial.out.find("shard(s) 1/2 missing"), std::string::npos) << partial.out;
+  EXPECT_FALSE(fs::exists(d / "partial"));
+}
+
+TEST(Cli, TuneBadJobsExitTwoBeforeAnyWorkAndWriteNothing) {
+  const fs::path d = scratch("tune_bad");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 10}");
+  std::ifstream in(job);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string good = ss.str();
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
+      {"controllers.ct_pid.kd[1]", "controllers.ct_pid.kx[1]", "'controllers.ct_pid.kx' is not in the problem"},
+      {"lower: 0.1, upper: 10, log: true}\n  - {key: \"controllers.ct_pid.kd[0]\"", "lower: 10, upper: 1, log: true}\n  - {key: \"controllers.ct_pid.kd[0]\"", "empty bounds"},
+  };
+  for (size_t i = 0; i < 2; ++i) {
+    const auto& [from, to, message] = cases[i];
+    std::string text = good;
+    text.replace(text.find(from), from.size(), to);
+    const fs::path bad = d / fmt::format("bad{}.yaml", i);
+    std::ofstream(bad) << text;
+    const CmdResult r = run("tune " + bad.string() + " --no-plots --out " + (d / "out").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(bad.string() + ":"), std::string::npos) << r.out;  // file:line:column
+    EXPECT_FALSE(fs::exists(d / "out"));
+  }
+  // An infeasible start (motors of 1 mA) is found by simulating the start point, before the search
+  // and before the run directory exists.
+  std::string text = good;
+  const std::string payload = "payload: {mass: 0.157, inertia: 0.0}";
+  text.replace(text.find(payload), payload.size(), payload + "\n    actuators: {max_current: [0.001, 0.001]}");
+  std::ofstream(d / "infeasible.yaml") << text;
+  const CmdResult r = run("tune " + (d / "infeasible.yaml").string() + " --no-plots --out " + (d / "out").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("not feasible in scenario 'offset'"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(d / "out"));
+  // --out on a run directory refuses and points at --resume.
+  fs::create_directories(d / "taken");
+  std::ofstream(d / "taken" / "journal.jsonl") << "\n";
+  const CmdResult t = run("tune " + job.string() + " --out " + (d / "taken").string());
+  EXPECT_EQ(t.code, 2);
+  EXPECT_NE(t.out.find("--resume"), std::string::npos) << t.out;
+}
+
+}  // namespace
