@@ -8,6 +8,7 @@ flexarm_bench(bench_dynamics bench_dynamics.cpp)
 flexarm_bench(bench_simulation bench_simulation.cpp)
 flexarm_bench(bench_learning bench_learning.cpp)
 flexarm_bench(bench_identification bench_identification.cpp)
+flexarm_bench(bench_tuning bench_tuning.cpp)
 target_compile_definitions(bench_identification PRIVATE FLEXARM_SHARED_DATA_DIR="${FLEXARM_SHARED_DATA}")
 
 find_library(FLEXARM_SLICOT NAMES slicot)

@@ -1,6 +1,7 @@
 // Wall time of the paper's 50 s scenario under the joint PD at 1 kHz zero-order hold, with the
-// integrator options side by side: analytic vs difference-quotient Jacobian, BDF vs Adams, CVODE
-// re-initialised at every torque change vs continued across it, and several tolerances.
+// integrator options side by side: analytic vs difference-quotient Jacobian, BDF vs Adams, Newton vs
+// fixed-point iteration, CVODE re-initialised at every torque change vs continued across it, and
+// several tolerances.
 #include <benchmark/benchmark.h>
 
 #include "flexarm/io/problem.hpp"
@@ -15,6 +16,7 @@ struct Case {
   bool analytic;
   double rtol, atol;
   double reinit_jump;
+  const char* nonlinear{"newton"};
 };
 
 void run_case(benchmark::State& st, const Case& c) {
@@ -27,6 +29,7 @@ void run_case(benchmark::State& st, const Case& c) {
   s.options.rtol = c.rtol;
   s.options.atol = c.atol;
   s.options.reinit_torque_jump = c.reinit_jump;
+  s.options.nonlinear_solver = c.nonlinear;
   s.payload = p.schedule();
   s.trajectory = p.reference();
   SimulationResult r;
@@ -48,6 +51,8 @@ BENCHMARK_CAPTURE(BM_Paper50s, bdf_analytic_rtol1e-8, Case{"bdf", true, 1e-8, 1e
 BENCHMARK_CAPTURE(BM_Paper50s, bdf_dq_rtol1e-8, Case{"bdf", false, 1e-8, 1e-10, 0.0})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_Paper50s, bdf_analytic_noreinit_rtol1e-8, Case{"bdf", true, 1e-8, 1e-10, 1e9})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_Paper50s, adams_analytic_rtol1e-8, Case{"adams", true, 1e-8, 1e-10, 0.0})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Paper50s, adams_fixed_point_rtol1e-8, Case{"adams", true, 1e-8, 1e-10, 0.0, "fixed_point"})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_Paper50s, adams_fixed_point_rtol1e-6, Case{"adams", true, 1e-6, 1e-9, 0.0, "fixed_point"})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_Paper50s, bdf_analytic_rtol1e-6, Case{"bdf", true, 1e-6, 1e-8, 0.0})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_Paper50s, bdf_analytic_rtol1e-4, Case{"bdf", true, 1e-4, 1e-6, 0.0})->Unit(benchmark::kMillisecond)->Iterations(1);
 

@@ -25,4 +25,4 @@ objective:
   aggregate: worst
   normalise: start
 constraints: {peak_torque: true, joint_range: true, stability: true, max_growth_rate: 0.01}
-search: {algorithm: LN_BOBYQA, max_evaluations: 40, xtol_rel: 1.0e-3, initial_step: 0.15}
+search: {algorithm: LN_BOBYQA, max_evaluations: 20, xtol_rel: 1.0e-3, initial_step: 0.15}   # fits 60 s on 2 cores

@@ -99,7 +99,7 @@ std::function<void(const TuneProgress&)> progress_printer(const std::string& mod
   };
 }
 
-void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, const std::string& note, bool json,
+void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, const TuneWritten& w, bool json,
                   const std::string& progress) {
   if (progress == "auto" && isatty(STDERR_FILENO)) std::cerr << "\n";
   if (json) {
@@ -108,7 +108,9 @@ void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, 
   }
   fmt::print("tune {}: {} on {} scenario(s), {} variable(s), {}\n\n{}", job.name, job.controller, job.scenarios.size(),
              job.variables.size(), job.search.algorithm, tune_report(job, r));
-  if (!note.empty()) fmt::print("figures: {}\n", note);
+  if (!w.comparison_table.empty())
+    fmt::print("\nthe base problem ({}) with the start and the best values:\n{}\n", job.base.source, w.comparison_table);
+  if (!w.figures_note.empty()) fmt::print("figures: {}\n", w.figures_note);
   fmt::print("results: {}\n", dir.string());
 }
 
@@ -144,8 +146,8 @@ int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vecto
     printer(p);
   };
   const TuneResult r = run_tune(job, opt);
-  const std::string note = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
-  print_result(job, r, dir, note, a.json, a.progress);
+  const TuneWritten w = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
+  print_result(job, r, dir, w, a.json, a.progress);
   return r.status == "ok" ? kExitOk : kExitNotOk;
 }
 
@@ -242,12 +244,9 @@ int execute_merge(const MergeArgs& a) {
   std::string journal;
   for (const auto& e : all) journal += journal_line(e) + "\n";
   write_file_atomic(dir.path() / "journal.jsonl", journal);
-  const std::string note = write_tune_results(dir.path(), job, r, info, !a.no_plots, info.threads);
+  const TuneWritten w = write_tune_results(dir.path(), job, r, info, !a.no_plots, info.threads);
   dir.commit();
-  TuneArgs ta;
-  ta.json = a.json;
-  ta.progress = "none";
-  print_result(job, r, out, note, a.json, "none");
+  print_result(job, r, out, w, a.json, "none");
   return r.status == "ok" ? kExitOk : kExitNotOk;
 }
 

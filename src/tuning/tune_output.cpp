@@ -176,9 +176,8 @@ std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const Tune
   return runs;
 }
 
-std::string write_tune_results(const std::filesystem::path& dir, const TuneJob& job, const TuneResult& r,
+TuneWritten write_tune_results(const std::filesystem::path& dir, const TuneJob& job, const TuneResult& r,
                                const TuneRunInfo& info, bool plots, unsigned threads) {
-  namespace fs = std::filesystem;
   std::string note;
   std::vector<ControllerRun> comparison;
   if (job.compare) {
@@ -203,7 +202,7 @@ std::string write_tune_results(const std::filesystem::path& dir, const TuneJob& 
     if (!why.empty()) note += (note.empty() ? "" : "; ") + why;
   }
   write_file_atomic(dir / "summary.json", tune_summary_json(job, r, info, comparison));
-  return note;
+  return {note, comparison.empty() ? std::string() : comparison_table(comparison)};
 }
 
 std::string tune_report(const TuneJob& job, const TuneResult& r) {

@@ -33,9 +33,13 @@ TuneRunInfo read_tune_run_json(const std::filesystem::path& path);
 /// The base problem simulated with the start values ("start") and the best values ("tuned").
 std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const TuneResult& result, unsigned threads);
 
-/// Writes every result file into `dir` (each atomically, summary.json last); returns why figures are
-/// missing (empty when drawn or not asked for).
-std::string write_tune_results(const std::filesystem::path& dir, const TuneJob& job, const TuneResult& result,
+struct TuneWritten {
+  std::string figures_note;      ///< why figures are missing (empty when drawn or not asked for)
+  std::string comparison_table;  ///< flexarm run's metrics table of start vs tuned (empty without compare)
+};
+
+/// Writes every result file into `dir` (each atomically, summary.json last).
+TuneWritten write_tune_results(const std::filesystem::path& dir, const TuneJob& job, const TuneResult& result,
                                const TuneRunInfo& info, bool plots, unsigned threads);
 
 /// The text `flexarm tune` prints: best values against the start, per-scenario objective before and
