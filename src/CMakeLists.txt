@@ -34,6 +34,8 @@ add_library(flexarm_core
   identification/modal_model.cpp
   identification/modal_job.cpp
   solvers/ceres_modal.cpp
+  identification/greybox_model.cpp
+  solvers/ceres_greybox.cpp
   solvers/nlopt_optimizer.cpp
   tuning/run_terms.cpp
   tuning/tune_job.cpp

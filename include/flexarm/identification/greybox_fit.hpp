@@ -1,0 +1,72 @@
+#pragma once
+/// @file Grey-box output-error fit of the arm's physical parameters (identification/greybox_model.hpp)
+/// with Ceres, by multiple shooting: the record is cut into segments of `segment_samples` samples, each
+/// with its own initial state estimated; the residuals are the output errors of every sample (each
+/// output divided by its standard deviation over the record) and the continuity gaps between a
+/// segment's end and the next one's initial state (each state component divided by its spread, times
+/// `continuity_weight`). Derivatives are exact: the RK4 simulation runs on Ceres Jets. Parameter bounds
+/// are Ceres bounds. The covariance is σ² (JᵀJ)⁻¹ of the whole Jacobian at the solution (column-scaled,
+/// QR, SVD), so the parameters' block is marginal over the segment states; it is valid only for
+/// independent N(0, σ²) errors of the scaled outputs.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "flexarm/identification/greybox_model.hpp"
+
+namespace flexarm {
+
+/// A uniformly sampled record: torques held over each sample.
+struct GreyBoxData {
+  double dt{0.0};
+  Mat u;  ///< N x 2 joint torques [N m]
+  Mat y;  ///< N x ny measured outputs
+  std::vector<std::string> outputs;
+};
+
+struct GreyBoxFitOptions {
+  int segment_samples{50};
+  int substeps{0};  ///< RK4 steps per sample; 0: the fewest with h·ω_max ≤ 0.5
+  double continuity_weight{1.0};
+  int max_iterations{100};
+  unsigned threads{1};
+  bool covariance{true};
+};
+
+struct GreyBoxFit {
+  bool converged{false};
+  std::string message;
+  int iterations{0};
+  double cost{0.0};  ///< ½ Σ residual² (scaled)
+  double time_s{0.0};
+  Vec values;        ///< parameter values (not scaled)
+  Vec sigma;         ///< their formal σ (NaN when the covariance is refused)
+  Mat correlation;   ///< of the parameters (empty when refused)
+  std::string covariance_note;
+  double scaled_condition{0.0};                ///< of the column-scaled Jacobian
+  std::vector<std::string> weak_directions;    ///< the least determined parameter combinations, in words
+  double residual_sigma{0.0};                  ///< of the scaled output errors
+  Vec output_scale;                            ///< standard deviation of each output over the record
+  std::vector<Vec> segment_states;             ///< initial state of every segment
+  int substeps{0};
+  double max_continuity_gap{0.0};              ///< largest scaled continuity residual at the solution
+};
+
+/// RK4 substeps for a sample period: the fewest with h·ω_max ≤ 0.5.
+int greybox_substeps(const GreyBoxModel& model, double dt);
+
+GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const Vec& start,
+                       const GreyBoxFitOptions& options = {});
+
+/// The outputs of a free run from x0 (N x ny); nullopt if the inertia stops being positive definite.
+std::optional<Mat> simulate_greybox(const GreyBoxModel& model, const Vec& values, const Vec& x0, const Mat& u,
+                                    double dt, int substeps, const Mat& C);
+
+/// The initial state that makes the free run fit the record best (output error, parameters fixed).
+Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, const GreyBoxData& data, int substeps);
+
+/// A state guessed from the measured outputs at sample k: angles measured, rates by central
+/// differences, each link's deflection put in its first mode.
+Vec guess_greybox_state(const GreyBoxModel& model, const GreyBoxData& data, int k);
+
+}  // namespace flexarm

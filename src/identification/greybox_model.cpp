@@ -1,0 +1,140 @@
+#include "flexarm/identification/greybox_model.hpp"
+
+#include <algorithm>
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+
+namespace flexarm {
+namespace {
+
+const char* kEstimable =
+    "plant.links[0].EI, plant.links[1].EI, plant.damping.modal_zeta, plant.damping.joint_viscous[0], "
+    "plant.damping.joint_viscous[1], plant.payload.mass, plant.payload.inertia";
+
+GreyParameter parse(const std::string& key, const Problem& p) {
+  GreyParameter g;
+  g.key = key;
+  const auto& pl = p.plant;
+  if (key == "plant.links[0].EI" || key == "plant.links[1].EI") {
+    g.kind = GreyParameter::Kind::kEI;
+    g.index = key[12] - '0';
+    g.nominal = pl.links[static_cast<size_t>(g.index)].EI;
+    g.scale = g.nominal;
+    g.lower = 0.1 * g.nominal;
+    g.upper = 10 * g.nominal;
+  } else if (key == "plant.damping.modal_zeta") {
+    g.kind = GreyParameter::Kind::kModalZeta;
+    g.nominal = pl.damping.modal_zeta;
+    g.scale = std::max(g.nominal, 0.01);
+    g.lower = 0.0;
+    g.upper = 0.5;
+  } else if (key == "plant.damping.joint_viscous[0]" || key == "plant.damping.joint_viscous[1]") {
+    g.kind = GreyParameter::Kind::kJointViscous;
+    g.index = key[28] - '0';
+    g.nominal = pl.damping.joint_viscous[static_cast<size_t>(g.index)];
+    g.scale = std::max(g.nominal, 0.01);
+    g.lower = 0.0;
+    g.upper = std::max(10 * g.nominal, 1.0);
+  } else if (key == "plant.payload.mass") {
+    g.kind = GreyParameter::Kind::kPayloadMass;
+    g.nominal = pl.payload.mass;
+    g.scale = std::max(g.nominal, 0.1);
+    g.lower = 0.0;
+    g.upper = std::max(10 * g.nominal, 1.0);
+  } else if (key == "plant.payload.inertia") {
+    g.kind = GreyParameter::Kind::kPayloadInertia;
+    g.nominal = pl.payload.inertia;
+    g.scale = std::max(g.nominal, 1e-3);
+    g.lower = 0.0;
+    g.upper = std::max(10 * g.nominal, 0.1);
+  } else {
+    throw InputError(fmt::format("--estimate: '{}' cannot be estimated by the grey-box fit (it would change the "
+                                 "assumed-mode basis or is not a plant parameter); estimable: {}",
+                                 key, kEstimable));
+  }
+  return g;
+}
+
+}  // namespace
+
+GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys)
+    : problem_(problem), model_(problem.plant) {
+  if (keys.empty()) throw InputError(fmt::format("--estimate: no keys (estimable: {})", kEstimable));
+  for (const auto& k : keys) {
+    for (const auto& g : params_)
+      if (g.key == k) throw InputError(fmt::format("--estimate: '{}' is given twice", k));
+    params_.push_back(parse(k, problem));
+  }
+  const auto& pl = problem.plant.payload;
+  base_ = model_.inertia_terms({0.0, pl.inertia});
+  mass_one_ = model_.inertia_terms({1.0, pl.inertia});
+  inertia_one_ = model_.inertia_terms({0.0, pl.inertia + 1.0});
+  const int n = nq();
+  k0_ = model_.stiffness().diagonal();
+  m_omega0_ = Vec::Zero(n);
+  link_of_.assign(static_cast<size_t>(n), -1);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < model_.n_modes(i); ++j) {
+      const int k = model_.delta_index(i, j);
+      link_of_[static_cast<size_t>(k)] = i;
+      m_omega0_(k) = model_.modes(i).modal_mass * model_.modes(i).omega[static_cast<size_t>(j)];
+    }
+}
+
+Vec GreyBoxModel::nominal_values() const {
+  Vec v(np());
+  for (int i = 0; i < np(); ++i) v(i) = params_[static_cast<size_t>(i)].nominal;
+  return v;
+}
+
+const std::vector<std::string>& GreyBoxModel::output_names() {
+  static const std::vector<std::string> names = {"theta1", "theta2", "dtheta1", "dtheta2", "tip_defl1", "tip_defl2"};
+  return names;
+}
+
+Mat GreyBoxModel::output_matrix(const std::vector<std::string>& outputs) const {
+  const int n = nq();
+  Mat C = Mat::Zero(static_cast<Eigen::Index>(outputs.size()), 2 * n);
+  for (size_t r = 0; r < outputs.size(); ++r) {
+    const auto& o = outputs[r];
+    const auto row = static_cast<Eigen::Index>(r);
+    if (o == "theta1") {
+      C(row, 0) = 1;
+    } else if (o == "theta2") {
+      C(row, 1) = 1;
+    } else if (o == "dtheta1") {
+      C(row, n) = 1;
+    } else if (o == "dtheta2") {
+      C(row, n + 1) = 1;
+    } else if (o == "tip_defl1" || o == "tip_defl2") {
+      const int link = o.back() - '1';
+      for (int j = 0; j < model_.n_modes(link); ++j)
+        C(row, model_.delta_index(link, j)) = model_.modes(link).phi_tip(j);
+    } else {
+      std::string list;
+      for (const auto& k : output_names()) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(fmt::format("--outputs: '{}' is not an output of the grey-box model ({})", o, list));
+    }
+  }
+  return C;
+}
+
+double GreyBoxModel::max_rate() const {
+  const int n = nq();
+  const Vec q = Vec::Zero(n);
+  const Linearization lin = linearize(model_, model_.nominal_inertia(), q, q, Vec2::Zero());
+  return lin.A.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+Problem GreyBoxModel::problem_with(const Vec& values) const {
+  std::vector<std::pair<std::string, double>> set;
+  for (int i = 0; i < np(); ++i) set.emplace_back(params_[static_cast<size_t>(i)].key, values(i));
+  return with_problem_values(problem_, set);
+}
+
+}  // namespace flexarm

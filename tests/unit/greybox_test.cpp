@@ -1,0 +1,138 @@
+// Grey-box identification of the arm's physical parameters (issue #6): the templated dynamics against
+// the simulator's, the exactness of the parameterisation (EI scales K only; B affine in the payload),
+// and recovery of known parameters from simulated, noisy records.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "flexarm/identification/greybox_fit.hpp"
+#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+#include "flexarm/simulation/simulator.hpp"
+
+namespace flexarm {
+namespace {
+
+const std::string kPaper = std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml";
+
+TEST(GreyBoxModel, TemplatedDynamicsAgreeWithTheSimulatorsAtAnyPayload) {
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.02},
+                                                               {"plant.damping.joint_viscous[1]", 0.003}});
+  const GreyBoxModel gm(p, {"plant.payload.mass", "plant.payload.inertia", "plant.links[1].EI"});
+  const ArmModel& model = gm.nominal_model();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> N(0.0, 1.0);
+  ArmWorkspace ws(model);
+  for (int trial = 0; trial < 5; ++trial) {
+    const int n = model.nq();
+    Vec x(2 * n);
+    for (int i = 0; i < 2 * n; ++i) x(i) = (i % n < 2 ? 1.0 : 1e-3) * N(rng);
+    const Vec2 tau(N(rng), 0.1 * N(rng));
+    const PayloadParams pay{0.157 + 0.3 * trial, 1e-4 * trial};
+    const Vec values = (Vec(3) << pay.mass, pay.inertia, p.plant.links[1].EI).finished();
+    Vec xdot;
+    ASSERT_TRUE(gm.derivative(values.data(), Vec(x), tau, xdot));
+    ASSERT_TRUE(forward_dynamics(model, model.inertia_terms(pay), x.head(n), x.tail(n), tau, ws));
+    EXPECT_LE((xdot.tail(n) - ws.qdd).norm(), 1e-10 * ws.qdd.norm()) << "trial " << trial;
+    EXPECT_EQ(xdot.head(n), x.tail(n));
+  }
+}
+
+TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
+  // The clamped-mass mode shapes depend on the mass ratios, not on EI: the model rebuilt at 1.3 EI
+  // must equal the grey-box model evaluated at 1.3 EI.
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.02}});
+  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
+  const double e1 = 1.3 * p.plant.links[0].EI, e2 = 0.7 * p.plant.links[1].EI;
+  const ArmModel stiff(with_problem_values(p, {{"plant.links[0].EI", e1}, {"plant.links[1].EI", e2}}).plant);
+  EXPECT_LE((stiff.modes(0).phi_tip - gm.nominal_model().modes(0).phi_tip).norm(), 1e-12);
+  const int n = stiff.nq();
+  Vec x = Vec::LinSpaced(2 * n, -0.3, 0.4);
+  x.segment(2, n - 2) *= 1e-3;
+  const Vec2 tau(0.2, -0.05);
+  const Vec values = (Vec(2) << e1, e2).finished();
+  Vec xdot;
+  ASSERT_TRUE(gm.derivative(values.data(), x, tau, xdot));
+  ArmWorkspace ws(stiff);
+  ASSERT_TRUE(forward_dynamics(stiff, stiff.nominal_inertia(), x.head(n), x.tail(n), tau, ws));
+  EXPECT_LE((xdot.tail(n) - ws.qdd).norm(), 1e-10 * ws.qdd.norm());
+}
+
+/// A 4 s open-loop record of the arm under random torque steps every 20 ms, logged at 5 ms, with
+/// Gaussian noise of `noise` times each output's standard deviation.
+GreyBoxData record(const Problem& truth, double noise, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> times;
+  std::vector<Vec2> torques;
+  for (int k = 0; k < 200; ++k) {
+    times.push_back(0.02 * k);
+    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
+  }
+  TorqueProfile profile(times, torques);
+  const ArmModel model(truth.plant);
+  SimulationSetup setup;
+  setup.options = truth.simulation;
+  setup.options.t_end = 4.0;
+  setup.options.output_period = 0.005;
+  setup.options.rtol = 1e-10;
+  setup.options.atol = 1e-12;
+  setup.options.saturate = false;
+  setup.payload = truth.schedule();
+  const SimulationResult run = simulate(model, setup, profile);
+  EXPECT_TRUE(run.ok()) << run.message;
+  GreyBoxData d;
+  d.dt = 0.005;
+  d.outputs = {"theta1", "theta2", "tip_defl1", "tip_defl2"};
+  const auto N = static_cast<Eigen::Index>(run.log.rows.size()) - 1;  // the last row has no interval after it
+  d.u.resize(N, 2);
+  d.y.resize(N, 4);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const auto& row = run.log.rows[static_cast<size_t>(k)];
+    d.u(k, 0) = row[static_cast<size_t>(run.log.column("tau1"))];
+    d.u(k, 1) = row[static_cast<size_t>(run.log.column("tau2"))];
+    for (int o = 0; o < 4; ++o) d.y(k, o) = row[static_cast<size_t>(run.log.column(d.outputs[static_cast<size_t>(o)]))];
+  }
+  std::normal_distribution<double> G(0.0, 1.0);
+  for (Eigen::Index o = 0; o < 4; ++o) {
+    const double sd = std::sqrt((d.y.col(o).array() - d.y.col(o).mean()).square().mean());
+    for (Eigen::Index k = 0; k < N; ++k) d.y(k, o) += noise * sd * G(rng);
+  }
+  return d;
+}
+
+TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
+  const Problem nominal = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.01}});
+  Problem truth = with_problem_values(nominal, {{"plant.links[0].EI", 1.1 * nominal.plant.links[0].EI},
+                                                {"plant.links[1].EI", 0.9 * nominal.plant.links[1].EI},
+                                                {"plant.damping.modal_zeta", 0.02}});
+  truth.payload_schedule = {{0.0, {0.357, 0.0}}};  // the tip body, mode shapes of the nominal 0.157 kg
+  const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.damping.modal_zeta",
+                                         "plant.payload.mass"};
+  const Vec true_values = (Vec(4) << truth.plant.links[0].EI, truth.plant.links[1].EI, 0.02, 0.357).finished();
+  const GreyBoxModel gm(nominal, keys);
+  for (const double noise : {0.01, 0.05}) {
+    SCOPED_TRACE(testing::Message() << "noise " << noise);
+    const GreyBoxData d = record(truth, noise, 11);
+    GreyBoxFitOptions opt;
+    opt.threads = 2;
+    const GreyBoxFit f = fit_greybox(gm, d, gm.nominal_values(), opt);
+    std::cout << "noise " << noise << ": " << f.message << " it " << f.iterations << " " << f.time_s << " s, substeps "
+              << f.substeps << "\n  values " << f.values.transpose() << "\n  truth  " << true_values.transpose()
+              << "\n  sigma  " << f.sigma.transpose() << "\n  resid sigma " << f.residual_sigma << " gap "
+              << f.max_continuity_gap << " cond " << f.scaled_condition << "\n";
+    for (const auto& w : f.weak_directions) std::cout << "  weak: " << w << "\n";
+    ASSERT_TRUE(f.converged) << f.message;
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_LE(std::abs(f.values(i) - true_values(i)), 3 * f.sigma(i)) << keys[static_cast<size_t>(i)];
+    }
+    // Clamped–mass frequencies scale with sqrt(EI): within 0.5 %; damping within 10 %.
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(std::sqrt(f.values(i) / true_values(i)), 1.0, 5e-3);
+    EXPECT_NEAR(f.values(2), 0.02, 0.002);
+  }
+}
+
+}  // namespace
+}  // namespace flexarm
