@@ -36,6 +36,7 @@ add_library(flexarm_core
   solvers/ceres_modal.cpp
   identification/greybox_model.cpp
   solvers/ceres_greybox.cpp
+  identification/greybox_job.cpp
   solvers/nlopt_optimizer.cpp
   tuning/run_terms.cpp
   tuning/tune_job.cpp

@@ -1,9 +1,12 @@
 // flexarm identify LOG --modal N [--columns u,y] [--inputs ...] [--outputs ...] [--dt T] [--split F]
 //                  [--detrend] [--block-rows S] [--json] [--out DIR] [--no-plots]
+// flexarm identify LOG --problem P --estimate KEYS [--inputs ...] [--outputs ...] [--split F]
+//                  [--segment-samples L] [--starts N] [--seed S] [--threads N] [--json] [--out DIR] [--no-plots]
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -13,14 +16,17 @@
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/identify_output.hpp"
+#include "flexarm/io/problem.hpp"
 
 namespace flexarm::cli {
 namespace {
 
 struct IdentifyArgs {
-  std::string log, problem, estimate, out;
-  std::vector<std::string> columns, inputs, outputs, segments;
-  int modal{0}, block_rows{0};
+  std::string log, problem, out;
+  std::vector<std::string> columns, inputs, outputs, segments, estimate;
+  int modal{0}, block_rows{0}, segment_samples{50}, starts{1};
+  long seed{1};
+  unsigned threads{0};
   double dt{0.0}, split{0.5};
   bool json{false}, no_plots{false}, detrend{false};
 };
@@ -85,12 +91,62 @@ ModalJob load_job(const IdentifyArgs& a) {
   return job;
 }
 
-void run_identify(const IdentifyArgs& a, int& exit_code) {
-  if (a.modal <= 0) {
-    throw InputError(a.problem.empty() ? "identify: give --modal N (black-box modal model with N modes)"
-                                       : "identify --problem/--estimate (grey-box TLFM parameters) is not implemented "
-                                         "yet; use --modal N for a black-box modal model");
+/// identify LOG --problem P --estimate KEYS: the grey-box fit of the problem's physical parameters.
+void run_greybox(IdentifyArgs a, int& exit_code) {
+  if (a.modal > 0) throw InputError("identify: give either --modal N (black-box) or --problem/--estimate (grey-box)");
+  if (a.estimate.empty())
+    throw InputError("identify --problem: name the parameters with --estimate KEY,KEY,... (e.g. plant.links[0].EI)");
+  if (!a.segments.empty() || a.detrend || a.block_rows > 0)
+    throw InputError("identify --problem: --segments, --detrend and --block-rows belong to the modal fit (--modal N)");
+  const Problem problem = load_problem(a.problem);
+  // Defaults: inputs tau1, tau2; outputs theta1, theta2, tip_defl1, tip_defl2, whichever the log has.
+  if (a.inputs.empty()) a.inputs = {"tau1", "tau2"};
+  if (a.outputs.empty()) {
+    const auto names = a.columns.empty() ? read_csv_header(a.log) : a.columns;
+    for (const char* o : {"theta1", "theta2", "tip_defl1", "tip_defl2"})
+      if (contains(names, o)) a.outputs.push_back(o);
+    if (a.outputs.empty())
+      throw InputError(fmt::format("{}: none of theta1, theta2, tip_defl1, tip_defl2 is a column: name the outputs with --outputs", a.log));
   }
+  const ModalJob record = load_job(a);
+  GreyBoxJob job;
+  job.problem = problem;
+  job.keys = a.estimate;
+  job.u = record.u;
+  job.y = record.y;
+  job.outputs = record.outputs;
+  job.dt = record.sample_time;
+  job.split = a.split;
+  job.segment_samples = a.segment_samples;
+  job.starts = a.starts;
+  job.seed = static_cast<std::uint64_t>(a.seed);
+  job.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  if (job.segment_samples < 2) throw InputError(fmt::format("--segment-samples must be >= 2, got {}", job.segment_samples));
+  const GreyBoxReport rep = run_greybox_identification(job);
+  const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
+                                      : std::filesystem::path(a.out);
+  StagedDirectory dir(out_path);
+  const std::string plot_note = write_greybox_files(dir, job, rep, a.log, !a.no_plots);
+  dir.commit();
+  if (a.json) {
+    nlohmann::json j = greybox_summary(job, rep, a.log);
+    j["results"] = out_path.string();
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{}\n{}", a.log, greybox_table(job, rep));
+    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
+    fmt::print("results: {}\n", out_path.string());
+  }
+  exit_code = rep.ok ? kExitOk : kExitNotOk;
+}
+
+void run_identify(const IdentifyArgs& a, int& exit_code) {
+  if (!a.problem.empty() || !a.estimate.empty()) {
+    if (a.problem.empty()) throw InputError("identify --estimate needs --problem PROBLEM (the arm the parameters belong to)");
+    run_greybox(a, exit_code);
+    return;
+  }
+  if (a.modal <= 0) throw InputError("identify: give --modal N (black-box modal model with N modes) or --problem/--estimate");
   if (!(a.dt >= 0)) throw InputError(fmt::format("--dt must be > 0, got {}", a.dt));
   const ModalJob job = load_job(a);
   const ModalReport rep = run_modal_identification(job);
@@ -115,7 +171,9 @@ void run_identify(const IdentifyArgs& a, int& exit_code) {
 
 void add_identify_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<IdentifyArgs>();
-  CLI::App* sub = app.add_subcommand("identify", "Identify a modal model from a recorded run (Ceres output error)");
+  CLI::App* sub = app.add_subcommand(
+      "identify", "Identify a model from a recorded run with Ceres: a black-box modal model (--modal N) or the TLFM's "
+                  "physical parameters (--problem P --estimate KEYS)");
   sub->add_option("log", a->log, "Log: CSV with a header row, or whitespace columns with --columns")->required();
   sub->add_option("--modal", a->modal, "Black-box modal model with N modes (state order 2N)");
   sub->add_option("--columns", a->columns, "Names of the columns of a whitespace file without header")->delimiter(',');
@@ -129,8 +187,14 @@ void add_identify_command(CLI::App& app, int& exit_code) {
                   "has its own initial state, nothing is joined across a cut")
       ->delimiter(',');
   sub->add_flag("--detrend", a->detrend, "Remove the estimation part's means from inputs and outputs (recorded)");
-  sub->add_option("--problem", a->problem, "Grey-box: the TLFM problem file (not implemented yet)");
-  sub->add_option("--estimate", a->estimate, "Grey-box: parameter key paths (not implemented yet)");
+  sub->add_option("--problem", a->problem, "Grey-box: the TLFM problem file whose parameters are estimated");
+  sub->add_option("--estimate", a->estimate,
+                  "Grey-box: parameter key paths, e.g. plant.links[0].EI,plant.links[1].EI,plant.payload.mass")
+      ->delimiter(',');
+  sub->add_option("--segment-samples", a->segment_samples, "Grey-box: samples per multiple-shooting segment (default 50)");
+  sub->add_option("--starts", a->starts, "Grey-box: starts of the fit (0: the problem's values; the others random)");
+  sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)");
   sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->add_flag("--no-plots", a->no_plots, "Skip the validation figure");

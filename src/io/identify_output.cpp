@@ -26,6 +26,39 @@ std::string freq_unit(const ModalJob& job) { return job.sample_time > 0 ? "Hz" :
 
 }  // namespace
 
+std::string write_validation(const fs::path& d, const std::vector<std::string>& outputs, const Vec& time, bool seconds,
+                             const Mat& y, const Mat& yhat, const Vec& fit, const Vec& vaf, const std::string& title,
+                             bool plots) {
+  std::string csv = seconds ? "t" : "sample";
+  for (const auto& o : outputs) csv += fmt::format(",{0},{0}_sim", o);
+  csv += "\n";
+  for (Eigen::Index t = 0; t < y.rows(); ++t) {
+    csv += fmt::format("{:.10g}", time(t));
+    for (Eigen::Index i = 0; i < y.cols(); ++i) csv += fmt::format(",{:.10g},{:.10g}", y(t, i), yhat(t, i));
+    csv += "\n";
+  }
+  write_file_atomic(d / "validation.csv", csv);
+  if (!plots) return {};
+  const int p = static_cast<int>(outputs.size());
+  std::string s = fmt::format(
+      "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "set grid\nset key top right\nset multiplot layout {},2 title 'Validation ({}): measured vs simulated, and "
+      "the residual'\n",
+      300 * p, (d / "validation.png").string(), p, title);
+  const std::string f = (d / "validation.csv").string();
+  for (int i = 0; i < p; ++i) {
+    const int c = 2 + 2 * i;
+    s += fmt::format(
+        "set title '{0}: FIT {1:.2f} %, VAF {2:.3f} %'\nset xlabel '{3}'\nplot '{4}' every ::1 using 1:{5} with lines "
+        "lw 1.5 title 'measured', '' every ::1 using 1:{6} with lines lw 1.2 dt 2 title 'simulated'\n"
+        "set title '{0}: residual'\nplot '{4}' every ::1 using 1:(${5} - ${6}) with lines lw 1 title 'measured - "
+        "simulated'\n",
+        outputs[static_cast<size_t>(i)], fit(i), vaf(i), seconds ? "t [s]" : "sample", f, c, c + 1);
+  }
+  s += "unset multiplot\n";
+  return run_gnuplot(d, "validation", s);
+}
+
 nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const std::string& log_path) {
   nlohmann::json j;
   j["status"] = r.status;
@@ -108,19 +141,6 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
   const fs::path d = dir.path();
   write_file_atomic(d / "summary.json", modal_summary(job, r, log_path).dump(2) + "\n");
   write_file_atomic(d / "versions.json", versions_json());
-  // validation.csv
-  std::string csv = job.sample_time > 0 ? "t" : "sample";
-  for (const auto& o : job.outputs) csv += fmt::format(",{0},{0}_sim", o);
-  csv += "\n";
-  for (Eigen::Index t = 0; t < r.y_validation.rows(); ++t) {
-    const auto k = static_cast<double>(r.validation_rows[static_cast<size_t>(t)]);
-    const double x = job.sample_time > 0 ? k * job.sample_time : k + 1.0;
-    csv += fmt::format("{:.10g}", x);
-    for (Eigen::Index i = 0; i < r.y_validation.cols(); ++i)
-      csv += fmt::format(",{:.10g},{:.10g}", r.y_validation(t, i), r.yhat_validation(t, i));
-    csv += "\n";
-  }
-  write_file_atomic(d / "validation.csv", csv);
   // model.yaml and job.yaml
   auto yaml_rows = [](const Mat& M) {
     std::string s = "[";
@@ -151,26 +171,13 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
                                 "split: {}\nsample_time: {}\nblock_rows: {}\ndetrend: {}\n",
                                 log_path, fmt::join(job.inputs, ", "), fmt::join(job.outputs, ", "), job.modes,
                                 job.split, job.sample_time, r.block_rows, job.detrend));
-  if (!plots) return {};
-  const int p = static_cast<int>(job.outputs.size());
-  std::string s = fmt::format(
-      "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
-      "set grid\nset key top right\nset multiplot layout {},2 title 'Validation ({}): measured vs simulated, and "
-      "the residual'\n",
-      300 * p, (d / "validation.png").string(), p, r.protocol.substr(0, r.protocol.find(';')));
-  const std::string f = (d / "validation.csv").string();
-  for (int i = 0; i < p; ++i) {
-    const int c = 2 + 2 * i;
-    s += fmt::format(
-        "set title '{0}: FIT {1:.2f} %, VAF {2:.3f} %'\nset xlabel '{3}'\nplot '{4}' every ::1 using 1:{5} with lines "
-        "lw 1.5 title 'measured', '' every ::1 using 1:{6} with lines lw 1.2 dt 2 title 'simulated'\n"
-        "set title '{0}: residual'\nplot '{4}' every ::1 using 1:(${5} - ${6}) with lines lw 1 title 'measured - "
-        "simulated'\n",
-        job.outputs[static_cast<size_t>(i)], r.fit_validation(i), r.vaf_validation(i),
-        job.sample_time > 0 ? "t [s]" : "sample", f, c, c + 1);
+  Vec time(r.y_validation.rows());
+  for (Eigen::Index t = 0; t < time.size(); ++t) {
+    const auto k = static_cast<double>(r.validation_rows[static_cast<size_t>(t)]);
+    time(t) = job.sample_time > 0 ? k * job.sample_time : k + 1.0;
   }
-  s += "unset multiplot\n";
-  return run_gnuplot(d, "validation", s);
+  return write_validation(d, job.outputs, time, job.sample_time > 0, r.y_validation, r.yhat_validation, r.fit_validation,
+                          r.vaf_validation, r.protocol.substr(0, r.protocol.find(';')), plots);
 }
 
 std::string modal_table(const ModalJob& job, const ModalReport& r) {
@@ -194,6 +201,131 @@ std::string modal_table(const ModalJob& job, const ModalReport& r) {
                      r.fit_validation(static_cast<Eigen::Index>(i)), r.vaf_validation(static_cast<Eigen::Index>(i)),
                      r.subspace_fit_validation(static_cast<Eigen::Index>(i)), r.fit_estimation(static_cast<Eigen::Index>(i)));
   s += fmt::format("  residual sigma {:.4g}; {} Ceres iterations, {:.3f} s\n", r.fit.sigma, r.fit.iterations, r.time_s);
+  for (const auto& n : r.notes) s += "  note: " + n + "\n";
+  return s;
+}
+
+}  // namespace flexarm
+
+namespace flexarm {
+
+nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, const std::string& log_path) {
+  nlohmann::json j;
+  j["status"] = r.status;
+  j["log"] = log_path;
+  j["problem"] = job.problem.source;
+  j["model"] = "grey-box TLFM: the problem's assumed-mode arm with the estimated parameters free";
+  j["inputs"] = {"tau1", "tau2"};
+  j["outputs"] = job.outputs;
+  j["protocol"] = r.protocol;
+  nlohmann::json params;
+  for (size_t i = 0; i < job.keys.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    params[job.keys[i]] = {{"value", r.fit.values(k)}, {"sigma", number(r.fit.sigma(k))}, {"start", r.starts.front().start(k)}};
+  }
+  j["parameters"] = params;
+  if (r.fit.correlation.size()) j["correlation"] = json_rows(r.fit.correlation);
+  j["identifiability"] = {{"column_scaled_condition", r.fit.scaled_condition},
+                          {"weakest_directions", r.fit.weak_directions}};
+  if (!r.fit.covariance_note.empty()) j["covariance_note"] = r.fit.covariance_note;
+  j["sigma_residual"] = r.fit.residual_sigma;
+  j["uncertainty"] =
+      "sigma = formal 1-sigma from the Jacobian at the solution (all segment states marginalised), scaled by the "
+      "residual variance of the outputs divided by their standard deviations: valid only for independent N(0, "
+      "sigma^2) scaled output errors; compare the split-record spread";
+  nlohmann::json halves = nlohmann::json::array();
+  for (const auto& h : r.halves) {
+    nlohmann::json hj;
+    for (size_t i = 0; i < job.keys.size(); ++i)
+      hj[job.keys[i]] = {{"value", h.values(static_cast<Eigen::Index>(i))}, {"sigma", number(h.sigma(static_cast<Eigen::Index>(i)))}};
+    halves.push_back({{"parameters", hj}, {"converged", h.converged}});
+  }
+  nlohmann::json split = {{"halves", halves}, {"protocol", "each half of the estimation part fitted alone from the full fit"}};
+  if (r.halves.size() == 2) {
+    nlohmann::json spread;
+    for (size_t i = 0; i < job.keys.size(); ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      const double d = std::abs(r.halves[0].values(k) - r.halves[1].values(k));
+      spread[job.keys[i]] = {{"difference", d}, {"over_sigma", number(d / r.fit.sigma(k))}};
+    }
+    split["spread"] = spread;
+  }
+  j["split_record"] = split;
+  nlohmann::json fit, vaf;
+  for (size_t o = 0; o < job.outputs.size(); ++o) {
+    const auto k = static_cast<Eigen::Index>(o);
+    fit[job.outputs[o]] = number(r.fit_validation.size() ? r.fit_validation(k) : NAN);
+    vaf[job.outputs[o]] = number(r.vaf_validation.size() ? r.vaf_validation(k) : NAN);
+  }
+  j["fit_percent"] = fit;
+  j["vaf_percent"] = vaf;
+  j["frequencies_hz"] = {{"clamped_mass_link1", r.clamped_hz[0]},
+                         {"clamped_mass_link2", r.clamped_hz[1]},
+                         {"joints_locked", std::vector<double>(r.locked_hz.data(), r.locked_hz.data() + r.locked_hz.size())}};
+  j["damping"] = r.identified.plant.damping.modal_zeta;
+  nlohmann::json starts = nlohmann::json::array();
+  for (const auto& s : r.starts)
+    starts.push_back({{"start", std::vector<double>(s.start.data(), s.start.data() + s.start.size())},
+                      {"values", std::vector<double>(s.values.data(), s.values.data() + s.values.size())},
+                      {"cost", s.cost},
+                      {"converged", s.converged},
+                      {"iterations", s.iterations}});
+  j["starts"] = starts;
+  j["ceres"] = r.fit.message;
+  j["iterations"] = r.fit.iterations;
+  j["substeps"] = r.fit.substeps;
+  j["max_continuity_gap"] = r.fit.max_continuity_gap;
+  j["notes"] = r.notes;
+  j["time_s"] = r.time_s;
+  return j;
+}
+
+std::string write_greybox_files(const StagedDirectory& dir, const GreyBoxJob& job, const GreyBoxReport& r,
+                                const std::string& log_path, bool plots) {
+  const fs::path d = dir.path();
+  write_file_atomic(d / "summary.json", greybox_summary(job, r, log_path).dump(2) + "\n");
+  write_file_atomic(d / "versions.json", versions_json());
+  std::string head = fmt::format("# {} with the parameters identified by flexarm identify from {}:\n", job.problem.source, log_path);
+  for (size_t i = 0; i < job.keys.size(); ++i)
+    head += fmt::format("#   {} = {:.10g} +- {:.3g} (1 sigma, formal)\n", job.keys[i], r.fit.values(static_cast<Eigen::Index>(i)),
+                        r.fit.sigma(static_cast<Eigen::Index>(i)));
+  write_file_atomic(d / "identified.problem.yaml", head + to_yaml(r.identified));
+  write_file_atomic(d / "job.yaml",
+                    fmt::format("# Resolved options of this run\nlog: {}\nproblem: {}\nestimate: [{}]\ninputs: [tau1, tau2]\n"
+                                "outputs: [{}]\nsample_time: {}\nsplit: {}\nsegment_samples: {}\nstarts: {}\nseed: {}\n",
+                                log_path, job.problem.source, fmt::join(job.keys, ", "), fmt::join(job.outputs, ", "),
+                                job.dt, job.split, job.segment_samples, job.starts, job.seed));
+  if (r.yhat_validation.size() == 0) return "no validation run: no figure";
+  Vec time(r.y_validation.rows());
+  for (Eigen::Index t = 0; t < time.size(); ++t) time(t) = static_cast<double>(r.n_estimation + t) * job.dt;
+  return write_validation(d, job.outputs, time, true, r.y_validation, r.yhat_validation, r.fit_validation,
+                          r.vaf_validation, "grey-box, free run from a fitted initial state", plots);
+}
+
+std::string greybox_table(const GreyBoxJob& job, const GreyBoxReport& r) {
+  std::string s = fmt::format("grey-box fit of {} parameter(s) of {}: {}\n  {}\n\n", job.keys.size(), job.problem.source,
+                              r.status, r.protocol);
+  s += fmt::format("  {:<34} {:>14} {:>11} {:>14}   split halves\n", "parameter", "value", "sigma", "start");
+  for (size_t i = 0; i < job.keys.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    s += fmt::format("  {:<34} {:>14.7g} {:>11.3g} {:>14.7g}", job.keys[i], r.fit.values(k), r.fit.sigma(k),
+                     r.starts.front().start(k));
+    for (const auto& h : r.halves) s += fmt::format("   {:.6g}", h.values(k));
+    s += "\n";
+  }
+  for (const auto& w : r.fit.weak_directions) s += "  weakest: " + w + "\n";
+  s += "  clamped-mass frequencies [Hz]:";
+  for (int i = 0; i < 2; ++i)
+    for (const double f : r.clamped_hz[static_cast<size_t>(i)]) s += fmt::format(" {:.5g} (link {})", f, i + 1);
+  s += "\n  joints locked [Hz]:";
+  for (Eigen::Index i = 0; i < r.locked_hz.size(); ++i) s += fmt::format(" {:.5g}", r.locked_hz(i));
+  s += "\n\n  output         FIT %      VAF %   (validation, free run)\n";
+  for (size_t o = 0; o < job.outputs.size() && r.fit_validation.size(); ++o)
+    s += fmt::format("  {:<10} {:>9.3f} {:>10.4f}\n", job.outputs[o], r.fit_validation(static_cast<Eigen::Index>(o)),
+                     r.vaf_validation(static_cast<Eigen::Index>(o)));
+  s += fmt::format("  residual sigma {:.4g} (outputs scaled by their std), largest continuity gap {:.3g}; {} Ceres "
+                   "iterations, {:.2f} s\n",
+                   r.fit.residual_sigma, r.fit.max_continuity_gap, r.fit.iterations, r.time_s);
   for (const auto& n : r.notes) s += "  note: " + n + "\n";
   return s;
 }

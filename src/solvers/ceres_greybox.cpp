@@ -243,9 +243,9 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-12;
+  so.function_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <csignal>
 #include <tuple>
@@ -586,6 +587,129 @@ TEST(Cli, TuneBadJobsExitTwoBeforeAnyWorkAndWriteNothing) {
   const CmdResult t = run("tune " + job.string() + " --out " + (d / "taken").string());
   EXPECT_EQ(t.code, 2);
   EXPECT_NE(t.out.find("--resume"), std::string::npos) << t.out;
+}
+
+}  // namespace
+
+// ---- flexarm identify --problem/--estimate (grey-box, issue #6) ----
+
+namespace {
+
+TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
+  const fs::path d = scratch("greybox");
+  fs::create_directories(d);
+  // The truth: the paper's arm with link 1 10 % stiffer, 2 % modal damping and a 0.357 kg tip body.
+  std::ifstream in(kSource + "/problems/paper.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string truth = ss.str();
+  auto replace = [&](const std::string& a, const std::string& b) {
+    const auto at = truth.find(a);
+    ASSERT_NE(at, std::string::npos) << a;
+    truth.replace(at, a.size(), b);
+  };
+  replace("E: 2.0684e11, density: 7850.0, section: {width: 0.0762", "E: 2.27524e11, density: 7850.0, section: {width: 0.0762");
+  replace("modal_zeta: 0.0", "modal_zeta: 0.02");
+  replace("  - {t: 0.0,  mass: 0.157}\n  - {t: 15.0, mass: 0.357}\n  - {t: 35.0, mass: 0.157}\n", "  - {t: 0.0, mass: 0.357}\n");
+  replace("simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, output_period: 0.01,",
+          "simulation: {t_end: 4.0, control_period: 0.001, rtol: 1.0e-10, atol: 1.0e-12, output_period: 0.005, saturate: false,");
+  std::ofstream(d / "truth.yaml") << truth;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  {
+    std::ofstream tq(d / "torque.csv");
+    tq << "t,tau1,tau2\n";
+    for (int k = 0; k < 200; ++k) tq << fmt::format("{:.2f},{:.6f},{:.6f}\n", 0.02 * k, 0.5 * U(rng), 0.05 * U(rng));
+  }
+  ASSERT_EQ(run("simulate " + (d / "truth.yaml").string() + " --torque " + (d / "torque.csv").string() +
+                " --no-plots --out " + (d / "sim").string())
+                .code,
+            0);
+  // 2 % measurement noise on the four outputs, the log cut to the columns a user would have.
+  {
+    std::ifstream log(d / "sim" / "open_loop.csv");
+    std::string header, line;
+    std::getline(log, header);
+    std::vector<std::string> names;
+    std::stringstream hs(header);
+    for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+    std::vector<std::vector<double>> rows;
+    while (std::getline(log, line)) {
+      std::vector<double> r;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) r.push_back(std::stod(c));
+      rows.push_back(r);
+    }
+    const std::vector<std::string> keep = {"t", "tau1", "tau2", "theta1", "theta2", "tip_defl1", "tip_defl2"};
+    std::vector<size_t> idx;
+    for (const auto& k : keep) idx.push_back(static_cast<size_t>(std::find(names.begin(), names.end(), k) - names.begin()));
+    std::normal_distribution<double> G(0.0, 1.0);
+    std::vector<double> sd(keep.size(), 0.0);
+    for (size_t c = 3; c < keep.size(); ++c) {
+      double m = 0, m2 = 0;
+      for (const auto& r : rows) {
+        m += r[idx[c]];
+        m2 += r[idx[c]] * r[idx[c]];
+      }
+      m /= static_cast<double>(rows.size());
+      sd[c] = std::sqrt(m2 / static_cast<double>(rows.size()) - m * m);
+    }
+    std::ofstream out(d / "log.csv");
+    out << "t,tau1,tau2,theta1,theta2,tip_defl1,tip_defl2\n";
+    for (const auto& r : rows) {
+      for (size_t c = 0; c < keep.size(); ++c)
+        out << (c ? "," : "") << fmt::format("{:.12g}", r[idx[c]] + (c >= 3 ? 0.02 * sd[c] * G(rng) : 0.0));
+      out << "\n";
+    }
+  }
+  const std::string keys = "plant.links[0].EI,plant.links[1].EI,plant.damping.modal_zeta,plant.payload.mass";
+  const CmdResult r = run("identify " + (d / "log.csv").string() + " --problem " + kSource +
+                          "/problems/paper.yaml --estimate " + keys + " --json --no-plots --out " + (d / "id").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"status", "parameters", "fit_percent", "vaf_percent", "frequencies_hz", "damping", "identifiability",
+                        "split_record", "correlation", "protocol"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  const std::map<std::string, double> truth_values = {{"plant.links[0].EI", 1.1 * 2.6904158772220002},
+                                                      {"plant.links[1].EI", 0.46140632294357303},
+                                                      {"plant.damping.modal_zeta", 0.02},
+                                                      {"plant.payload.mass", 0.357}};
+  for (const auto& [k, v] : truth_values) {
+    const double est = j["parameters"][k]["value"], sigma = j["parameters"][k]["sigma"];
+    EXPECT_LE(std::abs(est - v), 3 * sigma) << k << " " << est << " +- " << sigma;
+  }
+  for (const char* o : {"theta1", "theta2", "tip_defl1", "tip_defl2"}) EXPECT_GT(j["fit_percent"][o].get<double>(), 80.0) << o;
+  for (const char* f : {"summary.json", "validation.csv", "identified.problem.yaml", "job.yaml", "versions.json"})
+    EXPECT_TRUE(fs::exists(d / "id" / f)) << f;
+  // The identified problem is a problem.
+  EXPECT_EQ(run("model " + (d / "id" / "identified.problem.yaml").string()).code, 0);
+}
+
+TEST(Cli, IdentifyGreyBoxBadInputIsAClearErrorAndWritesNothing) {
+  const fs::path d = scratch("greybox_bad");
+  fs::create_directories(d);
+  {
+    std::ofstream log(d / "log.csv");
+    log << "t,tau1,tau2,theta1\n";
+    for (int k = 0; k < 400; ++k) log << fmt::format("{},{},0,{}\n", 0.005 * k, k % 7 ? 0.1 : -0.1, 1e-4 * k);
+  }
+  const std::string base = "identify " + (d / "log.csv").string() + " --out " + (d / "out").string() + " ";
+  const std::string paper = " --problem " + kSource + "/problems/paper.yaml";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {paper + " --estimate plant.links[0].length", "cannot be estimated by the grey-box fit"},
+      {paper + " --estimate plant.links[0].EI,plant.links[0].EI", "is given twice"},
+      {" --estimate plant.links[0].EI", "needs --problem"},
+      {paper, "name the parameters with --estimate"},
+      {paper + " --estimate plant.links[0].EI --outputs theta9", "no such column"},
+      {paper + " --estimate plant.links[0].EI --outputs tau1 --inputs tau1,tau2", "is not an output of the grey-box model"},
+      {paper + " --estimate plant.links[0].EI --modal 2", "either --modal"},
+  };
+  for (const auto& [args, message] : cases) {
+    const CmdResult r = run(base + args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos) << args << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(d / "out")) << args;
+  }
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <iostream>
 #include <random>
 
 #include "flexarm/identification/greybox_fit.hpp"
@@ -119,12 +118,14 @@ TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
     GreyBoxFitOptions opt;
     opt.threads = 2;
     const GreyBoxFit f = fit_greybox(gm, d, gm.nominal_values(), opt);
-    std::cout << "noise " << noise << ": " << f.message << " it " << f.iterations << " " << f.time_s << " s, substeps "
-              << f.substeps << "\n  values " << f.values.transpose() << "\n  truth  " << true_values.transpose()
-              << "\n  sigma  " << f.sigma.transpose() << "\n  resid sigma " << f.residual_sigma << " gap "
-              << f.max_continuity_gap << " cond " << f.scaled_condition << "\n";
-    for (const auto& w : f.weak_directions) std::cout << "  weak: " << w << "\n";
     ASSERT_TRUE(f.converged) << f.message;
+    // The scaled residual is the noise that was added (outputs divided by their standard deviation).
+    EXPECT_NEAR(f.residual_sigma, noise, 0.15 * noise);
+    // Link 2's frequency fixes EI2 over its mass: EI2 and the payload are the worst-determined pair.
+    ASSERT_FALSE(f.weak_directions.empty());
+    EXPECT_NE(f.weak_directions[0].find("plant.links[1].EI"), std::string::npos) << f.weak_directions[0];
+    EXPECT_NE(f.weak_directions[0].find("plant.payload.mass"), std::string::npos) << f.weak_directions[0];
+    EXPECT_GT(f.correlation(1, 3), 0.5);
     for (int i = 0; i < 4; ++i) {
       EXPECT_LE(std::abs(f.values(i) - true_values(i)), 3 * f.sigma(i)) << keys[static_cast<size_t>(i)];
     }

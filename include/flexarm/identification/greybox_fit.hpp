@@ -28,7 +28,7 @@ struct GreyBoxFitOptions {
   int segment_samples{50};
   int substeps{0};  ///< RK4 steps per sample; 0: the fewest with h·ω_max ≤ 0.5
   double continuity_weight{1.0};
-  int max_iterations{100};
+  int max_iterations{200};
   unsigned threads{1};
   bool covariance{true};
 };

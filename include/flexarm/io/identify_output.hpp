@@ -7,10 +7,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/atomic_output.hpp"
 
 namespace flexarm {
+
+/// validation.csv (time or sample, then measured and simulated per output) and, with `plots`,
+/// validation.png (measured vs simulated, and the residual, per output). Returns why the figure is
+/// missing ("" if drawn or not asked for). Shared by the modal and the grey-box jobs.
+std::string write_validation(const std::filesystem::path& dir, const std::vector<std::string>& outputs, const Vec& time,
+                             bool seconds, const Mat& y, const Mat& yhat, const Vec& fit, const Vec& vaf,
+                             const std::string& title, bool plots);
 
 /// The summary: status, parameters (name -> {value, sigma}), fit_percent and vaf_percent per output
 /// on the validation part, frequencies_hz or frequencies_per_sample, damping, the order report, the
@@ -24,5 +32,17 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
 
 /// The table printed on the terminal.
 std::string modal_table(const ModalJob& job, const ModalReport& report);
+
+// ---- grey-box (`flexarm identify LOG --problem P --estimate KEYS`) ----
+
+/// status, parameters (key -> {value, sigma, start}), correlation, weak directions (identifiability),
+/// residual sigma, the split-record check, fit_percent and vaf_percent per output on the validation
+/// part, frequencies_hz (clamped–mass per link and with the joints locked), damping, every start.
+nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& report, const std::string& log_path);
+/// summary.json, validation.csv/.png, identified.problem.yaml (the problem with the estimates, ready
+/// for simulate/tune), job.yaml, versions.json. Returns why the figure is missing.
+std::string write_greybox_files(const StagedDirectory& dir, const GreyBoxJob& job, const GreyBoxReport& report,
+                                const std::string& log_path, bool plots);
+std::string greybox_table(const GreyBoxJob& job, const GreyBoxReport& report);
 
 }  // namespace flexarm

@@ -1,0 +1,57 @@
+#pragma once
+/// @file The grey-box identification job (`flexarm identify LOG --problem P --estimate KEYS`): the
+/// record split into estimation and validation parts, a multi-start multiple-shooting fit on the
+/// estimation part (identification/greybox_fit.hpp), a split-record consistency check (each half of
+/// the estimation part fitted alone from the best estimate), validation by a free run over the
+/// held-out part from an initial state fitted by least squares, the identified model's clamped–mass
+/// and locked-joint frequencies, and the identified problem.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "flexarm/identification/greybox_fit.hpp"
+
+namespace flexarm {
+
+struct GreyBoxJob {
+  Problem problem;
+  std::vector<std::string> keys;
+  Mat u, y;  ///< N x 2 torques, N x ny outputs, uniformly sampled
+  std::vector<std::string> outputs;
+  double dt{0.0};
+  double split{0.5};
+  int segment_samples{50};
+  int starts{1};
+  std::uint64_t seed{1};
+  unsigned threads{1};
+};
+
+struct GreyBoxStart {
+  Vec start, values;
+  double cost{0.0};
+  bool converged{false};
+  int iterations{0};
+};
+
+struct GreyBoxReport {
+  bool ok{false};
+  std::string status;  ///< ok, or why not
+  std::vector<std::string> notes;
+  std::string protocol;
+  int n_estimation{0}, n_validation{0};
+  GreyBoxFit fit;                    ///< the best start's fit
+  std::vector<GreyBoxStart> starts;
+  std::vector<GreyBoxFit> halves;    ///< split-record check
+  Vec fit_validation, vaf_validation;  ///< per output [%]
+  Mat y_validation, yhat_validation;
+  Vec x0_validation;
+  std::vector<std::vector<double>> clamped_hz;  ///< identified clamped–mass frequencies per link [Hz]
+  Vec locked_hz;                                ///< natural frequencies with both joints locked [Hz]
+  Problem identified;
+  double time_s{0.0};
+};
+
+/// @throws InputError for a job that cannot run (keys, outputs, split, too few samples).
+GreyBoxReport run_greybox_identification(const GreyBoxJob& job);
+
+}  // namespace flexarm
