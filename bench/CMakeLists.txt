@@ -9,6 +9,8 @@ flexarm_bench(bench_simulation bench_simulation.cpp)
 flexarm_bench(bench_learning bench_learning.cpp)
 flexarm_bench(bench_identification bench_identification.cpp)
 flexarm_bench(bench_tuning bench_tuning.cpp)
+flexarm_bench(bench_greybox bench_greybox.cpp)
+target_link_libraries(bench_greybox PRIVATE Ceres::ceres)
 target_compile_definitions(bench_identification PRIVATE FLEXARM_SHARED_DATA_DIR="${FLEXARM_SHARED_DATA}")
 
 find_library(FLEXARM_SLICOT NAMES slicot)
