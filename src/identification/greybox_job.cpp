@@ -75,7 +75,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       "their initial states estimated; RK4 with {} substeps per {} s sample (torques held); outputs scaled by their "
       "standard deviation; {} start(s) (0: the problem's values); validation: free run from an initial state fitted "
       "by least squares on the validation part",
-      ne, ne * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts);
+      ne, static_cast<double>(ne) * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts);
 
   // Split-record check: each half of the estimation part alone, from the best estimate.
   const Eigen::Index h = ne / 2;
