@@ -11,9 +11,11 @@
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
+#include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem_keys.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/io/problem_setup.hpp"
 #include "flexarm/riccati/riccati.hpp"
 #include "flexarm/tuning/run_terms.hpp"
@@ -70,6 +72,28 @@ TEST(RunTerms, StabilityOfTheRigidComputedTorqueLoopIsThatOfTheSampledDoubleInte
     const double expected = F.eigenvalues().cwiseAbs().maxCoeff();
     EXPECT_NEAR(rho, expected, 1e-9 * expected);
   }
+}
+
+TEST(RunTerms, StabilityOfThePaperPdLoopEndsAtJointTwosSampledDataLimit) {
+  // docs/MODEL.md: at high frequency joint 2 sees the apparent inertia J = 1/(B^-1)_22, so a derivative
+  // gain held for T is stable only while kd2 T / J < 2. The linearised sampled loop of the whole arm
+  // must lose stability there (the estimate neglects joint 1's loop and the modes' coupling: 2 %).
+  const Problem base = load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml");
+  auto rho = [&](double kd2) {
+    const Problem p = with_problem_values(base, {{"controllers.pd.kd[1]", kd2}});
+    const ArmModel model(p.plant);
+    auto c = make_controller("pd", p, model);
+    return closed_loop_spectral_radius(model, simulation_setup(p, model), *c);
+  };
+  const ArmModel model(base.plant);
+  Mat B(model.nq(), model.nq());
+  mass_matrix(model.nominal_inertia(), Vec::Zero(model.nq()), B);
+  const double limit = 2.0 / B.inverse()(1, 1) / base.simulation.control_period;
+  double lo = 0.2, hi = 1.0;
+  ASSERT_LT(rho(lo), 1.0);  // the paper problem's kd2 = 0.2 is stable
+  ASSERT_GT(rho(hi), 1.0);
+  for (int i = 0; i < 30; ++i) (rho(0.5 * (lo + hi)) < 1.0 ? lo : hi) = 0.5 * (lo + hi);
+  EXPECT_NEAR(lo, limit, 0.02 * limit) << "crossing " << lo << ", estimate " << limit;
 }
 
 TEST(RunTerms, IntegralsOfTheRigidLoopAgreeWithLyapunovEquations) {
@@ -223,6 +247,33 @@ TEST(TuneEvaluator, InfeasibleAndFailedPointsScoreAboveTheStart) {
 }
 
 double lqr_optimum_value() { return 0.02 * kSqrt3; }  // x0' P x0 summed over two joints, P = [sqrt3 1; 1 sqrt3]
+
+TEST(TuneEvaluator, EveryControllerOfThePaperCanBeTuned) {
+  // One variable of each controller (an adaptation gain, an RL weight, a PD gain, a CT gain) on a
+  // 2 s piece of the paper's scenario: the start is feasible (each controller's linearised loop grows
+  // no faster than the 0.01 /s that docs/TUNING.md allows Table II's CT loop) and a search step away
+  // from it simulates and scores.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"ct_pid", "controllers.ct_pid.kd[0]"}, {"adaptive", "controllers.adaptive.gamma[0]"},
+      {"rl", "controllers.rl.Q[0]"}, {"pd", "controllers.pd.kp[0]"}};
+  for (const auto& [controller, key] : cases) {
+    SCOPED_TRACE(controller);
+    const std::string text = fmt::format(
+        "problem: ../paper.yaml\ncontroller: {}\nvariables:\n  - {{key: \"{}\", lower: 0.5, upper: 200, log: true}}\n"
+        "scenarios:\n  - {{name: short, problem: {{simulation: {{t_end: 2.0}}}}}}\nobjective: {{terms: {{ise_joint: 1, "
+        "rms_tip_deflection: 1}}}}\nconstraints: {{max_growth_rate: 0.01}}\nsearch: {{algorithm: LN_SBPLX, max_evaluations: 2}}\n",
+        controller, key);
+    const TuneJob job = load_tune_job_text(text, controller + ".yaml", kTuneDir);
+    TuneRunOptions opt;
+    opt.threads = 1;
+    const TuneResult r = run_tune(job, opt);
+    EXPECT_EQ(r.status, "ok");
+    EXPECT_DOUBLE_EQ(r.start_point.objective, 1.0);  // normalised by itself
+    EXPECT_LT(r.start_point.scenarios[0].constraints.at("stability"), 0.0);
+    EXPECT_EQ(r.failed, 0);
+    EXPECT_EQ(r.evaluations, 3);
+  }
+}
 
 TEST(TuneSearch, LocalSearchFindsTheRiccatiGain) {
   const TuneJob job = lqr_job();
