@@ -135,5 +135,22 @@ TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
   }
 }
 
+TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
+  // Link 1 rigid (no modes): its EI does not enter the model at all.
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 0}});
+  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
+  GreyBoxData d = record(p, 0.01, 4);
+  d.y = d.y(Eigen::all, std::vector<int>{0, 1, 3}).eval();  // the rigid link's tip deflection is 0: dropped
+  d.outputs = {"theta1", "theta2", "tip_defl2"};
+  GreyBoxFitOptions opt;
+  opt.threads = 2;
+  const GreyBoxFit f = fit_greybox(gm, d, gm.nominal_values(), opt);
+  EXPECT_FALSE(f.sigma.allFinite());
+  EXPECT_NE(f.covariance_note.find("rank deficient"), std::string::npos) << f.covariance_note;
+  ASSERT_FALSE(f.weak_directions.empty());
+  EXPECT_NE(f.weak_directions[0].find("plant.links[0].EI (scaled singular value"), std::string::npos) << f.weak_directions[0];
+  EXPECT_NE(f.weak_directions[0].find("not identifiable"), std::string::npos) << f.weak_directions[0];
+}
+
 }  // namespace
 }  // namespace flexarm
