@@ -31,6 +31,14 @@ std::string header(const std::string& png, int w, int h) {
 
 bool has(const ControllerRun& r, const std::string& c) { return r.result.log.column(c) >= 0; }
 
+/// The script with every path inside `dir` made relative to it.
+std::string relative_to(const fs::path& dir, std::string script) {
+  const std::string prefix = dir.string() + "/";
+  for (size_t at = script.find(prefix); at != std::string::npos; at = script.find(prefix, at))
+    script.erase(at, prefix.size());
+  return script;
+}
+
 }  // namespace
 
 std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs) {
@@ -38,10 +46,11 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   const fs::path pd = dir.path() / "plots";
   fs::create_directories(pd);
   std::vector<std::string> scripts;
+  // Paths in the scripts are relative to the run directory and gnuplot runs there, so that the scripts
+  // still work after the staged directory is renamed into place.
   auto add = [&](const std::string& name, const std::string& text) {
-    const fs::path f = pd / (name + ".gp");
-    write_file_atomic(f, text);
-    scripts.push_back(f.string());
+    write_file_atomic(pd / (name + ".gp"), relative_to(dir.path(), text));
+    scripts.push_back("plots/" + name + ".gp");
   };
   for (const auto& r : runs) {
     const std::string f = (dir.path() / (r.name + ".csv")).string();
@@ -93,8 +102,8 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // Two gnuplot processes (2 cores), each on half of the scripts.
   std::string half[2] = {"gnuplot", "gnuplot"};
   for (size_t i = 0; i < scripts.size(); ++i) half[i % 2] += " '" + scripts[i] + "'";
-  const std::string log = (pd / "gnuplot.log").string();
-  const std::string cmd = "( " + half[0] + " > '" + log + ".0' 2>&1 & " + half[1] + " > '" + log +
+  const std::string log = "plots/gnuplot.log";
+  const std::string cmd = "cd '" + dir.path().string() + "' && ( " + half[0] + " > '" + log + ".0' 2>&1 & " + half[1] + " > '" + log +
                           ".1' 2>&1; s1=$?; wait $!; s0=$?; cat '" + log + ".0' '" + log + ".1' > '" + log +
                           "'; rm -f '" + log + ".0' '" + log + ".1'; [ $s0 -eq 0 ] && [ $s1 -eq 0 ] )";
   if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see plots/gnuplot.log)";
@@ -103,9 +112,8 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
 
 std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
   if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figure";
-  const auto gp = dir / (name + ".gp");
-  write_file_atomic(gp, script);
-  const std::string cmd = fmt::format("gnuplot '{}' > '{}' 2>&1", gp.string(), (dir / "gnuplot.log").string());
+  write_file_atomic(dir / (name + ".gp"), relative_to(dir, script));
+  const std::string cmd = fmt::format("cd '{}' && gnuplot '{}.gp' > gnuplot.log 2>&1", dir.string(), name);
   if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see gnuplot.log)";
   return {};
 }
