@@ -16,6 +16,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/atomic_output.hpp"
+#include "flexarm/io/json.hpp"
 #include "flexarm/io/run_output.hpp"
 #include "flexarm/tuning/tune_output.hpp"
 
@@ -88,7 +89,7 @@ std::function<void(const TuneProgress&)> progress_printer(const std::string& mod
       nlohmann::json j = {{"evaluation", p.evaluations}, {"budget", p.budget}, {"start", p.entry->start},
                           {"index", p.entry->index},    {"status", e.status},  {"replayed", e.replayed},
                           {"elapsed_s", p.elapsed_s},   {"remaining_s_at_most", remaining}};
-      j["value"] = std::isfinite(e.value) ? nlohmann::json(e.value) : nlohmann::json(nullptr);
+      j["value"] = json_number(e.value);
       j["best"] = p.best_value;
       std::cout << j.dump() << "\n" << std::flush;
     } else if (line) {

@@ -20,7 +20,6 @@ nlohmann::json per_output(const ModalJob& job, const Vec& v) {
   return j;
 }
 
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string freq_unit(const ModalJob& job) { return job.sample_time > 0 ? "Hz" : "cycles/sample"; }
 
@@ -78,8 +77,8 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
   nlohmann::json params, freqs = nlohmann::json::array(), damp = nlohmann::json::array();
   for (size_t k = 0; k < r.modes.size(); ++k) {
     const auto& m = r.modes[k];
-    params[fmt::format("mode{}.frequency", k + 1)] = {{"value", m.frequency}, {"sigma", number(m.frequency_sigma)}};
-    params[fmt::format("mode{}.damping", k + 1)] = {{"value", m.damping}, {"sigma", number(m.damping_sigma)}};
+    params[fmt::format("mode{}.frequency", k + 1)] = {{"value", m.frequency}, {"sigma", json_number(m.frequency_sigma)}};
+    params[fmt::format("mode{}.damping", k + 1)] = {{"value", m.damping}, {"sigma", json_number(m.damping_sigma)}};
     freqs.push_back(m.frequency);
     damp.push_back(m.damping);
   }
@@ -89,7 +88,7 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
       const int idx = L.d_offset() + q * L.outputs + i;
       const double sd = r.fit.covariance.size() ? std::sqrt(std::max(0.0, r.fit.covariance(idx, idx))) : NAN;
       params[fmt::format("D[{}][{}]", job.outputs[static_cast<size_t>(i)], job.inputs[static_cast<size_t>(q)])] = {
-          {"value", r.fit.theta(idx)}, {"sigma", number(sd)}};
+          {"value", r.fit.theta(idx)}, {"sigma", json_number(sd)}};
     }
   j["parameters"] = params;
   j[job.sample_time > 0 ? "frequencies_hz" : "frequencies_per_sample"] = freqs;
@@ -117,8 +116,8 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
       const double dz = std::abs(r.halves[0][k].damping - r.halves[1][k].damping);
       spread.push_back({{"frequency", df},
                         {"damping", dz},
-                        {"frequency_spread_over_sigma", number(df / r.modes[k].frequency_sigma)},
-                        {"damping_spread_over_sigma", number(dz / r.modes[k].damping_sigma)}});
+                        {"frequency_spread_over_sigma", json_number(df / r.modes[k].frequency_sigma)},
+                        {"damping_spread_over_sigma", json_number(dz / r.modes[k].damping_sigma)}});
     }
     split["spread"] = spread;
   }
@@ -221,7 +220,7 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   nlohmann::json params;
   for (size_t i = 0; i < job.keys.size(); ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    params[job.keys[i]] = {{"value", r.fit.values(k)}, {"sigma", number(r.fit.sigma(k))}, {"start", r.starts.front().start(k)}};
+    params[job.keys[i]] = {{"value", r.fit.values(k)}, {"sigma", json_number(r.fit.sigma(k))}, {"start", r.starts.front().start(k)}};
   }
   j["parameters"] = params;
   if (r.fit.correlation.size()) j["correlation"] = json_rows(r.fit.correlation);
@@ -237,7 +236,7 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   for (const auto& h : r.halves) {
     nlohmann::json hj;
     for (size_t i = 0; i < job.keys.size(); ++i)
-      hj[job.keys[i]] = {{"value", h.values(static_cast<Eigen::Index>(i))}, {"sigma", number(h.sigma(static_cast<Eigen::Index>(i)))}};
+      hj[job.keys[i]] = {{"value", h.values(static_cast<Eigen::Index>(i))}, {"sigma", json_number(h.sigma(static_cast<Eigen::Index>(i)))}};
     halves.push_back({{"parameters", hj}, {"converged", h.converged}});
   }
   nlohmann::json split = {{"halves", halves}, {"protocol", "each half of the estimation part fitted alone from the full fit"}};
@@ -246,7 +245,7 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
     for (size_t i = 0; i < job.keys.size(); ++i) {
       const auto k = static_cast<Eigen::Index>(i);
       const double d = std::abs(r.halves[0].values(k) - r.halves[1].values(k));
-      spread[job.keys[i]] = {{"difference", d}, {"over_sigma", number(d / r.fit.sigma(k))}};
+      spread[job.keys[i]] = {{"difference", d}, {"over_sigma", json_number(d / r.fit.sigma(k))}};
     }
     split["spread"] = spread;
   }
@@ -254,8 +253,8 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   nlohmann::json fit, vaf;
   for (size_t o = 0; o < job.outputs.size(); ++o) {
     const auto k = static_cast<Eigen::Index>(o);
-    fit[job.outputs[o]] = number(r.fit_validation.size() ? r.fit_validation(k) : NAN);
-    vaf[job.outputs[o]] = number(r.vaf_validation.size() ? r.vaf_validation(k) : NAN);
+    fit[job.outputs[o]] = json_number(r.fit_validation.size() ? r.fit_validation(k) : NAN);
+    vaf[job.outputs[o]] = json_number(r.vaf_validation.size() ? r.vaf_validation(k) : NAN);
   }
   j["fit_percent"] = fit;
   j["vaf_percent"] = vaf;

@@ -9,23 +9,23 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/atomic_output.hpp"
+#include "flexarm/io/json.hpp"
 
 namespace flexarm {
 namespace {
 
 using nlohmann::json;
 
-json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-double number(const json& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>(); }
+double number_or_nan(const json& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>(); }
 
 json to_json(const std::map<std::string, double>& m) {
   json j = json::object();
-  for (const auto& [k, v] : m) j[k] = number(v);
+  for (const auto& [k, v] : m) j[k] = json_number(v);
   return j;
 }
 std::map<std::string, double> map_from(const json& j) {
   std::map<std::string, double> m;
-  for (auto it = j.begin(); it != j.end(); ++it) m[it.key()] = number(it.value());
+  for (auto it = j.begin(); it != j.end(); ++it) m[it.key()] = number_or_nan(it.value());
   return m;
 }
 
@@ -38,15 +38,15 @@ std::string journal_line(const JournalEntry& e) {
   j["x"] = std::vector<double>(e.eval.x.data(), e.eval.x.data() + e.eval.x.size());
   j["status"] = e.eval.status;
   j["reason"] = e.eval.reason;
-  j["objective"] = number(e.eval.objective);
-  j["value"] = number(e.eval.value);
+  j["objective"] = json_number(e.eval.objective);
+  j["value"] = json_number(e.eval.value);
   j["wall_time_s"] = e.eval.wall_time_s;
   json sc = json::array();
   for (const auto& o : e.eval.scenarios)
     sc.push_back({{"name", o.name},
                   {"status", o.status},
                   {"reason", o.reason},
-                  {"objective", number(o.objective)},
+                  {"objective", json_number(o.objective)},
                   {"wall_time_s", o.wall_time_s},
                   {"terms", to_json(o.terms)},
                   {"constraints", to_json(o.constraints)}});
@@ -64,15 +64,15 @@ JournalEntry parse_journal_line(const std::string& line, const std::string& wher
     e.eval.x = Eigen::Map<const Vec>(x.data(), static_cast<Eigen::Index>(x.size()));
     e.eval.status = j.at("status").get<std::string>();
     e.eval.reason = j.at("reason").get<std::string>();
-    e.eval.objective = number(j.at("objective"));
-    e.eval.value = number(j.at("value"));
+    e.eval.objective = number_or_nan(j.at("objective"));
+    e.eval.value = number_or_nan(j.at("value"));
     e.eval.wall_time_s = j.at("wall_time_s").get<double>();
     for (const auto& s : j.at("scenarios")) {
       ScenarioOutcome o;
       o.name = s.at("name").get<std::string>();
       o.status = s.at("status").get<std::string>();
       o.reason = s.at("reason").get<std::string>();
-      o.objective = number(s.at("objective"));
+      o.objective = number_or_nan(s.at("objective"));
       o.wall_time_s = s.at("wall_time_s").get<double>();
       o.terms = map_from(s.at("terms"));
       o.constraints = map_from(s.at("constraints"));

@@ -9,6 +9,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/atomic_output.hpp"
+#include "flexarm/io/json.hpp"
 #include "flexarm/io/plots.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/io/problem_setup.hpp"
@@ -19,7 +20,6 @@ namespace {
 
 using nlohmann::json;
 
-json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json values(const TuneJob& job, const Vec& x) {
   json j = json::object();
@@ -29,9 +29,9 @@ json values(const TuneJob& job, const Vec& x) {
 
 json outcome(const ScenarioOutcome& o) {
   json t = json::object(), c = json::object();
-  for (const auto& [k, v] : o.terms) t[k] = number(v);
-  for (const auto& [k, v] : o.constraints) c[k] = number(v);
-  return {{"status", o.status}, {"reason", o.reason}, {"objective", number(o.objective)}, {"terms", t}, {"constraints", c}};
+  for (const auto& [k, v] : o.terms) t[k] = json_number(v);
+  for (const auto& [k, v] : o.constraints) c[k] = json_number(v);
+  return {{"status", o.status}, {"reason", o.reason}, {"objective", json_number(o.objective)}, {"terms", t}, {"constraints", c}};
 }
 
 }  // namespace
@@ -44,9 +44,9 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
   j["controller"] = job.controller;
   j["best"] = values(job, r.best.x);
   j["start"] = values(job, r.start_point.x);
-  j["objective"] = number(r.best.objective);
-  j["start_objective"] = number(r.start_point.objective);
-  j["value"] = number(r.best.value);
+  j["objective"] = json_number(r.best.objective);
+  j["start_objective"] = json_number(r.start_point.objective);
+  j["value"] = json_number(r.best.value);
   json weights = json::object();
   for (const auto& [k, w] : job.objective.weights) weights[k] = w;
   j["objective_definition"] = {{"terms", weights},
@@ -70,7 +70,7 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
                       {"x0", values(job, s.x0)},
                       {"status", s.status},
                       {"evaluations", s.evaluations},
-                      {"best_value", number(s.best.value)},
+                      {"best_value", json_number(s.best.value)},
                       {"best_status", s.best.status},
                       {"best", values(job, s.best.x)}});
   j["starts"] = starts;

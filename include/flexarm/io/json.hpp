@@ -1,5 +1,6 @@
 #pragma once
 /// @file JSON helpers shared by the outputs (summaries, --json).
+#include <cmath>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -7,6 +8,9 @@
 #include "flexarm/core/types.hpp"
 
 namespace flexarm {
+
+/// A number, or null when it is not finite (JSON has no NaN or infinity).
+inline nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 /// A matrix as an array of rows.
 inline nlohmann::json json_rows(const Mat& m) {
