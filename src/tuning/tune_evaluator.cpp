@@ -119,12 +119,17 @@ void TuneEvaluator::score(TuneEvaluation& e) const {
   }
 }
 
-TuneEvaluation TuneEvaluator::evaluate(const Vec& x) const {
-  const auto t0 = std::chrono::steady_clock::now();
+TuneEvaluation TuneEvaluator::simulate_all(const Vec& x) const {
   TuneEvaluation e;
   e.x = x;
   e.scenarios.resize(job_.scenarios.size());
   parallel_for(job_.scenarios.size(), threads_, [&](size_t s) { e.scenarios[s] = run_scenario(s, x); });
+  return e;
+}
+
+TuneEvaluation TuneEvaluator::evaluate(const Vec& x) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  TuneEvaluation e = simulate_all(x);
   score(e);
   e.wall_time_s = seconds_since(t0);
   return e;
@@ -149,12 +154,8 @@ void TuneEvaluator::set_reference(const TuneEvaluation& start) {
 
 TuneEvaluation TuneEvaluator::calibrate() {
   // Simulate the start without a reference, then make it the reference and score it.
-  TuneEvaluation e;
   const auto t0 = std::chrono::steady_clock::now();
-  const Vec x = job_.initial_point();
-  e.x = x;
-  e.scenarios.resize(job_.scenarios.size());
-  parallel_for(job_.scenarios.size(), threads_, [&](size_t s) { e.scenarios[s] = run_scenario(s, x); });
+  TuneEvaluation e = simulate_all(job_.initial_point());
   set_reference(e);
   score(e);
   e.wall_time_s = seconds_since(t0);

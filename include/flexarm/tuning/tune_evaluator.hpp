@@ -61,6 +61,8 @@ class TuneEvaluator {
 
  private:
   ScenarioOutcome run_scenario(size_t s, const Vec& x) const;
+  /// Every scenario at x, in parallel, not yet scored.
+  TuneEvaluation simulate_all(const Vec& x) const;
 
   const TuneJob& job_;
   unsigned threads_;
