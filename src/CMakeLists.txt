@@ -34,6 +34,7 @@ add_library(flexarm_core
   identification/modal_model.cpp
   identification/modal_job.cpp
   solvers/ceres_modal.cpp
+  solvers/scaled_jacobian.cpp
   identification/greybox_model.cpp
   solvers/ceres_greybox.cpp
   identification/greybox_job.cpp

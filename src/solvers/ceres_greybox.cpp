@@ -11,6 +11,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
+#include "scaled_jacobian.hpp"
 
 namespace flexarm {
 namespace {
@@ -287,14 +288,10 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
         for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k)
           J(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
       // Ceres orders the columns by parameter block as added: z first (it is in every block).
-      const Vec cs = J.colwise().norm().transpose().cwiseMax(1e-300);
-      const Mat Js = J * cs.cwiseInverse().asDiagonal();
-      const Eigen::HouseholderQR<Mat> qr(Js);
-      const Mat Rf = qr.matrixQR().topRows(P).triangularView<Eigen::Upper>();
-      const Eigen::JacobiSVD<Mat> svd(Rf, Eigen::ComputeFullV);
-      const Vec sv = svd.singularValues();
-      out.scaled_condition = sv(0) / std::max(sv(P - 1), 1e-300);
-      const Mat V = svd.matrixV();
+      const solvers::ScaledJacobian a = solvers::analyse_jacobian(J);
+      const Vec& sv = a.singular;
+      const Mat& V = a.V;
+      out.scaled_condition = a.condition;
       // The parameter combinations the data determine worst: the smallest singular directions whose
       // parameter part is not negligible.
       for (int k = P - 1; k >= 0 && out.weak_directions.size() < 2; --k) {
@@ -308,19 +305,15 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
         out.weak_directions.push_back(fmt::format("{} (scaled singular value {:.3g} of {:.3g}{})", combo, sv(k), sv(0),
                                                   sv(k) <= 1e-8 * sv(0) ? ": not identifiable from these data" : ""));
       }
-      if (sv(P - 1) > 1e-10 * sv(0)) {
-        const Mat inv = V * sv.cwiseAbs2().cwiseInverse().asDiagonal() * V.transpose();
-        const double s2 = out.residual_sigma * out.residual_sigma;
-        Mat cov = s2 * cs.head(np).cwiseInverse().asDiagonal() * inv.topLeftCorner(np, np) * cs.head(np).cwiseInverse().asDiagonal();
+      if (a.deficiency(1e-10) == 0) {
+        Mat cov = a.covariance(out.residual_sigma).topLeftCorner(np, np);
         cov = param_scale.asDiagonal() * cov * param_scale.asDiagonal();  // z -> values
         out.sigma = cov.diagonal().cwiseSqrt();
         out.correlation = cov.array() / (out.sigma * out.sigma.transpose()).array();
       } else {
-        int deficiency = 0;
-        for (int i = 0; i < P; ++i) deficiency += sv(i) <= 1e-10 * sv(0) ? 1 : 0;
         out.covariance_note = fmt::format(
             "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}): no "
-            "covariance", deficiency, P, out.scaled_condition);
+            "covariance", a.deficiency(1e-10), P, out.scaled_condition);
       }
     }
   }

@@ -11,6 +11,7 @@
 #include <glog/logging.h>
 
 #include "flexarm/identification/modal_fit.hpp"
+#include "scaled_jacobian.hpp"
 
 namespace flexarm {
 namespace {
@@ -136,29 +137,19 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const std::vector<Experime
       Mat J(R, Pall);
       J.leftCols(P) = Jb[0];
       for (size_t e = 1; e < Jb.size(); ++e) J.middleCols(P + static_cast<Eigen::Index>(e - 1) * n, n) = Jb[e];
-      const Vec scale = J.colwise().norm().transpose().cwiseMax(1e-300);
-      const Mat Js = J * scale.cwiseInverse().asDiagonal();
-      const Eigen::HouseholderQR<Mat> qr(Js);
-      const Mat Rf = qr.matrixQR().topRows(Pall).triangularView<Eigen::Upper>();
-      const Eigen::JacobiSVD<Mat> svd(Rf, Eigen::ComputeFullV);
-      const Vec sv = svd.singularValues();
-      out.scaled_condition = sv(0) / std::max(sv(Pall - 1), 1e-300);
-      if (sv(Pall - 1) > 1e-10 * sv(0)) {
-        const Mat V = svd.matrixV();
-        const Mat inv = V * sv.cwiseAbs2().cwiseInverse().asDiagonal() * V.transpose();
-        const Mat full =
-            out.sigma * out.sigma * scale.cwiseInverse().asDiagonal() * inv * scale.cwiseInverse().asDiagonal();
-        out.covariance = full.topLeftCorner(P, P);
+      const solvers::ScaledJacobian sj = solvers::analyse_jacobian(J);
+      out.scaled_condition = sj.condition;
+      if (sj.deficiency(1e-10) == 0) {
+        out.covariance = sj.covariance(out.sigma).topLeftCorner(P, P);
       } else {
         // The undetermined combination, named by its largest components (in scaled units, where the
         // sizes compare).
-        const Vec v = svd.matrixV().col(Pall - 1);
-        out.null_direction = v.cwiseQuotient(scale);
+        const Vec v = sj.V.col(Pall - 1);
+        out.null_direction = v.cwiseQuotient(sj.scale);
         std::vector<int> order(static_cast<size_t>(Pall));
         for (int i = 0; i < Pall; ++i) order[static_cast<size_t>(i)] = i;
         std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(v(a)) > std::abs(v(b)); });
-        int deficiency = 0;
-        for (int i = 0; i < Pall; ++i) deficiency += sv(i) <= 1e-10 * sv(0) ? 1 : 0;
+        const int deficiency = sj.deficiency(1e-10);
         std::string combo;
         for (size_t k = 0; k < std::min<size_t>(4, order.size()); ++k) {
           const int i = order[k];
