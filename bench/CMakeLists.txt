@@ -11,6 +11,7 @@ flexarm_bench(bench_identification bench_identification.cpp)
 flexarm_bench(bench_tuning bench_tuning.cpp)
 flexarm_bench(bench_greybox bench_greybox.cpp)
 target_link_libraries(bench_greybox PRIVATE Ceres::ceres)
+target_include_directories(bench_greybox PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_identification PRIVATE FLEXARM_SHARED_DATA_DIR="${FLEXARM_SHARED_DATA}")
 
 find_library(FLEXARM_SLICOT NAMES slicot)

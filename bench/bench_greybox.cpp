@@ -4,13 +4,11 @@
 // model in double and in a Ceres Jet of dimension 4 (the cost behind each Jacobian).
 #include <benchmark/benchmark.h>
 
-#include <random>
-
 #include <ceres/jet.h>
 
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/io/problem_keys.hpp"
-#include "flexarm/simulation/simulator.hpp"
+#include "simulated_record.hpp"
 
 namespace {
 
@@ -26,43 +24,7 @@ GreyBoxData record() {
   Problem truth = with_problem_values(nominal, {{"plant.links[0].EI", 1.1 * nominal.plant.links[0].EI},
                                                 {"plant.damping.modal_zeta", 0.02}});
   truth.payload_schedule = {{0.0, {0.357, 0.0}}};
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  std::vector<double> times;
-  std::vector<Vec2> torques;
-  for (int k = 0; k < 200; ++k) {
-    times.push_back(0.02 * k);
-    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
-  }
-  TorqueProfile profile(times, torques);
-  const ArmModel model(truth.plant);
-  SimulationSetup setup;
-  setup.options = truth.simulation;
-  setup.options.t_end = 4.0;
-  setup.options.output_period = 0.005;
-  setup.options.rtol = 1e-10;
-  setup.options.atol = 1e-12;
-  setup.options.saturate = false;
-  setup.payload = truth.schedule();
-  const SimulationResult run = simulate(model, setup, profile);
-  GreyBoxData d;
-  d.dt = 0.005;
-  d.outputs = {"theta1", "theta2", "tip_defl1", "tip_defl2"};
-  const auto N = static_cast<Eigen::Index>(run.log.rows.size()) - 1;
-  d.u.resize(N, 2);
-  d.y.resize(N, 4);
-  std::normal_distribution<double> G(0.0, 1.0);
-  for (Eigen::Index k = 0; k < N; ++k) {
-    const auto& row = run.log.rows[static_cast<size_t>(k)];
-    d.u(k, 0) = row[static_cast<size_t>(run.log.column("tau1"))];
-    d.u(k, 1) = row[static_cast<size_t>(run.log.column("tau2"))];
-    for (int o = 0; o < 4; ++o) d.y(k, o) = row[static_cast<size_t>(run.log.column(d.outputs[static_cast<size_t>(o)]))];
-  }
-  for (Eigen::Index o = 0; o < 4; ++o) {
-    const double sd = std::sqrt((d.y.col(o).array() - d.y.col(o).mean()).square().mean());
-    for (Eigen::Index k = 0; k < N; ++k) d.y(k, o) += 0.02 * sd * G(rng);
-  }
-  return d;
+  return testing::simulated_record(truth, 0.02, 11);
 }
 
 void BM_GreyBoxFit(benchmark::State& st) {

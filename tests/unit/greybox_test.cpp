@@ -10,6 +10,7 @@
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
+#include "simulated_record.hpp"
 
 namespace flexarm {
 namespace {
@@ -59,48 +60,6 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
   EXPECT_LE((xdot.tail(n) - ws.qdd).norm(), 1e-10 * ws.qdd.norm());
 }
 
-/// A 4 s open-loop record of the arm under random torque steps every 20 ms, logged at 5 ms, with
-/// Gaussian noise of `noise` times each output's standard deviation.
-GreyBoxData record(const Problem& truth, double noise, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  std::vector<double> times;
-  std::vector<Vec2> torques;
-  for (int k = 0; k < 200; ++k) {
-    times.push_back(0.02 * k);
-    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
-  }
-  TorqueProfile profile(times, torques);
-  const ArmModel model(truth.plant);
-  SimulationSetup setup;
-  setup.options = truth.simulation;
-  setup.options.t_end = 4.0;
-  setup.options.output_period = 0.005;
-  setup.options.rtol = 1e-10;
-  setup.options.atol = 1e-12;
-  setup.options.saturate = false;
-  setup.payload = truth.schedule();
-  const SimulationResult run = simulate(model, setup, profile);
-  EXPECT_TRUE(run.ok()) << run.message;
-  GreyBoxData d;
-  d.dt = 0.005;
-  d.outputs = {"theta1", "theta2", "tip_defl1", "tip_defl2"};
-  const auto N = static_cast<Eigen::Index>(run.log.rows.size()) - 1;  // the last row has no interval after it
-  d.u.resize(N, 2);
-  d.y.resize(N, 4);
-  for (Eigen::Index k = 0; k < N; ++k) {
-    const auto& row = run.log.rows[static_cast<size_t>(k)];
-    d.u(k, 0) = row[static_cast<size_t>(run.log.column("tau1"))];
-    d.u(k, 1) = row[static_cast<size_t>(run.log.column("tau2"))];
-    for (int o = 0; o < 4; ++o) d.y(k, o) = row[static_cast<size_t>(run.log.column(d.outputs[static_cast<size_t>(o)]))];
-  }
-  std::normal_distribution<double> G(0.0, 1.0);
-  for (Eigen::Index o = 0; o < 4; ++o) {
-    const double sd = std::sqrt((d.y.col(o).array() - d.y.col(o).mean()).square().mean());
-    for (Eigen::Index k = 0; k < N; ++k) d.y(k, o) += noise * sd * G(rng);
-  }
-  return d;
-}
 
 TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
   const Problem nominal = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.01}});
@@ -113,8 +72,8 @@ TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
   const Vec true_values = (Vec(4) << truth.plant.links[0].EI, truth.plant.links[1].EI, 0.02, 0.357).finished();
   const GreyBoxModel gm(nominal, keys);
   for (const double noise : {0.01, 0.05}) {
-    SCOPED_TRACE(testing::Message() << "noise " << noise);
-    const GreyBoxData d = record(truth, noise, 11);
+    SCOPED_TRACE(::testing::Message() << "noise " << noise);
+    const GreyBoxData d = testing::simulated_record(truth, noise, 11);
     GreyBoxFitOptions opt;
     opt.threads = 2;
     const GreyBoxFit f = fit_greybox(gm, d, gm.nominal_values(), opt);
@@ -139,7 +98,7 @@ TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
   // Link 1 rigid (no modes): its EI does not enter the model at all.
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 0}});
   const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
-  GreyBoxData d = record(p, 0.01, 4);
+  GreyBoxData d = testing::simulated_record(p, 0.01, 4);
   d.y = d.y(Eigen::all, std::vector<int>{0, 1, 3}).eval();  // the rigid link's tip deflection is 0: dropped
   d.outputs = {"theta1", "theta2", "tip_defl2"};
   GreyBoxFitOptions opt;

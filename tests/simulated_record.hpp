@@ -1,0 +1,56 @@
+#pragma once
+// A simulated record for the grey-box identification's tests and benchmark: the arm of `truth` open
+// loop under seeded random torque steps, logged as flexarm simulate logs it, with measurement noise.
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "flexarm/identification/greybox_fit.hpp"
+#include "flexarm/simulation/simulator.hpp"
+
+namespace flexarm::testing {
+
+/// A 4 s open-loop record of the arm under random torque steps every 20 ms, logged at 5 ms, with
+/// Gaussian noise of `noise` times each output's standard deviation.
+inline GreyBoxData simulated_record(const Problem& truth, double noise, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> times;
+  std::vector<Vec2> torques;
+  for (int k = 0; k < 200; ++k) {
+    times.push_back(0.02 * k);
+    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
+  }
+  TorqueProfile profile(times, torques);
+  const ArmModel model(truth.plant);
+  SimulationSetup setup;
+  setup.options = truth.simulation;
+  setup.options.t_end = 4.0;
+  setup.options.output_period = 0.005;
+  setup.options.rtol = 1e-10;
+  setup.options.atol = 1e-12;
+  setup.options.saturate = false;
+  setup.payload = truth.schedule();
+  const SimulationResult run = simulate(model, setup, profile);
+  if (!run.ok()) throw std::runtime_error("simulated_record: " + run.message);
+  GreyBoxData d;
+  d.dt = 0.005;
+  d.outputs = {"theta1", "theta2", "tip_defl1", "tip_defl2"};
+  const auto N = static_cast<Eigen::Index>(run.log.rows.size()) - 1;  // the last row has no interval after it
+  d.u.resize(N, 2);
+  d.y.resize(N, 4);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const auto& row = run.log.rows[static_cast<size_t>(k)];
+    d.u(k, 0) = row[static_cast<size_t>(run.log.column("tau1"))];
+    d.u(k, 1) = row[static_cast<size_t>(run.log.column("tau2"))];
+    for (int o = 0; o < 4; ++o) d.y(k, o) = row[static_cast<size_t>(run.log.column(d.outputs[static_cast<size_t>(o)]))];
+  }
+  std::normal_distribution<double> G(0.0, 1.0);
+  for (Eigen::Index o = 0; o < 4; ++o) {
+    const double sd = std::sqrt((d.y.col(o).array() - d.y.col(o).mean()).square().mean());
+    for (Eigen::Index k = 0; k < N; ++k) d.y(k, o) += noise * sd * G(rng);
+  }
+  return d;
+}
+
+}  // namespace flexarm::testing
