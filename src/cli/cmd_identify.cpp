@@ -91,6 +91,27 @@ ModalJob load_job(const IdentifyArgs& a) {
   return job;
 }
 
+/// Writes the run directory (staged, committed when complete), then prints the summary (--json) or the
+/// table; the exit code follows the report's status.
+template <class Write, class Summary, class Table>
+int publish(const IdentifyArgs& a, bool ok, Write&& write, Summary&& summary, Table&& table) {
+  const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
+                                      : std::filesystem::path(a.out);
+  StagedDirectory dir(out_path);
+  const std::string plot_note = write(dir);
+  dir.commit();
+  if (a.json) {
+    nlohmann::json j = summary();
+    j["results"] = out_path.string();
+    std::cout << j.dump(2) << "\n";
+  } else {
+    fmt::print("{}\n{}", a.log, table());
+    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
+    fmt::print("results: {}\n", out_path.string());
+  }
+  return ok ? kExitOk : kExitNotOk;
+}
+
 /// identify LOG --problem P --estimate KEYS: the grey-box fit of the problem's physical parameters.
 void run_greybox(IdentifyArgs a, int& exit_code) {
   if (a.modal > 0) throw InputError("identify: give either --modal N (black-box) or --problem/--estimate (grey-box)");
@@ -123,21 +144,8 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   job.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (job.segment_samples < 2) throw InputError(fmt::format("--segment-samples must be >= 2, got {}", job.segment_samples));
   const GreyBoxReport rep = run_greybox_identification(job);
-  const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
-                                      : std::filesystem::path(a.out);
-  StagedDirectory dir(out_path);
-  const std::string plot_note = write_greybox_files(dir, job, rep, a.log, !a.no_plots);
-  dir.commit();
-  if (a.json) {
-    nlohmann::json j = greybox_summary(job, rep, a.log);
-    j["results"] = out_path.string();
-    std::cout << j.dump(2) << "\n";
-  } else {
-    fmt::print("{}\n{}", a.log, greybox_table(job, rep));
-    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
-    fmt::print("results: {}\n", out_path.string());
-  }
-  exit_code = rep.ok ? kExitOk : kExitNotOk;
+  exit_code = publish(a, rep.ok, [&](const StagedDirectory& d) { return write_greybox_files(d, job, rep, a.log, !a.no_plots); },
+                      [&] { return greybox_summary(job, rep, a.log); }, [&] { return greybox_table(job, rep); });
 }
 
 void run_identify(const IdentifyArgs& a, int& exit_code) {
@@ -150,21 +158,8 @@ void run_identify(const IdentifyArgs& a, int& exit_code) {
   if (!(a.dt >= 0)) throw InputError(fmt::format("--dt must be > 0, got {}", a.dt));
   const ModalJob job = load_job(a);
   const ModalReport rep = run_modal_identification(job);
-  const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
-                                      : std::filesystem::path(a.out);
-  StagedDirectory dir(out_path);
-  const std::string plot_note = write_modal_files(dir, job, rep, a.log, !a.no_plots);
-  dir.commit();
-  if (a.json) {
-    nlohmann::json j = modal_summary(job, rep, a.log);
-    j["results"] = out_path.string();
-    std::cout << j.dump(2) << "\n";
-  } else {
-    fmt::print("{}\n{}", a.log, modal_table(job, rep));
-    if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
-    fmt::print("results: {}\n", out_path.string());
-  }
-  exit_code = rep.ok ? kExitOk : kExitNotOk;
+  exit_code = publish(a, rep.ok, [&](const StagedDirectory& d) { return write_modal_files(d, job, rep, a.log, !a.no_plots); },
+                      [&] { return modal_summary(job, rep, a.log); }, [&] { return modal_table(job, rep); });
 }
 
 }  // namespace
