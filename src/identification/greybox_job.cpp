@@ -81,8 +81,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   const Eigen::Index h = ne / 2;
   if (h >= 2 * job.segment_samples) {
     for (int k = 0; k < 2; ++k) {
-      GreyBoxFitOptions o = opt;
-      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, o));
+      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, opt));
     }
   } else {
     rep.notes.push_back("estimation part too short for the split-record check (each half needs two segments)");

@@ -216,7 +216,6 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     z(i) = start(i) / param_scale(i);
   }
   ceres::Problem problem;
-  std::vector<ceres::CostFunction*> costs;
   for (int s = 0; s < S; ++s) {
     const bool cont = s + 1 < S;
     auto* f = new Segment{&model, &data, &C, &out.output_scale, &state_scale, &param_scale,
@@ -234,7 +233,6 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
                      (cont ? nx : 0);
     cost->SetNumResiduals(rows);
     problem.AddResidualBlock(cost, nullptr, blocks);
-    costs.push_back(cost);
   }
   for (int i = 0; i < np; ++i) {
     const auto& g = model.parameters()[static_cast<size_t>(i)];
