@@ -19,6 +19,8 @@ struct Context {
   const SearchSpace* space;
   const OptimizerSettings* s;
   OptimizeResult* out;
+  const Vec* x0;               ///< the start, and
+  std::vector<double> z0;      ///< its image in the unit cube: NLopt's first point is evaluated at x0 exactly
 };
 
 bool is_log(const SearchSpace& sp, Eigen::Index i) {
@@ -47,7 +49,7 @@ double callback(unsigned n, const double* z, double* grad, void* data) {
     for (unsigned i = 0; i < n; ++i) grad[i] = 0.0;  // derivative-free algorithms only (checked)
   EvaluationRecord e;
   e.index = c->out->evaluations++;
-  e.x = from_unit(*c->space, z);
+  e.x = std::equal(c->z0.begin(), c->z0.end(), z) ? *c->x0 : from_unit(*c->space, z);
   try {
     e.value = (*c->f)(e.x);
     if (!std::isfinite(e.value)) {
@@ -133,13 +135,14 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   validate_settings(s);
   const nlopt_algorithm alg = parse(s.algorithm, "algorithm");
   OptimizeResult out;
-  Context ctx{&f, &sp, &s, &out};
+  Context ctx{&f, &sp, &s, &out, &x0, {}};
   nlopt_srand(static_cast<unsigned long>(s.seed));
   nlopt_opt o = nlopt_create(alg, static_cast<unsigned>(n));
   nlopt_opt local = nullptr;
   std::vector<double> lo(static_cast<size_t>(n), 0.0), hi(static_cast<size_t>(n), 1.0), z(static_cast<size_t>(n)),
       step(static_cast<size_t>(n), s.initial_step);
   for (Eigen::Index i = 0; i < n; ++i) z[static_cast<size_t>(i)] = to_unit(sp, i, x0(i));
+  ctx.z0 = z;
   nlopt_set_lower_bounds(o, lo.data());
   nlopt_set_upper_bounds(o, hi.data());
   nlopt_set_min_objective(o, callback, &ctx);

@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <map>
 #include <random>
 
@@ -96,6 +95,7 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
     ++res.simulated;
   }
   count(ref.eval);
+  cache.emplace(bits(ref.eval.x), ref.eval);  // start 0 begins there
   res.start_point = ref.eval;
   res.best = ref.eval;
   res.evaluations = 1;
@@ -115,14 +115,7 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
       entry.start = s;
       entry.index = index++;
       const auto hit = cache.find(bits(x));
-      if (s == 0 && entry.index == 0 && (x - res.start_point.x).cwiseAbs().maxCoeff() <=
-                                            4 * std::numeric_limits<double>::epsilon() * res.start_point.x.cwiseAbs().maxCoeff()) {
-        // NLopt's first point is the start mapped to the unit cube and back (equal up to rounding).
-        entry.eval = res.start_point;
-        entry.eval.x = x;
-        entry.eval.replayed = true;
-        ++res.replayed;
-      } else if (hit != cache.end()) {
+      if (hit != cache.end()) {
         entry.eval = hit->second;
         entry.eval.replayed = true;
         ++res.replayed;

@@ -5,7 +5,9 @@
 /// DIRECT's box is meaningful. The objective may throw or return a non-finite value: that evaluation is
 /// recorded as failed with its reason and given `failure_value` (never an abort; NLopt's C++ wrapper
 /// would swallow the exception and stop, so the adapter uses the C API). The best successful point is
-/// tracked by the adapter, so a roundoff-limited or forced stop keeps it. Every random draw of NLopt's
+/// tracked by the adapter, so a roundoff-limited or forced stop keeps it. A point NLopt asks for at the
+/// start's image in the cube is evaluated at x0 itself (x0 mapped there and back can differ in the last
+/// bit, and a caller that caches evaluations by x would miss it). Every random draw of NLopt's
 /// stochastic algorithms comes from `seed` (nlopt_srand: a process-wide generator, so one search at a
 /// time per process).
 #include <cstdint>
