@@ -57,4 +57,16 @@ controllers:
        gradient_gain: 100, K0: {kp: [4.5, 4.5], kd: [5.5, 5.5]}, probing_std: 0.5, max_iterations: 0, converge_tol: 1.0e-3}
   # A plain joint PD (torque-level gains) within joint 2's 1 ms sampled-data limit (docs/MODEL.md).
   pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}
-run: {controllers: [ct_pid, adaptive, rl]}
+  # The LQR on the modal state (12 states), designed on the 1 ms ZOH linearisation at rest at the
+  # nominal payload, cost integrated over the hold; vibration weights by Bryson's rule (docs/LEARNING.md).
+  lqr: {weights: vibration, scales: {tip_deflection: 2.0e-5}}
+  # The same cost learned online on the true modal state, probing 0.2 % of the torque limits, starting
+  # from the joint PD above (as a 2 x 12 gain): identify (Ad, Bd) from the last 3 s by least squares,
+  # DARE, switch in if safe (docs/LEARNING.md). On the Kalman filter's estimate (state: estimate) the
+  # learner is noise-limited on this arm and, after the payload step, accepted marginally destabilising
+  # gains of the 38.7 Hz mode in our measurements (docs/LEARNING.md): not the main job's default.
+  rl_modal: {learner: identify_dare, window: 3.0, update_period: 0.5, probing: 0.002, K0: pd, state: true,
+             instruments: regressors}
+# Encoders and root strain gauges on both links (the Quanser rig), steady-state Kalman filter.
+sensors: {estimator: kalman, encoders: {noise: 4.43e-4}, strain: {noise: 1.0e-3}}
+run: {controllers: [ct_pid, adaptive, rl, lqr, rl_modal]}

@@ -10,12 +10,18 @@ add_library(flexarm_core
   control/computed_torque.cpp
   control/slotine_li.cpp
   control/actor_critic.cpp
+  control/arm_lqr.cpp
+  control/sensors.cpp
+  control/state_estimator.cpp
+  control/modal_lqr.cpp
+  control/modal_rl.cpp
   core/stein.cpp
   learning/quadratic_critic.cpp
   learning/policy_iteration.cpp
   learning/regression.cpp
   learning/linear_plant.cpp
   learning/learners.cpp
+  learning/transition_fit.cpp
   learning/learn_job.cpp
   simulation/metrics.cpp
   io/plots.cpp

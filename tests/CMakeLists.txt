@@ -23,6 +23,7 @@ flexarm_test(identification_test unit/identification_test.cpp)
 flexarm_test(optimizer_test unit/optimizer_test.cpp)
 flexarm_test(tuning_test unit/tuning_test.cpp)
 flexarm_test(greybox_test unit/greybox_test.cpp)
+flexarm_test(modal_control_test unit/modal_control_test.cpp)
 flexarm_test(cli_test regression/cli_test.cpp)
 add_dependencies(cli_test flexarm)
 

@@ -67,7 +67,9 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
     runs[i].result = simulate(model, setup, *controllers[i]);
     runs[i].metrics = compute_metrics(runs[i].result.log, setup.payload, p.settling_band_rad,
                                       runs[i].result.saturated_samples, p.simulation.control_period);
-    if (const auto* rl = dynamic_cast<const ActorCriticRL*>(controllers[i].get())) runs[i].updates = rl->updates();
+    collect_controller_outputs(*controllers[i], runs[i]);
+    for (const auto& st : p.payload_schedule)
+      if (st.t > 0) runs[i].payload_steps.push_back(st.t);
   };
   // At most 2 at a time (this machine's cores): a slow run does not hold up the others.
   const unsigned workers = static_cast<unsigned>(std::min<size_t>(names.size(), std::min(2u, resolve_threads(0))));

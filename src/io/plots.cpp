@@ -79,6 +79,16 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
                                      "set title 'adaptive payload-mass estimate [kg]'\nset xlabel 't [s]'\n" +
                                      plot_cmd({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
     }
+    if (has(r, "rl_k_err")) {
+      // The learned gain's distance to the optimum of the current payload; the payload steps marked.
+      std::string marks;
+      for (const auto& step : r.payload_steps) marks += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2\n", step);
+      add(r.name + "_convergence", header((pd / (r.name + "_convergence.png")).string(), 900, 450) +
+                                        "set title 'rl\\_modal: scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)'\n"
+                                        "set xlabel 't [s]'\nset logscale y\n" + marks +
+                                        plot_cmd({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
+                                        "unset logscale y\nunset arrow\n");
+    }
     if (has(r, "rl_kp1")) {
       add(r.name + "_gains", header((pd / (r.name + "_gains.png")).string(), 900, 450) +
                                   "set title 'RL policy gains u = -K x'\nset xlabel 't [s]'\n" +

@@ -194,8 +194,30 @@ std::string read_inversion(const YamlReader& r, const std::string& fallback) {
   return v;
 }
 
+/// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,
+/// positive semi-definite (Q) or definite (R).
+Mat read_weight(const YamlReader& r, const std::string& key, long size, bool definite) {
+  const YamlReader w = r.child(key);
+  w.expect_sequence();
+  Mat M;
+  if (w.size() > 0 && w.item(0).is_sequence()) {
+    M = r.get_matrix(key);
+    if (M.rows() != size || M.cols() != size)
+      w.fail(fmt::format("is {}x{}, expected {}x{} (or a list of the {} diagonal entries)", M.rows(), M.cols(), size,
+                         size, size));
+    if ((M - M.transpose()).norm() > 1e-12 * std::max(1.0, M.norm())) w.fail("must be symmetric");
+  } else {
+    const auto d = r.get_doubles(key, size);
+    M = Eigen::Map<const Vec>(d.data(), size).asDiagonal();
+  }
+  const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(M).eigenvalues().minCoeff();
+  if (definite ? !(lmin > 0) : lmin < -1e-12 * std::max(1.0, M.norm()))
+    w.fail(fmt::format("must be positive {}definite (smallest eigenvalue {:.3g})", definite ? "" : "semi-", lmin));
+  return M;
+}
+
 void read_controllers(const YamlReader& r, Problem& p) {
-  r.expect_map({"pd", "ct_pid", "adaptive", "rl"});
+  r.expect_map({"pd", "ct_pid", "adaptive", "rl", "lqr", "rl_modal"});
   auto& c = p.controllers;
   if (r.has("pd")) {
     const YamlReader s = r.child("pd");
@@ -263,6 +285,87 @@ void read_controllers(const YamlReader& r, Problem& p) {
     const std::string why = invalid_reason(rl_options(l, p.seed), p.simulation.control_period);
     if (!why.empty()) s.fail(why);
   }
+  if (r.has("lqr")) {
+    const YamlReader s = r.child("lqr");
+    s.expect_map({"weights", "scales", "Q", "R"});
+    c.has_lqr = true;
+    auto& l = c.lqr;
+    l.weights = s.get_string("weights", s.has("Q") ? "matrices" : l.weights);
+    if (l.weights != "vibration" && l.weights != "paper" && l.weights != "matrices")
+      s.child("weights").fail(fmt::format("must be 'vibration', 'paper' or 'matrices', got '{}'", l.weights));
+    if (s.has("scales")) {
+      const YamlReader k = s.child("scales");
+      k.expect_map({"joint_angle_deg", "joint_rate", "tip_deflection", "tip_rate", "torque_fraction"});
+      l.scales.joint_angle = positive(k, "joint_angle_deg", l.scales.joint_angle * 180.0 / M_PI) * M_PI / 180.0;
+      l.scales.joint_rate = positive(k, "joint_rate", l.scales.joint_rate);
+      l.scales.tip_deflection = positive(k, "tip_deflection", l.scales.tip_deflection);
+      l.scales.tip_rate = positive(k, "tip_rate", l.scales.tip_rate);
+      l.scales.torque_fraction = positive(k, "torque_fraction", l.scales.torque_fraction);
+    }
+    if (l.weights == "matrices") {
+      const long nq = 2 + p.plant.links[0].modes + p.plant.links[1].modes;
+      if (!s.has("Q") || !s.has("R")) s.fail("weights: matrices needs both Q and R");
+      l.Q = read_weight(s, "Q", 2 * nq, false);
+      l.R = read_weight(s, "R", 2, true);
+    } else if (s.has("Q") || s.has("R")) {
+      s.child(s.has("Q") ? "Q" : "R").fail(fmt::format("is only read with weights: matrices (weights is '{}')", l.weights));
+    }
+  }
+  if (r.has("rl_modal")) {
+    const YamlReader s = r.child("rl_modal");
+    s.expect_map({"learner", "window", "update_period", "probing", "adapt_filter", "instruments", "state", "K0", "q_iterations",
+                  "max_condition"});
+    c.has_rl_modal = true;
+    auto& l = c.rl_modal;
+    l.learner = s.get_string("learner", l.learner);
+    if (l.learner != "identify_dare" && l.learner != "q_learning")
+      s.child("learner").fail(fmt::format("must be 'identify_dare' or 'q_learning', got '{}'", l.learner));
+    l.update_period = positive(s, "update_period", l.update_period);
+    l.window = positive(s, "window", l.window);
+    if (l.window < 2 * l.update_period)
+      s.child("window").fail(fmt::format("must be at least two update periods ({} s: the split-half check), got {}",
+                                         2 * l.update_period, l.window));
+    if (l.update_period < p.simulation.control_period)
+      s.child("update_period").fail(fmt::format("must be >= the control period {} s, got {}", p.simulation.control_period,
+                                                l.update_period));
+    l.probing = non_negative(s, "probing", l.probing);
+    if (l.probing > 1.0) s.child("probing").fail(fmt::format("is a fraction of the torque limit, at most 1, got {}", l.probing));
+    l.adapt_filter = s.get_bool("adapt_filter", l.adapt_filter);
+    l.instruments = s.get_string("instruments", l.instruments);
+    l.state = s.get_string("state", l.state);
+    if (l.state != "estimate" && l.state != "true")
+      s.child("state").fail(fmt::format("must be 'estimate' (the sensors' estimator) or 'true', got '{}'", l.state));
+    if (l.instruments != "model" && l.instruments != "regressors")
+      s.child("instruments").fail(fmt::format("must be 'model' or 'regressors', got '{}'", l.instruments));
+    l.K0 = s.get_string("K0", l.K0);
+    if (l.K0 != "pd" && l.K0 != "paper") s.child("K0").fail(fmt::format("must be 'pd' or 'paper', got '{}'", l.K0));
+    l.q_iterations = s.get_integer("q_iterations", l.q_iterations);
+    if (l.q_iterations < 1 || l.q_iterations > 100)
+      s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
+    l.max_condition = positive(s, "max_condition", l.max_condition);
+  }
+}
+
+void read_sensors(const YamlReader& r, Problem& p) {
+  r.expect_map({"estimator", "encoders", "strain", "tip", "torque_noise", "state_noise_fraction"});
+  auto& s = p.sensors;
+  s.estimator = r.get_string("estimator", s.estimator);
+  if (s.estimator != "kalman" && s.estimator != "ideal")
+    r.child("estimator").fail(fmt::format("must be 'kalman' or 'ideal', got '{}'", s.estimator));
+  auto sensor = [&](const char* key, bool& on, double& noise) {
+    on = r.has(key);
+    if (!on) return;
+    const YamlReader k = r.child(key);
+    if (k.node().IsNull()) return;
+    k.expect_map({"noise"});
+    noise = positive(k, "noise", noise);
+  };
+  sensor("encoders", s.encoders, s.encoder_noise);
+  sensor("strain", s.strain, s.strain_noise);
+  sensor("tip", s.tip, s.tip_noise);
+  if (!s.ideal() && !s.encoders && !s.strain && !s.tip) r.fail("the kalman estimator needs at least one sensor (encoders, strain, tip)");
+  s.torque_noise = pair_with(r, "torque_noise", s.torque_noise, false);
+  s.state_noise_fraction = non_negative(r, "state_noise_fraction", s.state_noise_fraction);
 }
 
 void read_run(const YamlReader& r, Problem& p) {
@@ -273,9 +376,7 @@ void read_run(const YamlReader& r, Problem& p) {
   c.run.clear();
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string name = list.item(i).as_string();
-    const bool defined = (name == "pd" && c.has_pd) || (name == "ct_pid" && c.has_ct_pid) ||
-                         (name == "adaptive" && c.has_adaptive) || (name == "rl" && c.has_rl) || name == "none";
-    if (!defined)
+    if (!c.defines(name))
       list.item(i).fail(fmt::format("'{}' is not a controller defined under 'controllers' (nor 'none')", name));
     c.run.push_back(name);
   }
@@ -287,28 +388,6 @@ void read_initial(const YamlReader& r, Problem& p) {
   const long nq = 2 + p.plant.links[0].modes + p.plant.links[1].modes;
   if (r.has("q")) p.q0 = r.get_doubles("q", nq);
   if (r.has("qdot")) p.qdot0 = r.get_doubles("qdot", nq);
-}
-
-/// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,
-/// positive semi-definite (Q) or definite (R).
-Mat read_weight(const YamlReader& r, const std::string& key, long size, bool definite) {
-  const YamlReader w = r.child(key);
-  w.expect_sequence();
-  Mat M;
-  if (w.size() > 0 && w.item(0).is_sequence()) {
-    M = r.get_matrix(key);
-    if (M.rows() != size || M.cols() != size)
-      w.fail(fmt::format("is {}x{}, expected {}x{} (or a list of the {} diagonal entries)", M.rows(), M.cols(), size,
-                         size, size));
-    if ((M - M.transpose()).norm() > 1e-12 * std::max(1.0, M.norm())) w.fail("must be symmetric");
-  } else {
-    const auto d = r.get_doubles(key, size);
-    M = Eigen::Map<const Vec>(d.data(), size).asDiagonal();
-  }
-  const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(M).eigenvalues().minCoeff();
-  if (definite ? !(lmin > 0) : lmin < -1e-12 * std::max(1.0, M.norm()))
-    w.fail(fmt::format("must be positive {}definite (smallest eigenvalue {:.3g})", definite ? "" : "semi-", lmin));
-  return M;
 }
 
 void read_lqr(const YamlReader& r, Problem& p) {
@@ -350,6 +429,20 @@ ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
   return o;
 }
 
+bool ControllersSpec::defines(const std::string& name) const {
+  return (name == "pd" && has_pd) || (name == "ct_pid" && has_ct_pid) || (name == "adaptive" && has_adaptive) ||
+         (name == "rl" && has_rl) || (name == "lqr" && has_lqr) || (name == "rl_modal" && has_rl_modal) ||
+         name == "none";
+}
+
+std::vector<std::string> ControllersSpec::defined() const {
+  std::vector<std::string> out;
+  for (auto [has, name] : {std::pair{has_ct_pid, "ct_pid"}, std::pair{has_adaptive, "adaptive"}, std::pair{has_rl, "rl"},
+                           std::pair{has_lqr, "lqr"}, std::pair{has_rl_modal, "rl_modal"}, std::pair{has_pd, "pd"}})
+    if (has) out.emplace_back(name);
+  return out;
+}
+
 namespace {
 Problem load_problem_from(const YamlReader& root, const std::string& path);
 }  // namespace
@@ -363,7 +456,7 @@ Problem load_problem_text(const std::string& text, const std::string& source) {
 namespace {
 Problem load_problem_from(const YamlReader& root, const std::string& path) {
   root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controllers", "run",
-                   "initial_state", "metrics", "lqr"});
+                   "initial_state", "metrics", "lqr", "sensors"});
   Problem p;
   p.source = path;
   p.name = root.get_string("name", std::filesystem::path(path).stem().string());
@@ -377,13 +470,12 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
   p.trajectory.tip.l2 = p.plant.links[1].length;
   if (root.has("trajectory")) read_trajectory(root.child("trajectory"), p);
   if (root.has("controllers")) read_controllers(root.child("controllers"), p);
+  if (root.has("sensors")) read_sensors(root.child("sensors"), p);
   if (root.has("run")) {
     read_run(root.child("run"), p);
   } else {
     auto& c = p.controllers;
-    for (auto [has, name] : {std::pair{c.has_ct_pid, "ct_pid"}, std::pair{c.has_adaptive, "adaptive"},
-                             std::pair{c.has_rl, "rl"}, std::pair{c.has_pd, "pd"}})
-      if (has) c.run.emplace_back(name);
+    c.run = c.defined();
     if (c.run.empty()) c.run.emplace_back("none");
   }
   if (root.has("metrics")) {
@@ -500,11 +592,6 @@ std::string to_yaml(const Problem& p) {
     rl["max_iterations"] = c.rl.max_iterations;
     ctrl["rl"] = rl;
   }
-  root["controllers"] = ctrl;
-  root["run"]["controllers"] = seq(c.run);
-  root["metrics"]["settling_band_rad"] = p.settling_band_rad;
-  if (!p.q0.empty()) root["initial_state"]["q"] = seq(p.q0);
-  if (!p.qdot0.empty()) root["initial_state"]["qdot"] = seq(p.qdot0);
   auto rows = [](const Mat& M) {
     YAML::Node n(YAML::NodeType::Sequence);
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
@@ -514,6 +601,52 @@ std::string to_yaml(const Problem& p) {
     }
     return n;
   };
+  if (c.has_lqr) {
+    YAML::Node l;
+    l["weights"] = c.lqr.weights;
+    const auto& k = c.lqr.scales;
+    l["scales"]["joint_angle_deg"] = k.joint_angle * 180.0 / M_PI;
+    l["scales"]["joint_rate"] = k.joint_rate;
+    l["scales"]["tip_deflection"] = k.tip_deflection;
+    l["scales"]["tip_rate"] = k.tip_rate;
+    l["scales"]["torque_fraction"] = k.torque_fraction;
+    if (c.lqr.weights == "matrices") {
+      l["Q"] = rows(c.lqr.Q);
+      l["R"] = rows(c.lqr.R);
+    }
+    ctrl["lqr"] = l;
+  }
+  if (c.has_rl_modal) {
+    YAML::Node l;
+    const auto& m = c.rl_modal;
+    l["learner"] = m.learner;
+    l["window"] = m.window;
+    l["update_period"] = m.update_period;
+    l["probing"] = m.probing;
+    l["adapt_filter"] = m.adapt_filter;
+    l["instruments"] = m.instruments;
+    l["state"] = m.state;
+    l["K0"] = m.K0;
+    l["q_iterations"] = m.q_iterations;
+    l["max_condition"] = m.max_condition;
+    ctrl["rl_modal"] = l;
+  }
+  root["controllers"] = ctrl;
+  {
+    const auto& ss = p.sensors;
+    YAML::Node sn;
+    sn["estimator"] = ss.estimator;
+    if (ss.encoders) sn["encoders"]["noise"] = ss.encoder_noise;
+    if (ss.strain) sn["strain"]["noise"] = ss.strain_noise;
+    if (ss.tip) sn["tip"]["noise"] = ss.tip_noise;
+    sn["torque_noise"] = seq(ss.torque_noise);
+    sn["state_noise_fraction"] = ss.state_noise_fraction;
+    root["sensors"] = sn;
+  }
+  root["run"]["controllers"] = seq(c.run);
+  root["metrics"]["settling_band_rad"] = p.settling_band_rad;
+  if (!p.q0.empty()) root["initial_state"]["q"] = seq(p.q0);
+  if (!p.qdot0.empty()) root["initial_state"]["qdot"] = seq(p.qdot0);
   if (p.lqr_Q.size()) {
     root["lqr"]["Q"] = rows(p.lqr_Q);
     root["lqr"]["R"] = rows(p.lqr_R);

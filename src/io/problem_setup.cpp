@@ -4,6 +4,8 @@
 
 #include "flexarm/control/actor_critic.hpp"
 #include "flexarm/control/computed_torque.hpp"
+#include "flexarm/control/modal_lqr.hpp"
+#include "flexarm/control/modal_rl.hpp"
 #include "flexarm/control/slotine_li.hpp"
 #include "flexarm/core/error.hpp"
 
@@ -13,7 +15,64 @@ namespace {
 Vec2 v2(const std::array<double, 2>& a) { return Vec2(a[0], a[1]); }
 Inversion inversion(const std::string& s) { return s == "rigid" ? Inversion::kRigid : Inversion::kJointRows; }
 
+Vec2 torque_limits(const ArmModel& model) {
+  return Vec2(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1));
+}
+
+/// The DARE design or an InputError naming the key.
+ArmLqr checked_design(const Problem& p, const ArmModel& model, const LqrWeights& w, bool hold_integrated,
+                      const char* key) {
+  ArmLqr d = design_arm_lqr(model, model.nominal_inertia(), linearization_point(p, model), w,
+                            p.simulation.control_period, hold_integrated);
+  if (!d.ok())
+    throw InputError(fmt::format("{}: {}: the DARE of the arm's sampled linearisation has no stabilising solution "
+                                 "({}: {})",
+                                 p.source, key, to_string(d.status), d.message));
+  return d;
+}
+
+std::unique_ptr<StateEstimator> estimator(const Problem& p, const ArmModel& model, const ArmLqr& d,
+                                          const Vec2& extra_torque_std, bool true_state = false) {
+  SensorSpec spec = p.sensors;
+  if (true_state) spec.estimator = "ideal";
+  try {
+    return std::make_unique<StateEstimator>(model, spec, d.sampled.Ad, d.sampled.Bd, d.x_lin, d.weights.x_scale,
+                                            torque_limits(model), d.T, p.seed ^ 0x5e45a7e5ULL, extra_torque_std);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", p.source, e.what()));
+  }
+}
+
 }  // namespace
+
+Vec linearization_point(const Problem& p, const ArmModel& model) {
+  Vec q = Vec::Zero(model.nq());
+  q.head(2) = p.reference()->at(0.0).pos;
+  return q;
+}
+
+LqrWeights lqr_weights(const Problem& p, const ArmModel& model) {
+  const auto& l = p.controllers.lqr;
+  if (l.weights == "paper") return paper_weights(model, l.scales);
+  LqrWeights w = vibration_weights(model, l.scales);
+  if (l.weights == "matrices") {
+    w.Q = l.Q;
+    w.R = l.R;
+  }
+  return w;
+}
+
+Mat rl_modal_initial_gain(const Problem& p, const ArmModel& model) {
+  const int n = model.nq();
+  if (p.controllers.rl_modal.K0 == "paper")
+    return checked_design(p, model, paper_weights(model, p.controllers.lqr.scales), true, "controllers.rl_modal.K0").K;
+  Mat K = Mat::Zero(2, 2 * n);
+  for (int i = 0; i < 2; ++i) {
+    K(i, i) = p.controllers.pd.kp[static_cast<size_t>(i)];
+    K(i, n + i) = p.controllers.pd.kd[static_cast<size_t>(i)];
+  }
+  return K;
+}
 
 std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& p, const ArmModel& model) {
   const auto& c = p.controllers;
@@ -26,9 +85,37 @@ std::unique_ptr<Controller> make_controller(const std::string& name, const Probl
     return std::make_unique<SlotineLiAdaptive>(model, v2(c.adaptive.lambda), v2(c.adaptive.kd), v2(c.adaptive.gamma));
   if (name == "rl" && c.has_rl)
     return std::make_unique<ActorCriticRL>(model, rl_options(c.rl, p.seed), p.simulation.control_period);
-  throw InputError(fmt::format("{}: controller '{}' is not defined under 'controllers' (defined: {}{}{}{}none)",
-                               p.source, name, c.has_pd ? "pd, " : "", c.has_ct_pid ? "ct_pid, " : "",
-                               c.has_adaptive ? "adaptive, " : "", c.has_rl ? "rl, " : ""));
+  if (name == "lqr" && c.has_lqr) {
+    ArmLqr d = checked_design(p, model, lqr_weights(p, model), true, "controllers.lqr");
+    auto est = estimator(p, model, d, Vec2::Zero());
+    return std::make_unique<ModalLqr>(model, std::move(d), std::move(est));
+  }
+  if (name == "rl_modal" && c.has_rl_modal) {
+    const auto& s = c.rl_modal;
+    ArmLqr d = checked_design(p, model, lqr_weights(p, model), false, "controllers.rl_modal (the cost of controllers.lqr)");
+    Mat K0 = rl_modal_initial_gain(p, model);
+    const double rho = spectral_radius(d.sampled.Ad - d.sampled.Bd * K0);
+    if (!(rho < 1.0))
+      throw InputError(fmt::format("{}: controllers.rl_modal.K0: the initial gain '{}' does not stabilise the arm's "
+                                   "sampled linearisation (spectral radius {:.9g})",
+                                   p.source, s.K0, rho));
+    ModalRlOptions o;
+    o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning : ModalLearner::kIdentifyDare;
+    o.window = s.window;
+    o.update_period = s.update_period;
+    o.probing = s.probing;
+    o.adapt_filter = s.adapt_filter;
+    o.model_instruments = s.instruments == "model";
+    o.q_iterations = static_cast<int>(s.q_iterations);
+    o.max_condition = s.max_condition;
+    o.seed = p.seed;
+    auto est = estimator(p, model, d, Vec2::Zero(), s.state == "true");  // the probing is a known input, not noise
+    return std::make_unique<ModalRL>(model, d, std::move(K0), std::move(est), o, p.schedule());
+  }
+  std::string defined;
+  for (const auto& d : c.defined()) defined += d + ", ";
+  throw InputError(fmt::format("{}: controller '{}' is not defined under 'controllers' (defined: {}none)", p.source,
+                               name, defined));
 }
 
 SimulationSetup simulation_setup(const Problem& p, const ArmModel& model) {

@@ -1,10 +1,15 @@
 #include "flexarm/io/run_output.hpp"
 
+#include "flexarm/io/json.hpp"
+
 #include <cmath>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "flexarm/control/actor_critic.hpp"
+#include "flexarm/control/modal_lqr.hpp"
+#include "flexarm/control/modal_rl.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/versions.hpp"
 
@@ -69,17 +74,70 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
     c["metrics"]["saturated_samples"] = r.saturated_samples;
     if (!run.updates.rows.empty()) {
       long accepted = 0;
-      for (const auto& u : run.updates.rows) accepted += u[5] > 0.5 ? 1 : 0;
-      c["policy_updates"] = {{"file", "rl_updates.csv"},
+      const auto col = static_cast<size_t>(run.updates.column("accepted"));
+      for (const auto& u : run.updates.rows) accepted += u[col] > 0.5 ? 1 : 0;
+      c["policy_updates"] = {{"file", run.updates_file},
                              {"evaluations", run.updates.rows.size()},
                              {"accepted", accepted}};
-      const auto& last = run.updates.rows.back();
-      std::vector<double> K(last.end() - 8, last.end());
-      c["policy_updates"]["final_K"] = K;
+      if (run.gain.size() == 0) {
+        const auto& last = run.updates.rows.back();
+        std::vector<double> K(last.end() - 8, last.end());
+        c["policy_updates"]["final_K"] = K;
+      }
     }
+    if (run.gain.size()) c["final_gain"] = json_rows(run.gain);
+    if (!run.design_json.empty()) c["design"] = {{"file", run.name + "_design.json"}};
     j["controllers"][run.name] = c;
   }
   return j.dump(2) + "\n";
+}
+
+std::string modal_design_json(const ArmLqr& d, const StateEstimator& e) {
+  nlohmann::json j;
+  j["status"] = d.ok() ? std::string("ok") : std::string(to_string(d.status)) + ": " + d.message;
+  j["sample_period"] = d.T;
+  j["cost"] = d.hold_integrated ? "integrated over the hold (Van Loan)" : "sampled: Qd = Q T, Rd = R T";
+  j["x_lin"] = std::vector<double>(d.x_lin.data(), d.x_lin.data() + d.x_lin.size());
+  j["x_scale"] = std::vector<double>(d.weights.x_scale.data(), d.weights.x_scale.data() + d.weights.x_scale.size());
+  j["u_scale"] = std::vector<double>(d.weights.u_scale.data(), d.weights.u_scale.data() + d.weights.u_scale.size());
+  j["Q"] = json_rows(d.weights.Q);
+  j["R"] = json_rows(d.weights.R);
+  j["A"] = json_rows(d.A);
+  j["B"] = json_rows(d.B);
+  j["Ad"] = json_rows(d.sampled.Ad);
+  j["Bd"] = json_rows(d.sampled.Bd);
+  j["Qd"] = json_rows(d.sampled.Qd);
+  j["Rd"] = json_rows(d.sampled.Rd);
+  j["Sd"] = json_rows(d.sampled.Sd);
+  j["K"] = json_rows(d.K);
+  j["P"] = json_rows(d.P);
+  j["spectral_radius"] = json_number(d.spectral_radius);
+  if (e.ideal()) {
+    j["estimator"] = "ideal (the true state)";
+  } else {
+    j["estimator"] = "steady-state Kalman filter";
+    j["sensors"] = e.sensors().names;
+    j["C"] = json_rows(e.sensors().C);
+    j["noise_std"] = std::vector<double>(e.sensors().noise_std.data(),
+                                         e.sensors().noise_std.data() + e.sensors().noise_std.size());
+    j["filter_gain"] = json_rows(e.gain());
+    j["prior_covariance"] = json_rows(e.covariance());
+  }
+  return j.dump(2) + "\n";
+}
+
+void collect_controller_outputs(const Controller& controller, ControllerRun& run) {
+  if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) run.updates = rl->updates();
+  if (const auto* l = dynamic_cast<const ModalLqr*>(&controller)) {
+    run.gain = l->design().K;
+    run.design_json = modal_design_json(l->design(), l->estimator());
+  }
+  if (const auto* m = dynamic_cast<const ModalRL*>(&controller)) {
+    run.updates = m->updates();
+    run.updates_file = "rl_modal_updates.csv";
+    run.gain = m->gain();
+    run.design_json = modal_design_json(m->design(), m->estimator());
+  }
 }
 
 std::string versions_json() {
@@ -93,7 +151,8 @@ void write_run_files(const StagedDirectory& dir, const Problem& problem, const s
   write_file_atomic(dir.path() / "versions.json", versions_json());
   for (const auto& r : runs) {
     write_file_atomic(dir.path() / (r.name + ".csv"), to_csv(r.result.log));
-    if (!r.updates.rows.empty()) write_file_atomic(dir.path() / "rl_updates.csv", to_csv(r.updates));
+    if (!r.updates.rows.empty()) write_file_atomic(dir.path() / r.updates_file, to_csv(r.updates));
+    if (!r.design_json.empty()) write_file_atomic(dir.path() / (r.name + "_design.json"), r.design_json);
   }
   write_file_atomic(dir.path() / "summary.json", summary_json(problem, runs, wall_time_s));
 }

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "flexarm/control/actor_critic.hpp"
+#include "flexarm/control/arm_lqr.hpp"
+#include "flexarm/control/sensors.hpp"
 #include "flexarm/control/trajectory.hpp"
 #include "flexarm/model/arm_params.hpp"
 #include "flexarm/simulation/payload_schedule.hpp"
@@ -47,14 +49,39 @@ struct RlSpec {
   double probing_std{0.05};
   long max_iterations{0};
 };
+/// The modal LQR (control/arm_lqr.hpp, control/modal_lqr.hpp); its cost is also the one rl_modal learns.
+struct LqrSpec {
+  std::string weights{"vibration"};  ///< vibration | paper | matrices
+  LqrScales scales;
+  Mat Q, R;  ///< weights: matrices
+};
+/// The online learner on the modal state (control/modal_rl.hpp).
+struct RlModalSpec {
+  std::string learner{"identify_dare"};  ///< identify_dare | q_learning
+  double window{3.0};                    ///< [s]
+  double update_period{0.5};             ///< [s]
+  double probing{0.02};                  ///< probing std / torque limit
+  bool adapt_filter{false};               ///< replace the filter's model by accepted fits (measured harmful: docs/LEARNING.md)
+  std::string instruments{"model"};      ///< model | regressors (least squares)
+  std::string state{"estimate"};         ///< estimate (the `sensors` estimator) | true (the true state)
+  std::string K0{"pd"};                  ///< pd (controllers.pd's gains as a 2 x 2nq joint PD) | paper (LQR of the paper weights)
+  long q_iterations{10};
+  double max_condition{1e7};
+};
 /// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
 struct ControllersSpec {
-  bool has_pd{false}, has_ct_pid{false}, has_adaptive{false}, has_rl{false};
+  bool has_pd{false}, has_ct_pid{false}, has_adaptive{false}, has_rl{false}, has_lqr{false}, has_rl_modal{false};
   PdSpec pd;
   CtPidSpec ct_pid;
   AdaptiveSpec adaptive;
   RlSpec rl;
-  std::vector<std::string> run;  ///< names among pd, ct_pid, adaptive, rl, none
+  LqrSpec lqr;
+  RlModalSpec rl_modal;
+  std::vector<std::string> run;  ///< names among pd, ct_pid, adaptive, rl, lqr, rl_modal, none
+  /// Whether `name` is defined (none always is).
+  bool defines(const std::string& name) const;
+  /// The defined names, in the canonical order.
+  std::vector<std::string> defined() const;
 };
 
 /// The reference: joint sines, or a tip trajectory through inverse kinematics.
@@ -80,6 +107,7 @@ struct Problem {
   SimulationOptions simulation;
   TrajectorySpec trajectory;
   ControllersSpec controllers;
+  SensorSpec sensors;  ///< what lqr and rl_modal measure (the paper's controllers see the true state)
   double settling_band_rad{1e-3};  ///< metrics.settling_band_rad: |e| band for settling after a step
   std::vector<double> q0, qdot0;  ///< empty = zero
   /// lqr: the weights of an LQR on the linearised arm (`flexarm riccati --plant`), state x = [q; qdot]

@@ -12,9 +12,16 @@
 
 namespace flexarm {
 
-/// The controller `name` (pd, ct_pid, adaptive, rl, none) of the problem.
+/// The controller `name` (pd, ct_pid, adaptive, rl, lqr, rl_modal, none) of the problem.
 /// @throws InputError when it is not defined in the problem or its spec does not fit the model.
 std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& problem, const ArmModel& model);
+
+/// Where the modal controllers linearise the arm: at rest at the reference's start, zero deflections.
+Vec linearization_point(const Problem& problem, const ArmModel& model);
+/// The cost of controllers.lqr (its defaults when the problem has none): also the one rl_modal learns.
+LqrWeights lqr_weights(const Problem& problem, const ArmModel& model);
+/// controllers.rl_modal.K0 as a 2 x 2nq gain.
+Mat rl_modal_initial_gain(const Problem& problem, const ArmModel& model);
 
 /// The problem's simulation setup (options validated, payload schedule, reference, x0 from
 /// initial_state). @throws InputError naming the key of an invalid option.

@@ -5,6 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/control/arm_lqr.hpp"
+#include "flexarm/control/controller.hpp"
+#include "flexarm/control/state_estimator.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/problem.hpp"
@@ -18,8 +21,21 @@ struct ControllerRun {
   std::string name;
   SimulationResult result;
   RunMetrics metrics;
-  Table updates;  ///< policy updates (RL only; empty otherwise)
+  Table updates;  ///< policy updates (rl, rl_modal; empty otherwise)
+  std::string updates_file{"rl_updates.csv"};
+  Mat gain;          ///< state-feedback gain in force at the end (lqr, rl_modal), 2 x 2nq; empty otherwise
+  std::string design_json;  ///< lqr / rl_modal: the design (K, P, Ad, Bd, weights, filter gain) as JSON text
+  std::vector<double> payload_steps;  ///< times of the payload steps (figure marks)
 };
+
+/// `<controller>_design.json` of a modal state-feedback controller: the linearisation point, A, B, the
+/// sampled Ad, Bd, Qd, Rd, Sd, the weights and scales, K, P, the closed loop's spectral radius, and the
+/// Kalman filter's sensors, gain and covariance (when it has one).
+std::string modal_design_json(const ArmLqr& design, const StateEstimator& estimator);
+
+/// Fills run.updates, updates_file, gain and design_json from the controller that made it (rl, lqr,
+/// rl_modal; nothing for the others).
+void collect_controller_outputs(const Controller& controller, ControllerRun& run);
 
 /// summary.json text: status ("ok" when every controller's run is ok), per controller its status,
 /// CVODE statistics, wall time and metrics (whole run and per payload segment).

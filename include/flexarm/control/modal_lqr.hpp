@@ -1,0 +1,52 @@
+#pragma once
+/// @file State feedback on the arm's modal state: tau = tau_ff(reference) - K (x^ - x_ref).
+///
+/// Reference state and feedforward (docs/LEARNING.md, "The modal LQR"): the reference is slow against
+/// the modes (0.05 rad/s against >= 2 Hz), so the links follow it bent quasi-statically,
+///   x_ref = [theta_d; delta_qs; thetadot_d; 0],  K_dd delta_qs = -B_dt(theta_d) thetadd_d,
+/// and the torque that moves the arm along it is the rigid computed torque
+///   tau_ff = B_tt(theta_d) thetadd_d + h_t(theta_d, thetadot_d) + D_tt thetadot_d
+/// at the nominal payload. x^ comes from a StateEstimator (true state or Kalman filter).
+#include <memory>
+
+#include "flexarm/control/arm_lqr.hpp"
+#include "flexarm/control/controller.hpp"
+#include "flexarm/control/state_estimator.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+
+namespace flexarm {
+
+/// x_ref and tau_ff of a joint reference (see the file comment).
+class ModalFeedforward {
+ public:
+  explicit ModalFeedforward(const ArmModel& model);
+  /// Fills x_ref (2 nq) and returns tau_ff.
+  Vec2 evaluate(const JointReference& ref, Vec& x_ref);
+
+ private:
+  const ArmModel& model_;
+  ArmWorkspace ws_;
+  Eigen::LDLT<Mat> kdd_;
+};
+
+class ModalLqr final : public Controller {
+ public:
+  ModalLqr(const ArmModel& model, ArmLqr design, std::unique_ptr<StateEstimator> estimator);
+  void reset() override;
+  Vec2 torque(double t, const Eigen::Ref<const Vec>& x, const JointReference& ref, double dt) override;
+  /// est_tip1, est_tip2: estimated tip deflections; est_err: scaled estimation error (RMS over states).
+  std::vector<std::string> internal_names() const override;
+  void internals(std::vector<double>& out) const override;
+  std::string name() const override { return "lqr"; }
+  const ArmLqr& design() const { return design_; }
+  const StateEstimator& estimator() const { return *estimator_; }
+
+ private:
+  const ArmModel& model_;
+  ArmLqr design_;
+  std::unique_ptr<StateEstimator> estimator_;
+  ModalFeedforward ff_;
+  Vec x_ref_, xhat_;
+};
+
+}  // namespace flexarm

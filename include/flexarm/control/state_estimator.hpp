@@ -1,0 +1,56 @@
+#pragma once
+/// @file The modal state a state-feedback controller acts on: the true state (`ideal`), or the
+/// steady-state Kalman filter of the sampled linearisation from noisy sensors (control/sensors.hpp).
+///
+/// Filter (deviations from the expansion point x_lin, torque u):
+///   correct  x^_k|k   = x^_k|k-1 + L (y_k - C x^_k|k-1),     L = P C^T (C P C^T + V)^-1,
+///   predict  x^_k+1|k = Ad x^_k|k + Bd u_k,
+/// P the prior covariance from the filter DARE (riccati area, the dual problem (Ad^T, C^T, W, V)),
+/// W = Bd diag(torque_noise^2) Bd^T + diag((state_noise_fraction x_scale)^2), V = diag(noise_std^2).
+/// The measurement noise is drawn from the run's seed. The torque used in the prediction is the one the
+/// actuator applies (clipped at its limit, as the simulator does).
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "flexarm/control/sensors.hpp"
+#include "flexarm/riccati/riccati.hpp"
+
+namespace flexarm {
+
+class StateEstimator {
+ public:
+  /// @param Ad, Bd the filter's sampled model; x_lin its expansion point; x_scale the LQR scales;
+  ///   torque_limits for the clipping of the predicted input; extra_torque_std added to the spec's torque
+  ///   noise (a learning controller's probing).
+  /// @throws InputError when a mode is unobservable (named) or the filter DARE has no solution.
+  StateEstimator(const ArmModel& model, const SensorSpec& spec, const Mat& Ad, const Mat& Bd, const Vec& x_lin,
+                 const Vec& x_scale, const Vec2& torque_limits, double T, std::uint64_t seed,
+                 const Vec2& extra_torque_std = Vec2::Zero());
+  void reset();
+  /// The estimate of the state at this sample from the true state x (measured with noise).
+  const Vec& update(const Eigen::Ref<const Vec>& x);
+  /// After the torque of this sample is known.
+  void predict(const Vec2& tau);
+  /// Replaces the filter's model (and re-solves its DARE); false (model unchanged) if that fails.
+  bool set_model(const Mat& Ad, const Mat& Bd);
+  bool ideal() const { return spec_.ideal(); }
+  const SensorModel& sensors() const { return sensors_; }
+  const Mat& gain() const { return L_; }
+  const Mat& covariance() const { return P_; }
+  /// Estimation error of the last update against the true state (for the logs).
+  const Vec& error() const { return err_; }
+
+ private:
+  bool design(const Mat& Ad, const Mat& Bd, std::string& why);
+  SensorSpec spec_;
+  SensorModel sensors_;
+  Mat Ad_, Bd_, W_, L_, P_;
+  Vec x_lin_, x_scale_, xhat_, xprior_, y_, err_;
+  Vec2 limits_;
+  std::uint64_t seed_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace flexarm

@@ -1,0 +1,275 @@
+#include "flexarm/control/modal_rl.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/learning/learners.hpp"
+
+namespace flexarm {
+
+const char* to_string(ModalLearner l) {
+  switch (l) {
+    case ModalLearner::kIdentifyDare: return "identify_dare";
+    case ModalLearner::kQLearning: return "q_learning";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+SampledLqr with_cost(const Mat& Ad, const Mat& Bd, const SampledLqr& cost) {
+  SampledLqr s = cost;
+  s.Ad = Ad;
+  s.Bd = Bd;
+  return s;
+}
+
+/// trace(P_K Sigma) on s, +inf when K does not stabilise it.
+double cost_or_inf(const SampledLqr& s, const Mat& K, const Mat& Sigma) {
+  const auto J = gain_cost(s, K, Sigma);
+  return J ? *J : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+ModalRL::ModalRL(const ArmModel& model, const ArmLqr& design, Mat K0, std::unique_ptr<StateEstimator> estimator,
+                 ModalRlOptions options, const PayloadSchedule& truth)
+    : model_(model), design_(design), K0_(std::move(K0)), estimator_(std::move(estimator)), opt_(options), ff_(model),
+      window_(static_cast<int>(design.sampled.Ad.rows()), 2, 2) {
+  const int nx = static_cast<int>(design_.sampled.Ad.rows());
+  FLEXARM_CHECK(K0_.rows() == 2 && K0_.cols() == nx, "ModalRL: K0 size");
+  FLEXARM_CHECK(design_.T > 0 && !design_.hold_integrated, "ModalRL: the design must carry the sampled stage cost");
+  FLEXARM_CHECK(opt_.window > 0 && opt_.update_period > 0, "ModalRL: window and update period");
+  limits_ = Vec2(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1));
+  probing_std_ = opt_.probing * limits_;
+  Sigma_ = design_.weights.x_scale.cwiseAbs2().asDiagonal();
+  per_block_ = std::max(1L, std::lround(opt_.update_period / design_.T));
+  blocks_ = std::max(2L, std::lround(opt_.window / opt_.update_period));
+  window_ = TransitionWindow(nx, 2, static_cast<int>(blocks_));
+  // The optimum for every payload the schedule holds (the report's reference).
+  std::vector<std::pair<double, PayloadParams>> steps{{0.0, truth.at(0.0)}};
+  for (const auto& s : truth.steps())
+    if (s.t > 0.0) steps.emplace_back(s.t, s.payload);
+  for (const auto& [t, payload] : steps) {
+    const ArmLqr opt = design_arm_lqr(model, model.inertia_terms(payload), design_.x_lin.head(model.nq()),
+                                      design_.weights, design_.T, false);
+    ModalReference r;
+    r.t_from = t;
+    r.payload_mass = payload.mass;
+    r.sampled = opt.sampled;
+    if (opt.ok()) {
+      r.K = opt.K;
+      r.P = opt.P;
+      r.cost = (r.P * Sigma_).trace();
+    }
+    refs_.push_back(std::move(r));
+  }
+  updates_.columns = {"t", "payload", "samples", "condition", "accepted", "refusal", "updates", "rho_identified",
+                      "rho_physics", "improvement", "spread", "K_err", "K_err_scaled", "P_err", "P_err_scaled",
+                      "cost_gap_new", "cost_gap_kept", "update_s"};
+  for (const char* which : {"K", "Kstar"})
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < nx; ++j) updates_.columns.push_back(fmt::format("{}{}_{}", which, i + 1, j + 1));
+  reset();
+}
+
+const ModalReference& ModalRL::reference_at(double t) const {
+  size_t k = 0;
+  for (size_t i = 0; i < refs_.size(); ++i)
+    if (t >= refs_[i].t_from) k = i;
+  return refs_[k];
+}
+
+void ModalRL::reset() {
+  K_ = K0_;
+  estimator_->reset();
+  window_.clear();
+  xs_.clear();
+  us_.clear();
+  aux_Ad_ = design_.sampled.Ad;
+  aux_Bd_ = design_.sampled.Bd;
+  aux_x_ = Vec::Zero(design_.x_lin.size());
+  aux_u_ = Vec::Zero(2);
+  samples_ = 0;
+  next_update_ = opt_.update_period;
+  have_prev_ = false;
+  rng_.seed(opt_.seed);
+  accepted_ = 0;
+  cache_accepted_ = -1;
+  cache_ref_ = nullptr;
+  updates_.rows.clear();
+  t_now_ = 0.0;
+}
+
+Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointReference& ref, double /*dt*/) {
+  t_now_ = t;
+  xhat_ = estimator_->update(x);
+  const Vec dx = xhat_ - design_.x_lin;
+  const int nx = static_cast<int>(dx.size());
+  if (have_prev_) {
+    Vec z(nx + 3), zeta(nx + 3);
+    z << dx_prev_, u_prev_, 1.0;
+    if (opt_.model_instruments) {
+      zeta << aux_x_, aux_u_, 1.0;
+      aux_x_ = aux_Ad_ * aux_x_ + aux_Bd_ * aux_u_;  // the instrument model's state at this sample
+    } else {
+      zeta = z;
+    }
+    window_.add(z, zeta, dx);
+    if (opt_.learner == ModalLearner::kQLearning) {
+      xs_.push_back(dx_prev_);
+      us_.push_back(u_prev_);
+      const size_t keep = static_cast<size_t>(per_block_ * blocks_) + 1;
+      if (xs_.size() > keep) {
+        xs_.erase(xs_.begin());
+        us_.erase(us_.begin());
+      }
+    }
+    ++samples_;
+    if (samples_ % per_block_ == 0) {
+      window_.close_block();
+      if (window_.full()) propose(t);
+    }
+  }
+  const Vec2 tau_ff = ff_.evaluate(ref, x_ref_);
+  Vec2 tau = tau_ff - K_ * (xhat_ - x_ref_);
+  Vec2 probe;
+  for (int i = 0; i < 2; ++i) probe(i) = probing_std_(i) * normal_(rng_);
+  tau += probe;
+  // The instrument model's torque: the same law on its own state, the same probing.
+  aux_u_ = (tau_ff - K_ * (aux_x_ + design_.x_lin - x_ref_) + probe).cwiseMax(-limits_).cwiseMin(limits_);
+  const Vec2 applied = tau.cwiseMax(-limits_).cwiseMin(limits_);
+  estimator_->predict(applied);
+  dx_prev_ = dx;
+  u_prev_ = applied;
+  have_prev_ = true;
+  return tau;
+}
+
+void ModalRL::propose(double t) {
+  propose_start_ = std::chrono::steady_clock::now();
+  const int nx = static_cast<int>(K_.cols());
+  const ModalReference& ref = reference_at(t);
+  const TransitionSums all = window_.sum(0, static_cast<int>(blocks_));
+  const int half = static_cast<int>(blocks_ / 2);
+  const TransitionFit fit = fit_transitions(all, nx, 2, opt_.max_condition);
+  const Mat none;
+  if (!fit.ok) return log(t, 1, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+  const TransitionFit fa = fit_transitions(window_.sum(0, half), nx, 2, opt_.max_condition);
+  const TransitionFit fb = fit_transitions(window_.sum(half, static_cast<int>(blocks_)), nx, 2, opt_.max_condition);
+  const SampledLqr model = with_cost(fit.Ad, fit.Bd, design_.sampled);
+  Mat K_new, P_new;
+  if (opt_.learner == ModalLearner::kIdentifyDare) {
+    const RiccatiResult r = solve_sampled_lqr(model);
+    if (!r.ok()) return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+    K_new = r.K;
+    P_new = r.X;
+  } else {
+    // Model-free: Q-learning on the window's transitions, in the LQR scales (x~ = x / x_scale,
+    // u~ = u / u_scale), from the current gain.
+    const Vec& xs = design_.weights.x_scale;
+    const Vec& us = design_.weights.u_scale;
+    const long N = static_cast<long>(xs_.size()) - 1;
+    Mat X(nx, N), U(2, N), Xn(nx, N);
+    for (long k = 0; k < N; ++k) {
+      X.col(k) = xs_[static_cast<size_t>(k)].cwiseQuotient(xs);
+      U.col(k) = us_[static_cast<size_t>(k)].cwiseQuotient(us);
+      Xn.col(k) = xs_[static_cast<size_t>(k + 1)].cwiseQuotient(xs);
+    }
+    const Mat Qs = xs.asDiagonal() * design_.sampled.Qd * xs.asDiagonal();
+    const Mat Rs = us.asDiagonal() * design_.sampled.Rd * us.asDiagonal();
+    const Mat Ks = us.cwiseInverse().asDiagonal() * K_ * xs.asDiagonal();
+    LearnSettings s;
+    s.max_iterations = opt_.q_iterations;
+    s.tol = 1e-9;
+    s.rank_tol = 1e-12;
+    const LearnTrace tr = learn_q_batch(X, U, Xn, Qs, Rs, 1.0, Ks, s);
+    if (tr.iterates.empty() || !tr.ok) return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+    K_new = us.asDiagonal() * tr.iterates.back().K * xs.cwiseInverse().asDiagonal();
+    P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
+  }
+  // Safety: the proposal must stabilise every identified model of the window.
+  double rho = spectral_radius(fit.Ad - fit.Bd * K_new);
+  for (const auto* f : {&fa, &fb})
+    if (f->ok) rho = std::max(rho, spectral_radius(f->Ad - f->Bd * K_new));
+  if (!(rho < 1.0)) return log(t, 3, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
+  // The gain in force stabilised the arm that produced the data: a model that says otherwise is wrong.
+  if (!gain_cost(model, K_, Sigma_)) return log(t, 5, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
+  // Predicted improvement on the whole window's model against its spread between the halves.
+  const double improvement = cost_or_inf(model, K_, Sigma_) - cost_or_inf(model, K_new, Sigma_);
+  double spread = std::numeric_limits<double>::infinity();
+  if (fa.ok && fb.ok) {
+    const SampledLqr ma = with_cost(fa.Ad, fa.Bd, design_.sampled), mb = with_cost(fb.Ad, fb.Bd, design_.sampled);
+    const double da = cost_or_inf(ma, K_, Sigma_) - cost_or_inf(ma, K_new, Sigma_);
+    const double db = cost_or_inf(mb, K_, Sigma_) - cost_or_inf(mb, K_new, Sigma_);
+    spread = std::isinf(da) && std::isinf(db) ? 0.0 : std::abs(da - db);
+  }
+  const bool accept = improvement > 0 && improvement > spread;
+  log(t, accept ? 0 : 4, all.count, fit.condition, K_new, P_new, rho, improvement, spread, ref);
+  if (accept) {
+    K_ = K_new;
+    ++accepted_;
+    if (opt_.adapt_filter && estimator_->set_model(fit.Ad, fit.Bd)) {
+      aux_Ad_ = fit.Ad;
+      aux_Bd_ = fit.Bd;
+    }
+  }
+}
+
+void ModalRL::log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new,
+                  double rho_id, double improvement, double spread, const ModalReference& ref) {
+  const auto report_start = std::chrono::steady_clock::now();
+  const int nx = static_cast<int>(K_.cols());
+  const bool have = K_new.size() > 0 && ref.K.size() > 0;
+  std::vector<double> row{t, ref.payload_mass, static_cast<double>(samples), condition, code == 0 ? 1.0 : 0.0,
+                          static_cast<double>(code), static_cast<double>(accepted_ + (code == 0 ? 1 : 0)), rho_id};
+  row.push_back(have ? spectral_radius(ref.sampled.Ad - ref.sampled.Bd * K_new) : kNaN);
+  row.push_back(improvement);
+  row.push_back(spread);
+  row.push_back(have ? (K_new - ref.K).norm() / ref.K.norm() : kNaN);
+  row.push_back(have ? scaled_gain_error(K_new, ref.K, design_.weights) : kNaN);
+  row.push_back(have && P_new.size() ? (P_new - ref.P).norm() / ref.P.norm() : kNaN);
+  row.push_back(have && P_new.size() ? scaled_value_error(P_new, ref.P, design_.weights) : kNaN);
+  row.push_back(have ? cost_or_inf(ref.sampled, K_new, Sigma_) / ref.cost - 1.0 : kNaN);
+  row.push_back(ref.K.size() ? cost_or_inf(ref.sampled, K_, Sigma_) / ref.cost - 1.0 : kNaN);
+  // The proposal's own cost (fit, DARE or Q-learning, checks), without this report's reference figures.
+  row.push_back(std::chrono::duration<double>(report_start - propose_start_).count());
+  for (const Mat* M : {&K_new, &ref.K})
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < nx; ++j) row.push_back(M->size() ? (*M)(i, j) : kNaN);
+  updates_.rows.push_back(std::move(row));
+}
+
+std::vector<std::string> ModalRL::internal_names() const {
+  return {"rl_updates", "rl_k_err", "rl_cost_gap", "est_tip1", "est_tip2"};
+}
+
+void ModalRL::internals(std::vector<double>& out) const {
+  const ModalReference& ref = reference_at(t_now_);
+  out.assign(5, kNaN);
+  out[0] = accepted_;
+  if (ref.K.size()) {
+    // The gain changes only at accepted proposals and the reference at payload steps: cache.
+    if (cache_ref_ != &ref || cache_accepted_ != accepted_) {
+      cache_ref_ = &ref;
+      cache_accepted_ = accepted_;
+      cache_err_ = scaled_gain_error(K_, ref.K, design_.weights);
+      cache_gap_ = cost_or_inf(ref.sampled, K_, Sigma_) / ref.cost - 1.0;
+    }
+    out[1] = cache_err_;
+    out[2] = cache_gap_;
+  }
+  if (xhat_.size()) {
+    const Vec2 w = model_.tip_deflections(xhat_.head(model_.nq()));
+    out[3] = w(0);
+    out[4] = w(1);
+  }
+}
+
+}  // namespace flexarm
