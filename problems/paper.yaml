@@ -58,8 +58,10 @@ controllers:
   # A plain joint PD (torque-level gains) within joint 2's 1 ms sampled-data limit (docs/MODEL.md).
   pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}
   # The LQR on the modal state (12 states), designed on the 1 ms ZOH linearisation at rest at the
-  # nominal payload, cost integrated over the hold; vibration weights by Bryson's rule (docs/LEARNING.md).
-  lqr: {weights: vibration, scales: {tip_deflection: 2.0e-5}}
+  # nominal payload, cost integrated over the hold; vibration weights by Bryson's rule: 0.5 deg joint
+  # error, 0.01 rad/s, 20 um tip deflection, 2 mm/s tip rate, 10 % of the torque limits (chosen by
+  # measurement: the lowest tip vibration of all controllers with the best joint tracking we found, docs/LEARNING.md).
+  lqr: {weights: vibration, scales: {joint_angle_deg: 0.5, tip_deflection: 2.0e-5, tip_rate: 0.002}}
   # The same cost learned online on the true modal state, probing 0.2 % of the torque limits, starting
   # from the joint PD above (as a 2 x 12 gain): identify (Ad, Bd) from the last 3 s by least squares,
   # DARE, switch in if safe (docs/LEARNING.md). On the Kalman filter's estimate (state: estimate) the
@@ -67,6 +69,8 @@ controllers:
   # gains of the 38.7 Hz mode in our measurements (docs/LEARNING.md): not the main job's default.
   rl_modal: {learner: identify_dare, window: 3.0, update_period: 0.5, probing: 0.002, K0: pd, state: true,
              instruments: regressors}
-# Encoders and root strain gauges on both links (the Quanser rig), steady-state Kalman filter.
-sensors: {estimator: kalman, encoders: {noise: 4.43e-4}, strain: {noise: 1.0e-3}}
+# Every controller of the main job sees the true state, as the paper's do (a like-for-like comparison).
+# problems/paper_sensors.yaml runs lqr and rl_modal from encoders and root strain gauges through the
+# Kalman filter instead (the default of the `sensors` key: the Quanser rig).
+sensors: {estimator: ideal}
 run: {controllers: [ct_pid, adaptive, rl, lqr, rl_modal]}

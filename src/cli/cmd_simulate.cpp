@@ -96,6 +96,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
                s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, r.result.wall_time_s,
                r.result.ok() ? "" : "  [" + std::string(to_string(r.result.status)) + ": " + r.result.message + "]");
     ok = ok && r.result.ok();
+    for (const auto& w : r.warnings) fmt::print("  {:<10} warning: {}\n", r.name, w);
   }
   fmt::print("  simulations {:.3f} s wall ({} in parallel), plots {:.3f} s{}\n", sim_wall, workers, plot_wall,
              plot_note.empty() ? "" : " (" + plot_note + ")");

@@ -22,6 +22,22 @@ Vec2 ModalFeedforward::evaluate(const JointReference& ref, Vec& x_ref) {
   return js.M * ref.acc + js.N;
 }
 
+double closed_loop_radius(const Mat& A, const Mat& B, const Mat& K, const StateEstimator& est) {
+  if (est.ideal()) return spectral_radius(A - B * K);
+  const auto n = A.rows();
+  const Mat& C = est.sensors().C;
+  const Mat& L = est.gain();
+  const Mat I = Mat::Identity(n, n);
+  // x^_k|k = (I - L C) p_k + L C x_k (noise-free), u_k = -K x^_k|k, p_k+1 = A0 x^_k|k + B0 u_k.
+  const Mat F = est.model_A() - est.model_B() * K;
+  Mat M(2 * n, 2 * n);
+  M.topLeftCorner(n, n) = A - B * K * L * C;
+  M.topRightCorner(n, n) = -B * K * (I - L * C);
+  M.bottomLeftCorner(n, n) = F * L * C;
+  M.bottomRightCorner(n, n) = F * (I - L * C);
+  return spectral_radius(M);
+}
+
 ModalLqr::ModalLqr(const ArmModel& model, ArmLqr design, std::unique_ptr<StateEstimator> estimator)
     : model_(model), design_(std::move(design)), estimator_(std::move(estimator)), ff_(model) {}
 

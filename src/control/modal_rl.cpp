@@ -195,9 +195,12 @@ void ModalRL::propose(double t) {
     P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
   }
   // Safety: the proposal must stabilise every identified model of the window.
-  double rho = spectral_radius(fit.Ad - fit.Bd * K_new);
+  // With a Kalman filter the loop that must stay stable is the LQG one (filter at its own model): a
+  // filter model that no longer matches the arm can destabilise the nearly uncontrollable high mode
+  // even where the state feedback alone would not (measured after the payload step, docs/LEARNING.md).
+  double rho = closed_loop_radius(fit.Ad, fit.Bd, K_new, *estimator_);
   for (const auto* f : {&fa, &fb})
-    if (f->ok) rho = std::max(rho, spectral_radius(f->Ad - f->Bd * K_new));
+    if (f->ok) rho = std::max(rho, closed_loop_radius(f->Ad, f->Bd, K_new, *estimator_));
   if (!(rho < 1.0)) return log(t, 3, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
   // The gain in force stabilised the arm that produced the data: a model that says otherwise is wrong.
   if (!gain_cost(model, K_, Sigma_)) return log(t, 5, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
@@ -229,7 +232,7 @@ void ModalRL::log(double t, int code, long samples, double condition, const Mat&
   const bool have = K_new.size() > 0 && ref.K.size() > 0;
   std::vector<double> row{t, ref.payload_mass, static_cast<double>(samples), condition, code == 0 ? 1.0 : 0.0,
                           static_cast<double>(code), static_cast<double>(accepted_ + (code == 0 ? 1 : 0)), rho_id};
-  row.push_back(have ? spectral_radius(ref.sampled.Ad - ref.sampled.Bd * K_new) : kNaN);
+  row.push_back(have ? closed_loop_radius(ref.sampled.Ad, ref.sampled.Bd, K_new, *estimator_) : kNaN);
   row.push_back(improvement);
   row.push_back(spread);
   row.push_back(have ? (K_new - ref.K).norm() / ref.K.norm() : kNaN);

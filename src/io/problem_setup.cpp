@@ -43,6 +43,17 @@ std::unique_ptr<StateEstimator> estimator(const Problem& p, const ArmModel& mode
   }
 }
 
+/// The distinct payloads of the schedule (the nominal first).
+std::vector<PayloadParams> schedule_payloads(const Problem& p) {
+  std::vector<PayloadParams> out{p.schedule().at(0.0)};
+  for (const auto& s : p.payload_schedule) {
+    bool seen = false;
+    for (const auto& o : out) seen = seen || (o.mass == s.payload.mass && o.inertia == s.payload.inertia);
+    if (!seen) out.push_back(s.payload);
+  }
+  return out;
+}
+
 }  // namespace
 
 Vec linearization_point(const Problem& p, const ArmModel& model) {
@@ -88,7 +99,13 @@ std::unique_ptr<Controller> make_controller(const std::string& name, const Probl
   if (name == "lqr" && c.has_lqr) {
     ArmLqr d = checked_design(p, model, lqr_weights(p, model), true, "controllers.lqr");
     auto est = estimator(p, model, d, Vec2::Zero());
-    return std::make_unique<ModalLqr>(model, std::move(d), std::move(est));
+    auto lqr = std::make_unique<ModalLqr>(model, d, std::move(est));
+    for (const auto& payload : schedule_payloads(p)) {
+      const ArmLqr truth = sample_arm(model, model.inertia_terms(payload), d.x_lin.head(model.nq()), d.weights, d.T);
+      lqr->payload_stability.push_back(
+          {payload.mass, closed_loop_radius(truth.sampled.Ad, truth.sampled.Bd, d.K, lqr->estimator())});
+    }
+    return lqr;
   }
   if (name == "rl_modal" && c.has_rl_modal) {
     const auto& s = c.rl_modal;

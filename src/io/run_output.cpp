@@ -87,6 +87,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
     }
     if (run.gain.size()) c["final_gain"] = json_rows(run.gain);
     if (!run.design_json.empty()) c["design"] = {{"file", run.name + "_design.json"}};
+    c["warnings"] = run.warnings;
     j["controllers"][run.name] = c;
   }
   return j.dump(2) + "\n";
@@ -130,7 +131,17 @@ void collect_controller_outputs(const Controller& controller, ControllerRun& run
   if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) run.updates = rl->updates();
   if (const auto* l = dynamic_cast<const ModalLqr*>(&controller)) {
     run.gain = l->design().K;
-    run.design_json = modal_design_json(l->design(), l->estimator());
+    auto j = nlohmann::json::parse(modal_design_json(l->design(), l->estimator()));
+    j["payload_stability"] = nlohmann::json::array();
+    for (const auto& s : l->payload_stability) {
+      j["payload_stability"].push_back({{"payload_mass", s.mass}, {"spectral_radius", json_number(s.radius)}});
+      if (!(s.radius < 1.0))
+        run.warnings.push_back(fmt::format(
+            "the design (at the nominal payload{}) is unstable on the linearised arm with a {} kg payload: spectral "
+            "radius {:.9f}",
+            l->estimator().ideal() ? "" : ", Kalman filter included", s.mass, s.radius));
+    }
+    run.design_json = j.dump(2) + "\n";
   }
   if (const auto* m = dynamic_cast<const ModalRL*>(&controller)) {
     run.updates = m->updates();

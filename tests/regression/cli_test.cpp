@@ -129,7 +129,7 @@ TEST(Cli, OpenLoopTorqueProfileIsApplied) {
 }
 
 TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
-  // Regression guard: the three controllers on the paper's arm for 20 s (pick-up at 15 s) against
+  // Regression guard: the five controllers on the paper's arm for 20 s (pick-up at 15 s) against
   // tests/regression/paper_20s_expected.json, written by the same command when the behaviour last
   // changed on purpose. Deterministic (seeded probing), so the tolerance only absorbs round-off.
   const fs::path out = scratch("paper20");
@@ -148,7 +148,16 @@ TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
       EXPECT_NEAR(x, y, 1e-3 * std::abs(y) + 1e-12) << metric;
     }
   }
-  EXPECT_EQ(got["controllers"].size(), 3u);
+  EXPECT_EQ(got["controllers"].size(), 5u);
+  // The vibration-weighted LQR on the modal state has the lowest tip vibration of every controller.
+  for (const char* w : {"tip_defl1", "tip_defl2"})
+    for (const char* other : {"ct_pid", "adaptive", "rl", "rl_modal"})
+      EXPECT_LT(got["controllers"]["lqr"]["metrics"][w]["rms"].get<double>(),
+                got["controllers"][other]["metrics"][w]["rms"].get<double>())
+          << w << " vs " << other;
+  EXPECT_TRUE(fs::exists(out / "lqr_design.json"));
+  EXPECT_TRUE(fs::exists(out / "rl_modal_updates.csv"));
+  EXPECT_GT(got["controllers"]["rl_modal"]["policy_updates"]["accepted"].get<int>(), 0);
 }
 
 TEST(Cli, HelpAndVersion) {

@@ -11,6 +11,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "flexarm/control/arm_lqr.hpp"
+#include "flexarm/control/modal_lqr.hpp"
 #include "flexarm/control/modal_rl.hpp"
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/control/state_estimator.hpp"
@@ -257,10 +258,10 @@ TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
   EXPECT_GT(accepted, 3);
 }
 
-Problem with(const std::string& edit_from, const std::string& edit_to) {
+Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file = "paper.yaml") {
   std::string text;
   {
-    std::ifstream f(kSource + "/problems/paper.yaml");
+    std::ifstream f(kSource + "/problems/" + file);
     text.assign(std::istreambuf_iterator<char>(f), {});
   }
   const auto at = text.find(edit_from);
@@ -280,7 +281,7 @@ std::string refusal(const Problem& p, const std::string& controller) {
 }
 
 TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
-  const std::string lqr = "  lqr: {weights: vibration, scales: {tip_deflection: 2.0e-5}}";
+  const std::string lqr = "  lqr: {weights: vibration, scales: {joint_angle_deg: 0.5, tip_deflection: 2.0e-5, tip_rate: 0.002}}";
   // Q zero: the marginally stable modes are not detectable through it, no stabilising solution.
   std::string zeros = "[";
   for (int i = 0; i < 12; ++i) zeros += std::string(i ? ", " : "") + "0";
@@ -293,7 +294,7 @@ TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
   EXPECT_THROW(with(lqr, "  lqr: {weights: matrices, Q: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1], R: [1, 0]}"), InputError);
   // Strain gauges only: the joints' rigid-body motion is unobservable.
   msg = refusal(with("sensors: {estimator: kalman, encoders: {noise: 4.43e-4}, strain: {noise: 1.0e-3}}",
-                     "sensors: {estimator: kalman, strain: {noise: 1.0e-3}}"),
+                     "sensors: {estimator: kalman, strain: {noise: 1.0e-3}}", "paper_sensors.yaml"),
                 "lqr");
   EXPECT_NE(msg.find("not observable"), std::string::npos) << msg;
   EXPECT_NE(msg.find("rigid-body"), std::string::npos) << msg;
@@ -303,6 +304,46 @@ TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
   EXPECT_NE(msg.find("does not stabilise"), std::string::npos) << msg;
   // A window shorter than two updates cannot be split.
   EXPECT_THROW(with("window: 3.0, update_period: 0.5", "window: 0.5, update_period: 0.5"), InputError);
+}
+
+/// LQG is not robust by construction: with these weights the filter at the nominal payload
+/// destabilises the 38 Hz mode once the 0.2 kg load is picked up (the state feedback alone stays stable).
+/// The design-time check across the payload schedule says so; the shipped weights pass it.
+TEST(ModalLqr, PayloadScheduleCheckFindsTheLqgLoopThatThePickUpDestabilises) {
+  const std::string lqr = "  lqr: {weights: vibration, scales: {joint_angle_deg: 0.5, tip_deflection: 2.0e-5, tip_rate: 0.002}}";
+  auto check = [](const Problem& p) {
+    const ArmModel model(p.plant);
+    auto c = make_controller("lqr", p, model);
+    return dynamic_cast<const ModalLqr&>(*c).payload_stability;
+  };
+  const auto bad = check(with(lqr, "  lqr: {weights: vibration, scales: {tip_deflection: 2.0e-5, joint_angle_deg: 1.0, joint_rate: 0.05}}",
+                              "paper_sensors.yaml"));
+  ASSERT_EQ(bad.size(), 2u);
+  EXPECT_LT(bad[0].radius, 1.0);
+  EXPECT_NEAR(bad[1].mass, 0.357, 1e-12);
+  EXPECT_GT(bad[1].radius, 1.0);
+  for (const auto& s : check(load_problem(kSource + "/problems/paper_sensors.yaml"))) EXPECT_LT(s.radius, 1.0) << s.mass;
+  for (const auto& s : check(load_problem(kSource + "/problems/paper.yaml"))) EXPECT_LT(s.radius, 1.0) << s.mass;
+}
+
+/// From encoders and strain gauges (problems/paper_sensors.yaml): whatever the learner proposes, no gain
+/// that destabilises the physics' LQG loop is switched in.
+TEST(ModalRl, WithTheKalmanFilterNoDestabilisingGainIsSwitchedIn) {
+  const Problem p = load_problem(kSource + "/problems/paper_sensors.yaml");
+  const ArmModel model(p.plant);
+  auto c = make_controller("rl_modal", p, model);
+  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const Table& u = dynamic_cast<const ModalRL&>(*c).updates();
+  const int acc = u.column("accepted"), rho = u.column("rho_physics");
+  int accepted = 0;
+  for (const auto& row : u.rows) {
+    if (row[static_cast<size_t>(acc)] < 0.5) continue;
+    ++accepted;
+    EXPECT_LT(row[static_cast<size_t>(rho)], 1.0) << "accepted a destabilising gain at t = " << row[0];
+  }
+  EXPECT_GE(accepted, 1);
+  EXPECT_GT(u.rows.size(), 80u);
 }
 
 TEST(ModalBadInput, ResolvedProblemWithTheModalKeysReloadsTheSame) {

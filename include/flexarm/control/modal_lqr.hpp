@@ -29,6 +29,17 @@ class ModalFeedforward {
   Eigen::LDLT<Mat> kdd_;
 };
 
+/// Spectral radius of the sampled loop of the plant (A, B) under u = -K x^, x^ from the estimator's
+/// filter (its own model, gain L and sensors C: the LQG loop, states [x; x^_prior]); with the ideal
+/// estimator, of A - B K. The check that a design made at the nominal payload survives another one.
+double closed_loop_radius(const Mat& A, const Mat& B, const Mat& K, const StateEstimator& estimator);
+
+/// The LQG loop's spectral radius on the physics linearisation at one payload.
+struct PayloadStability {
+  double mass{0.0};
+  double radius{NAN};
+};
+
 class ModalLqr final : public Controller {
  public:
   ModalLqr(const ArmModel& model, ArmLqr design, std::unique_ptr<StateEstimator> estimator);
@@ -40,6 +51,8 @@ class ModalLqr final : public Controller {
   std::string name() const override { return "lqr"; }
   const ArmLqr& design() const { return design_; }
   const StateEstimator& estimator() const { return *estimator_; }
+  /// Filled by the caller (io/problem_setup): the loop at every payload of the schedule.
+  std::vector<PayloadStability> payload_stability;
 
  private:
   const ArmModel& model_;

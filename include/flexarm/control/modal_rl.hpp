@@ -14,7 +14,7 @@
 /// judged against, K*, is the DARE of the physics linearisation at the *current true payload* with the
 /// same cost (the payload schedule is given to the controller for this report only; it never acts on it).
 /// A proposal is switched in only if it stabilises the identified model of the whole window and of both
-/// its halves, and its predicted improvement in cost (trace(P_K Sigma), Sigma = diag(x_scale^2)) on
+/// its halves (with a Kalman filter: the LQG loop, control/modal_lqr.hpp closed_loop_radius), and its predicted improvement in cost (trace(P_K Sigma), Sigma = diag(x_scale^2)) on
 /// the whole window's model exceeds the spread of that improvement between the two halves. Accepted
 /// identified models also replace the Kalman filter's model (adapt_filter).
 ///

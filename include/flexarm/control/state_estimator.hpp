@@ -37,6 +37,9 @@ class StateEstimator {
   bool ideal() const { return spec_.ideal(); }
   const SensorModel& sensors() const { return sensors_; }
   const Mat& gain() const { return L_; }
+  /// The filter's sampled model (empty when ideal).
+  const Mat& model_A() const { return Ad_; }
+  const Mat& model_B() const { return Bd_; }
   const Mat& covariance() const { return P_; }
   /// Estimation error of the last update against the true state (for the logs).
   const Vec& error() const { return err_; }

@@ -26,6 +26,7 @@ struct ControllerRun {
   Mat gain;          ///< state-feedback gain in force at the end (lqr, rl_modal), 2 x 2nq; empty otherwise
   std::string design_json;  ///< lqr / rl_modal: the design (K, P, Ad, Bd, weights, filter gain) as JSON text
   std::vector<double> payload_steps;  ///< times of the payload steps (figure marks)
+  std::vector<std::string> warnings;  ///< what the run's status does not say (printed, in summary.json)
 };
 
 /// `<controller>_design.json` of a modal state-feedback controller: the linearisation point, A, B, the
