@@ -129,8 +129,7 @@ ArmLqr design_arm_lqr(const ArmModel& model, const InertiaTerms& terms, const Ei
 double spectral_radius(const Mat& A) { return Eigen::EigenSolver<Mat>(A, false).eigenvalues().cwiseAbs().maxCoeff(); }
 
 std::optional<Mat> gain_value(const SampledLqr& s, const Mat& K) {
-  const Mat Ac = s.Ad - s.Bd * K;
-  if (!(spectral_radius(Ac) < 1.0)) return std::nullopt;
+  const Mat Ac = s.Ad - s.Bd * K;  // solve_stein_doubling refuses a closed loop that is not Schur stable
   const Mat M = s.Qd - s.Sd * K - K.transpose() * s.Sd.transpose() + K.transpose() * s.Rd * K;
   auto P = solve_stein_doubling(Ac, 0.5 * (M + M.transpose()));
   if (P) *P = 0.5 * (*P + P->transpose());

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
@@ -48,15 +47,17 @@ TransitionFit fit_transitions(const TransitionSums& s, int n, int m, double max_
   Vec d = s.ZZ.diagonal().cwiseAbs().cwiseSqrt();
   for (int i = 0; i < p; ++i) d(i) = d(i) > 0 ? d(i) : 1.0;
   const Mat Gs = d.cwiseInverse().asDiagonal() * s.ZZ * d.cwiseInverse().asDiagonal();
-  Eigen::JacobiSVD<Mat> svd(Gs, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vec& sv = svd.singularValues();
-  f.condition = sv(p - 1) > 0 ? std::sqrt(sv(0) / sv(p - 1)) : INFINITY;
+  // LU with partial pivoting; the condition from LAPACK-style 1-norm estimation (rcond), not an SVD:
+  // a fit costs O(p^3) with a small constant (measured in bench_modal).
+  const Eigen::PartialPivLU<Mat> lu(Gs);
+  const double rc = lu.rcond();
+  f.condition = rc > 0 ? std::sqrt(1.0 / rc) : INFINITY;
   if (!(f.condition <= max_condition)) {
     f.reason = fmt::format("the regression's condition {:.3g} exceeds {:.3g}: not enough excitation", f.condition,
                            max_condition);
     return f;
   }
-  const Mat Theta_t = d.cwiseInverse().asDiagonal() * svd.solve(d.cwiseInverse().asDiagonal() * s.ZY);  // p x n
+  const Mat Theta_t = d.cwiseInverse().asDiagonal() * lu.solve(d.cwiseInverse().asDiagonal() * s.ZY);  // p x n
   const Mat Theta = Theta_t.transpose();
   f.Ad = Theta.leftCols(n);
   f.Bd = Theta.middleCols(n, m);

@@ -27,7 +27,7 @@ struct TransitionFit {
   std::string reason;
   Mat Ad, Bd;
   Vec c;
-  double condition{0.0};  ///< of the scaled normal matrix (its square root: the regression's)
+  double condition{0.0};  ///< the regression's: sqrt of the scaled normal matrix's (1-norm estimate)
   long samples{0};
 };
 /// @param max_condition refusal threshold on the regression's (not the normal matrix's) condition.
