@@ -230,11 +230,10 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
   job.controller = root.get_string("controller");
   const auto& c = job.base.controllers;
   const std::string& name = job.controller;
-  const bool defined = (name == "ct_pid" && c.has_ct_pid) || (name == "adaptive" && c.has_adaptive) ||
-                       (name == "rl" && c.has_rl) || (name == "pd" && c.has_pd);
-  if (name != "ct_pid" && name != "adaptive" && name != "rl" && name != "pd")
-    root.child("controller").fail(fmt::format("must be ct_pid, adaptive, rl or pd, got '{}'", name));
-  if (!defined) root.child("controller").fail(fmt::format("controller '{}' is not defined in the problem", name));
+  // rl_modal learns its gain: there is nothing fixed to tune (its cost is controllers.lqr's).
+  if (name != "ct_pid" && name != "adaptive" && name != "rl" && name != "pd" && name != "lqr")
+    root.child("controller").fail(fmt::format("must be ct_pid, adaptive, rl, pd or lqr, got '{}'", name));
+  if (!c.defines(name)) root.child("controller").fail(fmt::format("controller '{}' is not defined in the problem", name));
 
   read_variables(root.child("variables"), job);
   located(root.child("variables"), "the initial values", [&] { return with_problem_values(job.base, job.assignment(job.initial_point())); });
@@ -248,6 +247,12 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
     job.constraints.joint_range = cr.get_bool("joint_range", true);
     job.constraints.stability = cr.get_bool("stability", true);
   }
+  // The stability constraint linearises the controller's torque map by differences from its reset
+  // state: a Kalman filter inside (with its own noise draws) is not such a map.
+  if (job.constraints.stability && job.controller == "lqr" && !job.base.sensors.ideal())
+    root.fail("constraints.stability: the linearised-loop check needs a static torque map, and lqr with the Kalman "
+              "filter is dynamic (set constraints.stability: false, or sensors.estimator: ideal)");
+
   if (root.has("search")) {
     read_search(root.child("search"), job);
   } else {

@@ -484,6 +484,30 @@ TEST(Cli, TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete) {
   EXPECT_EQ(s.code, 0) << s.out;
 }
 
+TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAndRefusesTheFilterWithTheStabilityCheck) {
+  const fs::path d = scratch("tune_lqr");
+  std::ifstream in(kSource + "/problems/tune/paper_lqr.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("max_evaluations: 20"), 19, "max_evaluations: 6");
+  text.replace(text.find("problem: ../paper.yaml"), 22, "problem: " + kSource + "/problems/paper.yaml");
+  fs::create_directories(d);
+  std::ofstream(d / "job.yaml") << text;
+  const CmdResult r = run("tune " + (d / "job.yaml").string() + " --json --progress none --no-plots --out " + (d / "run").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_LT(j["objective"].get<double>(), j["start_objective"].get<double>());
+  EXPECT_TRUE(fs::exists(d / "run" / "best.problem.yaml"));
+  // Through the Kalman filter the torque map is dynamic: the linearised-loop constraint is refused.
+  std::string kf = text;
+  kf.replace(kf.find("problem: " + kSource + "/problems/paper.yaml"), 9 + kSource.size() + 20,
+             "problem: " + kSource + "/problems/paper_sensors.yaml");
+  std::ofstream(d / "job_kf.yaml") << kf;
+  const CmdResult b = run("tune " + (d / "job_kf.yaml").string() + " --progress none --no-plots --out " + (d / "kf").string());
+  EXPECT_EQ(b.code, 2) << b.out;
+  EXPECT_NE(b.out.find("constraints.stability"), std::string::npos) << b.out;
+  EXPECT_FALSE(fs::exists(d / "kf"));
+}
+
 TEST(Cli, TuneProgressJsonIsOneLinePerEvaluation) {
   const fs::path d = scratch("tune_progress");
   const fs::path job = small_tune_job(d, "{algorithm: LN_NELDERMEAD, max_evaluations: 6}");
