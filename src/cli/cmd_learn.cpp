@@ -10,6 +10,8 @@
 #include "flexarm/io/learn_output.hpp"
 #include "flexarm/io/learn_problem.hpp"
 #include "flexarm/io/problem.hpp"
+#include "flexarm/control/modal_rl.hpp"
+#include "flexarm/io/problem_setup.hpp"
 #include "flexarm/simulation/error_dynamics.hpp"
 
 namespace flexarm::cli {
@@ -59,6 +61,49 @@ LearnJob run_on_tlfm(const LearnProblem& lp) {
   return job;
 }
 
+/// Records the TLFM's modal state (true or estimated) at rest under the joint PD plus probing, carrying
+/// the source's payload, and learns from it in the LQR's scaled coordinates.
+LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
+  const TlfmModalSource& src = *lp.tlfm_modal;
+  Problem p = load_problem(src.problem);
+  const ArmModel model(p.plant);
+  SimulationSetup setup = simulation_setup(p, model);
+  setup.options.t_end = src.duration;
+  PayloadParams carried = p.plant.payload;
+  carried.mass = src.payload_mass;
+  setup.payload = PayloadSchedule(p.plant.payload, {PayloadStep{0.0, carried}});
+  auto hold = std::make_shared<SineTrajectory>();  // regulation at the linearisation point
+  hold->amplitude_deg = {0.0, 0.0};
+  hold->offset_deg = {p.reference()->at(0.0).pos(0) * 180.0 / M_PI, p.reference()->at(0.0).pos(1) * 180.0 / M_PI};
+  setup.trajectory = hold;
+  // rl_modal with learning off is exactly "K0 + probing, recorded".
+  p.controllers.has_rl_modal = true;
+  p.controllers.rl_modal.probing = src.probing;
+  p.controllers.rl_modal.state = src.state;
+  p.seed = lp.seed;
+  auto c = make_controller("rl_modal", p, model);
+  auto& rl = dynamic_cast<ModalRL&>(*c);
+  rl.set_recording(true);
+  const SimulationResult sim = simulate(model, setup, rl);
+  const Mat X = rl.recorded_states(), U = rl.recorded_inputs();
+  if (X.cols() < 3) throw InputError(fmt::format("{}: the simulation recorded {} samples ({})", lp.name, X.cols(), sim.message));
+  const LqrWeights w = lqr_weights(p, model);
+  const Mat Sxi = w.x_scale.cwiseInverse().asDiagonal(), Sui = w.u_scale.cwiseInverse().asDiagonal();
+  RecordedData d;
+  d.source = fmt::format("{}: {} s of the arm of {} carrying {} kg at rest, joint PD + {} % probing, {} state",
+                         lp.name, src.duration, src.problem, src.payload_mass, 100 * src.probing,
+                         src.state == "true" ? "true" : "Kalman-filter");
+  const auto N = X.cols() - 1;
+  d.X = Sxi * X.leftCols(N);
+  d.U = Sui * U.leftCols(N);
+  d.Xn = Sxi * X.rightCols(N);
+  LearnJob job = run_learning_on_data(lp, d);
+  job.notes.push_back(d.source);
+  job.notes.push_back("nominal model = the physics' sampled linearisation at the carried payload (scaled coordinates)");
+  if (!sim.ok()) job.notes.push_back(fmt::format("the simulation stopped early ({})", sim.message));
+  return job;
+}
+
 /// Learns from a CSV log: consecutive rows are the transitions.
 LearnJob run_on_csv(const LearnProblem& lp) {
   std::vector<std::string> names = lp.csv->states;
@@ -96,9 +141,12 @@ void run_learn(const LearnArgs& a, int& exit_code) {
     }
   }
   if (a.seed >= 0) lp.seed = static_cast<std::uint64_t>(a.seed);
-  if ((lp.tlfm || lp.csv) && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
+  if ((lp.tlfm || lp.tlfm_modal || lp.csv) && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
     throw InputError("on recorded data (tlfm:, csv:) only q-learning runs (the others need to query the plant)");
-  const LearnJob job = lp.tlfm ? run_on_tlfm(lp) : lp.csv ? run_on_csv(lp) : run_learning(lp);
+  const LearnJob job = lp.tlfm         ? run_on_tlfm(lp)
+                       : lp.tlfm_modal ? run_on_tlfm_modal(lp)
+                       : lp.csv        ? run_on_csv(lp)
+                                       : run_learning(lp);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto out_path = a.out.empty() ? new_run_path("results", lp.name) : std::filesystem::path(a.out);
   StagedDirectory dir(out_path);

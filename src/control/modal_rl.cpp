@@ -92,6 +92,8 @@ void ModalRL::reset() {
   window_.clear();
   xs_.clear();
   us_.clear();
+  rec_x_.clear();
+  rec_u_.clear();
   aux_Ad_ = design_.sampled.Ad;
   aux_Bd_ = design_.sampled.Bd;
   aux_x_ = Vec::Zero(design_.x_lin.size());
@@ -132,7 +134,7 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
       }
     }
     ++samples_;
-    if (samples_ % per_block_ == 0) {
+    if (opt_.learn && samples_ % per_block_ == 0) {
       window_.close_block();
       if (window_.full()) propose(t);
     }
@@ -146,6 +148,10 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   aux_u_ = (tau_ff - K_ * (aux_x_ + design_.x_lin - x_ref_) + probe).cwiseMax(-limits_).cwiseMin(limits_);
   const Vec2 applied = tau.cwiseMax(-limits_).cwiseMin(limits_);
   estimator_->predict(applied);
+  if (opt_.record) {
+    rec_x_.push_back(dx);
+    rec_u_.push_back(applied);
+  }
   dx_prev_ = dx;
   u_prev_ = applied;
   have_prev_ = true;
@@ -247,6 +253,18 @@ void ModalRL::log(double t, int code, long samples, double condition, const Mat&
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < nx; ++j) row.push_back(M->size() ? (*M)(i, j) : kNaN);
   updates_.rows.push_back(std::move(row));
+}
+
+Mat ModalRL::recorded_states() const {
+  Mat X(design_.x_lin.size(), static_cast<Eigen::Index>(rec_x_.size()));
+  for (size_t k = 0; k < rec_x_.size(); ++k) X.col(static_cast<Eigen::Index>(k)) = rec_x_[k];
+  return X;
+}
+
+Mat ModalRL::recorded_inputs() const {
+  Mat U(2, static_cast<Eigen::Index>(rec_u_.size()));
+  for (size_t k = 0; k < rec_u_.size(); ++k) U.col(static_cast<Eigen::Index>(k)) = rec_u_[k];
+  return U;
 }
 
 std::vector<std::string> ModalRL::internal_names() const {

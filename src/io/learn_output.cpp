@@ -69,6 +69,10 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       x["rel_err_K"] = c.rel_err_K;
       x["rel_dev_P_newton"] = number_or_null(c.rel_dev_P);
       x["rel_dev_K_newton"] = number_or_null(c.rel_dev_K);
+      if (r.identified) {
+        x["rel_dev_P_newton_identified"] = number_or_null(c.rel_dev_P_identified);
+        x["rel_dev_K_newton_identified"] = number_or_null(c.rel_dev_K_identified);
+      }
       x["stabilizing"] = c.stabilizing;
       x["P"] = json_rows(it.P);
       x["K"] = json_rows(it.K);
@@ -99,7 +103,7 @@ std::string learn_trace_csv(const LearnJob& job) {
     if (!r.trace.iterates.empty()) kcols = std::max(kcols, static_cast<size_t>(r.trace.iterates[0].K.size()));
   std::string out =
       "algorithm,iteration,samples,seconds,rank,unknowns,condition,rel_err_P,rel_err_K,rel_dev_P_newton,"
-      "rel_dev_K_newton,stabilizing";
+      "rel_dev_K_newton,stabilizing,rel_dev_P_newton_identified,rel_dev_K_newton_identified";
   for (size_t k = 0; k < kcols; ++k) out += fmt::format(",K{}", k);
   out += "\n";
   for (const auto& r : job.reports) {
@@ -109,6 +113,7 @@ std::string learn_trace_csv(const LearnJob& job) {
       out += fmt::format("{},{},{},{:.6g},{},{},{:.6g},{:.6e},{:.6e},{:.6e},{:.6e},{}", to_string(r.algorithm),
                          it.iteration, it.samples, it.seconds, it.rank, it.unknowns, it.condition, c.rel_err_P,
                          c.rel_err_K, c.rel_dev_P, c.rel_dev_K, c.stabilizing ? 1 : 0);
+      out += fmt::format(",{:.6e},{:.6e}", c.rel_dev_P_identified, c.rel_dev_K_identified);
       for (Eigen::Index i = 0; i < it.K.rows(); ++i)
         for (Eigen::Index k = 0; k < it.K.cols(); ++k) out += fmt::format(",{:.17g}", it.K(i, k));
       out += "\n";
@@ -178,7 +183,13 @@ std::string learn_table(const LearnJob& job) {
     out += fmt::format("{}: checked against the {}\n  {}\n", to_string(r.algorithm), r.problem_label, r.verdict);
     if (r.identified && !r.trace.iterates.empty()) {
       auto gains = [](const Mat& K) {
-        return fmt::format("Kp = ({:.4g}, {:.4g}), Kd = ({:.4g}, {:.4g})", K(0, 0), K(1, 1), K(0, 2), K(1, 3));
+        // The 4-state joint error [e1, e2, de1, de2]: the PD gains; otherwise (the modal state) the joint
+        // blocks of K (theta_i and dtheta_i columns, x = [q; qdot]) and its norm.
+        if (K.rows() == 2 && K.cols() == 4)
+          return fmt::format("Kp = ({:.4g}, {:.4g}), Kd = ({:.4g}, {:.4g})", K(0, 0), K(1, 1), K(0, 2), K(1, 3));
+        const auto n = K.cols() / 2;
+        return fmt::format("K[theta] = ({:.4g}, {:.4g}), K[dtheta] = ({:.4g}, {:.4g}), ||K|| = {:.4g} ({}x{})", K(0, 0),
+                           K(1, 1), K(0, n), K(1, n + 1), K.norm(), K.rows(), K.cols());
       };
       out += fmt::format("  learned K:            {}\n", gains(r.trace.iterates.back().K));
       if (r.identified_reference.ok())

@@ -1,5 +1,8 @@
 #include "flexarm/io/learn_problem.hpp"
 
+#include "flexarm/control/arm_lqr.hpp"
+#include "flexarm/io/problem_setup.hpp"
+
 #include <cmath>
 #include <filesystem>
 
@@ -146,11 +149,52 @@ void read_tlfm_source(const YamlReader& root, const std::string& path, LearnProb
   lp.algorithms = {LearnAlgorithm::kQLearning};
 }
 
+void read_tlfm_modal_source(const YamlReader& root, const std::string& path, LearnProblem& lp) {
+  for (const char* k : {"A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "tlfm", "csv"})
+    if (root.has(k)) root.child(k).fail("is taken from the TLFM problem with tlfm_modal: (remove it)");
+  const YamlReader t = root.child("tlfm_modal");
+  t.expect_map({"problem", "payload_mass", "duration", "probing", "state"});
+  TlfmModalSource src;
+  const auto file = std::filesystem::path(path).parent_path() / t.get_string("problem");
+  src.problem = file.lexically_normal().string();
+  if (!std::filesystem::exists(src.problem)) t.child("problem").fail(fmt::format("no such file: {}", src.problem));
+  const Problem tp = load_problem(src.problem);
+  src.payload_mass = t.get_double("payload_mass", tp.plant.payload.mass);
+  if (!(src.payload_mass >= 0)) t.child("payload_mass").fail(fmt::format("must be >= 0, got {}", src.payload_mass));
+  src.duration = t.get_double("duration", src.duration);
+  if (!(src.duration > 0)) t.child("duration").fail(fmt::format("must be > 0, got {}", src.duration));
+  src.probing = t.get_double("probing", src.probing);
+  if (!(src.probing > 0 && src.probing <= 1))
+    t.child("probing").fail(fmt::format("is a fraction of the torque limits in (0, 1], got {}", src.probing));
+  src.state = t.get_string("state", src.state);
+  if (src.state != "true" && src.state != "estimate")
+    t.child("state").fail(fmt::format("must be 'true' or 'estimate' (the problem's sensors), got '{}'", src.state));
+  // The physics at the carried payload, sampled with the learner's cost, in the LQR's scaled coordinates.
+  const ArmModel model(tp.plant);
+  const LqrWeights w = lqr_weights(tp, model);
+  PayloadParams carried = tp.plant.payload;
+  carried.mass = src.payload_mass;
+  const ArmLqr d = sample_arm(model, model.inertia_terms(carried), linearization_point(tp, model), w,
+                              tp.simulation.control_period, false);
+  const Mat Sx = w.x_scale.asDiagonal(), Su = w.u_scale.asDiagonal();
+  const Mat Sxi = w.x_scale.cwiseInverse().asDiagonal(), Sui = w.u_scale.cwiseInverse().asDiagonal();
+  RiccatiProblem& p = lp.plant;
+  p.domain = TimeDomain::kDiscrete;
+  p.A = Sxi * d.sampled.Ad * Sx;
+  p.B = Sxi * d.sampled.Bd * Su;
+  p.Q = Sx * d.sampled.Qd * Sx;
+  p.R = Su * d.sampled.Rd * Su;
+  lp.K0 = Sui * rl_modal_initial_gain(tp, model) * Sx;
+  lp.sample_time = tp.simulation.control_period;
+  lp.tlfm_modal = src;
+  lp.algorithms = {LearnAlgorithm::kQLearning};
+}
+
 }  // namespace
 
 LearnProblem load_learn_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
-  root.expect_map({"name", "tlfm", "csv", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
+  root.expect_map({"name", "tlfm", "tlfm_modal", "csv", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
                    "sample_time", "learn",
                    // descriptive keys of ../shared/data/rl, accepted and ignored (data: see below)
                    "id", "source", "where_found", "paper", "problem", "algorithm", "printed_output", "computed_here",
@@ -158,6 +202,15 @@ LearnProblem load_learn_problem(const std::string& path) {
   LearnProblem lp;
   lp.name = root.get_string("name", root.has("id") ? root.get_string("id")
                                                    : std::filesystem::path(path).stem().string());
+  if (root.has("tlfm_modal")) {
+    read_tlfm_modal_source(root, path, lp);
+    if (root.has("learn")) read_learn_section(root.child("learn"), lp);
+    for (auto a : lp.algorithms)
+      if (a != LearnAlgorithm::kQLearning)
+        root.child("learn").child("algorithms").fail(fmt::format(
+            "'{}' needs to query the plant; on recorded TLFM data only q-learning runs", to_string(a)));
+    return lp;
+  }
   if (root.has("tlfm")) {
     read_tlfm_source(root, path, lp);
     if (root.has("learn")) read_learn_section(root.child("learn"), lp);
@@ -255,7 +308,8 @@ std::string to_yaml(const LearnProblem& lp) {
   YAML::Node root;
   root["name"] = lp.name;
   const RiccatiProblem& p = lp.plant;
-  if (!lp.tlfm) {  // with tlfm: the nominal model comes from the TLFM problem
+  const bool from_tlfm = lp.tlfm || lp.tlfm_modal;
+  if (!from_tlfm) {  // with tlfm / tlfm_modal: the nominal model comes from the TLFM problem
     root["time_domain"] = p.domain == TimeDomain::kDiscrete ? "discrete" : "continuous";
     root["A"] = matrix_node(p.A);
     root["B"] = matrix_node(p.B);
@@ -273,7 +327,14 @@ std::string to_yaml(const LearnProblem& lp) {
     for (Eigen::Index i = 0; i < lp.x0.size(); ++i) x.push_back(lp.x0(i));
     root["x0"] = x;
   }
-  if (!lp.tlfm) root["sample_time"] = lp.sample_time;
+  if (!from_tlfm) root["sample_time"] = lp.sample_time;
+  if (lp.tlfm_modal) {
+    root["tlfm_modal"]["problem"] = std::filesystem::absolute(lp.tlfm_modal->problem).string();
+    root["tlfm_modal"]["payload_mass"] = lp.tlfm_modal->payload_mass;
+    root["tlfm_modal"]["duration"] = lp.tlfm_modal->duration;
+    root["tlfm_modal"]["probing"] = lp.tlfm_modal->probing;
+    root["tlfm_modal"]["state"] = lp.tlfm_modal->state;
+  }
   if (lp.tlfm) {
     root["tlfm"]["problem"] = std::filesystem::absolute(lp.tlfm->problem).string();
     root["tlfm"]["payload_mass"] = lp.tlfm->payload_mass;

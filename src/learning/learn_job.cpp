@@ -236,12 +236,23 @@ LearnJob run_learning_on_data(const LearnProblem& lp, const RecordedData& d) {
   idp.B = rep.B_id;
   rep.identified_reference = solve_riccati(idp);
   rep.trace = learn_q_batch(d.X, d.U, d.Xn, p.Q, p.R, p.discount, K0, lp.settings);
+  // Hewer from the same K0 on the nominal (physics) model and on the identified one: iterate l of the
+  // learner against iterate l of each.
+  const auto id_iterates = newton_iterates(idp, K0, lp.settings.max_iterations);
   for (size_t l = 0; l < rep.trace.iterates.size(); ++l) {
     const LearnIterate& it = rep.trace.iterates[l];
     IterateCheck c;
     if (rep.reference.ok()) {
       c.rel_err_P = rel(it.P, rep.reference.X);
       c.rel_err_K = rel(it.K, rep.reference.K);
+    }
+    if (l < rep.model_iterates.size()) {
+      c.rel_dev_P = rel(it.P, rep.model_iterates[l].X);
+      c.rel_dev_K = rel(it.K, rep.model_iterates[l].K);
+    }
+    if (l < id_iterates.size()) {
+      c.rel_dev_P_identified = rel(it.P, id_iterates[l].X);
+      c.rel_dev_K_identified = rel(it.K, id_iterates[l].K);
     }
     c.stabilizing = stability_margin(idp, it.K) < 0;
     rep.checks.push_back(c);

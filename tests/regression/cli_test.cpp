@@ -312,6 +312,26 @@ TEST(Cli, LearnOnTheRigidArmFindsTheGainOfTheErrorDynamicsItReallyHas) {
   EXPECT_GE(q["rel_err_K"].get<double>(), 0.1);
 }
 
+TEST(Cli, LearnOnTheFlexibleArmsModalStateTracksHewerAndEndsNearTheDare) {
+  // 5 s of the nonlinear arm at rest (0.357 kg) under the joint PD + 2 % probing, the true modal state:
+  // every Q-learning iterate follows Hewer's on the physics' linearisation and on the identified model,
+  // and the last is within 1 % of the DARE; not within the 1e-3 that `learn` calls ok, so exit 3.
+  const CmdResult r = run("learn " + kSource + "/problems/learn/tlfm_modal.yaml --json --no-plots --out " +
+                          scratch("learn_modal").string());
+  EXPECT_EQ(r.code, 3) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& q = j["algorithms"]["q-learning"];
+  EXPECT_LE(q["identified_model"]["one_step_residual_rel"].get<double>(), 1e-4);
+  EXPECT_LE(q["rel_err_K"].get<double>(), 1e-2);
+  EXPECT_LE(q["identified_model"]["rel_err_K"].get<double>(), 1e-2);
+  ASSERT_GE(q["iterations"].size(), 5u);
+  for (const auto& it : q["iterations"]) {
+    EXPECT_LE(it["rel_dev_K_newton"].get<double>(), 2e-2) << it["iteration"];
+    EXPECT_LE(it["rel_dev_K_newton_identified"].get<double>(), 2e-2) << it["iteration"];
+  }
+  EXPECT_EQ(q["K"].size(), 2u);
+}
+
 TEST(Cli, LearnFromACsvLogReachesTheDareOfThePlantThatProducedIt) {
   // A log of x+ = A x + B u under u = -K0 x + noise (2 states, 1 input): q-learning on it reaches the DARE
   // of (A, B), which is also what least squares identifies from the log.

@@ -53,6 +53,8 @@ struct ModalRlOptions {
   bool model_instruments{true};
   double max_condition{1e7};  ///< identification refused above this regression condition
   int q_iterations{10};       ///< q_learning: policy iterations per proposal
+  bool learn{true};           ///< false: keep K0 (with probing), e.g. to record data
+  bool record{false};         ///< keep every sample's x^ - x_lin and applied torque (recorded_*())
   std::uint64_t seed{1};
 };
 
@@ -87,6 +89,14 @@ class ModalRL final : public Controller {
   /// The nominal sampled model and cost it starts from (K of it is not used: the gain starts at K0).
   const ArmLqr& design() const { return design_; }
   const StateEstimator& estimator() const { return *estimator_; }
+  /// With options.record: per control sample, x^ - x_lin (columns) and the applied torque held after it.
+  Mat recorded_states() const;
+  /// Recording on, learning off (K0 + probing throughout): the data source of `flexarm learn`'s tlfm_modal.
+  void set_recording(bool on) {
+    opt_.record = on;
+    opt_.learn = !on;
+  }
+  Mat recorded_inputs() const;
 
  private:
   void propose(double t);
@@ -104,6 +114,7 @@ class ModalRL final : public Controller {
   Vec2 limits_, probing_std_;
   TransitionWindow window_;
   std::vector<Vec> xs_, us_;  ///< the window's samples for q_learning (ring of the last window)
+  std::vector<Vec> rec_x_, rec_u_;
   Mat aux_Ad_, aux_Bd_;       ///< the instruments' model (the filter's)
   Vec aux_x_, aux_u_;         ///< its state (deviation) and torque at the last sample
   long per_block_{1}, blocks_{2}, samples_{0};

@@ -30,6 +30,18 @@ struct TlfmSource {
   std::string reference{"hold"};
 };
 
+/// Data from the TLFM on its modal state: the arm of a problem file carrying payload_mass, at rest at
+/// the reference's start, under the joint PD of the problem (controllers.pd, as a 2 x 2nq gain) plus
+/// Gaussian probing; the transitions of the true state or of the Kalman filter's estimate (the problem's
+/// `sensors`), in the scaled coordinates of controllers.lqr's weights. The problem checked against is the
+/// physics' sampled linearisation at payload_mass with the sampled cost (Q T, R T).
+struct TlfmModalSource {
+  std::string problem;
+  double payload_mass{-1.0};  ///< [kg] (< 0: the problem's payload)
+  double duration{5.0};       ///< [s]
+  double probing{0.02};       ///< probing std / torque limit
+  std::string state{"true"};  ///< true | estimate
+};
 /// Data from a CSV log (one row per sample, consecutive rows are transitions); the file's A, B (discrete
 /// time) are the nominal model checked against, Q, R, discount the cost.
 struct CsvSource {
@@ -55,6 +67,7 @@ struct LearnProblem {
   /// Set when the data come from the TLFM: then `plant` is the nominal sampled error model
   /// (A = [I T I; 0 I], B = [T^2/2 I; T I], Q T, R T, gamma = exp(-alpha T)) and K0 the RL controller's.
   std::optional<TlfmSource> tlfm;
+  std::optional<TlfmModalSource> tlfm_modal;
   std::optional<CsvSource> csv;
 };
 
@@ -66,6 +79,8 @@ LearnAlgorithm default_learn_algorithm(TimeDomain d);
 struct IterateCheck {
   double rel_err_P{0}, rel_err_K{0};      ///< ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius)
   double rel_dev_P{-1}, rel_dev_K{-1};    ///< against the model-based Newton iterate l (-1: none)
+  /// Recorded data: against Hewer's iterate l on the model identified from the same data (-1: none).
+  double rel_dev_P_identified{-1}, rel_dev_K_identified{-1};
   bool stabilizing{false};                ///< K_l stabilises the true plant (of the learner's problem)
 };
 
