@@ -80,6 +80,7 @@ LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
   p.controllers.has_rl_modal = true;
   p.controllers.rl_modal.probing = src.probing;
   p.controllers.rl_modal.state = src.state;
+  p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (io/learn_problem)
   p.seed = lp.seed;
   auto c = make_controller("rl_modal", p, model);
   auto& rl = dynamic_cast<ModalRL&>(*c);

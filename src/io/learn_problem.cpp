@@ -158,7 +158,8 @@ void read_tlfm_modal_source(const YamlReader& root, const std::string& path, Lea
   const auto file = std::filesystem::path(path).parent_path() / t.get_string("problem");
   src.problem = file.lexically_normal().string();
   if (!std::filesystem::exists(src.problem)) t.child("problem").fail(fmt::format("no such file: {}", src.problem));
-  const Problem tp = load_problem(src.problem);
+  Problem tp = load_problem(src.problem);
+  tp.controllers.rl_modal.K0 = "pd";  // the behaviour: the problem's joint PD + probing
   src.payload_mass = t.get_double("payload_mass", tp.plant.payload.mass);
   if (!(src.payload_mass >= 0)) t.child("payload_mass").fail(fmt::format("must be >= 0, got {}", src.payload_mass));
   src.duration = t.get_double("duration", src.duration);

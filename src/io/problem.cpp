@@ -338,7 +338,8 @@ void read_controllers(const YamlReader& r, Problem& p) {
     if (l.instruments != "model" && l.instruments != "regressors")
       s.child("instruments").fail(fmt::format("must be 'model' or 'regressors', got '{}'", l.instruments));
     l.K0 = s.get_string("K0", l.K0);
-    if (l.K0 != "pd" && l.K0 != "paper") s.child("K0").fail(fmt::format("must be 'pd' or 'paper', got '{}'", l.K0));
+    if (l.K0 != "pd" && l.K0 != "paper" && l.K0 != "lqr")
+      s.child("K0").fail(fmt::format("must be 'pd', 'paper' or 'lqr', got '{}'", l.K0));
     l.q_iterations = s.get_integer("q_iterations", l.q_iterations);
     if (l.q_iterations < 1 || l.q_iterations > 100)
       s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));

@@ -77,6 +77,8 @@ Mat rl_modal_initial_gain(const Problem& p, const ArmModel& model) {
   const int n = model.nq();
   if (p.controllers.rl_modal.K0 == "paper")
     return checked_design(p, model, paper_weights(model, p.controllers.lqr.scales), true, "controllers.rl_modal.K0").K;
+  if (p.controllers.rl_modal.K0 == "lqr")  // the nominal design of controllers.lqr: learning = adapting
+    return checked_design(p, model, lqr_weights(p, model), true, "controllers.rl_modal.K0").K;
   Mat K = Mat::Zero(2, 2 * n);
   for (int i = 0; i < 2; ++i) {
     K(i, i) = p.controllers.pd.kp[static_cast<size_t>(i)];

@@ -149,12 +149,13 @@ TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
     }
   }
   EXPECT_EQ(got["controllers"].size(), 5u);
-  // The vibration-weighted LQR on the modal state has the lowest tip vibration of every controller.
-  for (const char* w : {"tip_defl1", "tip_defl2"})
-    for (const char* other : {"ct_pid", "adaptive", "rl", "rl_modal"})
-      EXPECT_LT(got["controllers"]["lqr"]["metrics"][w]["rms"].get<double>(),
-                got["controllers"][other]["metrics"][w]["rms"].get<double>())
-          << w << " vs " << other;
+  // The vibration-weighted controllers on the modal state vibrate less than every other controller.
+  for (const char* modal : {"lqr", "rl_modal"})
+    for (const char* w : {"tip_defl1", "tip_defl2"})
+      for (const char* other : {"ct_pid", "adaptive", "rl"})
+        EXPECT_LT(got["controllers"][modal]["metrics"][w]["rms"].get<double>(),
+                  got["controllers"][other]["metrics"][w]["rms"].get<double>())
+            << modal << " " << w << " vs " << other;
   EXPECT_TRUE(fs::exists(out / "lqr_design.json"));
   EXPECT_TRUE(fs::exists(out / "rl_modal_updates.csv"));
   EXPECT_GT(got["controllers"]["rl_modal"]["policy_updates"]["accepted"].get<int>(), 0);

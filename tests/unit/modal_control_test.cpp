@@ -28,8 +28,15 @@ namespace {
 
 const std::string kSource = FLEXARM_SOURCE_DIR;
 
-struct PaperArm {
+/// The paper problem with rl_modal's K0 the joint PD (the gain far from the optimum the tests start from).
+Problem paper_with_pd_start() {
   Problem p = load_problem(kSource + "/problems/paper.yaml");
+  p.controllers.rl_modal.K0 = "pd";
+  return p;
+}
+
+struct PaperArm {
+  Problem p = paper_with_pd_start();
   ArmModel model{p.plant};
   LqrWeights w = lqr_weights(p, model);
   Vec q_lin = linearization_point(p, model);
@@ -232,12 +239,15 @@ TEST(ModalSensors, KalmanFilterAndIdentifyThenDareAt1PercentNoiseOnTheLinearArm)
 /// rl_modal on the nonlinear paper scenario, true state, no noise: within 1 % (scaled) of the optimum of
 /// the current payload before each payload step and at the end, and never a gain that destabilises the
 /// physics linearisation switched in.
+Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file = "paper.yaml");
+
 TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
-  PaperArm a;
-  ASSERT_EQ(a.p.controllers.rl_modal.state, "true");
-  const ArmModel& model = a.model;
-  auto c = make_controller("rl_modal", a.p, model);
-  const SimulationResult r = simulate(model, simulation_setup(a.p, model), *c);
+  // From the joint PD (98 % from K* in the scaled norm), not from the LQR the main job starts from.
+  const Problem p = with("K0: lqr", "K0: pd");
+  ASSERT_EQ(p.controllers.rl_modal.state, "true");
+  const ArmModel model(p.plant);
+  auto c = make_controller("rl_modal", p, model);
+  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
   ASSERT_TRUE(r.ok()) << r.message;
   const auto t = r.log.values("t"), err = r.log.values("rl_k_err");
   ASSERT_FALSE(err.empty());
@@ -258,7 +268,7 @@ TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
   EXPECT_GT(accepted, 3);
 }
 
-Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file = "paper.yaml") {
+Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file) {
   std::string text;
   {
     std::ifstream f(kSource + "/problems/" + file);
@@ -299,7 +309,8 @@ TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
   EXPECT_NE(msg.find("not observable"), std::string::npos) << msg;
   EXPECT_NE(msg.find("rigid-body"), std::string::npos) << msg;
   // An initial gain beyond joint 2's sampled-data limit.
-  msg = refusal(with("pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}", "pd: {kp: [8.0, 0.5], kd: [3.0, 2.0]}"), "rl_modal");
+  msg = refusal(with("pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}", "pd: {kp: [8.0, 0.5], kd: [3.0, 2.0]}", "paper_sensors.yaml"),
+                "rl_modal");
   EXPECT_NE(msg.find("controllers.rl_modal.K0"), std::string::npos) << msg;
   EXPECT_NE(msg.find("does not stabilise"), std::string::npos) << msg;
   // A window shorter than two updates cannot be split.
