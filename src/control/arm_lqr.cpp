@@ -43,15 +43,22 @@ void check_scales(const LqrScales& s) {
     if (!(v > 0 && std::isfinite(v))) throw InputError(fmt::format("LQR scales must be positive and finite, got {}", v));
 }
 
-}  // namespace
-
-LqrWeights vibration_weights(const ArmModel& model, const LqrScales& s) {
+/// The scales of s with Q = 0, R = diag(1 / u_scale^2).
+LqrWeights scaled_zero_weights(const ArmModel& model, const LqrScales& s) {
   check_scales(s);
-  const int n = model.nq();
   LqrWeights w;
   w.x_scale = state_scales(model, s);
   w.u_scale = torque_scales(model, s);
-  w.Q = Mat::Zero(2 * n, 2 * n);
+  w.Q = Mat::Zero(2 * model.nq(), 2 * model.nq());
+  w.R = w.u_scale.cwiseInverse().cwiseAbs2().asDiagonal();
+  return w;
+}
+
+}  // namespace
+
+LqrWeights vibration_weights(const ArmModel& model, const LqrScales& s) {
+  const int n = model.nq();
+  LqrWeights w = scaled_zero_weights(model, s);
   for (int i = 0; i < 2; ++i) {
     w.Q(i, i) += 1.0 / (s.joint_angle * s.joint_angle);
     w.Q(n + i, n + i) += 1.0 / (s.joint_rate * s.joint_rate);
@@ -59,17 +66,12 @@ LqrWeights vibration_weights(const ArmModel& model, const LqrScales& s) {
     w.Q.topLeftCorner(n, n) += c * c.transpose() / (s.tip_deflection * s.tip_deflection);
     w.Q.bottomRightCorner(n, n) += c * c.transpose() / (s.tip_rate * s.tip_rate);
   }
-  w.R = w.u_scale.cwiseInverse().cwiseAbs2().asDiagonal();
   return w;
 }
 
 LqrWeights paper_weights(const ArmModel& model, const LqrScales& s) {
-  check_scales(s);
   const int n = model.nq();
-  LqrWeights w;
-  w.x_scale = state_scales(model, s);
-  w.u_scale = torque_scales(model, s);
-  w.Q = Mat::Zero(2 * n, 2 * n);
+  LqrWeights w = scaled_zero_weights(model, s);
   for (int i = 0; i < 2; ++i) {
     w.Q(i, i) = 1.0;
     w.Q(n + i, n + i) = 1.0;

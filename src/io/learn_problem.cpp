@@ -203,17 +203,11 @@ LearnProblem load_learn_problem(const std::string& path) {
   LearnProblem lp;
   lp.name = root.get_string("name", root.has("id") ? root.get_string("id")
                                                    : std::filesystem::path(path).stem().string());
-  if (root.has("tlfm_modal")) {
-    read_tlfm_modal_source(root, path, lp);
-    if (root.has("learn")) read_learn_section(root.child("learn"), lp);
-    for (auto a : lp.algorithms)
-      if (a != LearnAlgorithm::kQLearning)
-        root.child("learn").child("algorithms").fail(fmt::format(
-            "'{}' needs to query the plant; on recorded TLFM data only q-learning runs", to_string(a)));
-    return lp;
-  }
-  if (root.has("tlfm")) {
-    read_tlfm_source(root, path, lp);
+  if (root.has("tlfm") || root.has("tlfm_modal")) {
+    if (root.has("tlfm_modal"))
+      read_tlfm_modal_source(root, path, lp);
+    else
+      read_tlfm_source(root, path, lp);
     if (root.has("learn")) read_learn_section(root.child("learn"), lp);
     for (auto a : lp.algorithms)
       if (a != LearnAlgorithm::kQLearning)

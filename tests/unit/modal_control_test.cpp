@@ -241,6 +241,18 @@ TEST(ModalSensors, KalmanFilterAndIdentifyThenDareAt1PercentNoiseOnTheLinearArm)
 /// physics linearisation switched in.
 Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file = "paper.yaml");
 
+/// The accepted proposals of an rl_modal run, each checked to keep the physics' loop stable.
+int accepted_and_stabilising(const Table& u) {
+  const int acc = u.column("accepted"), rho = u.column("rho_physics");
+  int accepted = 0;
+  for (const auto& row : u.rows) {
+    if (row[static_cast<size_t>(acc)] < 0.5) continue;
+    ++accepted;
+    EXPECT_LT(row[static_cast<size_t>(rho)], 1.0) << "accepted a destabilising gain at t = " << row[0];
+  }
+  return accepted;
+}
+
 TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
   // From the joint PD (98 % from K* in the scaled norm), not from the LQR the main job starts from.
   const Problem p = with("K0: lqr", "K0: pd");
@@ -256,16 +268,7 @@ TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
     while (k + 1 < t.size() && t[k + 1] <= probe) ++k;
     EXPECT_LT(err[k], 0.01) << "at t = " << t[k];
   }
-  const auto& m = dynamic_cast<const ModalRL&>(*c);
-  const Table& u = m.updates();
-  const int acc = u.column("accepted"), rho = u.column("rho_physics");
-  int accepted = 0;
-  for (const auto& row : u.rows) {
-    if (row[static_cast<size_t>(acc)] < 0.5) continue;
-    ++accepted;
-    EXPECT_LT(row[static_cast<size_t>(rho)], 1.0) << "accepted a destabilising gain at t = " << row[0];
-  }
-  EXPECT_GT(accepted, 3);
+  EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
 }
 
 Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file) {
@@ -346,14 +349,7 @@ TEST(ModalRl, WithTheKalmanFilterNoDestabilisingGainIsSwitchedIn) {
   const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
   ASSERT_TRUE(r.ok()) << r.message;
   const Table& u = dynamic_cast<const ModalRL&>(*c).updates();
-  const int acc = u.column("accepted"), rho = u.column("rho_physics");
-  int accepted = 0;
-  for (const auto& row : u.rows) {
-    if (row[static_cast<size_t>(acc)] < 0.5) continue;
-    ++accepted;
-    EXPECT_LT(row[static_cast<size_t>(rho)], 1.0) << "accepted a destabilising gain at t = " << row[0];
-  }
-  EXPECT_GE(accepted, 1);
+  EXPECT_GE(accepted_and_stabilising(u), 1);
   EXPECT_GT(u.rows.size(), 80u);
 }
 
