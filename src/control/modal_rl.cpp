@@ -92,6 +92,8 @@ void ModalRL::reset() {
   window_.clear();
   xs_.clear();
   us_.clear();
+  aux_xs_.clear();
+  aux_us_.clear();
   rec_x_.clear();
   rec_u_.clear();
   aux_Ad_ = design_.sampled.Ad;
@@ -106,6 +108,7 @@ void ModalRL::reset() {
   cache_accepted_ = -1;
   cache_ref_ = nullptr;
   updates_.rows.clear();
+  reasons_.clear();
   t_now_ = 0.0;
 }
 
@@ -119,7 +122,6 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
     z << dx_prev_, u_prev_, 1.0;
     if (opt_.model_instruments) {
       zeta << aux_x_, aux_u_, 1.0;
-      aux_x_ = aux_Ad_ * aux_x_ + aux_Bd_ * aux_u_;  // the instrument model's state at this sample
     } else {
       zeta = z;
     }
@@ -127,12 +129,17 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
     if (opt_.learner == ModalLearner::kQLearning) {
       xs_.push_back(dx_prev_);
       us_.push_back(u_prev_);
+      aux_xs_.push_back(aux_x_);
+      aux_us_.push_back(aux_u_);
       const size_t keep = static_cast<size_t>(per_block_ * blocks_) + 1;
       if (xs_.size() > keep) {
-        xs_.erase(xs_.begin());
-        us_.erase(us_.begin());
+        xs_.pop_front();
+        us_.pop_front();
+        aux_xs_.pop_front();
+        aux_us_.pop_front();
       }
     }
+    if (opt_.model_instruments) aux_x_ = aux_Ad_ * aux_x_ + aux_Bd_ * aux_u_;  // the instrument model at this sample
     ++samples_;
     if (opt_.learn && samples_ % per_block_ == 0) {
       window_.close_block();
@@ -166,14 +173,16 @@ void ModalRL::propose(double t) {
   const int half = static_cast<int>(blocks_ / 2);
   const TransitionFit fit = fit_transitions(all, nx, 2, opt_.max_condition);
   const Mat none;
-  if (!fit.ok) return log(t, 1, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+  if (!fit.ok) return log(t, 1, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, fit.reason);
   const TransitionFit fa = fit_transitions(window_.sum(0, half), nx, 2, opt_.max_condition);
   const TransitionFit fb = fit_transitions(window_.sum(half, static_cast<int>(blocks_)), nx, 2, opt_.max_condition);
   const SampledLqr model = with_cost(fit.Ad, fit.Bd, design_.sampled);
   Mat K_new, P_new;
   if (opt_.learner == ModalLearner::kIdentifyDare) {
     const RiccatiResult r = solve_sampled_lqr(model);
-    if (!r.ok()) return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+    if (!r.ok())
+      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref,
+                 fmt::format("DARE of the identified model: {}: {}", to_string(r.status), r.message));
     K_new = r.K;
     P_new = r.X;
   } else {
@@ -183,10 +192,15 @@ void ModalRL::propose(double t) {
     const Vec& us = design_.weights.u_scale;
     const long N = static_cast<long>(xs_.size()) - 1;
     Mat X(nx, N), U(2, N), Xn(nx, N);
+    QInstruments iv{Mat(nx, N), Mat(2, N), Mat(nx, N)};
     for (long k = 0; k < N; ++k) {
-      X.col(k) = xs_[static_cast<size_t>(k)].cwiseQuotient(xs);
-      U.col(k) = us_[static_cast<size_t>(k)].cwiseQuotient(us);
-      Xn.col(k) = xs_[static_cast<size_t>(k + 1)].cwiseQuotient(xs);
+      const auto i = static_cast<size_t>(k);
+      X.col(k) = xs_[i].cwiseQuotient(xs);
+      U.col(k) = us_[i].cwiseQuotient(us);
+      Xn.col(k) = xs_[i + 1].cwiseQuotient(xs);
+      iv.X.col(k) = aux_xs_[i].cwiseQuotient(xs);
+      iv.U.col(k) = aux_us_[i].cwiseQuotient(us);
+      iv.Xn.col(k) = aux_xs_[i + 1].cwiseQuotient(xs);
     }
     const Mat Qs = xs.asDiagonal() * design_.sampled.Qd * xs.asDiagonal();
     const Mat Rs = us.asDiagonal() * design_.sampled.Rd * us.asDiagonal();
@@ -195,8 +209,9 @@ void ModalRL::propose(double t) {
     s.max_iterations = opt_.q_iterations;
     s.tol = 1e-9;
     s.rank_tol = 1e-12;
-    const LearnTrace tr = learn_q_batch(X, U, Xn, Qs, Rs, 1.0, Ks, s);
-    if (tr.iterates.empty() || !tr.ok) return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref);
+    const LearnTrace tr = learn_q_batch(X, U, Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &iv : nullptr);
+    if (tr.iterates.empty() || !tr.ok)
+      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status);
     K_new = us.asDiagonal() * tr.iterates.back().K * xs.cwiseInverse().asDiagonal();
     P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
   }
@@ -207,9 +222,13 @@ void ModalRL::propose(double t) {
   double rho = closed_loop_radius(fit.Ad, fit.Bd, K_new, *estimator_);
   for (const auto* f : {&fa, &fb})
     if (f->ok) rho = std::max(rho, closed_loop_radius(f->Ad, f->Bd, K_new, *estimator_));
-  if (!(rho < 1.0)) return log(t, 3, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
+  if (!(rho < 1.0))
+    return log(t, 3, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref,
+               "the proposal does not stabilise the identified models");
   // The gain in force stabilised the arm that produced the data: a model that says otherwise is wrong.
-  if (!gain_cost(model, K_, Sigma_)) return log(t, 5, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref);
+  if (!gain_cost(model, K_, Sigma_))
+    return log(t, 5, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref,
+               "the identified model contradicts the data (the gain in force is unstable on it)");
   // Predicted improvement on the whole window's model against its spread between the halves.
   const double improvement = cost_or_inf(model, K_, Sigma_) - cost_or_inf(model, K_new, Sigma_);
   double spread = std::numeric_limits<double>::infinity();
@@ -220,7 +239,8 @@ void ModalRL::propose(double t) {
     spread = std::isinf(da) && std::isinf(db) ? 0.0 : std::abs(da - db);
   }
   const bool accept = improvement > 0 && improvement > spread;
-  log(t, accept ? 0 : 4, all.count, fit.condition, K_new, P_new, rho, improvement, spread, ref);
+  log(t, accept ? 0 : 4, all.count, fit.condition, K_new, P_new, rho, improvement, spread, ref,
+      accept ? std::string() : std::string("the predicted improvement does not exceed its split-window spread"));
   if (accept) {
     K_ = K_new;
     ++accepted_;
@@ -232,7 +252,8 @@ void ModalRL::propose(double t) {
 }
 
 void ModalRL::log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new,
-                  double rho_id, double improvement, double spread, const ModalReference& ref) {
+                  double rho_id, double improvement, double spread, const ModalReference& ref, std::string reason) {
+  reasons_.push_back(std::move(reason));
   const auto report_start = std::chrono::steady_clock::now();
   const int nx = static_cast<int>(K_.cols());
   const bool have = K_new.size() > 0 && ref.K.size() > 0;

@@ -3,6 +3,7 @@
 #include "flexarm/io/json.hpp"
 
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -147,7 +148,12 @@ void collect_controller_outputs(const Controller& controller, ControllerRun& run
     run.updates = m->updates();
     run.updates_file = "rl_modal_updates.csv";
     run.gain = m->gain();
-    run.design_json = modal_design_json(m->design(), m->estimator());
+    auto j = nlohmann::json::parse(modal_design_json(m->design(), m->estimator()));
+    std::map<std::string, int> why;
+    for (const auto& r : m->update_reasons())
+      if (!r.empty()) ++why[r];
+    j["refusals"] = why;
+    run.design_json = j.dump(2) + "\n";
   }
 }
 

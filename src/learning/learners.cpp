@@ -254,21 +254,36 @@ namespace {
 
 /// One Q-learning policy evaluation of K on the batch and its improvement. Returns false (with why)
 /// when the regression is refused or H_uu is not positive definite.
-bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K,
-                 const LearnSettings& s, Mat& P, Mat& Kn, Regression& reg, std::string& why) {
+/// The TD rows psi(z_k) - gamma psi(z'_{k+1}), z = [x; u], z' = [x_next; -K x_next].
+Mat q_rows(const Mat& X, const Mat& U, const Mat& Xn, double gamma, const Mat& K) {
   const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
   const int nb = quadratic_basis_size(static_cast<int>(nz));
   Mat Phi(N, nb);
-  Vec y(N), a(nb), b(nb), z(nz), zn(nz);
+  Vec a(nb), b(nb), z(nz), zn(nz);
   for (Eigen::Index k = 0; k < N; ++k) {
     z << X.col(k), U.col(k);
     zn << Xn.col(k), -K * Xn.col(k);
     quadratic_basis(z, a);
     quadratic_basis(zn, b);
     Phi.row(k) = (a - gamma * b).transpose();
-    y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
   }
-  reg = solve_regression(Phi, y, s.rank_tol);
+  return Phi;
+}
+
+bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K,
+                 const LearnSettings& s, Mat& P, Mat& Kn, Regression& reg, std::string& why,
+                 const QInstruments* iv = nullptr) {
+  const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
+  const Mat Phi = q_rows(X, U, Xn, gamma, K);
+  Vec y(N);
+  for (Eigen::Index k = 0; k < N; ++k) y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
+  if (iv) {
+    // Instrumental variables: the same rows built from noise-free instrument data, Psi^T Phi w = Psi^T y.
+    const Mat Psi = q_rows(iv->X, iv->U, iv->Xn, gamma, K);
+    reg = solve_regression(Psi.transpose() * Phi, Psi.transpose() * y, s.rank_tol);
+  } else {
+    reg = solve_regression(Phi, y, s.rank_tol);
+  }
   if (!reg.ok) {
     why = reg.reason;
     return false;
@@ -290,15 +305,19 @@ bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const
 }  // namespace
 
 LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma,
-                         const Mat& K0, const LearnSettings& s) {
+                         const Mat& K0, const LearnSettings& s, const QInstruments* instruments) {
   Tracer tr("q-learning", s);
   const int nb = quadratic_basis_size(static_cast<int>(X.rows() + U.rows()));
   const long samples = X.cols();
+  if (instruments)
+    FLEXARM_CHECK(instruments->X.cols() == X.cols() && instruments->X.rows() == X.rows() &&
+                      instruments->U.rows() == U.rows(),
+                  "learn_q_batch: instruments of another shape than the data");
   Mat K = K0, P, Kn;
   Regression reg;
   std::string why;
   for (;;) {
-    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why)) return tr.refuse(why, samples);
+    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why, instruments)) return tr.refuse(why, samples);
     if (tr.record(P, Kn, K, samples, reg, nb)) break;
     K = Kn;
   }

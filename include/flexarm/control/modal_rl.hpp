@@ -9,7 +9,9 @@
 ///  * identify_dare: least-squares x_{k+1} = Ad x_k + Bd u_k + c (learning/transition_fit.hpp), then
 ///    the DARE of (Ad^, Bd^) with the sampled cost Qd = Q T, Rd = R T (riccati area);
 ///  * q_learning: model-free policy iteration on the same transitions (Bradtke et al.: Q(x, u) =
-///    z^T H z, learning/learners.hpp) in the scaled coordinates of the LQR weights, from the current gain.
+///    z^T H z, learning/learners.hpp) in the scaled coordinates of the LQR weights, from the current gain;
+///    with model instruments, each evaluation is solved with the instrument model's TD rows as
+///    instrumental variables.
 /// The stage cost T (x^T Q x + u^T R u) is the one computable from the samples; the reference it is
 /// judged against, K*, is the DARE of the physics linearisation at the *current true payload* with the
 /// same cost (the payload schedule is given to the controller for this report only; it never acts on it).
@@ -22,6 +24,7 @@
 /// learner failed, 3 does not stabilise the identified models, 4 improvement not above the split spread,
 /// 5 the identified model contradicts the data (the gain in force, which kept the arm stable, is unstable on it).
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -81,6 +84,8 @@ class ModalRL final : public Controller {
   void internals(std::vector<double>& out) const override;
   std::string name() const override { return "rl_modal"; }
   const Table& updates() const { return updates_; }
+  /// Per row of updates(): why it was refused, in words (empty when accepted).
+  const std::vector<std::string>& update_reasons() const { return reasons_; }
   const Mat& gain() const { return K_; }
   const std::vector<ModalReference>& references() const { return refs_; }
   const ModalReference& reference_at(double t) const;
@@ -101,7 +106,7 @@ class ModalRL final : public Controller {
  private:
   void propose(double t);
   void log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new, double rho_id,
-           double improvement, double spread, const ModalReference& ref);
+           double improvement, double spread, const ModalReference& ref, std::string reason = {});
 
   const ArmModel& model_;
   ArmLqr design_;
@@ -113,7 +118,8 @@ class ModalRL final : public Controller {
   Mat Qd_, Rd_, Sigma_;
   Vec2 limits_, probing_std_;
   TransitionWindow window_;
-  std::vector<Vec> xs_, us_;  ///< the window's samples for q_learning (ring of the last window)
+  std::deque<Vec> xs_, us_;   ///< the window's samples for q_learning (the last window)
+  std::deque<Vec> aux_xs_, aux_us_;  ///< the instrument model's, alongside
   std::vector<Vec> rec_x_, rec_u_;
   Mat aux_Ad_, aux_Bd_;       ///< the instruments' model (the filter's)
   Vec aux_x_, aux_u_;         ///< its state (deviation) and torque at the last sample
@@ -126,6 +132,7 @@ class ModalRL final : public Controller {
   int accepted_{0};
   double t_now_{0.0};
   Table updates_;
+  std::vector<std::string> reasons_;
   std::chrono::steady_clock::time_point propose_start_;
   mutable const ModalReference* cache_ref_{nullptr};
   mutable int cache_accepted_{-1};

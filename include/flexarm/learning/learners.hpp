@@ -80,9 +80,16 @@ LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Q
                                   const Mat& K0, const Vec& x0, const LearnSettings& s, bool recursive);
 LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K0, const Vec& x0,
                    const LearnSettings& s);
+/// Instruments of Q-learning: noise-free data (e.g. a model simulation under the same exogenous
+/// signals) whose TD rows are correlated with the data's and not with their noise.
+struct QInstruments {
+  Mat X, U, Xn;
+};
 /// Q-learning on one recorded batch: x_{k+1} = Xn.col(k) followed x_k = X.col(k) under u_k = U.col(k).
+/// With instruments, each evaluation solves Psi^T Phi w = Psi^T y (Psi: the instruments' TD rows)
+/// instead of least squares.
 LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma,
-                         const Mat& K0, const LearnSettings& s);
+                         const Mat& K0, const LearnSettings& s, const QInstruments* instruments = nullptr);
 /// Continuous-time learners (plant.continuous() == true).
 LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& R, const Mat& K0,
                      const LearnSettings& s);
