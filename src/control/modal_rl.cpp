@@ -216,26 +216,33 @@ void ModalRL::propose(double t) {
     P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
   }
   // Safety: the proposal must stabilise every identified model of the window.
+  // Every cost below is +inf when the gain does not stabilise the model (the Stein equation's own check),
+  // so the costs are the stability checks of the state feedback too.
+  const bool halves = fa.ok && fb.ok;
+  const SampledLqr ma = halves ? with_cost(fa.Ad, fa.Bd, design_.sampled) : model;
+  const SampledLqr mb = halves ? with_cost(fb.Ad, fb.Bd, design_.sampled) : model;
+  const double J_new = cost_or_inf(model, K_new, Sigma_), J_new_a = cost_or_inf(ma, K_new, Sigma_),
+               J_new_b = cost_or_inf(mb, K_new, Sigma_);
   // With a Kalman filter the loop that must stay stable is the LQG one (filter at its own model): a
   // filter model that no longer matches the arm can destabilise the nearly uncontrollable high mode
   // even where the state feedback alone would not (measured after the payload step, docs/LEARNING.md).
   double rho = closed_loop_radius(fit.Ad, fit.Bd, K_new, *estimator_);
-  for (const auto* f : {&fa, &fb})
-    if (f->ok) rho = std::max(rho, closed_loop_radius(f->Ad, f->Bd, K_new, *estimator_));
-  if (!(rho < 1.0))
+  if (!estimator_->ideal() && halves)
+    for (const auto* f : {&fa, &fb}) rho = std::max(rho, closed_loop_radius(f->Ad, f->Bd, K_new, *estimator_));
+  if (!(rho < 1.0) || std::isinf(J_new) || std::isinf(J_new_a) || std::isinf(J_new_b))
     return log(t, 3, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref,
                "the proposal does not stabilise the identified models");
   // The gain in force stabilised the arm that produced the data: a model that says otherwise is wrong.
-  if (!gain_cost(model, K_, Sigma_))
+  const double J_cur = cost_or_inf(model, K_, Sigma_);
+  if (std::isinf(J_cur))
     return log(t, 5, all.count, fit.condition, K_new, P_new, rho, kNaN, kNaN, ref,
                "the identified model contradicts the data (the gain in force is unstable on it)");
   // Predicted improvement on the whole window's model against its spread between the halves.
-  const double improvement = cost_or_inf(model, K_, Sigma_) - cost_or_inf(model, K_new, Sigma_);
+  const double improvement = J_cur - J_new;
   double spread = std::numeric_limits<double>::infinity();
-  if (fa.ok && fb.ok) {
-    const SampledLqr ma = with_cost(fa.Ad, fa.Bd, design_.sampled), mb = with_cost(fb.Ad, fb.Bd, design_.sampled);
-    const double da = cost_or_inf(ma, K_, Sigma_) - cost_or_inf(ma, K_new, Sigma_);
-    const double db = cost_or_inf(mb, K_, Sigma_) - cost_or_inf(mb, K_new, Sigma_);
+  if (halves) {
+    const double da = cost_or_inf(ma, K_, Sigma_) - J_new_a;
+    const double db = cost_or_inf(mb, K_, Sigma_) - J_new_b;
     spread = std::isinf(da) && std::isinf(db) ? 0.0 : std::abs(da - db);
   }
   const bool accept = improvement > 0 && improvement > spread;
