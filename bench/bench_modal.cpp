@@ -1,7 +1,7 @@
 // Speed of the modal-state controllers on the paper's arm (12 states, 1 ms hold): the LQR design
 // (linearisation, Van Loan sampling, DARE), the DARE alone, one transition fit, the numerical work of
-// one rl_modal proposal (three fits, the DARE, the stability checks on three models, six gain costs:
-// what ModalRL::propose does), and the 50 s paper scenario simulated with ct_pid, lqr and rl_modal
+// one rl_modal proposal (three fits, the DARE, six gain costs whose Stein solves are the stability
+// checks: what ModalRL::propose does with the true state), and the 50 s paper scenario simulated with ct_pid, lqr and rl_modal
 // side by side (the "rl_modal <= 2x ct_pid").
 #include <benchmark/benchmark.h>
 
@@ -113,9 +113,12 @@ void BM_RlModalProposalWork(benchmark::State& state) {
     m.Ad = f.Ad;
     m.Bd = f.Bd;
     const RiccatiResult r = solve_sampled_lqr(m);
-    double rho = 0, J = 0;
+    // As ModalRL::propose with the true state: the radius on the whole window's model (the log), the
+    // costs of the gain in force and of the proposal on the three models (their Stein solves are the
+    // stability checks).
+    const double rho = spectral_radius(f.Ad - f.Bd * r.K);
+    double J = 0;
     for (const auto* g : {&f, &fa, &fb}) {
-      rho = std::max(rho, spectral_radius(g->Ad - g->Bd * r.K));
       SampledLqr mg = a.d.sampled;
       mg.Ad = g->Ad;
       mg.Bd = g->Bd;
