@@ -112,7 +112,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   sim->add_option("problem", sa->problem, "Problem YAML file")->required();
   sim->add_option("--torque", sa->torque, "Open-loop torque profile CSV (columns t,tau1,tau2; piecewise constant)");
   sim->add_option("--controller", sa->controller,
-                  "Controller defined in the problem: pd | ct_pid | adaptive | rl | none (default: the first of run.controllers)");
+                  "Controller defined in the problem: pd | ct_pid | adaptive | rl | lqr | rl_modal | none (default: the first of run.controllers)");
   sim->add_option("--q0", sa->q0, "Initial configuration q (nq comma-separated values)")->delimiter(',');
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");
