@@ -128,8 +128,24 @@ std::string modal_design_json(const ArmLqr& d, const StateEstimator& e) {
   return j.dump(2) + "\n";
 }
 
+namespace {
+/// "Learned nothing" is not what an ok status suggests: say it.
+void warn_if_nothing_accepted(ControllerRun& run) {
+  const int col = run.updates.column("accepted");
+  if (col < 0) return;
+  long accepted = 0;
+  for (const auto& u : run.updates.rows) accepted += u[static_cast<size_t>(col)] > 0.5 ? 1 : 0;
+  if (accepted == 0)
+    run.warnings.push_back(fmt::format("the learner accepted none of its {} updates: the gain stayed the initial one",
+                                       run.updates.rows.size()));
+}
+}  // namespace
+
 void collect_controller_outputs(const Controller& controller, ControllerRun& run) {
-  if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) run.updates = rl->updates();
+  if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) {
+    run.updates = rl->updates();
+    warn_if_nothing_accepted(run);
+  }
   if (const auto* l = dynamic_cast<const ModalLqr*>(&controller)) {
     run.gain = l->design().K;
     auto j = nlohmann::json::parse(modal_design_json(l->design(), l->estimator()));
@@ -154,6 +170,7 @@ void collect_controller_outputs(const Controller& controller, ControllerRun& run
       if (!r.empty()) ++why[r];
     j["refusals"] = why;
     run.design_json = j.dump(2) + "\n";
+    warn_if_nothing_accepted(run);
   }
 }
 
