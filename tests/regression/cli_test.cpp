@@ -159,6 +159,12 @@ TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
   EXPECT_TRUE(fs::exists(out / "lqr_design.json"));
   EXPECT_TRUE(fs::exists(out / "rl_modal_updates.csv"));
   EXPECT_GT(got["controllers"]["rl_modal"]["policy_updates"]["accepted"].get<int>(), 0);
+  // The paper's RL accepts none of its updates on the flexible arm: said, not hidden behind "ok".
+  ASSERT_EQ(got["controllers"]["rl"]["warnings"].size(), 1u);
+  EXPECT_NE(got["controllers"]["rl"]["warnings"][0].get<std::string>().find("accepted none"), std::string::npos);
+  EXPECT_NE(r.out.find("rl         warning: the learner accepted none"), std::string::npos) << r.out;
+  EXPECT_TRUE(got["controllers"]["lqr"]["warnings"].empty());
+  EXPECT_TRUE(got["controllers"]["rl_modal"]["warnings"].empty());
 }
 
 TEST(Cli, HelpAndVersion) {
