@@ -10,6 +10,7 @@
 #include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
+#include "flexarm/io/problem_setup.hpp"
 #include "flexarm/io/riccati_input.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/riccati/riccati.hpp"
@@ -70,6 +71,14 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
     in.problem.Q = p.lqr_Q;
     in.problem.R = p.lqr_R;
     in.note = fmt::format("Q, R from the key 'lqr' of {}", a.plant);
+  } else if (p.controllers.has_lqr) {
+    const LqrWeights w = lqr_weights(p, model);
+    in.problem.Q = w.Q;
+    in.problem.R = w.R;
+    in.note = fmt::format("Q, R from controllers.lqr of {} (weights: {}); this is the continuous-time CARE: the lqr "
+                          "controller solves the DARE of the same weights at the {} s hold with the cost integrated "
+                          "over it (its run writes lqr_design.json)",
+                          a.plant, p.controllers.lqr.weights, p.simulation.control_period);
   } else {
     // The RL controller's weights on [e1, e2, de1, de2] act on the joint angles and rates; deflections
     // unweighted (the modes are observable through the joints: the LQR still stabilises them).

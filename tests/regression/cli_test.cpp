@@ -229,8 +229,21 @@ TEST(Cli, RiccatiOfTheLinearisedArmTakesQAndRFromTheProblemFile) {
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NE(j["weights"].get<std::string>().find("key 'lqr'"), std::string::npos);
-  // Against the default weights (rl's Q = 1 on the joints), Q = 100 on the angles raises the angle gains.
-  const CmdResult d = run("riccati --plant " + kSource + "/problems/paper.yaml --json");
+  // Without the key: controllers.lqr's weights when the problem defines that controller (paper.yaml
+  // does), else controllers.rl's (Q = 1 on the joints); Q = 100 on the angles raises rl's angle gains.
+  const CmdResult v = run("riccati --plant " + kSource + "/problems/paper.yaml --json");
+  ASSERT_EQ(v.code, 0) << v.out;
+  EXPECT_NE(nlohmann::json::parse(v.out)["weights"].get<std::string>().find("controllers.lqr"), std::string::npos);
+  // paper.yaml without its modal controllers: drop the lqr line, and everything from rl_modal on
+  // (sensors and run follow it), then run the paper's three.
+  std::string no_lqr = paper;
+  const auto lqr_at = no_lqr.find("  lqr: {weights: vibration");
+  ASSERT_NE(lqr_at, std::string::npos);
+  no_lqr.erase(lqr_at, no_lqr.find('\n', lqr_at) + 1 - lqr_at);
+  no_lqr.erase(no_lqr.find("  rl_modal: {"));
+  no_lqr += "run: {controllers: [ct_pid, adaptive, rl]}\n";
+  std::ofstream(dir / "no_lqr.yaml") << no_lqr;
+  const CmdResult d = run("riccati --plant " + (dir / "no_lqr.yaml").string() + " --json");
   ASSERT_EQ(d.code, 0) << d.out;
   const auto jd = nlohmann::json::parse(d.out);
   EXPECT_NE(jd["weights"].get<std::string>().find("controllers.rl"), std::string::npos);
