@@ -23,8 +23,11 @@ std::string plot_cmd(const std::vector<Series>& s) {
 }
 
 std::string header(const std::string& png, int w, int h) {
+  // `reset` first: one gnuplot process draws several scripts, and a range or log scale one script sets
+  // (the payload figure's yrange [0:*]) must not carry over into the next (it cut every overlay's
+  // negative half).
   return fmt::format(
-      "set terminal pngcairo noenhanced size {},{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "reset\nset terminal pngcairo noenhanced size {},{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
       "set datafile columnheaders\nset grid\nset key top right\n",
       w, h, png);
 }

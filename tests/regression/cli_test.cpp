@@ -68,6 +68,15 @@ TEST(Cli, ShortPaperRunWritesTheRunDirectory) {
   for (const char* f : {"pd.csv", "summary.json", "problem.resolved.yaml", "versions.json", "plots/pd.png",
                         "plots/overlay_e1.png", "plots/payload.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
+  // One gnuplot process draws several scripts: each starts from gnuplot's defaults, so that no range or
+  // scale of one (the payload figure's yrange [0:*]) cuts the next (the overlays' negative half).
+  for (const auto& e : fs::directory_iterator(out / "plots")) {
+    if (e.path().extension() != ".gp") continue;
+    std::ifstream gp(e.path());
+    std::string first;
+    std::getline(gp, first);
+    EXPECT_EQ(first, "reset") << e.path();
+  }
   std::ifstream s(out / "summary.json");
   const auto j = nlohmann::json::parse(s);
   EXPECT_EQ(j["status"], "ok");
