@@ -57,6 +57,16 @@ ModalRL::ModalRL(const ArmModel& model, const ArmLqr& design, Mat K0, std::uniqu
   for (const auto& s : truth.steps())
     if (s.t > 0.0) steps.emplace_back(s.t, s.payload);
   for (const auto& [t, payload] : steps) {
+    // A payload met before (the release back to the nominal one): its optimum is already known.
+    bool known = false;
+    for (size_t i = 0; i < refs_.size() && !known; ++i) {
+      if (refs_[i].payload_mass != payload.mass || steps[i].second.inertia != payload.inertia) continue;
+      ModalReference r = refs_[i];
+      r.t_from = t;
+      refs_.push_back(std::move(r));
+      known = true;
+    }
+    if (known) continue;
     const ArmLqr opt = design_arm_lqr(model, model.inertia_terms(payload), design_.x_lin.head(model.nq()),
                                       design_.weights, design_.T, false);
     ModalReference r;
@@ -101,7 +111,6 @@ void ModalRL::reset() {
   aux_x_ = Vec::Zero(design_.x_lin.size());
   aux_u_ = Vec::Zero(2);
   samples_ = 0;
-  next_update_ = opt_.update_period;
   have_prev_ = false;
   rng_.seed(opt_.seed);
   accepted_ = 0;

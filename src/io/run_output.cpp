@@ -94,7 +94,8 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
   return j.dump(2) + "\n";
 }
 
-std::string modal_design_json(const ArmLqr& d, const StateEstimator& e) {
+namespace {
+nlohmann::json modal_design(const ArmLqr& d, const StateEstimator& e) {
   nlohmann::json j;
   j["status"] = d.ok() ? std::string("ok") : std::string(to_string(d.status)) + ": " + d.message;
   j["sample_period"] = d.T;
@@ -125,10 +126,9 @@ std::string modal_design_json(const ArmLqr& d, const StateEstimator& e) {
     j["filter_gain"] = json_rows(e.gain());
     j["prior_covariance"] = json_rows(e.covariance());
   }
-  return j.dump(2) + "\n";
+  return j;
 }
 
-namespace {
 /// "Learned nothing" is not what an ok status suggests: say it.
 void warn_if_nothing_accepted(ControllerRun& run) {
   const int col = run.updates.column("accepted");
@@ -141,6 +141,10 @@ void warn_if_nothing_accepted(ControllerRun& run) {
 }
 }  // namespace
 
+std::string modal_design_json(const ArmLqr& design, const StateEstimator& estimator) {
+  return modal_design(design, estimator).dump(2) + "\n";
+}
+
 void collect_controller_outputs(const Controller& controller, ControllerRun& run) {
   if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) {
     run.updates = rl->updates();
@@ -148,7 +152,7 @@ void collect_controller_outputs(const Controller& controller, ControllerRun& run
   }
   if (const auto* l = dynamic_cast<const ModalLqr*>(&controller)) {
     run.gain = l->design().K;
-    auto j = nlohmann::json::parse(modal_design_json(l->design(), l->estimator()));
+    auto j = modal_design(l->design(), l->estimator());
     j["payload_stability"] = nlohmann::json::array();
     for (const auto& s : l->payload_stability) {
       j["payload_stability"].push_back({{"payload_mass", s.mass}, {"spectral_radius", json_number(s.radius)}});
@@ -164,7 +168,7 @@ void collect_controller_outputs(const Controller& controller, ControllerRun& run
     run.updates = m->updates();
     run.updates_file = "rl_modal_updates.csv";
     run.gain = m->gain();
-    auto j = nlohmann::json::parse(modal_design_json(m->design(), m->estimator()));
+    auto j = modal_design(m->design(), m->estimator());
     std::map<std::string, int> why;
     for (const auto& r : m->update_reasons())
       if (!r.empty()) ++why[r];

@@ -115,7 +115,7 @@ class ModalRL final : public Controller {
   ModalRlOptions opt_;
   ModalFeedforward ff_;
   std::vector<ModalReference> refs_;
-  Mat Qd_, Rd_, Sigma_;
+  Mat Sigma_;  ///< diag(x_scale^2): the covariance the costs are taken over
   Vec2 limits_, probing_std_;
   TransitionWindow window_;
   std::deque<Vec> xs_, us_;   ///< the window's samples for q_learning (the last window)
@@ -124,7 +124,6 @@ class ModalRL final : public Controller {
   Mat aux_Ad_, aux_Bd_;       ///< the instruments' model (the filter's)
   Vec aux_x_, aux_u_;         ///< its state (deviation) and torque at the last sample
   long per_block_{1}, blocks_{2}, samples_{0};
-  double next_update_{0.0};
   bool have_prev_{false};
   Vec dx_prev_, u_prev_, x_ref_, xhat_;
   std::mt19937_64 rng_;
