@@ -1,4 +1,5 @@
 // flexarm tune JOB | tune --resume DIR | merge DIR...: the gain search (docs/TUNING.md).
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -181,8 +182,13 @@ int execute_tune(const TuneArgs& a) {
   if (a.seed >= 0) job.seed = job.search.seed = static_cast<std::uint64_t>(a.seed);
   if (!a.shard.empty()) {
     std::tie(info.shard_index, info.shard_count) = parse_shard(a.shard);
-    if (shard_starts(job.starts, info.shard_index, info.shard_count).empty())
-      throw InputError(fmt::format("--shard {}: no starts in this shard (the job has {} start(s))", a.shard, job.starts));
+    // An array larger than the start count is an easy mistake, and a failing task would block a dependent
+    // merge for ever (Slurm's afterok): the empty shard evaluates only the start point every shard shares
+    // and finishes as a run directory merge accepts.
+    if (shard_starts(job.starts, info.shard_index, info.shard_count).empty() && a.progress != "json")
+      std::cerr << fmt::format("--shard {}: no starts in this shard (the job has {} start(s)); only the start point "
+                               "is evaluated, and the run merges as an empty shard\n",
+                               a.shard, job.starts);
   }
   fs::path dir = a.out;
   if (dir.empty()) {
@@ -203,6 +209,7 @@ int execute_merge(const MergeArgs& a) {
   std::set<int> seen;
   std::vector<JournalEntry> all;
   std::vector<std::string> from;
+  std::vector<std::pair<int, std::string>> shard_of;
   for (const auto& d : a.dirs) {
     const fs::path dir = d;
     const std::string text = read_text(dir / "job.yaml");
@@ -220,12 +227,26 @@ int execute_merge(const MergeArgs& a) {
     auto e = read_journal((dir / "journal.jsonl").string());
     all.insert(all.end(), e.begin(), e.end());
     from.push_back(fs::absolute(dir).string());
+    shard_of.emplace_back(info.shard_index, d);
   }
   std::string missing;
   for (int i = 0; i < count; ++i)
     if (!seen.count(i)) missing += fmt::format("{}{}/{}", missing.empty() ? "" : ", ", i, count);
   if (!missing.empty()) throw InputError(fmt::format("merge: shard(s) {} missing", missing));
   const TuneJob job = load_tune_job_text(job_text, (fs::path(a.dirs.front()) / "job.yaml").string(), a.dirs.front());
+
+  if (!a.json) {
+    std::sort(shard_of.begin(), shard_of.end());
+    for (const auto& [i, d] : shard_of) {
+      const auto held = shard_starts(job.starts, i, count);
+      std::string list;
+      for (const int s : held) list += fmt::format("{}{}", list.empty() ? "" : ", ", s);
+      fmt::print("merge: shard {}/{} ({}) held {}\n", i, count, d,
+                 held.empty() ? std::string("no starts (the start point only)")
+                              : fmt::format("{} start(s): {}", held.size(), list));
+    }
+    fmt::print("\n");
+  }
 
   TuneRunInfo info;
   info.threads = resolve_threads(a.threads);

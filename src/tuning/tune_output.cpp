@@ -61,6 +61,10 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
   j["evaluations_per_s"] = r.time_s > 0 ? r.simulated / r.time_s : 0.0;
   j["simulation_s_mean"] = r.simulations > 0 ? r.simulation_time_s / r.simulations : 0.0;
   j["shard"] = fmt::format("{}/{}", info.shard_index, info.shard_count);
+  j["starts_in_shard"] = shard_starts(job.starts, info.shard_index, info.shard_count);
+  if (r.starts.empty())
+    j["note"] = fmt::format("shard {}/{} held no starts (the job has {} start(s)): only the start point was evaluated",
+                            info.shard_index, info.shard_count, job.starts);
   j["threads"] = info.threads;
   if (!info.merged_from.empty()) j["merged_from"] = info.merged_from;
   j["algorithm"] = job.search.algorithm;
@@ -217,6 +221,7 @@ std::string tune_report(const TuneJob& job, const TuneResult& r) {
   out += fmt::format("{:<32} {:>14.6g} {:>14.6g}\n", job.objective.worst_case ? "worst" : "mean",
                      r.start_point.objective, r.best.objective);
   out += fmt::format("\nstarts:");
+  if (r.starts.empty()) out += " none in this shard (only the start point was evaluated)";
   for (const auto& s : r.starts) out += fmt::format(" {} ({} evaluations, {}, best {:.6g})", s.start, s.evaluations, s.status, s.best.value);
   out += fmt::format("\n{} evaluations ({} simulated, {} reused from the journal or the start point; {} infeasible, {} failed) in {:.2f} s",
                      r.evaluations, r.simulated, r.replayed, r.infeasible, r.failed, r.time_s);

@@ -606,27 +606,44 @@ TEST(Cli, TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds) {
 }
 
 TEST(Cli, TuneShardsRunWithXargsAndMergedEqualTheSingleRun) {
+  // Four shards of a three-start job: shard 3 holds no start, must succeed (a failing array task would
+  // block a dependent merge for ever) and merge as an empty shard.
   const fs::path d = scratch("tune_shards");
   const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 10, starts: 3}");
   ASSERT_EQ(run("tune " + job.string() + " --progress none --no-plots --out " + (d / "single").string()).code, 0);
-  const std::string shards = "printf '0\\n1\\n' | xargs -P 2 -I{} " + kBinary + " tune " + job.string() +
-                             " --shard {}/2 --threads 1 --progress none --no-plots --out " + (d / "shard").string() +
+  const std::string shards = "printf '0\\n1\\n2\\n' | xargs -P 2 -I{} " + kBinary + " tune " + job.string() +
+                             " --shard {}/4 --threads 1 --progress none --no-plots --out " + (d / "shard").string() +
                              "{} > /dev/null";
   ASSERT_EQ(std::system(shards.c_str()), 0);
-  const CmdResult m = run("merge " + (d / "shard0").string() + " " + (d / "shard1").string() + " --no-plots --out " +
-                          (d / "merged").string());
+  const CmdResult empty = run("tune " + job.string() + " --shard 3/4 --threads 1 --progress none --no-plots --out " +
+                              (d / "shard3").string());
+  ASSERT_EQ(empty.code, 0) << empty.out;
+  EXPECT_NE(empty.out.find("no starts in this shard"), std::string::npos) << empty.out;
+  const auto e = read_json(d / "shard3" / "summary.json");
+  EXPECT_EQ(e["status"], "ok");
+  EXPECT_TRUE(e["starts"].empty());
+  EXPECT_TRUE(e["starts_in_shard"].empty());
+  EXPECT_EQ(e["evaluations"], 1);  // the start point only
+  EXPECT_NE(e["note"].get<std::string>().find("held no starts"), std::string::npos);
+
+  std::string dirs;
+  for (int i = 0; i < 4; ++i) dirs += " " + (d / ("shard" + std::to_string(i))).string();
+  const CmdResult m = run("merge" + dirs + " --no-plots --out " + (d / "merged").string());
   ASSERT_EQ(m.code, 0) << m.out;
+  EXPECT_NE(m.out.find("shard 1/4 (" + (d / "shard1").string() + ") held 1 start(s): 1"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("shard 3/4 (" + (d / "shard3").string() + ") held no starts"), std::string::npos) << m.out;
   const auto one = read_json(d / "single" / "summary.json"), merged = read_json(d / "merged" / "summary.json");
   EXPECT_EQ(merged["best"], one["best"]);
+  EXPECT_EQ(merged["value"], one["value"]);
   EXPECT_EQ(merged["evaluations"], one["evaluations"]);
   EXPECT_EQ(merged["simulated"], 0);  // a merge replays, it does not simulate
   EXPECT_EQ(merged["starts"].size(), 3u);
-  EXPECT_EQ(read_json(d / "shard1" / "summary.json")["starts"].size(), 1u);  // starts 1 of 0, 1, 2
+  EXPECT_EQ(read_json(d / "shard1" / "summary.json")["starts"].size(), 1u);  // start 1 of 0, 1, 2
 
   // A merge with a shard missing says which.
   const CmdResult partial = run("merge " + (d / "shard0").string() + " --no-plots --out " + (d / "partial").string());
   EXPECT_EQ(partial.code, 2) << partial.out;
-  EXPECT_NE(partial.out.find("shard(s) 1/2 missing"), std::string::npos) << partial.out;
+  EXPECT_NE(partial.out.find("shard(s) 1/4, 2/4, 3/4 missing"), std::string::npos) << partial.out;
   EXPECT_FALSE(fs::exists(d / "partial"));
 }
 
