@@ -19,6 +19,7 @@ packages=(
   libopenblas-dev liblapack-dev liblapacke-dev
   gnuplot-nox
   libslicot-dev
+  slurm-wlm munge
 )
 
 missing=()

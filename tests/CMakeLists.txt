@@ -27,3 +27,9 @@ flexarm_test(modal_control_test unit/modal_control_test.cpp)
 flexarm_test(cli_test regression/cli_test.cpp)
 add_dependencies(cli_test flexarm)
 
+
+# The Slurm recipe of docs/TUNING.md on a single-node Slurm started by the test itself (needs root,
+# slurm-wlm and munge; skipped otherwise). `ctest -L slurm` runs it alone, `-LE slurm` leaves it out.
+add_test(NAME slurm_array_merge
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_array_test.sh $<TARGET_FILE:flexarm> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_array_merge PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900)
