@@ -2,7 +2,8 @@
 # A tuning job's multi-starts spread over a Slurm array (docs/TUNING.md, "Sweeps larger than one machine").
 # Each array task runs one deterministic shard (starts s = i, i+N, ...) into its own run directory; a
 # task that was preempted or requeued continues its own journal instead of starting again. Merge when
-# all tasks are done, e.g. with a dependent job:
+# all tasks are done, e.g. with a dependent job (the logs/ folder of --output must exist; docs/TUNING.md
+# has the recipe as the test tests/slurm/slurm_array_test.sh runs it on a real Slurm):
 #   jid=$(sbatch --parsable docs/slurm/tune_array.sh)
 #   sbatch --dependency=afterok:$jid --wrap "flexarm merge results/paper_ct_pid-shard*of8 --out results/paper_ct_pid-merged"
 #SBATCH --job-name=flexarm-tune

@@ -75,7 +75,8 @@ void run_model(const ModelArgs& a) {
     std::cout << j.dump(2) << "\n";
     return;
   }
-  fmt::print("problem {} ({}): nq = {}\n", p.name, p.source, n);
+  fmt::print("problem {} ({}): nq = {}, inertia expansion {}\n", p.name, p.source, n,
+             to_string(p.plant.inertia_expansion));
   for (int i = 0; i < 2; ++i) {
     const auto& m = model.modes(i);
     fmt::print("\nlink {}: clamped-mass modes with tip mass {:.6g} kg, tip inertia {:.6g} kg m^2\n", i + 1,

@@ -69,8 +69,15 @@ void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
 }
 
 void read_plant(const YamlReader& r, Problem& p) {
-  r.expect_map({"links", "hubs", "payload", "damping", "actuators", "joint_limits_deg"});
+  r.expect_map({"links", "hubs", "payload", "damping", "actuators", "joint_limits_deg", "inertia_expansion"});
   auto& a = p.plant;
+  const std::string expansion = r.get_string("inertia_expansion", to_string(a.inertia_expansion));
+  if (expansion == "consistent")
+    a.inertia_expansion = InertiaExpansion::kConsistent;
+  else if (expansion == "de_luca_siciliano")
+    a.inertia_expansion = InertiaExpansion::kDeLucaSiciliano;
+  else
+    r.child("inertia_expansion").fail(fmt::format("must be 'consistent' or 'de_luca_siciliano', got '{}'", expansion));
   const YamlReader links = r.child("links");
   links.expect_sequence(2);
   for (size_t i = 0; i < 2; ++i) read_link(links.item(i), a.links[i], p.sections[i]);
@@ -523,6 +530,7 @@ std::string to_yaml(const Problem& p) {
   plant["actuators"]["max_current"] = seq(p.plant.actuators.max_current);
   plant["actuators"]["efficiency"] = p.plant.actuators.efficiency;
   plant["joint_limits_deg"] = seq(p.plant.joint_limits_deg);
+  plant["inertia_expansion"] = to_string(p.plant.inertia_expansion);
   root["plant"] = plant;
   YAML::Node sched(YAML::NodeType::Sequence);
   for (const auto& s : p.payload_schedule) {

@@ -47,6 +47,11 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
   j["status"] = all_ok ? "ok" : "not_ok";
   j["wall_time_s"] = wall_time_s;
   j["settling_band_rad"] = problem.settling_band_rad;
+  // What the columns tip_x, tip_y mean: the kinematics of the model's inertia expansion.
+  j["inertia_expansion"] = to_string(problem.plant.inertia_expansion);
+  j["tip_position"] = problem.plant.inertia_expansion == InertiaExpansion::kDeLucaSiciliano
+                          ? "R(theta1) (l1, w1e) + R(theta1) E1 R(theta2) (l2, w2e), E1 = [1 -w1e'; w1e' 1] (linearised)"
+                          : "R(theta1) (l1, w1e) + R(theta1 + w1e' + theta2) (l2, w2e) (exact rotation by link 1's tip slope)";
   j["controllers"] = nlohmann::json::object();
   for (const auto& run : runs) {
     const auto& r = run.result;

@@ -17,6 +17,10 @@ Mat sym(const Vec& x, const Vec& y) { return x * y.transpose() + y * x.transpose
 
 }  // namespace
 
+const char* to_string(InertiaExpansion e) {
+  return e == InertiaExpansion::kDeLucaSiciliano ? "de_luca_siciliano" : "consistent";
+}
+
 void validate(const ArmParams& p) {
   for (int i = 0; i < 2; ++i) {
     const auto& l = p.links[static_cast<size_t>(i)];
@@ -163,6 +167,24 @@ InertiaTerms ArmModel::inertia_terms(const PayloadParams& payload) const {
   bs.segment(d1, n1) = -sx * g1;
   bs.segment(d2, n2) = -cbar;
   term(sx, bs, EO, Ew);
+  if (params_.inertia_expansion == InertiaExpansion::kDeLucaSiciliano && n1 > 0) {
+    // The linearised E1 = I + w1e' J inside the positions: d/dt E1 = (w1e')' J where the rotation
+    // R(w1e') has (w1e')' J R(w1e'), so each link-2 point moves by an extra w1e' (w1e')' R2 (x, 0)
+    // (first order), whose work against the velocity (l1 th1', w1e') of link 1's tip adds
+    //   sx sin th2 (g1 . delta1) (g1 . delta1') (l1 th1' + e1 . delta1')   to T:
+    // alpha = sin th2 sx (g1 . delta1) on sym(Ea, l1 ut1 + Ew). Zero at zero deflection.
+    bs.setZero();
+    bs.segment(d1, n1) = sx * g1;
+    InertiaTerm m;
+    m.a_c = 0.0;
+    m.a_s = 0.0;
+    m.b_c = Vec::Zero(n);
+    m.b_s = bs;
+    m.x = Ea;
+    m.y = l1 * ut1 + Ew;
+    m.S = sym(m.x, m.y);
+    t.terms.push_back(std::move(m));
+  }
   return t;
 }
 
@@ -180,8 +202,11 @@ Vec2 ArmModel::tip_position(const Eigen::Ref<const Vec>& q) const {
     r << std::cos(th), -std::sin(th), std::sin(th), std::cos(th);
     return r;
   };
-  Mat2 E1;
-  E1 << 1.0, -a, a, 1.0;
+  Mat2 E1;  // the rotation by link 1's tip slope, or De Luca–Siciliano's linearisation of it
+  if (params_.inertia_expansion == InertiaExpansion::kDeLucaSiciliano)
+    E1 << 1.0, -a, a, 1.0;
+  else
+    E1 = R(a);
   const Mat2 R1 = R(q(0));
   return R1 * Vec2(params_.links[0].length, w(0)) + R1 * E1 * R(q(1)) * Vec2(params_.links[1].length, w(1));
 }

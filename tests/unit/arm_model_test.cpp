@@ -42,8 +42,11 @@ Mat2 rot(double a) {
   return r;
 }
 
-// Kinetic energy of every body with exact rotations and no truncation: the reference for B(q).
-double exact_kinetic_energy(const ArmModel& model, const PayloadParams& pl, const Vec& q, const Vec& qd) {
+// Kinetic energy of every body by quadrature with no truncation: the reference for B(q). The link-2
+// base frame is R(θ1)·R(w1e′)·R(θ2) with exact rotations, or, with `linearised_E1`, R(θ1)·E1·R(θ2) with
+// De Luca–Siciliano's E1 = I + w1e′ J kept inside the positions (not a rotation).
+double body_kinetic_energy(const ArmModel& model, const PayloadParams& pl, const Vec& q, const Vec& qd,
+                           bool linearised_E1) {
   const auto& P = model.params();
   const auto& M1 = model.modes(0);
   const auto& M2 = model.modes(1);
@@ -67,10 +70,16 @@ double exact_kinetic_energy(const ArmModel& model, const PayloadParams& pl, cons
   for (size_t k = 0; k < r1.nodes.size(); ++k) T += 0.5 * r1.weights[k] * P.links[0].mass_per_length * v1(r1.nodes[k]).squaredNorm();
   const Vec2 v1e = v1(l1);
   const double a = w(M1, d1, l1, 1), adot = w(M1, dd1, l1, 1);
-  const double alpha2 = q(0) + q(1) + a, Omega = qd(0) + qd(1) + adot;
-  const Mat2 R2 = rot(alpha2);
+  const double Omega = qd(0) + qd(1) + adot;
+  const Mat2 R2 = rot(q(0) + q(1) + a);
+  Mat2 E1;
+  E1 << 1.0, -a, a, 1.0;
+  const Mat2 R2l = rot(q(1));
   auto v2 = [&](double x) {
-    return Vec2(v1e + Omega * R2 * S * Vec2(x, w(M2, d2, x, 0)) + R2 * Vec2(0.0, w(M2, dd2, x, 0)));
+    const Vec2 v(x, w(M2, d2, x, 0)), vdot(0.0, w(M2, dd2, x, 0));
+    if (!linearised_E1) return Vec2(v1e + Omega * R2 * S * v + R2 * vdot);
+    // d/dt [R1 E1 R2 v] with d/dt E1 = adot S (S commutes with E1 and R2).
+    return Vec2(v1e + R1 * ((qd(0) + qd(1)) * E1 * S * R2l * v + adot * S * R2l * v + E1 * R2l * vdot));
   };
   T += 0.5 * P.hubs[1].mass * v1e.squaredNorm() + 0.5 * P.hubs[1].inertia * Omega * Omega;
   T += 0.5 * P.hubs[1].stator_inertia * (qd(0) + adot) * (qd(0) + adot);  // rotates with link 1's tip
@@ -79,6 +88,11 @@ double exact_kinetic_energy(const ArmModel& model, const PayloadParams& pl, cons
   const double Op = Omega + w(M2, dd2, l2, 1);
   T += 0.5 * pl.mass * v2(l2).squaredNorm() + 0.5 * pl.inertia * Op * Op;
   return T;
+}
+
+ArmParams with_expansion(ArmParams p, InertiaExpansion e) {
+  p.inertia_expansion = e;
+  return p;
 }
 
 Vec random_vec(std::mt19937& g, int n, double scale) {
@@ -112,7 +126,10 @@ TEST_P(ArmModelTest, InertiaMatrixIsSymmetricPositiveDefinite) {
 }
 
 TEST_P(ArmModelTest, KineticEnergyMatchesExactBodiesToFirstOrderInDeflection) {
+  // The consistent expansion against exact rotations; De Luca–Siciliano's closed form against the
+  // same bodies placed with its linearised E1 (the positions its published coefficients start from).
   const ArmModel model(GetParam());
+  const bool literal = model.params().inertia_expansion == InertiaExpansion::kDeLucaSiciliano;
   const int n = model.nq();
   std::mt19937 g(2);
   for (int trial = 0; trial < 5; ++trial) {
@@ -124,11 +141,11 @@ TEST_P(ArmModelTest, KineticEnergyMatchesExactBodiesToFirstOrderInDeflection) {
       Mat B;
       mass_matrix(model.nominal_inertia(), q, B);
       const double Tb = 0.5 * qd.dot(B * qd);
-      return std::abs(Tb - exact_kinetic_energy(model, model.params().payload, q, qd));
+      return std::abs(Tb - body_kinetic_energy(model, model.params().payload, q, qd, literal));
     };
     // Exact (round-off) with no deflection; second order in the deflection otherwise: halving the
     // deflection divides the error by 4. A wrong first-order term would divide it by 2.
-    const double Tscale = exact_kinetic_energy(model, model.params().payload, q, qd);
+    const double Tscale = body_kinetic_energy(model, model.params().payload, q, qd, literal);
     EXPECT_LE(err(0.0), 1e-13 * Tscale);
     const double e1 = err(4e-3), e2 = err(2e-3), e3 = err(1e-3);
     EXPECT_GT(e1, 1e-12 * Tscale);
@@ -271,7 +288,68 @@ TEST_P(ArmModelTest, PayloadChangeAltersOnlyMassTermsAsAPointMassAtTheTip) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Arms, ArmModelTest,
-                         ::testing::Values(deluca(), paper_like(2, 2), paper_like(1, 3), paper_like(4, 4)));
+                         ::testing::Values(deluca(), paper_like(2, 2), paper_like(1, 3), paper_like(4, 4),
+                                           with_expansion(deluca(), InertiaExpansion::kDeLucaSiciliano),
+                                           with_expansion(paper_like(2, 2), InertiaExpansion::kDeLucaSiciliano),
+                                           with_expansion(paper_like(1, 3), InertiaExpansion::kDeLucaSiciliano)));
+
+// Issue #18's numbers, from an independent implementation, on De Luca–Siciliano's example arm at
+// q = (0.3, π/4, 0.05, −0.01, 0.02, 0.002): the two expansions agree to round-off at zero deflection;
+// away from it they differ only in B13, B14, B33, B34, B44 (1-based), by 6.7e-4 (2.2e-3 of ‖B‖), and
+// by 13–17 % in h at q̇ = (0.5, −0.8, 0.3, −0.2, 0.4, −0.6).
+TEST(ArmModel, DeLucaSicilianoClosedFormDiffersFromTheConsistentExpansionAsPublished) {
+  const ArmModel cons(deluca()), dls(with_expansion(deluca(), InertiaExpansion::kDeLucaSiciliano));
+  Vec q(6), qd(6);
+  q << 0.3, M_PI / 4, 0.05, -0.01, 0.02, 0.002;
+  qd << 0.5, -0.8, 0.3, -0.2, 0.4, -0.6;
+  Mat Bc, Bd;
+  Vec q0 = q;
+  q0.tail(4).setZero();
+  mass_matrix(cons.nominal_inertia(), q0, Bc);
+  mass_matrix(dls.nominal_inertia(), q0, Bd);
+  EXPECT_LE((Bc - Bd).norm(), 1e-15 * Bc.norm());
+  mass_matrix(cons.nominal_inertia(), q, Bc);
+  mass_matrix(dls.nominal_inertia(), q, Bd);
+  const Mat dB = Bd - Bc;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const bool listed = (std::min(i, j) == 0 && std::max(i, j) >= 2 && std::max(i, j) <= 3) ||
+                          (i >= 2 && i <= 3 && j >= 2 && j <= 3);
+      if (!listed) {
+        EXPECT_EQ(dB(i, j), 0.0) << "B" << i + 1 << j + 1;
+      }
+    }
+  EXPECT_NEAR(dB(0, 2), 6.70e-4, 0.005e-4);  // the largest entry
+  EXPECT_DOUBLE_EQ(dB.cwiseAbs().maxCoeff(), std::abs(dB(0, 2)));
+  EXPECT_NEAR(dB.norm() / Bc.norm(), 1.8e-3, 0.05e-3);
+  // The difference is first order in the deflection: it halves with the deflection.
+  Vec qh = q;
+  qh.tail(4) *= 0.5;
+  Mat Bch, Bdh;
+  mass_matrix(cons.nominal_inertia(), qh, Bch);
+  mass_matrix(dls.nominal_inertia(), qh, Bdh);
+  EXPECT_NEAR((Bdh - Bch).norm() / dB.norm(), 0.5, 1e-12);
+  ArmWorkspace wc(cons), wd(dls);
+  Vec hc, hd;
+  bias_forces(cons.nominal_inertia(), q, qd, wc, hc);
+  bias_forces(dls.nominal_inertia(), q, qd, wd, hd);
+  const double rel_h = (hd - hc).norm() / hc.norm();
+  EXPECT_GT(rel_h, 0.13);
+  EXPECT_LT(rel_h, 0.17);
+  EXPECT_EQ((hd - hc).tail(2).norm(), 0.0);  // link 2's rows do not change
+
+  // The quadrature reference discriminates: the consistent B against the literal bodies' energy is
+  // wrong at first order (halving the deflection halves the error), De Luca–Siciliano's at second.
+  auto err = [&](const ArmModel& m, double eps) {
+    Vec x = q;
+    x.tail(4) *= eps;
+    Mat B;
+    mass_matrix(m.nominal_inertia(), x, B);
+    return std::abs(0.5 * qd.dot(B * qd) - body_kinetic_energy(m, m.params().payload, x, qd, true));
+  };
+  EXPECT_NEAR(err(cons, 0.02) / err(cons, 0.01), 2.0, 0.05);
+  EXPECT_NEAR(err(dls, 0.02) / err(dls, 0.01), 4.0, 0.2);
+}
 
 TEST(ArmModel, RigidPartIsTheTwoLinkArm) {
   const ArmModel model(deluca());
@@ -307,6 +385,20 @@ TEST(ArmModel, StiffnessDampingAndTipKinematics) {
   EXPECT_NEAR((model.tip_position(q) - Vec2(0.3493 + 0.2975, 0.0)).norm(), 0.0, 1e-15);
   q(1) = M_PI / 2;
   EXPECT_NEAR((model.tip_position(q) - Vec2(0.3493, 0.2975)).norm(), 0.0, 1e-15);
+
+  // Link 1 bent, link 2 straight at theta = 0: link 2 leaves link 1's tip (l1, w1e) along its tangent,
+  // rotated by the slope a (consistent) or along De Luca–Siciliano's E1 (l2, 0) = (l2, a l2).
+  q.setZero();
+  q(2) = 0.02;
+  q(3) = -0.004;
+  const double a = model.modes(0).dphi_tip.dot(q.segment(2, 2)), w1e = model.modes(0).phi_tip.dot(q.segment(2, 2));
+  ASSERT_GT(std::abs(a), 1e-3);
+  EXPECT_NEAR((model.tip_position(q) - Vec2(0.3493 + 0.2975 * std::cos(a), w1e + 0.2975 * std::sin(a))).norm(), 0.0,
+              1e-15);
+  ArmParams p = paper_like(2, 2);
+  p.inertia_expansion = InertiaExpansion::kDeLucaSiciliano;
+  const ArmModel dls(p);
+  EXPECT_NEAR((dls.tip_position(q) - Vec2(0.3493 + 0.2975, w1e + 0.2975 * a)).norm(), 0.0, 1e-15);
 }
 
 TEST(ArmModel, LockedJointFrequenciesSolveTheDeflectionEigenproblem) {

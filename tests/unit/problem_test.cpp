@@ -61,10 +61,22 @@ TEST(Problem, ResolvedYamlRoundTripsExactly) {
   EXPECT_EQ(q.controllers.ct_pid.kp, p.controllers.ct_pid.kp);
   EXPECT_EQ(q.controllers.rl.K0_kd, p.controllers.rl.K0_kd);
   EXPECT_EQ(q.controllers.run, p.controllers.run);
+  EXPECT_EQ(q.plant.inertia_expansion, InertiaExpansion::kConsistent);
   // And the resolved text of the resolved problem is the same text (a fixed point), but for the
   // comment line naming the source.
   auto body = [](const std::string& s) { return s.substr(s.find('\n') + 1); };
   EXPECT_EQ(body(to_yaml(q)).substr(body(to_yaml(q)).find("name:")), body(to_yaml(p)).substr(body(to_yaml(p)).find("name:")));
+}
+
+TEST(Problem, TheLiteralDeLucaSicilianoExpansionIsChosenAndKeptInTheResolvedProblem) {
+  const Problem p = load_problem(kSource + "/problems/deluca_siciliano_literal.yaml");
+  EXPECT_EQ(p.plant.inertia_expansion, InertiaExpansion::kDeLucaSiciliano);
+  EXPECT_NE(to_yaml(p).find("inertia_expansion: de_luca_siciliano"), std::string::npos);
+  const auto dir = std::filesystem::temp_directory_path() / "flexarm_problem_expansion";
+  std::filesystem::create_directories(dir);
+  write_file_atomic(dir / "resolved.yaml", to_yaml(p));
+  EXPECT_EQ(load_problem((dir / "resolved.yaml").string()).plant.inertia_expansion, InertiaExpansion::kDeLucaSiciliano);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Problem, DefaultsAreFilledIn) {
@@ -129,7 +141,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"initial_state_wrong_length.yaml", {":5:", "initial_state.q", "exactly 5 entries, got 6"}},
         BadCase{"efficiency_above_one.yaml", {":5:", "plant.actuators.efficiency", "1.5"}},
         BadCase{"gear_ratio_scalar.yaml", {":5:", "plant.actuators.gear_ratio", "must be a list"}},
-        BadCase{"unknown_section.yaml", {":5:", "unknown key 'simulaton'", "simulation"}}),
+        BadCase{"unknown_section.yaml", {":5:", "unknown key 'simulaton'", "simulation"}},
+        BadCase{"unknown_inertia_expansion.yaml",
+                {":4:", "plant.inertia_expansion", "'consistent' or 'de_luca_siciliano'", "literal"}}),
     [](const ::testing::TestParamInfo<BadCase>& param_info) {
       std::string n = param_info.param.file;
       return n.substr(0, n.find('.'));

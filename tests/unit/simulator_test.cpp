@@ -74,8 +74,13 @@ TEST(Simulator, LogHasTheDocumentedColumnsAndTimes) {
   for (size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(t[i], 0.01 * static_cast<double>(i), 1e-12);
 }
 
-TEST(Simulator, FreeUndampedMotionConservesEnergy) {
-  const ArmModel model(deluca());
+class FreeMotion : public ::testing::TestWithParam<InertiaExpansion> {};
+
+TEST_P(FreeMotion, UndampedMotionConservesEnergy) {
+  // Each inertia expansion is a Lagrangian system of its own B(q): its energy is conserved.
+  ArmParams p = deluca();
+  p.inertia_expansion = GetParam();
+  const ArmModel model(p);
   ZeroTorque zero;
   const auto res = simulate(model, free_motion(model, 5.0, 1e-12, 1e-14), zero);
   ASSERT_TRUE(res.ok()) << res.message;
@@ -88,6 +93,10 @@ TEST(Simulator, FreeUndampedMotionConservesEnergy) {
   EXPECT_GT(std::abs(th2.back() - th2.front()), 1.0);
   EXPECT_GT(*std::max_element(w2.begin(), w2.end()), 1e-3);
 }
+
+INSTANTIATE_TEST_SUITE_P(Expansions, FreeMotion,
+                         ::testing::Values(InertiaExpansion::kConsistent, InertiaExpansion::kDeLucaSiciliano),
+                         [](const ::testing::TestParamInfo<InertiaExpansion>& p) { return std::string(to_string(p.param)); });
 
 TEST(Simulator, EnergyChangeEqualsTheWorkOfTheJointTorques) {
   // dE/dt = tau . thetadot (no damping): integrate the power over the log with the trapezoid rule on

@@ -4,7 +4,8 @@
 /// Generalised coordinates q = [theta1, theta2, delta_1,1..delta_1,n1, delta_2,1..delta_2,n2] (dim nq).
 /// theta2 is measured from the tangent at the tip of link 1. Dynamics (horizontal plane, no gravity):
 ///   B(q) qdd + h(q, qd) + K q + D qd = [tau1, tau2, 0, ..., 0]^T.
-/// The inertia matrix keeps the terms up to first order in the deflections (docs/MODEL.md derives it);
+/// The inertia matrix keeps the terms up to first order in the deflections (docs/MODEL.md derives it;
+/// ArmParams::inertia_expansion chooses the consistent expansion or De Luca–Siciliano's closed form);
 /// it has the structure
 ///   B(q) = B_c + sum_m alpha_m(q) (x_m y_m^T + y_m x_m^T),
 ///   alpha_m(q) = cos(theta2) (a_cm + b_cm . q) + sin(theta2) (a_sm + b_sm . q),
@@ -31,7 +32,7 @@ struct InertiaTerm {
 struct InertiaTerms {
   PayloadParams payload;
   Mat B_const;                     ///< nq x nq
-  std::vector<InertiaTerm> terms;  ///< four terms for the two-link arm
+  std::vector<InertiaTerm> terms;  ///< four terms for the two-link arm (five for de_luca_siciliano)
 };
 
 /// Immutable model: modes, stiffness, damping and the nominal inertia data.
@@ -56,8 +57,10 @@ class ArmModel {
 
   /// Transverse tip deflection of each link in its own frame, w_ie = sum_j phi_ij(l_i) delta_ij [m].
   Vec2 tip_deflections(const Eigen::Ref<const Vec>& q) const;
-  /// Cartesian tip position; the link-2 base frame is R(theta1) E1 R(theta2) with the linearised
-  /// E1 = [1 -w1e'; w1e' 1] (De Luca–Siciliano).
+  /// Cartesian tip position; the link-2 base frame is R(theta1) E1 R(theta2), E1 the rotation by
+  /// link 1's tip slope w1e' (consistent expansion), or De Luca–Siciliano's linearised
+  /// E1 = [1 -w1e'; w1e' 1] (plant.inertia_expansion: de_luca_siciliano): the kinematics each
+  /// expansion's kinetic energy is built on.
   Vec2 tip_position(const Eigen::Ref<const Vec>& q) const;
 
  private:

@@ -48,6 +48,18 @@ struct ActuatorParams {
   }
 };
 
+/// Which first-order expansion of the kinetic energy builds the inertia matrix (docs/MODEL.md,
+/// "Inertia matrix: which expansion").
+enum class InertiaExpansion {
+  /// The first-order part of the kinetic energy with exact rotations (default): what the bodies'
+  /// kinetic energy really is, to first order in the deflections.
+  kConsistent,
+  /// De Luca & Siciliano's closed form: the link-2 base frame R(θ1)·E1·R(θ2) with the linearised
+  /// E1 = [1 −w′1e; w′1e 1] kept inside the positions. E1 is not a rotation; its missing −w′1e²/2
+  /// terms add sx·sin θ2·w′1e·(l1 θ̇1 + ẇ1e)·ẇ′1e to the kinetic energy, first order in B.
+  kDeLucaSiciliano,
+};
+
 /// The whole arm.
 struct ArmParams {
   std::array<LinkParams, 2> links{};
@@ -56,6 +68,10 @@ struct ArmParams {
   DampingParams damping{};
   ActuatorParams actuators{};
   std::array<double, 2> joint_limits_deg{90.0, 90.0};  ///< |theta_i| range [deg]
+  InertiaExpansion inertia_expansion{InertiaExpansion::kConsistent};
 };
+
+/// "consistent" or "de_luca_siciliano" (the problem-file spelling).
+const char* to_string(InertiaExpansion e);
 
 }  // namespace flexarm
