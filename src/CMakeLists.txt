@@ -33,6 +33,7 @@ add_library(flexarm_core
   simulation/simulator.cpp
   simulation/error_dynamics.cpp
   solvers/cvode_integrator.cpp
+  solvers/arkode_erk_integrator.cpp
   solvers/lapack.cpp
   riccati/riccati.cpp
   solvers/ipopt_lqr.cpp
@@ -66,7 +67,7 @@ target_include_directories(flexarm_core PUBLIC
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(flexarm_core
   PUBLIC Eigen3::Eigen fmt::fmt flexarm_options
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared
           PkgConfig::IPOPT NLopt::nlopt_cxx Ceres::ceres yaml-cpp nlohmann_json::nlohmann_json
           ${FLEXARM_OPENBLAS})

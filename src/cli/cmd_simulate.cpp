@@ -92,8 +92,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   bool ok = true;
   for (const auto& r : runs) {
     const auto& s = r.result.stats;
-    fmt::print("  {:<10} CVODE {} steps, {} RHS (+{} for Jacobians), {} Jacobians, {} restarts; {:.3f} s{}\n", r.name,
-               s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, r.result.wall_time_s,
+    fmt::print("  {:<10} {}: {} steps, {} RHS (+{} for Jacobians), {} Jacobians, {} restarts; {:.3f} s{}\n", r.name,
+               integrator_name(p.simulation), s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, r.result.wall_time_s,
                r.result.ok() ? "" : "  [" + std::string(to_string(r.result.status)) + ": " + r.result.message + "]");
     ok = ok && r.result.ok();
     for (const auto& w : r.warnings) fmt::print("  {:<10} warning: {}\n", r.name, w);

@@ -1,9 +1,15 @@
 #include "flexarm/io/plots.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
+#include <map>
 
 #include <fmt/format.h>
+
+#include "flexarm/io/csv.hpp"
 
 namespace flexarm {
 namespace {
@@ -34,6 +40,52 @@ std::string header(const std::string& png, int w, int h) {
 
 bool has(const ControllerRun& r, const std::string& c) { return r.result.log.column(c) >= 0; }
 
+}  // namespace
+
+Table drawing_table(const Table& log, const std::vector<std::string>& columns, size_t max_rows) {
+  Table out;
+  out.columns = {"t"};
+  std::vector<int> idx = {log.column("t")};
+  for (const auto& c : columns)
+    if (c != "t" && log.column(c) >= 0 && std::find(out.columns.begin(), out.columns.end(), c) == out.columns.end()) {
+      out.columns.push_back(c);
+      idx.push_back(log.column(c));
+    }
+  if (idx[0] < 0) return out;
+  const size_t n = log.rows.size(), buckets = std::max<size_t>(1, max_rows / 2);
+  if (n <= max_rows) {  // small enough: every row, only the drawn columns
+    for (const auto& r : log.rows) {
+      std::vector<double> row;
+      for (const int i : idx) row.push_back(r[static_cast<size_t>(i)]);
+      out.rows.push_back(std::move(row));
+    }
+    return out;
+  }
+  // Min–max decimation: per bucket of consecutive rows, one row of each column's minimum at the
+  // bucket's first time and one of its maximum at its last, so a line through them covers exactly
+  // what the full signal covers in that bucket (a bucket is narrower than a pixel; peaks survive).
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (size_t b = 0; b < buckets; ++b) {
+    const size_t lo = b * n / buckets, hi = (b + 1) * n / buckets;
+    if (lo >= hi) continue;
+    std::vector<double> mn(idx.size(), nan), mx(idx.size(), nan);
+    for (size_t k = lo; k < hi; ++k)
+      for (size_t j = 1; j < idx.size(); ++j) {
+        const double v = log.rows[k][static_cast<size_t>(idx[j])];
+        if (std::isnan(v)) continue;
+        mn[j] = std::isnan(mn[j]) ? v : std::min(mn[j], v);
+        mx[j] = std::isnan(mx[j]) ? v : std::max(mx[j], v);
+      }
+    mn[0] = log.rows[lo][static_cast<size_t>(idx[0])];
+    mx[0] = log.rows[hi - 1][static_cast<size_t>(idx[0])];
+    out.rows.push_back(std::move(mn));
+    out.rows.push_back(std::move(mx));
+  }
+  return out;
+}
+
+namespace {
+
 /// The script with every path inside `dir` made relative to it.
 std::string relative_to(const fs::path& dir, std::string script) {
   const std::string prefix = dir.string() + "/";
@@ -55,8 +107,23 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     write_file_atomic(pd / (name + ".gp"), relative_to(dir.path(), text));
     scripts.push_back("plots/" + name + ".gp");
   };
+  // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
+  // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
+  // curve, and the 50 s logs have ~40 columns.
+  constexpr size_t kDrawRows = 1400;  // 700 buckets: about a panel's width in pixels
+  std::map<std::string, std::vector<std::string>> drawn;  // run -> columns
+  auto data = [&](const std::string& run, std::initializer_list<const char*> cols) {
+    for (const char* c : cols) drawn[run].push_back(c);
+    return (pd / (run + ".dat")).string();
+  };
   for (const auto& r : runs) {
-    const std::string f = (dir.path() / (r.name + ".csv")).string();
+    std::vector<std::string> cols = {"e1", "e2", "theta1_ref", "theta1", "theta2_ref", "theta2", "tip_defl1",
+                                     "tip_defl2", "tau1", "tau1_cmd", "tau2", "tau2_cmd", "payload", "mass_hat",
+                                     "rl_k_err", "rl_cost_gap", "rl_kp1", "rl_kp2", "rl_kd1", "rl_kd2"};
+    for (int link = 1; link <= 2; ++link)
+      for (int j = 1; j <= 4; ++j) cols.push_back(fmt::format("delta{}_{}", link, j));
+    drawn[r.name] = cols;
+    const std::string f = data(r.name, {});
     std::string s = header((pd / (r.name + ".png")).string(), 1400, 1500);
     s += fmt::format("set multiplot layout 4,2 title '{}: the paper''s Fig. 5-7 panels'\nset xlabel 't [s]'\n", r.name);
     s += "set title '(a) joint tracking errors [rad]'\n" + plot_cmd({{f, "e1", "e1"}, {f, "e2", "e2"}});
@@ -100,18 +167,20 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     }
   }
   if (!runs.empty()) {
-    const std::string f0 = (dir.path() / (runs.front().name + ".csv")).string();
+    const std::string f0 = data(runs.front().name, {});
     add("payload", header((pd / "payload.png").string(), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
                        plot_cmd({{f0, "payload", "tip mass"}}));
     for (const char* q : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
       std::vector<Series> s;
-      for (const auto& r : runs) s.push_back({(dir.path() / (r.name + ".csv")).string(), q, r.name});
+      for (const auto& r : runs) s.push_back({data(r.name, {}), q, r.name});
       add(std::string("overlay_") + q, header((pd / (std::string("overlay_") + q + ".png")).string(), 1000, 450) +
                                            fmt::format("set title '{}: all controllers'\nset xlabel 't [s]'\n", q) +
                                            plot_cmd(s));
     }
   }
+  for (const auto& r : runs)
+    write_file_atomic(pd / (r.name + ".dat"), to_csv(drawing_table(r.result.log, drawn[r.name], kDrawRows)));
   // Two gnuplot processes (2 cores), each on half of the scripts.
   std::string half[2] = {"gnuplot", "gnuplot"};
   for (size_t i = 0; i < scripts.size(); ++i) half[i % 2] += " '" + scripts[i] + "'";

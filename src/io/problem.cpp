@@ -154,8 +154,8 @@ void read_simulation(const YamlReader& r, Problem& p) {
     r.child("jacobian").fail(fmt::format("must be 'analytic' or 'difference_quotient', got '{}'", jac));
   s.analytic_jacobian = jac == "analytic";
   s.method = r.get_string("method", s.method);
-  if (s.method != "bdf" && s.method != "adams")
-    r.child("method").fail(fmt::format("must be 'bdf' or 'adams', got '{}'", s.method));
+  if (std::find(simulation_methods().begin(), simulation_methods().end(), s.method) == simulation_methods().end())
+    r.child("method").fail(fmt::format("must be one of dopri5, fehlberg78, bdf, adams, got '{}'", s.method));
   s.nonlinear_solver = r.get_string("nonlinear_solver", s.nonlinear_solver);
   if (s.nonlinear_solver != "newton" && s.nonlinear_solver != "fixed_point")
     r.child("nonlinear_solver").fail(fmt::format("must be 'newton' or 'fixed_point', got '{}'", s.nonlinear_solver));

@@ -61,8 +61,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
     c["t_reached"] = r.t_reached;
     c["wall_time_s"] = r.wall_time_s;
     c["log"] = run.name + ".csv";
-    c["integrator"] = {{"method", std::string("CVODE ") + (problem.simulation.method == "bdf" ? "BDF" : "Adams") +
-                                      ", dense direct linear solver"},
+    c["integrator"] = {{"method", integrator_name(problem.simulation)},
                        {"jacobian", problem.simulation.analytic_jacobian ? "analytic" : "difference_quotient"},
                        {"rtol", problem.simulation.rtol},
                        {"atol", problem.simulation.atol},

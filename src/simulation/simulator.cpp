@@ -1,10 +1,12 @@
 #include "flexarm/simulation/simulator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include <fmt/format.h>
 
+#include "../solvers/arkode_erk_integrator.hpp"
 #include "../solvers/cvode_integrator.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
@@ -47,7 +49,35 @@ class ArmOde final : public solvers::OdeSystem {
   bool analytic_;
 };
 
+bool is_multistep(const std::string& method) { return method == "bdf" || method == "adams"; }
+
+std::unique_ptr<solvers::OdeIntegrator> make_integrator(const SimulationOptions& opt, solvers::OdeSystem& ode, int dim) {
+  if (is_multistep(opt.method))
+    return std::make_unique<solvers::CvodeIntegrator>(
+        ode, dim,
+        solvers::CvodeOptions{opt.method == "bdf", opt.nonlinear_solver == "fixed_point", opt.warm_restart, opt.rtol,
+                              opt.atol, opt.max_steps, 0.0});
+  solvers::ErkOptions e;
+  e.table = opt.method == "fehlberg78" ? solvers::ErkTable::kFehlberg78 : solvers::ErkTable::kDormandPrince45;
+  e.rtol = opt.rtol;
+  e.atol = opt.atol;
+  e.max_steps = opt.max_steps;
+  return std::make_unique<solvers::ArkodeErkIntegrator>(ode, dim, e);
+}
+
 }  // namespace
+
+const std::vector<std::string>& simulation_methods() {
+  static const std::vector<std::string> m = {"dopri5", "fehlberg78", "bdf", "adams"};
+  return m;
+}
+
+std::string integrator_name(const SimulationOptions& o) {
+  if (o.method == "dopri5") return "ARKODE ERK Dormand-Prince 5(4)";
+  if (o.method == "fehlberg78") return "ARKODE ERK Fehlberg 7(8)";
+  return std::string("CVODE ") + (o.method == "bdf" ? "BDF" : "Adams") +
+         (o.nonlinear_solver == "fixed_point" ? ", fixed-point iteration" : ", Newton with the dense direct solver");
+}
 
 const char* to_string(SimulationStatus s) {
   switch (s) {
@@ -69,7 +99,8 @@ std::string SimulationOptions::invalid_reason() const {
   if (!pos(output_period)) return fmt::format("output_period must be positive, got {}", output_period);
   if (!(std::isfinite(reinit_torque_jump) && reinit_torque_jump >= 0))
     return fmt::format("reinit_torque_jump must be >= 0, got {}", reinit_torque_jump);
-  if (method != "bdf" && method != "adams") return fmt::format("method must be 'bdf' or 'adams', got '{}'", method);
+  if (std::find(simulation_methods().begin(), simulation_methods().end(), method) == simulation_methods().end())
+    return fmt::format("method must be one of dopri5, fehlberg78, bdf, adams, got '{}'", method);
   if (nonlinear_solver != "newton" && nonlinear_solver != "fixed_point")
     return fmt::format("nonlinear_solver must be 'newton' or 'fixed_point', got '{}'", nonlinear_solver);
   if (max_steps < 1) return fmt::format("max_steps must be >= 1, got {}", max_steps);
@@ -89,7 +120,11 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   ArmOde ode(model, opt.analytic_jacobian);
   InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
   ode.terms = &terms;
-  solvers::CvodeIntegrator integ(ode, 2 * n, solvers::CvodeOptions{opt.method == "bdf", opt.nonlinear_solver == "fixed_point", opt.warm_restart, opt.rtol, opt.atol, opt.max_steps, 0.0});
+  const auto integrator = make_integrator(opt, ode, 2 * n);
+  auto& integ = *integrator;
+  // A one-step method restarts at every change of the held torque (cheap: no history to lose, and its
+  // first stage must see the new torque); a multistep method only at jumps above reinit_torque_jump.
+  const double reinit_jump = is_multistep(opt.method) ? opt.reinit_torque_jump : 0.0;
 
   // Log layout.
   auto& cols = res.log.columns;
@@ -159,7 +194,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
     Vec2 new_tau = tau_cmd;
     if (opt.saturate) new_tau = tau_cmd.cwiseMax(-limit).cwiseMin(limit);
     if ((new_tau - tau_cmd).cwiseAbs().maxCoeff() > 0.0) ++res.saturated_samples;
-    if (k > 0 && ((new_tau - tau).cwiseAbs().array() > opt.reinit_torque_jump * limit.array()).any()) {
+    if (k > 0 && ((new_tau - tau).cwiseAbs().array() > reinit_jump * limit.array()).any()) {
       st = integ.reinit(tk, x);
       if (!st.ok()) {
         fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
@@ -178,11 +213,15 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
       ode.singular = false;
       st = integ.advance(tout, tstop, t, x);
       if (!st.ok()) {
+        const bool stiff_hint = !ode.singular && !is_multistep(opt.method) && st.name == "ARK_TOO_MUCH_WORK";
         fail(ode.singular ? SimulationStatus::kSingularInertia : SimulationStatus::kIntegratorFailure,
              st.name + (st.message.empty() ? "" : ": " + st.message) +
                  (ode.singular ? " (the inertia matrix lost positive definiteness: deflections far beyond the "
                                  "first-order model's range)"
-                               : ""),
+                               : "") +
+                 (stiff_hint ? " (an explicit method's stable step became tiny: the system is stiff here; "
+                               "simulation.method: bdf handles that)"
+                             : ""),
              t);
         break;
       }

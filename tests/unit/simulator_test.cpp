@@ -141,6 +141,7 @@ TEST(Simulator, AnalyticAndDifferenceQuotientJacobiansGiveTheSameTrajectory) {
   const ArmModel model(deluca());
   ZeroTorque z1, z2;
   auto a = free_motion(model, 2.0, 1e-10, 1e-12);
+  a.options.method = "bdf";  // CVODE's Newton iteration is what uses a Jacobian
   auto b = a;
   b.options.analytic_jacobian = false;
   const auto ra = simulate(model, a, z1), rb = simulate(model, b, z2);
@@ -173,17 +174,53 @@ TEST(Simulator, PayloadStepKeepsTheStateAndJumpsTheKineticEnergyByTheMassChange)
   EXPECT_GT(e[k], e[0] * (1 + 1e-4));
 }
 
-TEST(Simulator, IntegratorFailureIsAStatusNotACrash) {
+class EveryMethod : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryMethod, IntegratorFailureIsAStatusNotACrash) {
   const ArmModel model(deluca());
   auto s = free_motion(model, 1.0, 1e-10, 1e-12);
+  s.options.method = GetParam();
   s.options.max_steps = 2;
   ZeroTorque zero;
   SimulationResult res;
   ASSERT_NO_THROW(res = simulate(model, s, zero));
   EXPECT_EQ(res.status, SimulationStatus::kIntegratorFailure);
-  EXPECT_NE(res.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << res.message;
+  const bool cvode = GetParam() == "bdf" || GetParam() == "adams";
+  EXPECT_NE(res.message.find(cvode ? "CV_TOO_MUCH_WORK" : "ARK_TOO_MUCH_WORK"), std::string::npos) << res.message;
   EXPECT_LT(res.t_reached, 1.0);
 }
+
+TEST_P(EveryMethod, ClosedLoopSampledRunAgreesWithATightBdfReference) {
+  // A torque held for 10 ms that changes at every sample, and a payload step between samples: each
+  // method ends within 1e-6 (relative) of BDF at rtol 1e-12: the explicit pairs at rtol 1e-8 (measured
+  // 1.8e-7 dopri5, 1.8e-8 fehlberg78), CVODE's multistep methods at rtol 1e-10 (their global error grows
+  // with the step count: 3.7e-6 at rtol 1e-8).
+  const ArmModel model(deluca());
+  auto run = [&](const std::string& method, double rtol, double atol) {
+    auto s = free_motion(model, 3.0, rtol, atol);
+    s.options.method = method;
+    s.payload = PayloadSchedule(model.params().payload, {{1.2345, PayloadParams{0.3, 0.001}}});
+    std::vector<double> t;
+    std::vector<Vec2> tau;
+    for (int k = 0; k < 300; ++k) {
+      t.push_back(0.01 * k);
+      tau.emplace_back(0.05 * std::sin(0.7 * k), 0.02 * std::cos(0.5 * k));
+    }
+    TorqueProfile profile(t, tau);
+    const auto r = simulate(model, s, profile);
+    EXPECT_TRUE(r.ok()) << method << ": " << r.message;
+    Vec x(model.nx());
+    for (int i = 0; i < model.nx(); ++i) x(i) = r.log.rows.back()[static_cast<size_t>(1 + i)];
+    return x;
+  };
+  const bool cvode = GetParam() == "bdf" || GetParam() == "adams";
+  const Vec ref = run("bdf", 1e-12, 1e-14);
+  const Vec x = cvode ? run(GetParam(), 1e-10, 1e-12) : run(GetParam(), 1e-8, 1e-10);
+  EXPECT_LE((x - ref).norm(), 1e-6 * ref.norm()) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod, ::testing::ValuesIn(simulation_methods()),
+                         [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
 TEST(Simulator, TorqueSaturationIsAppliedAndCounted) {
   const ArmModel model(deluca());
@@ -238,18 +275,32 @@ TEST(Simulator, JointPDTracksTheSlowSineOnTheNominalPlant) {
 namespace flexarm {
 namespace {
 
+
 TEST(Simulator, HugeDeflectionsAreReportedAsSingularInertia) {
   // The first-order inertia matrix is positive definite only for small deflections; starting with a
   // deflection of the order of the link length must end in a status, not a crash or a wrong "ok".
+  // CVODE's implicit steps reach the singular B; an explicit pair, whose stable step shrinks as B
+  // loses definiteness, runs out of steps first and says so (with the advice to use bdf).
   const ArmModel model(deluca());
-  auto s = free_motion(model, 1.0, 1e-8, 1e-10);
-  s.x0.setZero();
-  s.x0(2) = 3.0;
-  s.x0(3) = -3.0;
-  ZeroTorque zero;
-  const auto res = simulate(model, s, zero);
-  EXPECT_FALSE(res.ok());
-  EXPECT_EQ(res.status, SimulationStatus::kSingularInertia) << res.message;
+  for (const char* method : {"bdf", "dopri5"}) {
+    auto s = free_motion(model, 1.0, 1e-8, 1e-10);
+    s.options.method = method;
+    if (std::string(method) != "bdf") s.options.max_steps = 20000;
+    s.x0.setZero();
+    s.x0(2) = 3.0;
+    s.x0(3) = -3.0;
+    ZeroTorque zero;
+    const auto res = simulate(model, s, zero);
+    EXPECT_FALSE(res.ok()) << method;
+    if (std::string(method) == "bdf") {
+      EXPECT_EQ(res.status, SimulationStatus::kSingularInertia) << res.message;
+    } else {
+      EXPECT_TRUE(res.status == SimulationStatus::kSingularInertia ||
+                  (res.status == SimulationStatus::kIntegratorFailure &&
+                   res.message.find("method: bdf") != std::string::npos))
+          << res.message;
+    }
+  }
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 #pragma once
-/// @file Closed- or open-loop simulation of the arm with SUNDIALS CVODE (BDF, dense direct solver).
+/// @file Closed- or open-loop simulation of the arm with SUNDIALS: ARKODE's explicit Runge–Kutta pairs
+/// (dopri5, fehlberg78) or CVODE's BDF / Adams.
 ///
-/// The controller is sampled every `control_period` and its torque held (zero-order hold). CVODE is
-/// stopped exactly at every sample (CVodeSetStopTime) and *not* re-initialised there, unless the held
-/// torque jumps by more than `reinit_torque_jump` of the actuator's limit or the payload steps; both
-/// choices are accurate (error control sees the jump), re-initialising is only cheaper for large jumps.
+/// The controller is sampled every `control_period` and its torque held (zero-order hold). The
+/// integrator is stopped exactly at every sample. A Runge–Kutta pair is reset at every change of the
+/// held torque (no history is lost; its first stage sees the new torque) and usually takes one step
+/// per hold. CVODE is *not* re-initialised at a sample unless the held torque jumps by more than
+/// `reinit_torque_jump` of the actuator's limit; both choices are accurate (error control sees the
+/// jump), re-initialising is only cheaper for large jumps. The payload steps are events for both.
 /// Payload steps are events: integration stops at the step time, the inertia data are rebuilt (the
 /// mode shapes stay those of the nominal payload) and CVODE restarts from the same (q, qd).
 #include <string>
@@ -23,20 +26,28 @@ namespace flexarm {
 struct SimulationOptions {
   double t_end{50.0};           ///< [s]
   double control_period{1e-3};  ///< zero-order-hold sample period [s]
-  double rtol{1e-8};            ///< CVODE relative tolerance
-  double atol{1e-10};           ///< CVODE absolute tolerance (all states)
+  double rtol{1e-8};            ///< relative tolerance of the integrator
+  double atol{1e-10};           ///< absolute tolerance (all states)
   double output_period{0.01};   ///< log period [s]
-  std::string method{"bdf"};     ///< CVODE linear multistep method: bdf | adams
+  /// ARKODE's explicit Runge–Kutta pairs dopri5 (Dormand–Prince 5(4), default) | fehlberg78
+  /// (Fehlberg 7(8)), or CVODE's linear multistep methods bdf | adams (stiff arms; the reference).
+  std::string method{"dopri5"};
   std::string nonlinear_solver{"newton"};  ///< newton (dense direct solver) | fixed_point (no Jacobian)
   bool analytic_jacobian{true};  ///< exact Jacobian, or CVODE's difference quotients (Newton only)
   bool warm_restart{true};       ///< after a re-initialisation, first try half the last step size
   bool saturate{true};           ///< clip torques at the actuator limits
   double reinit_torque_jump{0.0};  ///< re-initialise CVODE when |dtau| > this fraction of the limit
-  long max_steps{100000};        ///< CVODE steps allowed between two samples
+  long max_steps{100000};        ///< integrator steps allowed between two samples
 
   /// @return empty if valid, else which field is wrong and why.
   std::string invalid_reason() const;
 };
+
+/// The accepted values of SimulationOptions::method.
+const std::vector<std::string>& simulation_methods();
+/// What integrates with these options, e.g. "ARKODE ERK Dormand-Prince 5(4)" or "CVODE BDF, Newton with
+/// the dense direct solver".
+std::string integrator_name(const SimulationOptions& options);
 
 enum class SimulationStatus { kOk, kIntegratorFailure, kSingularInertia, kControllerFailure };
 const char* to_string(SimulationStatus s);

@@ -1,0 +1,46 @@
+#pragma once
+// Private: what the simulator asks of an ODE integrator (CVODE's linear multistep methods in
+// cvode_integrator, ARKODE's explicit Runge–Kutta pairs in arkode_erk_integrator). Only these adapters
+// include SUNDIALS headers.
+#include <string>
+
+#include "flexarm/core/types.hpp"
+
+namespace flexarm::solvers {
+
+/// The ODE y' = f(t, y) seen by the integrator.
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  /// @return 0 on success, > 0 for a recoverable failure (the integrator retries with a smaller step), < 0 fatal.
+  virtual int rhs(double t, const double* y, double* ydot) = 0;
+  /// Dense Jacobian df/dy, column-major n x n. Only called when has_jacobian() (implicit methods).
+  virtual int jacobian(double t, const double* y, double* J) = 0;
+  virtual bool has_jacobian() const = 0;
+};
+
+struct OdeStats {
+  long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
+      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0};
+};
+
+/// Outcome of a call.
+struct OdeStatus {
+  int flag{0};          ///< the SUNDIALS package's return value (>= 0 is success)
+  std::string name;     ///< its flag name, e.g. CV_TOO_MUCH_WORK or ARK_TOO_MUCH_WORK
+  std::string message;  ///< the package's own error message, if any
+  bool ok() const { return flag >= 0; }
+};
+
+class OdeIntegrator {
+ public:
+  virtual ~OdeIntegrator() = default;
+  /// (Re)starts the integration at (t0, y0): the right-hand side may have changed discontinuously.
+  virtual OdeStatus reinit(double t0, const Vec& y0) = 0;
+  /// Integrates towards tout without passing tstop (a discontinuity); on return t and y hold the
+  /// reached time and state (interpolated when tout < tstop).
+  virtual OdeStatus advance(double tout, double tstop, double& t, Vec& y) = 0;
+  virtual OdeStats stats() const = 0;
+};
+
+}  // namespace flexarm::solvers
