@@ -59,6 +59,7 @@ add_library(flexarm_core
   io/problem_setup.cpp
   io/csv.cpp
   io/atomic_output.cpp
+  io/process.cpp
   io/run_output.cpp
 )
 add_library(flexarm::core ALIAS flexarm_core)

@@ -28,7 +28,7 @@ struct IdentifyArgs {
   long seed{1};
   unsigned threads{0};
   double dt{0.0}, split{0.5};
-  bool json{false}, no_plots{false}, detrend{false};
+  bool json{false}, no_plots{false}, detrend{false}, force{false};
 };
 
 bool contains(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
@@ -97,7 +97,7 @@ template <class Write, class Summary, class Table>
 int publish(const IdentifyArgs& a, bool ok, Write&& write, Summary&& summary, Table&& table) {
   const auto out_path = a.out.empty() ? new_run_path("results", "identify-" + std::filesystem::path(a.log).stem().string())
                                       : std::filesystem::path(a.out);
-  StagedDirectory dir(out_path);
+  StagedDirectory dir(out_path, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));
   const std::string plot_note = write(dir);
   dir.commit();
   if (a.json) {
@@ -149,6 +149,7 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
 }
 
 void run_identify(const IdentifyArgs& a, int& exit_code) {
+  if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
   if (!a.problem.empty() || !a.estimate.empty()) {
     if (a.problem.empty()) throw InputError("identify --estimate needs --problem PROBLEM (the arm the parameters belong to)");
     run_greybox(a, exit_code);
@@ -191,6 +192,7 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(CLI::NonNegativeNumber);
   sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)");
   sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");
+  sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->add_flag("--no-plots", a->no_plots, "Skip the validation figure");
   sub->callback([a, &exit_code] { run_identify(*a, exit_code); });

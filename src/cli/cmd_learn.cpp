@@ -20,7 +20,7 @@ namespace {
 struct LearnArgs {
   std::string problem, algorithm, out;
   long seed{-1};
-  bool json{false}, no_plots{false};
+  bool json{false}, no_plots{false}, force{false};
 };
 
 /// Records the TLFM's joint error dynamics (problem file, payload mismatch) and learns from them.
@@ -123,6 +123,7 @@ LearnJob run_on_csv(const LearnProblem& lp) {
 }
 
 void run_learn(const LearnArgs& a, int& exit_code) {
+  if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
   const auto t0 = std::chrono::steady_clock::now();
   LearnProblem lp = load_learn_problem(a.problem);
   if (!a.algorithm.empty()) {
@@ -150,7 +151,7 @@ void run_learn(const LearnArgs& a, int& exit_code) {
                                        : run_learning(lp);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto out_path = a.out.empty() ? new_run_path("results", lp.name) : std::filesystem::path(a.out);
-  StagedDirectory dir(out_path);
+  StagedDirectory dir(out_path, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));
   const std::string plot_note = write_learn_files(dir, lp, job, wall, !a.no_plots);
   dir.commit();
   bool ok = !job.reports.empty();
@@ -181,6 +182,7 @@ void add_learn_command(CLI::App& app, int& exit_code) {
                   "off-policy in continuous time, q-learning in discrete time)");
   sub->add_option("--seed", a->seed, "Seed of the exploration and resets (default: learn.seed, 1)");
   sub->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
+  sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->add_flag("--no-plots", a->no_plots, "Skip the convergence figure");
   sub->callback([a, &exit_code] { run_learn(*a, exit_code); });

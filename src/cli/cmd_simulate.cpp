@@ -1,5 +1,6 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <memory>
 
@@ -23,13 +24,20 @@ struct SimArgs {
   std::vector<double> q0;
   double t_end{0.0};
   long seed{-1};
-  bool no_plots{false};
+  bool no_plots{false}, force{false};
 };
 
 int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
+  if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
   Problem p = load_problem(problem_path);
   if (a.seed >= 0) p.seed = static_cast<std::uint64_t>(a.seed);
-  if (a.t_end > 0) p.simulation.t_end = a.t_end;
+  if (!std::isfinite(a.t_end) || a.t_end < 0)
+    throw InputError(fmt::format("--t-end {}: must be a positive, finite time in seconds", a.t_end));
+  if (a.t_end > 0) {
+    p.simulation.t_end = a.t_end;
+    if (const auto why = p.simulation.invalid_reason(); !why.empty())
+      throw InputError(fmt::format("--t-end {}: simulation.{}", a.t_end, why));
+  }
   const ArmModel model(p.plant);
   const int n = model.nq();
   if (!a.q0.empty()) {
@@ -59,7 +67,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
 
   // Everything is validated: stage the output, run (in parallel), write, plot, commit.
   const auto out_path = a.out.empty() ? new_run_path("results", p.name) : std::filesystem::path(a.out);
-  StagedDirectory dir(out_path);
+  StagedDirectory dir(out_path, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));
   const auto start = std::chrono::steady_clock::now();
   std::vector<ControllerRun> runs(names.size());
   auto one = [&](size_t i) {
@@ -116,6 +124,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   sim->add_option("--q0", sa->q0, "Initial configuration q (nq comma-separated values)")->delimiter(',');
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");
+  sim->add_flag("--force", sa->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
   sim->add_flag("--no-plots", sa->no_plots, "Do not draw the figures");
   sim->callback([sa, &exit_code] { exit_code = execute(*sa, sa->problem, false); });
@@ -126,6 +135,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
   run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   run->add_option("--out", ra->out, "Run directory (default results/<name>-<UTC time>)");
+  run->add_flag("--force", ra->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   run->add_option("--seed", ra->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
   run->add_flag("--no-plots", ra->no_plots, "Do not draw the figures");
   run->callback([ra, &exit_code, argv0] {

@@ -37,7 +37,7 @@ struct MergeArgs {
   std::vector<std::string> dirs;
   std::string out;
   unsigned threads{0};
-  bool json{false}, no_plots{false};
+  bool json{false}, no_plots{false}, force{false};
 };
 
 // A Ctrl-C says where the journal is (async-signal-safe: write and _exit only).
@@ -195,6 +195,8 @@ int execute_tune(const TuneArgs& a) {
     const std::string name = info.shard_count > 1 ? fmt::format("{}-shard{}of{}", job.name, info.shard_index, info.shard_count)
                                                   : job.name;
     dir = new_run_path("results", name);
+  } else if (fs::exists(dir) && !fs::is_directory(dir)) {
+    throw InputError(fmt::format("--out {}: exists and is not a folder; give a folder that does not exist", dir.string()));
   } else if (fs::exists(dir) && !fs::is_empty(dir)) {
     throw InputError(fmt::format("--out {}: exists and is not empty (continue a run with --resume {})", dir.string(),
                                  dir.string()));
@@ -204,6 +206,7 @@ int execute_tune(const TuneArgs& a) {
 
 int execute_merge(const MergeArgs& a) {
   if (a.dirs.empty()) throw InputError("merge: give the shards' run directories");
+  if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
   std::string job_text;
   int count = -1;
   std::set<int> seen;
@@ -258,7 +261,7 @@ int execute_merge(const MergeArgs& a) {
   const TuneResult r = run_tune(job, opt);  // every evaluation replayed: nothing is simulated
 
   const fs::path out = a.out.empty() ? new_run_path("results", job.name + "-merged") : fs::path(a.out);
-  StagedDirectory dir(out);
+  StagedDirectory dir(out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));
   write_file_atomic(dir.path() / "job.yaml", job_text);
   write_file_atomic(dir.path() / "run.json", tune_run_json(info));
   write_file_atomic(dir.path() / "versions.json", versions_json());
@@ -292,6 +295,7 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   CLI::App* mg = app.add_subcommand("merge", "Combine the run directories of the shards of one tuning job");
   mg->add_option("dirs", m->dirs, "The shards' run directories")->required();
   mg->add_option("--out", m->out, "Merged run directory (default results/<name>-merged-<UTC time>)");
+  mg->add_flag("--force", m->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   mg->add_option("--threads", m->threads, "Threads for the comparison runs (default: the machine's cores)");
   mg->add_flag("--json", m->json, "Print summary.json instead of the report");
   mg->add_flag("--no-plots", m->no_plots, "Do not draw the figures");

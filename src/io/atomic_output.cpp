@@ -34,7 +34,34 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
   }
 }
 
-StagedDirectory::StagedDirectory(fs::path final_path) : final_(std::move(final_path)) {
+void check_output_folder(const fs::path& path, ExistingOutput existing) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(path, ec);
+  if (ec || !fs::exists(st)) return;
+  if (!fs::is_directory(fs::status(path, ec)))
+    throw InputError(fmt::format("--out {}: exists and is not a folder; give a folder that does not exist", path.string()));
+  if (existing == ExistingOutput::kRefuse && !fs::is_empty(path, ec))
+    throw InputError(fmt::format(
+        "--out {}: exists and is not empty; give another folder, or --force to replace it (everything in it is "
+        "deleted)",
+        path.string()));
+}
+
+std::string path_component(const std::string& name) {
+  std::string out;
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+                    c == '_' || c == '-';
+    out += ok ? c : '_';
+  }
+  while (!out.empty() && out.front() == '.') out.erase(out.begin());
+  if (out.size() > 96) out.resize(96);
+  return out.empty() ? "run" : out;
+}
+
+StagedDirectory::StagedDirectory(fs::path final_path, ExistingOutput existing)
+    : final_(std::move(final_path)), existing_(existing) {
+  check_output_folder(final_, existing_);
   staging_ = final_.string() + fmt::format(".tmp-{}", ::getpid());
   std::error_code ec;
   fs::remove_all(staging_, ec);
@@ -52,6 +79,11 @@ StagedDirectory::~StagedDirectory() {
 void StagedDirectory::commit() {
   std::error_code ec;
   fs::path old;
+  if (fs::exists(final_) && existing_ == ExistingOutput::kRefuse && !fs::is_empty(final_, ec)) {
+    committed_ = true;  // keep the staged results: nothing is lost either way
+    throw InputError(fmt::format("{}: appeared and is not empty while this run worked; its results are in {}",
+                                 final_.string(), staging_.string()));
+  }
   if (fs::exists(final_)) {
     old = final_.string() + fmt::format(".old-{}", ::getpid());
     fs::remove_all(old, ec);
@@ -73,9 +105,10 @@ fs::path new_run_path(const fs::path& root, const std::string& name) {
   gmtime_r(&now, &tm);
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
-  fs::path p = root / fmt::format("{}-{}", name, stamp);
+  const std::string safe = path_component(name);
+  fs::path p = root / fmt::format("{}-{}", safe, stamp);
   for (int k = 2; fs::exists(p) || fs::exists(p.string() + fmt::format(".tmp-{}", ::getpid())); ++k)
-    p = root / fmt::format("{}-{}-{}", name, stamp, k);
+    p = root / fmt::format("{}-{}-{}", safe, stamp, k);
   return p;
 }
 

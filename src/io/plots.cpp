@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/io/csv.hpp"
+#include "flexarm/io/process.hpp"
 
 namespace flexarm {
 namespace {
@@ -97,7 +98,7 @@ std::string relative_to(const fs::path& dir, std::string script) {
 }  // namespace
 
 std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs) {
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figures";
+  if (!program_on_path("gnuplot")) return "gnuplot not found: no figures";
   const fs::path pd = dir.path() / "plots";
   fs::create_directories(pd);
   std::vector<std::string> scripts;
@@ -181,22 +182,22 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   }
   for (const auto& r : runs)
     write_file_atomic(pd / (r.name + ".dat"), to_csv(drawing_table(r.result.log, drawn[r.name], kDrawRows)));
-  // Two gnuplot processes (2 cores), each on half of the scripts.
-  std::string half[2] = {"gnuplot", "gnuplot"};
-  for (size_t i = 0; i < scripts.size(); ++i) half[i % 2] += " '" + scripts[i] + "'";
-  const std::string log = "plots/gnuplot.log";
-  const std::string cmd = "cd '" + dir.path().string() + "' && ( " + half[0] + " > '" + log + ".0' 2>&1 & " + half[1] + " > '" + log +
-                          ".1' 2>&1; s1=$?; wait $!; s0=$?; cat '" + log + ".0' '" + log + ".1' > '" + log +
-                          "'; rm -f '" + log + ".0' '" + log + ".1'; [ $s0 -eq 0 ] && [ $s1 -eq 0 ] )";
-  if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see plots/gnuplot.log)";
+  // Two gnuplot processes (2 cores), each on half of the scripts; no shell (the paths come from problem
+  // names and --out), the run directory as the working directory, one log.
+  std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
+  for (size_t i = 0; i < scripts.size(); ++i) half[i % 2].push_back(scripts[i]);
+  const fs::path log = dir.path() / "plots" / "gnuplot.log";
+  const ChildProcess a = start_program(half[0], dir.path(), log), b = start_program(half[1], dir.path(), log);
+  const int sa = wait_program(a), sb = wait_program(b);
+  if (sa != 0 || sb != 0) return "gnuplot failed (see plots/gnuplot.log)";
   return {};
 }
 
 std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
-  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) return "gnuplot not found: no figure";
+  if (!program_on_path("gnuplot")) return "gnuplot not found: no figure";
   write_file_atomic(dir / (name + ".gp"), relative_to(dir, script));
-  const std::string cmd = fmt::format("cd '{}' && gnuplot '{}.gp' > gnuplot.log 2>&1", dir.string(), name);
-  if (std::system(cmd.c_str()) != 0) return "gnuplot failed (see gnuplot.log)";
+  if (wait_program(start_program({"gnuplot", name + ".gp"}, dir, dir / "gnuplot.log")) != 0)
+    return "gnuplot failed (see gnuplot.log)";
   return {};
 }
 

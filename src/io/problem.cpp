@@ -149,6 +149,16 @@ void read_simulation(const YamlReader& r, Problem& p) {
   s.output_period = positive(r, "output_period", s.output_period);
   if (s.control_period > s.t_end)
     r.child("control_period").fail(fmt::format("must not exceed t_end = {}, got {}", s.t_end, s.control_period));
+  // Counts that fit: a float-to-integer overflow would simulate nothing and report ok.
+  auto at = [&](const char* key) { return r.has(key) ? r.child(key) : r.child("t_end"); };
+  if (s.t_end / s.control_period > SimulationOptions::kMaxSamples)
+    at("control_period")
+        .fail(fmt::format("gives {:.3g} samples over t_end = {} s: at most {:.0e} (got control_period {})",
+                          s.t_end / s.control_period, s.t_end, SimulationOptions::kMaxSamples, s.control_period));
+  if (s.t_end / s.output_period > SimulationOptions::kMaxOutputRows)
+    at("output_period")
+        .fail(fmt::format("gives {:.3g} log rows over t_end = {} s: at most {:.0e} (got output_period {})",
+                          s.t_end / s.output_period, s.t_end, SimulationOptions::kMaxOutputRows, s.output_period));
   const std::string jac = r.get_string("jacobian", "analytic");
   if (jac != "analytic" && jac != "difference_quotient")
     r.child("jacobian").fail(fmt::format("must be 'analytic' or 'difference_quotient', got '{}'", jac));

@@ -97,6 +97,13 @@ std::string SimulationOptions::invalid_reason() const {
   if (!pos(rtol) || rtol >= 1.0) return fmt::format("rtol must be in (0, 1), got {}", rtol);
   if (!pos(atol)) return fmt::format("atol must be positive, got {}", atol);
   if (!pos(output_period)) return fmt::format("output_period must be positive, got {}", output_period);
+  // Counts that fit (and a log that fits in memory): a float-to-integer overflow would simulate nothing.
+  if (t_end / control_period > kMaxSamples)
+    return fmt::format("control_period {} gives {:.3g} samples over t_end = {} s: at most {:.0e}", control_period,
+                       t_end / control_period, t_end, kMaxSamples);
+  if (t_end / output_period > kMaxOutputRows)
+    return fmt::format("output_period {} gives {:.3g} log rows over t_end = {} s: at most {:.0e}", output_period,
+                       t_end / output_period, t_end, kMaxOutputRows);
   if (!(std::isfinite(reinit_torque_jump) && reinit_torque_jump >= 0))
     return fmt::format("reinit_torque_jump must be >= 0, got {}", reinit_torque_jump);
   if (std::find(simulation_methods().begin(), simulation_methods().end(), method) == simulation_methods().end())

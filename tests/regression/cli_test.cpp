@@ -812,3 +812,138 @@ TEST(Cli, IdentifyGreyBoxBadInputIsAClearErrorAndWritesNothing) {
 }
 
 }  // namespace
+
+namespace flexarm {
+namespace {
+
+// Output safety (issue #14): nothing a user has is deleted, no name reaches a shell or leaves results/.
+CmdResult run_in(const fs::path& dir, const std::string& args) {
+  const std::string cmd = "cd '" + dir.string() + "' && " + kBinary + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Cli, AnExistingOutputFolderIsNeverDeletedWithoutForce) {
+  const fs::path d = scratch("out_safety");
+  fs::create_directories(d / "keep");
+  std::ofstream(d / "keep" / "precious.txt") << "mine";
+  std::ofstream(d / "a_file") << "also mine";
+  const std::string problem = kSource + "/problems/deluca_siciliano.yaml";
+  const std::vector<std::string> commands = {
+      "simulate " + problem + " --t-end 0.05 --no-plots",
+      "run " + problem + " --t-end 0.05 --no-plots",
+      "learn " + kSource + "/problems/learn/double_integrator.yaml --no-plots",
+      "identify " + (d / "no_such_log.csv").string() + " --modal 2 --no-plots",
+      "merge " + (d / "no_such_shard").string() + " --no-plots",
+  };
+  for (const auto& c : commands) {
+    for (const fs::path& out : {d / "keep", d / "a_file"}) {
+      const CmdResult r = run(c + " --out " + out.string());
+      EXPECT_EQ(r.code, 2) << c << "\n" << r.out;
+      EXPECT_NE(r.out.find("--out " + out.string()), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find(out == d / "keep" ? "--force" : "not a folder"), std::string::npos) << r.out;
+    }
+    EXPECT_EQ(slurp(d / "keep" / "precious.txt"), "mine") << c;
+    EXPECT_EQ(slurp(d / "a_file"), "also mine") << c;
+  }
+  // --force replaces a folder (never a file), and an empty folder is simply used.
+  EXPECT_EQ(run("simulate " + problem + " --t-end 0.05 --no-plots --out " + (d / "a_file").string() + " --force").code, 2);
+  EXPECT_EQ(slurp(d / "a_file"), "also mine");
+  const CmdResult forced = run("simulate " + problem + " --t-end 0.05 --no-plots --force --out " + (d / "keep").string());
+  ASSERT_EQ(forced.code, 0) << forced.out;
+  EXPECT_FALSE(fs::exists(d / "keep" / "precious.txt"));
+  EXPECT_TRUE(fs::exists(d / "keep" / "summary.json"));
+  fs::create_directories(d / "empty");
+  EXPECT_EQ(run("simulate " + problem + " --t-end 0.05 --no-plots --out " + (d / "empty").string()).code, 0);
+  EXPECT_TRUE(fs::exists(d / "empty" / "summary.json"));
+}
+
+TEST(Cli, ProblemNamesAndOutputPathsReachNoShellAndStayInsideResults) {
+  const fs::path d = scratch("names");
+  fs::create_directories(d / "work");
+  std::string text = slurp(kSource + "/problems/deluca_siciliano.yaml");
+  const std::string from = "name: deluca_siciliano";
+  ASSERT_NE(text.find(from), std::string::npos);
+  for (const auto& [file, name] : std::vector<std::pair<std::string, std::string>>{
+           {"inject.yaml", "\"pwn'; touch INJECTED; echo '\""}, {"traverse.yaml", "../../escaped"},
+           {"absolute.yaml", (d / "absolute_escape").string()}}) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), "name: " + name);
+    std::ofstream(d / file) << t;
+    const CmdResult r = run_in(d / "work", "simulate " + (d / file).string() + " --t-end 0.05");
+    ASSERT_EQ(r.code, 0) << file << "\n" << r.out;
+    // One folder under work/results, with its figure drawn (gnuplot ran on the quoted path).
+    ASSERT_TRUE(fs::is_directory(d / "work" / "results")) << r.out;
+    size_t runs = 0;
+    for (const auto& e : fs::directory_iterator(d / "work" / "results")) {
+      ++runs;
+      EXPECT_TRUE(fs::exists(e.path() / "summary.json"));
+      if (fs::exists("/usr/bin/gnuplot")) {
+        EXPECT_TRUE(fs::exists(e.path() / "plots" / "none.png")) << e.path();
+      }
+    }
+    EXPECT_EQ(runs, 1u) << file;
+    fs::remove_all(d / "work" / "results");
+  }
+  EXPECT_FALSE(fs::exists(d / "work" / "INJECTED"));
+  EXPECT_FALSE(fs::exists(d / "INJECTED"));
+  EXPECT_FALSE(fs::exists(d / "escaped"));
+  EXPECT_FALSE(fs::exists(d.parent_path() / "escaped"));
+  for (const auto& e : fs::directory_iterator(d))
+    EXPECT_EQ(e.path().filename().string().rfind("absolute_escape", 0), std::string::npos) << e.path();
+  // A quote in --out is a path like any other.
+  const fs::path quoted = d / "o'q; touch INJECTED2";
+  const CmdResult q = run_in(d / "work", "simulate " + kSource + "/problems/deluca_siciliano.yaml --t-end 0.05 --out \"" +
+                                             quoted.string() + "\"");
+  ASSERT_EQ(q.code, 0) << q.out;
+  EXPECT_TRUE(fs::exists(quoted / "summary.json"));
+  if (fs::exists("/usr/bin/gnuplot")) {
+    EXPECT_TRUE(fs::exists(quoted / "plots" / "none.png"));
+  }
+  EXPECT_FALSE(fs::exists(d / "work" / "INJECTED2"));
+}
+
+TEST(Cli, SampleCountsThatWouldOverflowAreRefusedNotRunAsNothing) {
+  const fs::path d = scratch("counts");
+  fs::create_directories(d);
+  const std::string text = slurp(kSource + "/problems/deluca_siciliano.yaml");
+  const std::string from = "simulation: {t_end: 5.0, control_period: 0.001, rtol: 1.0e-8, atol: 1.0e-10, output_period: 0.01}";
+  ASSERT_NE(text.find(from), std::string::npos);
+  for (const auto& [sim, key] : std::vector<std::pair<std::string, std::string>>{
+           {"simulation: {t_end: 1.0e20}", "simulation.t_end"},
+           {"simulation: {t_end: 5.0, control_period: 1.0e-300}", "simulation.control_period"},
+           {"simulation: {t_end: 5.0, output_period: 1.0e-300}", "simulation.output_period"}}) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), sim);
+    std::ofstream(d / "p.yaml") << t;
+    const CmdResult r = run("simulate " + (d / "p.yaml").string() + " --no-plots --out " + (d / "out").string());
+    EXPECT_EQ(r.code, 2) << sim << "\n" << r.out;
+    EXPECT_NE(r.out.find(key), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("at most"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(d / "out"));
+  }
+  for (const char* bad : {"nan", "inf", "-1"}) {
+    const CmdResult r = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --no-plots --t-end " + bad +
+                            " --out " + (d / "out").string());
+    EXPECT_NE(r.code, 0) << bad << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(d / "out")) << bad;
+  }
+  const CmdResult big = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --no-plots --t-end 1e20 --out " +
+                            (d / "out").string());
+  EXPECT_EQ(big.code, 2) << big.out;
+  EXPECT_NE(big.out.find("--t-end"), std::string::npos) << big.out;
+}
+
+}  // namespace
+}  // namespace flexarm

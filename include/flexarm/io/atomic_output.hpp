@@ -9,10 +9,18 @@ namespace flexarm {
 /// Writes `content` to `path` via a temporary file in the same folder and a rename.
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
 
+/// What to do with an existing, non-empty output folder.
+enum class ExistingOutput {
+  kRefuse,   ///< an InputError before any work (the default: nothing a user has is deleted)
+  kReplace,  ///< replaced on commit() (`--force`)
+};
+
 /// A run directory staged under `<final>.tmp-<pid>`; removed unless commit() is called.
 class StagedDirectory {
  public:
-  explicit StagedDirectory(std::filesystem::path final_path);
+  /// @throws InputError when `final_path` exists and is not a folder, or is a non-empty folder and
+  /// `existing` is kRefuse (the message names the path and --force).
+  explicit StagedDirectory(std::filesystem::path final_path, ExistingOutput existing = ExistingOutput::kRefuse);
   ~StagedDirectory();
   StagedDirectory(const StagedDirectory&) = delete;
   StagedDirectory& operator=(const StagedDirectory&) = delete;
@@ -21,15 +29,27 @@ class StagedDirectory {
   const std::filesystem::path& path() const { return staging_; }
   /// Where the results will be after commit().
   const std::filesystem::path& final_path() const { return final_; }
-  /// Moves the staged folder into place; an existing folder of that name is replaced only then.
+  /// Moves the staged folder into place; an existing folder of that name is replaced only then (with
+  /// kReplace, or when it is empty). If a non-empty folder appeared there meanwhile and may not be
+  /// replaced, throws InputError and keeps the staged results, naming where.
   void commit();
 
  private:
   std::filesystem::path final_, staging_;
+  ExistingOutput existing_;
   bool committed_{false};
 };
 
-/// A fresh results/<name>-<UTC timestamp> path under `root` (suffix -2, -3, ... if taken).
+/// Checks an output folder before any work: @throws InputError when `path` exists and is not a folder,
+/// or is a non-empty folder and `existing` is kRefuse.
+void check_output_folder(const std::filesystem::path& path, ExistingOutput existing);
+
+/// A name made safe as one path component: letters, digits, '.', '_' and '-' kept, every other byte
+/// '_', no leading dot, at most 96 bytes; "run" when nothing is left.
+std::string path_component(const std::string& name);
+
+/// A fresh results/<name>-<UTC timestamp> path under `root` (suffix -2, -3, ... if taken); `name`
+/// through path_component(), so a problem's name never leaves `root`.
 std::filesystem::path new_run_path(const std::filesystem::path& root, const std::string& name);
 
 }  // namespace flexarm

@@ -24,6 +24,8 @@ namespace flexarm {
 
 /// Integration and sampling settings (from the problem file's `simulation` section).
 struct SimulationOptions {
+  static constexpr double kMaxSamples = 1e9;     ///< t_end / control_period at most (hours of CPU)
+  static constexpr double kMaxOutputRows = 1e7;  ///< t_end / output_period at most (~3 GB of log)
   double t_end{50.0};           ///< [s]
   double control_period{1e-3};  ///< zero-order-hold sample period [s]
   double rtol{1e-8};            ///< relative tolerance of the integrator
