@@ -1,6 +1,7 @@
 // flexarm riccati INPUT | --plant PROBLEM [--linearize-at q] [--method M|all] [--discount V] [--json]
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -21,7 +22,7 @@ namespace {
 struct RiccatiArgs {
   std::string input, plant, method{"auto"};
   std::vector<double> at;
-  double discount{-1.0};
+  std::optional<double> discount;  ///< unset: the input's own
   bool json{false};
 };
 
@@ -99,13 +100,17 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
 void run_riccati(const RiccatiArgs& a, int& exit_code) {
   if (a.input.empty() == a.plant.empty()) throw InputError("give either an INPUT file or --plant PROBLEM");
   RiccatiInput in = a.plant.empty() ? load_riccati_input(a.input) : plant_input(a);
-  if (a.discount >= 0) {
+  if (a.discount && (!std::isfinite(*a.discount) || *a.discount < 0))
+    throw InputError(fmt::format("--discount {}: must be a finite number >= 0 (a rate for a continuous problem, a "
+                                 "factor in (0, 1] for a discrete one)",
+                                 *a.discount));
+  if (a.discount) {
     if (in.problem.domain == TimeDomain::kContinuous) {
-      in.problem.discount_rate = a.discount;
+      in.problem.discount_rate = *a.discount;
     } else {
-      if (!(a.discount > 0 && a.discount <= 1))
-        throw InputError(fmt::format("--discount for a discrete problem is the factor gamma in (0, 1], got {}", a.discount));
-      in.problem.discount = a.discount;
+      if (!(*a.discount > 0 && *a.discount <= 1))
+        throw InputError(fmt::format("--discount for a discrete problem is the factor gamma in (0, 1], got {}", *a.discount));
+      in.problem.discount = *a.discount;
     }
   }
   std::vector<std::string> methods;

@@ -43,6 +43,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   if (!a.q0.empty()) {
     if (static_cast<int>(a.q0.size()) != n)
       throw InputError(fmt::format("--q0 has {} values, the model has nq = {}", a.q0.size(), n));
+    for (size_t i = 0; i < a.q0.size(); ++i)
+      if (!std::isfinite(a.q0[i])) throw InputError(fmt::format("--q0: value {} is {}; give finite numbers", i + 1, a.q0[i]));
     p.q0 = a.q0;
   }
   const SimulationSetup setup = simulation_setup(p, model);

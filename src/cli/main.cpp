@@ -21,7 +21,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every command-line error is bad input: exit 2 like a bad file
+    // (CLI11's own codes 101-114 are not documented anywhere a user looks).
+    const int code = app.exit(e);
+    return code == 0 ? 0 : flexarm::cli::kExitBadInput;
   } catch (const flexarm::InputError& e) {
     std::cerr << "flexarm: error: " << e.what() << "\n";
     return flexarm::cli::kExitBadInput;

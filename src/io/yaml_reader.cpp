@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <regex>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -18,14 +20,50 @@ YamlReader YamlReader::load_file(const std::string& file) {
   return load_text(ss.str(), file);
 }
 
+namespace {
+
+std::string where(const std::string& file, const YAML::Node& n) {
+  const auto m = n.Mark();
+  return m.line < 0 ? file : fmt::format("{}:{}:{}", file, m.line + 1, m.column + 1);
+}
+
+// Every map of the tree: keys are plain scalars and appear once (yaml-cpp would keep the first of two
+// equal keys and ignore the second silently).
+void check_keys(const YAML::Node& n, const std::string& file, const std::string& path) {
+  if (n.IsMap()) {
+    std::map<std::string, YAML::Node> seen;
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      if (!it->first.IsScalar())
+        throw InputError(fmt::format("{}: {}a key must be a plain name, not a list or a map", where(file, it->first),
+                                     path.empty() ? "" : "in '" + path + "': "));
+      const std::string key = it->first.Scalar();
+      const std::string p = path.empty() ? key : path + "." + key;
+      const auto first = seen.find(key);
+      if (first != seen.end())
+        throw InputError(fmt::format("{}: key '{}' appears twice (first at {}); give it once", where(file, it->first), p,
+                                     where(file, first->second)));
+      seen.emplace(key, it->first);
+      check_keys(it->second, file, p);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) check_keys(n[i], file, fmt::format("{}[{}]", path, i));
+  }
+}
+
+}  // namespace
+
 YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
-  YAML::Node root;
+  std::vector<YAML::Node> docs;
   try {
-    root = YAML::Load(text);
+    docs = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}", file, e.mark.line + 1, e.mark.column + 1, e.msg));
   }
+  if (docs.size() > 1)
+    throw InputError(fmt::format("{}: a second YAML document starts here; a file holds one", where(file, docs[1])));
+  const YAML::Node root = docs.empty() ? YAML::Node() : docs.front();
   if (!root || root.IsNull()) throw InputError(fmt::format("{}: the problem file is empty", file));
+  check_keys(root, file, "");
   YamlReader r(root, file, "");
   if (!root.IsMap()) r.fail("the top level of a problem file must be a map of sections");
   return r;
@@ -75,6 +113,15 @@ double YamlReader::as_double() const {
   if (!node_.IsScalar()) fail("must be a number");
   double v = 0.0;
   const std::string text = node_.Scalar();
+  // Decimal numbers only: yaml-cpp would also read 0x10 as 16 and 010 as 8. YAML's .nan/.inf pass on to
+  // the finiteness check below, which names them.
+  static const std::regex decimal(R"([+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?)");
+  static const std::regex special(R"([+-]?\.(inf|Inf|INF|nan|NaN|NAN))");
+  if (!std::regex_match(text, special)) {
+    if (!std::regex_match(text, decimal)) fail(fmt::format("must be a number (decimal: 0.5, 2, 1e-3), got '{}'", text));
+    if (std::regex_match(text, std::regex(R"([+-]?0[0-9]+.*)")) && text.find_first_of(".eE") == std::string::npos)
+      fail(fmt::format("must not have a leading zero (YAML would read '{}' as an octal number)", text));
+  }
   try {
     v = node_.as<double>();
   } catch (const YAML::Exception&) {
@@ -87,6 +134,10 @@ double YamlReader::as_double() const {
 long YamlReader::as_integer() const {
   if (!node_.IsScalar()) fail("must be an integer");
   const std::string text = node_.Scalar();
+  static const std::regex integer(R"([+-]?(0|[1-9][0-9]*))");
+  if (!std::regex_match(text, integer))
+    fail(fmt::format("must be a decimal integer without leading zeros (YAML would read 0x10 as 16 and 010 as 8), got '{}'",
+                     text));
   try {
     return node_.as<long>();
   } catch (const YAML::Exception&) {

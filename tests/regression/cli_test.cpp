@@ -945,5 +945,28 @@ TEST(Cli, SampleCountsThatWouldOverflowAreRefusedNotRunAsNothing) {
   EXPECT_NE(big.out.find("--t-end"), std::string::npos) << big.out;
 }
 
+TEST(Cli, CommandLineErrorsExitTwoAndBadValuesAreNeverIgnored) {
+  // CLI11's own codes (105 no subcommand, 109 unknown option, ...) become the documented 2.
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("tune x.yaml --max-evaluations 20").code, 2);
+  EXPECT_EQ(run("simulate").code, 2);
+  EXPECT_EQ(run("--version").code, 0);
+  EXPECT_EQ(run("--help").code, 0);
+  const fs::path d = scratch("cli_values");
+  fs::create_directories(d);
+  std::ofstream(d / "care.yaml") << "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n";
+  EXPECT_EQ(run("riccati " + (d / "care.yaml").string() + " --discount 0.5").code, 0);
+  for (const char* v : {"nan", "-1", "inf"}) {
+    const CmdResult r = run("riccati " + (d / "care.yaml").string() + " --discount " + v);
+    EXPECT_EQ(r.code, 2) << v << "\n" << r.out;
+    EXPECT_NE(r.out.find("--discount"), std::string::npos) << r.out;
+  }
+  const CmdResult q = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --q0 0,nan,0,0,0,0 --no-plots --out " +
+                          (d / "out").string());
+  EXPECT_EQ(q.code, 2) << q.out;
+  EXPECT_NE(q.out.find("--q0"), std::string::npos) << q.out;
+  EXPECT_FALSE(fs::exists(d / "out"));
+}
+
 }  // namespace
 }  // namespace flexarm

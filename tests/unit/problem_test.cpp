@@ -142,6 +142,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"efficiency_above_one.yaml", {":5:", "plant.actuators.efficiency", "1.5"}},
         BadCase{"gear_ratio_scalar.yaml", {":5:", "plant.actuators.gear_ratio", "must be a list"}},
         BadCase{"unknown_section.yaml", {":5:", "unknown key 'simulaton'", "simulation"}},
+        BadCase{"duplicate_key.yaml", {":3:", "plant.links[0].length", "appears twice", "first at"}},
+        BadCase{"second_document.yaml", {":6:", "second YAML document"}},
+        BadCase{"hex_number.yaml", {":3:", "plant.links[0].EI", "decimal", "0x10"}},
+        BadCase{"octal_seed.yaml", {":1:", "seed", "leading zeros", "010"}},
+        BadCase{"map_as_key.yaml", {":5:", "plant", "plain name"}},
         BadCase{"unknown_inertia_expansion.yaml",
                 {":4:", "plant.inertia_expansion", "'consistent' or 'de_luca_siciliano'", "literal"}}),
     [](const ::testing::TestParamInfo<BadCase>& param_info) {

@@ -1,0 +1,5 @@
+seed: 010
+plant:
+  links:
+    - {length: 0.5, mass_per_length: 0.2, EI: 1.0}
+    - {length: 0.5, mass_per_length: 0.2, EI: 1.0}
