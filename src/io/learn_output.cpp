@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <map>
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "flexarm/io/json.hpp"
@@ -17,7 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json number_or_null(double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+nlohmann::json number_or_null(double v) {
+  return (v < 0 || !std::isfinite(v)) ? nlohmann::json(nullptr) : nlohmann::json(v);
+}
 nlohmann::json count_or_null(long v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
 
 }  // namespace
@@ -65,8 +69,8 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       x["rank"] = it.rank;
       x["unknowns"] = it.unknowns;
       x["condition"] = it.condition;
-      x["rel_err_P"] = c.rel_err_P;
-      x["rel_err_K"] = c.rel_err_K;
+      x["rel_err_P"] = number_or_null(c.rel_err_P);  // null: the reference failed (see "reference")
+      x["rel_err_K"] = number_or_null(c.rel_err_K);
       x["rel_dev_P_newton"] = number_or_null(c.rel_dev_P);
       x["rel_dev_K_newton"] = number_or_null(c.rel_dev_K);
       if (r.identified) {
@@ -174,8 +178,9 @@ std::string learn_table(const LearnJob& job) {
                                 "learner status");
   for (const auto& r : job.reports) {
     auto n = [](long v) { return v < 0 ? std::string("-") : std::to_string(v); };
-    out += fmt::format("{:<13} {:>5} {:>8} {:>11.3e} {:>11.3e} {:>10} {:>10} {:>9.2f}  {}\n", to_string(r.algorithm),
-                       r.trace.iterates.size(), r.trace.samples, r.rel_err_P, r.rel_err_K, n(r.samples_to_1e3),
+    auto e = [](double v) { return v < 0 ? std::string("unknown") : fmt::format("{:.3e}", v); };  // no reference
+    out += fmt::format("{:<13} {:>5} {:>8} {:>11} {:>11} {:>10} {:>10} {:>9.2f}  {}\n", to_string(r.algorithm),
+                       r.trace.iterates.size(), r.trace.samples, e(r.rel_err_P), e(r.rel_err_K), n(r.samples_to_1e3),
                        n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status);
   }
   out += "\n";

@@ -192,7 +192,12 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   for (long k = 0; k < n_samples && res.ok(); ++k) {
     const double tk = static_cast<double>(k) * dt;
     const double tnext = std::min(static_cast<double>(k + 1) * dt, t_end);
-    tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
+    try {
+      tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
+    } catch (const std::exception& e) {  // a numerical failure inside a controller is a status, not a crash
+      fail(SimulationStatus::kControllerFailure, fmt::format("controller failed at t = {}: {}", tk, e.what()), tk);
+      break;
+    }
     if (!tau_cmd.allFinite()) {
       fail(SimulationStatus::kControllerFailure, fmt::format("controller returned a non-finite torque at t = {}", tk),
            tk);

@@ -968,5 +968,22 @@ TEST(Cli, CommandLineErrorsExitTwoAndBadValuesAreNeverIgnored) {
   EXPECT_FALSE(fs::exists(d / "out"));
 }
 
+TEST(Cli, AFailedReferenceIsNullAndUnknownNeverAZeroError) {
+  // A scalar integrator with Q = 0: K0 = 1 stabilises, but the CARE has no stabilising solution (its
+  // eigenvalues sit on the imaginary axis). The learner's error against it is unknown, not 0.
+  const fs::path d = scratch("no_reference");
+  fs::create_directories(d);
+  std::ofstream(d / "p.yaml") << "name: no_reference\ntime_domain: continuous\nA: [[0]]\nB: [[1]]\nQ: [[0]]\nR: [[1]]\n"
+                                 "initial_gain_K0: [[1]]\nx0: [1]\nsample_time: 0.001\nlearn: {algorithms: [off-policy], seed: 1}\n";
+  const CmdResult r = run("learn " + (d / "p.yaml").string() + " --no-plots --out " + (d / "out").string());
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("no reference"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("unknown"), std::string::npos) << r.out;
+  const auto j = read_json(d / "out" / "summary.json");
+  const std::string text = j.dump();
+  EXPECT_EQ(text.find("\"rel_err_P\":0.0"), std::string::npos) << text.substr(0, 2000);
+  EXPECT_NE(text.find("\"rel_err_P\":null"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace flexarm

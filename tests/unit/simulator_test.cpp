@@ -222,6 +222,26 @@ TEST_P(EveryMethod, ClosedLoopSampledRunAgreesWithATightBdfReference) {
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod, ::testing::ValuesIn(simulation_methods()),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
 
+class ThrowingController final : public Controller {
+ public:
+  Vec2 torque(double t, const Eigen::Ref<const Vec>&, const JointReference&, double) override {
+    if (t > 0.25) throw std::runtime_error("no stabilising solution at this payload");
+    return Vec2::Zero();
+  }
+  std::string name() const override { return "throws"; }
+};
+
+TEST(Simulator, AControllerThatThrowsEndsTheRunWithAStatusNotACrash) {
+  const ArmModel model(deluca());
+  ThrowingController c;
+  SimulationResult res;
+  ASSERT_NO_THROW(res = simulate(model, free_motion(model, 1.0, 1e-8, 1e-10), c));
+  EXPECT_EQ(res.status, SimulationStatus::kControllerFailure);
+  EXPECT_NE(res.message.find("no stabilising solution"), std::string::npos) << res.message;
+  EXPECT_NEAR(res.t_reached, 0.26, 1e-9);
+  EXPECT_FALSE(res.log.rows.empty());
+}
+
 TEST(Simulator, TorqueSaturationIsAppliedAndCounted) {
   const ArmModel model(deluca());
   auto s = free_motion(model, 0.5, 1e-8, 1e-10);

@@ -77,7 +77,9 @@ LearnAlgorithm default_learn_algorithm(TimeDomain d);
 
 /// Every iterate against the reference.
 struct IterateCheck {
-  double rel_err_P{0}, rel_err_K{0};      ///< ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius)
+  /// ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius); -1 when the reference failed (unknown,
+  /// never 0: written as null).
+  double rel_err_P{-1}, rel_err_K{-1};
   double rel_dev_P{-1}, rel_dev_K{-1};    ///< against the model-based Newton iterate l (-1: none)
   /// Recorded data: against Hewer's iterate l on the model identified from the same data (-1: none).
   double rel_dev_P_identified{-1}, rel_dev_K_identified{-1};
