@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/interrupt_cleanup.hpp"
 
 namespace flexarm {
 namespace fs = std::filesystem;
@@ -65,11 +66,16 @@ StagedDirectory::StagedDirectory(fs::path final_path, ExistingOutput existing)
   staging_ = final_.string() + fmt::format(".tmp-{}", ::getpid());
   std::error_code ec;
   fs::remove_all(staging_, ec);
+  cleanup_slot_ = register_staging_folder(fs::absolute(staging_, ec).string());
   fs::create_directories(staging_, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the output folder: {}", staging_.string(), ec.message()));
+  if (ec) {
+    unregister_staging_folder(cleanup_slot_);
+    throw InputError(fmt::format("{}: cannot create the output folder: {}", staging_.string(), ec.message()));
+  }
 }
 
 StagedDirectory::~StagedDirectory() {
+  unregister_staging_folder(cleanup_slot_);
   if (!committed_) {
     std::error_code ec;
     fs::remove_all(staging_, ec);
@@ -91,6 +97,7 @@ void StagedDirectory::commit() {
     if (ec) throw InputError(fmt::format("{}: cannot replace the existing folder: {}", final_.string(), ec.message()));
   }
   fs::rename(staging_, final_, ec);
+  if (!ec) unregister_staging_folder(cleanup_slot_);  // results in place: nothing to clean any more
   if (ec) {
     if (!old.empty()) fs::rename(old, final_, ec);
     throw InputError(fmt::format("{}: cannot move the results into place", final_.string()));

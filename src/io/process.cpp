@@ -1,5 +1,7 @@
 #include "flexarm/io/process.hpp"
 
+#include "flexarm/io/interrupt_cleanup.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -34,14 +36,18 @@ ChildProcess start_program(const std::vector<std::string>& argv, const std::file
     ::execvp(args[0], args.data());
     ::_exit(127);
   }
-  return {static_cast<int>(pid)};
+  return {static_cast<int>(pid), register_child(static_cast<int>(pid))};
 }
 
 int wait_program(const ChildProcess& child) {
   if (child.pid <= 0) return -1;
   int status = 0;
   while (::waitpid(child.pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
+    if (errno != EINTR) {
+      unregister_child(child.cleanup_slot);
+      return -1;
+    }
+  unregister_child(child.cleanup_slot);
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
   return -1;

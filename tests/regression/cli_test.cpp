@@ -12,6 +12,8 @@
 #include <random>
 #include <csignal>
 #include <tuple>
+#include <fcntl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <sstream>
 
@@ -983,6 +985,72 @@ TEST(Cli, AFailedReferenceIsNullAndUnknownNeverAZeroError) {
   const std::string text = j.dump();
   EXPECT_EQ(text.find("\"rel_err_P\":0.0"), std::string::npos) << text.substr(0, 2000);
   EXPECT_NE(text.find("\"rel_err_P\":null"), std::string::npos);
+}
+
+// Starts the binary with `args` (no shell), stdout/stderr to /dev/null. @return its pid.
+pid_t spawn_flexarm(const std::vector<std::string>& args) {
+  std::vector<std::string> argv = {kBinary};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> c;
+  for (auto& x : argv) c.push_back(x.data());
+  c.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open("/dev/null", O_WRONLY);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execv(c[0], c.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+bool any_with_prefix(const fs::path& dir, const std::string& prefix) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) return true;
+  return false;
+}
+
+TEST(Cli, AnInterruptedRunLeavesNothingAndStopsItsGnuplots) {
+  // SIGTERM, SIGINT and SIGHUP during the simulations, and SIGTERM while gnuplot draws: no staging
+  // folder, no results folder, no gnuplot left, and the exit status is the signal's.
+  const fs::path d = scratch("interrupted");
+  fs::create_directories(d);
+  struct Case {
+    int sig;
+    bool while_plotting;
+  };
+  for (const Case c : {Case{SIGTERM, false}, Case{SIGINT, false}, Case{SIGHUP, false}, Case{SIGTERM, true}}) {
+    const std::string name = fmt::format("out{}{}", c.sig, c.while_plotting ? "p" : "");
+    const fs::path out = d / name;
+    const pid_t pid = spawn_flexarm({"run", kSource + "/problems/paper.yaml", "--out", out.string()});
+    ASSERT_GT(pid, 0);
+    fs::path staging;
+    bool ready = false;
+    for (int i = 0; i < 400 && !ready; ++i) {  // up to 20 s
+      usleep(50000);
+      for (const auto& e : fs::directory_iterator(d))
+        if (e.path().filename().string().rfind(name + ".tmp-", 0) == 0) {
+          staging = e.path();
+          ready = !c.while_plotting || (fs::exists(staging / "plots") && !fs::is_empty(staging / "plots"));
+        }
+    }
+    ASSERT_TRUE(ready) << name;
+    ASSERT_EQ(kill(pid, c.sig), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == c.sig) << name << " status " << status;
+    EXPECT_FALSE(any_with_prefix(d, name + ".tmp-")) << name;
+    EXPECT_FALSE(fs::exists(out)) << name;
+  }
+  // No process of ours is left running in a staging folder (gnuplot runs with the run folder as its cwd).
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    std::error_code ec;
+    const auto cwd = fs::read_symlink(e.path() / "cwd", ec).string();
+    if (!ec) {
+      EXPECT_NE(cwd.rfind(d.string(), 0), 0u) << e.path() << " runs in " << cwd;
+    }
+  }
 }
 
 }  // namespace

@@ -38,6 +38,7 @@ class StagedDirectory {
   std::filesystem::path final_, staging_;
   ExistingOutput existing_;
   bool committed_{false};
+  int cleanup_slot_{-1};  ///< registered for removal on SIGINT/SIGTERM/SIGHUP (io/interrupt_cleanup)
 };
 
 /// Checks an output folder before any work: @throws InputError when `path` exists and is not a folder,

@@ -11,6 +11,7 @@ namespace flexarm {
 /// A started child process.
 struct ChildProcess {
   int pid{-1};
+  int cleanup_slot{-1};  ///< stopped on SIGINT/SIGTERM/SIGHUP until waited for (io/interrupt_cleanup)
 };
 
 /// Starts `argv[0]` (searched on PATH) with `argv`, in `cwd`, with stdout and stderr appended to `log`.

@@ -1,0 +1,20 @@
+#pragma once
+/// @file What an interrupted run cleans up: on SIGINT, SIGTERM or SIGHUP the staged output folders
+/// still being written are removed and the helper processes (gnuplot) are stopped, then the signal
+/// takes its default action (the exit status says which signal). The handler uses only
+/// async-signal-safe calls (kill, fork/execve of rm, waitpid); the registry is fixed-size. SIGKILL
+/// cannot be caught: a `<out>.tmp-<pid>` folder it leaves is named by its pid and is never results.
+#include <string>
+
+namespace flexarm {
+
+/// Registers a staging folder (installs the handlers on first use). @return a slot for unregister, or
+/// -1 when the registry is full (the folder is then not removed on a signal).
+int register_staging_folder(const std::string& path);
+void unregister_staging_folder(int slot);
+
+/// Registers a child process to stop (SIGTERM) on a signal.
+int register_child(int pid);
+void unregister_child(int slot);
+
+}  // namespace flexarm
