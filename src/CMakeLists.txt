@@ -60,6 +60,7 @@ add_library(flexarm_core
   io/csv.cpp
   io/atomic_output.cpp
   io/process.cpp
+  io/input_file.cpp
   io/interrupt_cleanup.cpp
   io/run_output.cpp
 )

@@ -3,12 +3,15 @@
 #include <cmath>
 #include <algorithm>
 #include <fstream>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/input_file.hpp"
 
 namespace flexarm {
 namespace {
@@ -24,6 +27,18 @@ std::vector<std::string> split(const std::string& line) {
   }
   if (!line.empty() && line.back() == ',') out.emplace_back();
   return out;
+}
+
+/// The header row: a UTF-8 byte-order mark is dropped (it would hide the first column's name), and
+/// a column name given twice is an error (which one would be read?).
+std::vector<std::string> header_cells(const std::string& path, std::string line) {
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+  const auto cells = split(line);
+  std::set<std::string> seen;
+  for (const auto& c : cells)
+    if (!c.empty() && !seen.insert(c).second)
+      throw InputError(fmt::format("{}:1: column '{}' appears twice in the header", path, c));
+  return cells;
 }
 
 }  // namespace
@@ -46,6 +61,11 @@ std::string to_csv(const SimulationLog& log) {
 
 namespace {
 double parse_cell(const std::string& path, long row, const std::string& name, const std::string& s) {
+  // Decimal numbers only (std::stod would also read 0x10 as 16).
+  static const std::regex decimal(R"([+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?)");
+  static const std::regex special(R"([+-]?(inf|infinity|nan)(\(.*\))?)", std::regex::icase);
+  if (!std::regex_match(s, decimal) && !std::regex_match(s, special))
+    throw InputError(fmt::format("{}:{}: column '{}': not a number: '{}' (decimal numbers only)", path, row, name, s));
   size_t used = 0;
   double v = 0.0;
   try {
@@ -61,11 +81,13 @@ double parse_cell(const std::string& path, long row, const std::string& name, co
 }  // namespace
 
 Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  for (size_t i = 0; i < names.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (names[i] == names[j]) throw InputError(fmt::format("{}: column '{}' is asked for twice", path, names[i]));
+  std::ifstream in = open_input(path, "log", kMaxDataInputBytes);
   std::string line;
   if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header row)", path));
-  const auto header = split(line);
+  const auto header = header_cells(path, line);
   std::vector<size_t> idx;
   for (const auto& n : names) {
     const auto it = std::find(header.begin(), header.end(), n);
@@ -93,11 +115,10 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
 }
 
 TorqueProfile read_torque_profile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open the torque profile", path));
+  std::ifstream in = open_input(path, "torque profile", kMaxDataInputBytes);
   std::string line;
   if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header t,tau1,tau2)", path));
-  const auto header = split(line);
+  const auto header = header_cells(path, line);
   int it = -1, i1 = -1, i2 = -1;
   for (size_t i = 0; i < header.size(); ++i) {
     if (header[i] == "t") it = static_cast<int>(i);
@@ -130,8 +151,7 @@ TorqueProfile read_torque_profile(const std::string& path) {
 }
 
 Mat read_whitespace_columns(const std::string& path, const std::vector<std::string>& names) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::ifstream in = open_input(path, "log", kMaxDataInputBytes);
   std::vector<std::vector<double>> rows;
   std::string line;
   long row = 0;
@@ -156,12 +176,11 @@ Mat read_whitespace_columns(const std::string& path, const std::vector<std::stri
 }
 
 std::vector<std::string> read_csv_header(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  std::ifstream in = open_input(path, "log", kMaxDataInputBytes);
   std::string line;
   if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos)
     throw InputError(fmt::format("{}: empty file (expected a header row)", path));
-  return split(line);
+  return header_cells(path, line);
 }
 
 double uniform_sample_time(const std::string& path, const Vec& t) {

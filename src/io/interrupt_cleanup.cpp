@@ -29,7 +29,7 @@ extern "C" void on_terminating_signal(int sig) {
     }
   for (int i = 0; i < kSlots; ++i) {
     if (!g_path_used[i]) continue;
-    const pid_t pid = ::fork();
+    const pid_t pid = ::_Fork();  // async-signal-safe (glibc >= 2.34): no atfork handlers, no locks
     if (pid == 0) {
       char* const argv[] = {const_cast<char*>("rm"), const_cast<char*>("-rf"), const_cast<char*>("--"), g_paths[i],
                             nullptr};

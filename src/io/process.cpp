@@ -3,6 +3,7 @@
 #include "flexarm/io/interrupt_cleanup.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,9 +24,21 @@ ChildProcess start_program(const std::vector<std::string>& argv, const std::file
   std::error_code ec;
   const std::string dir = std::filesystem::absolute(cwd, ec).string(),
                     logfile = std::filesystem::absolute(log, ec).string();
+  // The terminating signals are blocked across fork(): the parent registers the child before its own
+  // handler can run (io/interrupt_cleanup), and the child drops that handler before it can run there
+  // (a child interrupted inside fork() that forked again would deadlock on glibc's atfork lock).
+  sigset_t block, old;
+  sigemptyset(&block);
+  for (const int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, s);
+  ::sigprocmask(SIG_BLOCK, &block, &old);
   const pid_t pid = ::fork();
-  if (pid < 0) return {};
+  if (pid < 0) {
+    ::sigprocmask(SIG_SETMASK, &old, nullptr);
+    return {};
+  }
   if (pid == 0) {
+    for (const int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
+    ::sigprocmask(SIG_SETMASK, &old, nullptr);
     if (::chdir(dir.c_str()) != 0) ::_exit(127);
     const int fd = ::open(logfile.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd < 0) ::_exit(127);
@@ -36,7 +49,9 @@ ChildProcess start_program(const std::vector<std::string>& argv, const std::file
     ::execvp(args[0], args.data());
     ::_exit(127);
   }
-  return {static_cast<int>(pid), register_child(static_cast<int>(pid))};
+  const ChildProcess child{static_cast<int>(pid), register_child(static_cast<int>(pid))};
+  ::sigprocmask(SIG_SETMASK, &old, nullptr);
+  return child;
 }
 
 int wait_program(const ChildProcess& child) {

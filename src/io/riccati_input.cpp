@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/input_file.hpp"
 
 namespace flexarm {
 namespace {
@@ -49,11 +50,10 @@ Mat matrix(const YAML::Node& root, const std::string& file, const char* key, boo
 }  // namespace
 
 RiccatiInput load_riccati_input(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open", path));
+  const std::string text = read_input_text(path, "Riccati input", kMaxTextInputBytes);
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}: syntax error: {}", path, e.mark.line + 1, e.msg));
   }

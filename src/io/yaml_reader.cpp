@@ -9,15 +9,12 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/input_file.hpp"
 
 namespace flexarm::io {
 
 YamlReader YamlReader::load_file(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(fmt::format("{}: cannot open the problem file", file));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_text(ss.str(), file);
+  return load_text(read_input_text(file, "problem file", kMaxTextInputBytes), file);
 }
 
 namespace {

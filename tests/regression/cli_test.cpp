@@ -1038,7 +1038,17 @@ TEST(Cli, AnInterruptedRunLeavesNothingAndStopsItsGnuplots) {
     ASSERT_TRUE(ready) << name;
     ASSERT_EQ(kill(pid, c.sig), 0);
     int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    pid_t done = 0;
+    for (int i = 0; i < 600 && done == 0; ++i) {  // a watchdog: a handler that hangs fails, not blocks
+      done = waitpid(pid, &status, WNOHANG);
+      if (done == 0) usleep(50000);
+    }
+    if (done == 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      FAIL() << name << ": still running 30 s after the signal";
+    }
+    ASSERT_EQ(done, pid);
     EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == c.sig) << name << " status " << status;
     EXPECT_FALSE(any_with_prefix(d, name + ".tmp-")) << name;
     EXPECT_FALSE(fs::exists(out)) << name;
@@ -1051,6 +1061,37 @@ TEST(Cli, AnInterruptedRunLeavesNothingAndStopsItsGnuplots) {
       EXPECT_NE(cwd.rfind(d.string(), 0), 0u) << e.path() << " runs in " << cwd;
     }
   }
+}
+
+TEST(Cli, InputFilesMustBeRegularAndCsvCellsStrict) {
+  const fs::path d = scratch("inputs");
+  fs::create_directories(d);
+  const std::string problem = kSource + "/problems/deluca_siciliano.yaml";
+  for (const std::string& bad : std::vector<std::string>{"/dev/zero", d.string()}) {  // a device (used to hang), a folder
+    const CmdResult r = run("simulate " + bad + " --no-plots --out " + (d / "out").string());
+    EXPECT_EQ(r.code, 2) << bad << "\n" << r.out;
+    EXPECT_NE(r.out.find("regular file"), std::string::npos) << r.out;
+  }
+  // A torque profile with a UTF-8 byte-order mark reads its 't' column; a repeated column, a hex cell
+  // and a repeated --columns entry are errors that name what is wrong.
+  std::ofstream(d / "bom.csv") << "\xEF\xBB\xBFt,tau1,tau2\n0,0.01,0\n0.02,0,0\n";
+  EXPECT_EQ(run("simulate " + problem + " --torque " + (d / "bom.csv").string() + " --t-end 0.05 --no-plots --out " +
+                (d / "bom_out").string()).code, 0);
+  std::ofstream(d / "dup.csv") << "t,tau1,tau1,tau2\n0,0,0,0\n";
+  const CmdResult dup = run("simulate " + problem + " --torque " + (d / "dup.csv").string() + " --no-plots --out " +
+                            (d / "out").string());
+  EXPECT_EQ(dup.code, 2) << dup.out;
+  EXPECT_NE(dup.out.find("'tau1' appears twice"), std::string::npos) << dup.out;
+  std::ofstream(d / "hex.csv") << "t,tau1,tau2\n0,0x10,0\n";
+  const CmdResult hex = run("simulate " + problem + " --torque " + (d / "hex.csv").string() + " --no-plots --out " +
+                            (d / "out").string());
+  EXPECT_EQ(hex.code, 2) << hex.out;
+  EXPECT_NE(hex.out.find("hex.csv:2: column 'tau1': not a number: '0x10' (decimal numbers only)"), std::string::npos) << hex.out;
+  std::ofstream(d / "log.csv") << "t,u,y\n0,1,2\n0.1,1,2\n0.2,1,3\n";
+  const CmdResult twice = run("identify " + (d / "log.csv").string() + " --modal 1 --columns t,u,u --no-plots --out " +
+                              (d / "out").string());
+  EXPECT_EQ(twice.code, 2) << twice.out;
+  EXPECT_FALSE(fs::exists(d / "out"));
 }
 
 }  // namespace

@@ -1,0 +1,20 @@
+#pragma once
+/// @file Opening an input file the same way everywhere: it must be a regular file (not a folder, a
+/// device such as /dev/zero, or a pipe) no larger than a limit, so a wrong path is a clear error and
+/// never a hang or an exhausted memory.
+#include <cstdint>
+#include <fstream>
+#include <string>
+
+namespace flexarm {
+
+constexpr std::uintmax_t kMaxTextInputBytes = 64ull << 20;  ///< problem, job and Riccati files: 64 MiB
+constexpr std::uintmax_t kMaxDataInputBytes = 4ull << 30;   ///< logs and profiles: 4 GiB
+
+/// @throws InputError naming `path` and `what` when it is missing, not a regular file, or too large.
+std::ifstream open_input(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
+
+/// The whole file as text (through open_input).
+std::string read_input_text(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
+
+}  // namespace flexarm
