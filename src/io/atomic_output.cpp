@@ -18,13 +18,13 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
   const fs::path tmp = path.string() + fmt::format(".tmp-{}", ::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(fmt::format("{}: cannot write", tmp.string()));
+    if (!out) throw OutputError(fmt::format("{}: cannot write", tmp.string()));
     out << content;
     out.flush();
     if (!out) {
       std::error_code ec;
       fs::remove(tmp, ec);
-      throw InputError(fmt::format("{}: write failed", tmp.string()));
+      throw OutputError(fmt::format("{}: write failed (disk full?)", tmp.string()));
     }
   }
   std::error_code ec;

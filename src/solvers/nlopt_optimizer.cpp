@@ -21,6 +21,8 @@ struct Context {
   OptimizeResult* out;
   const Vec* x0;               ///< the start, and
   std::vector<double> z0;      ///< its image in the unit cube: NLopt's first point is evaluated at x0 exactly
+  nlopt_opt opt{nullptr};      ///< to stop the search
+  std::exception_ptr abort;    ///< an OutputError from the objective: rethrown after NLopt returns
 };
 
 bool is_log(const SearchSpace& sp, Eigen::Index i) {
@@ -50,12 +52,20 @@ double callback(unsigned n, const double* z, double* grad, void* data) {
   EvaluationRecord e;
   e.index = c->out->evaluations++;
   e.x = std::equal(c->z0.begin(), c->z0.end(), z) ? *c->x0 : from_unit(*c->space, z);
+  if (c->abort) return HUGE_VAL;  // stopping: NLopt may still call once
   try {
     e.value = (*c->f)(e.x);
     if (!std::isfinite(e.value)) {
       e.ok = false;
       e.reason = fmt::format("objective value {}", e.value);
     }
+  } catch (const OutputError&) {
+    // Not a failed evaluation: a result could not be written (the journal). Stop the search and let
+    // the caller see the error; the exception does not cross NLopt's C frames.
+    c->abort = std::current_exception();
+    --c->out->evaluations;
+    nlopt_force_stop(c->opt);
+    return HUGE_VAL;
   } catch (const std::exception& ex) {
     e.ok = false;
     e.reason = ex.what();
@@ -135,9 +145,11 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   validate_settings(s);
   const nlopt_algorithm alg = parse(s.algorithm, "algorithm");
   OptimizeResult out;
-  Context ctx{&f, &sp, &s, &out, &x0, {}};
+  Context ctx{&f, &sp, &s, &out, &x0, {}, nullptr, nullptr};
   nlopt_srand(static_cast<unsigned long>(s.seed));
   nlopt_opt o = nlopt_create(alg, static_cast<unsigned>(n));
+  if (!o) throw InternalError(fmt::format("nlopt_create failed for {} in {} dimensions", s.algorithm, n));
+  ctx.opt = o;
   nlopt_opt local = nullptr;
   std::vector<double> lo(static_cast<size_t>(n), 0.0), hi(static_cast<size_t>(n), 1.0), z(static_cast<size_t>(n)),
       step(static_cast<size_t>(n), s.initial_step);
@@ -153,6 +165,10 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   nlopt_set_initial_step(o, step.data());
   if (alg == NLOPT_G_MLSL || alg == NLOPT_G_MLSL_LDS) {
     local = nlopt_create(parse(s.local_algorithm, "local_algorithm"), static_cast<unsigned>(n));
+    if (!local) {
+      nlopt_destroy(o);
+      throw InternalError(fmt::format("nlopt_create failed for {} in {} dimensions", s.local_algorithm, n));
+    }
     if (s.xtol_rel > 0) nlopt_set_xtol_rel(local, s.xtol_rel);
     if (s.ftol_rel > 0) nlopt_set_ftol_rel(local, s.ftol_rel);
     nlopt_set_initial_step(local, step.data());
@@ -163,6 +179,7 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   out.status = result_name(r);
   nlopt_destroy(o);
   if (local) nlopt_destroy(local);
+  if (ctx.abort) std::rethrow_exception(ctx.abort);
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

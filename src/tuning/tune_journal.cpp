@@ -1,6 +1,8 @@
 #include "flexarm/tuning/tune_journal.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 
@@ -121,7 +123,7 @@ JournalWriter::~JournalWriter() {
 void JournalWriter::append(const JournalEntry& e) {
   const std::string line = journal_line(e) + "\n";
   if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
-    throw InputError(fmt::format("{}: cannot write the journal", path_));
+    throw OutputError(fmt::format("{}: cannot write the journal: {}", path_, std::strerror(errno)));
 }
 
 }  // namespace flexarm

@@ -55,6 +55,26 @@ TEST(Optimizer, GlobalAlgorithmsFindTheBraninMinimum) {
   }
 }
 
+TEST(Optimizer, AnOutputErrorStopsTheSearchInsteadOfScoringAFailure) {
+  // A result that cannot be written (the journal on a full disk) is not a failed evaluation: the search
+  // stops at once and the error reaches the caller, through NLopt's C frames' boundary.
+  int calls = 0;
+  const auto f = [&](const Vec& x) {
+    if (++calls == 7) throw OutputError("journal.jsonl: cannot write the journal: No space left on device");
+    return x.squaredNorm();
+  };
+  OptimizerSettings s;
+  s.algorithm = "LN_BOBYQA";
+  s.max_evaluations = 100;
+  try {
+    (void)minimize(f, (Vec(2) << 1, 1).finished(), box({-2, -2}, {2, 2}), s);
+    FAIL() << "the OutputError was swallowed";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("No space left"), std::string::npos);
+  }
+  EXPECT_EQ(calls, 7);  // nothing evaluated after it
+}
+
 TEST(Optimizer, FailedEvaluationsAreRecordedAndTheSearchGoesOn) {
   // The objective throws on half of the box (a simulation that fails there) and returns NaN on a strip.
   const auto f = [](const Vec& x) {

@@ -17,6 +17,14 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// An output that could not be written (a full disk, no permission). An InputError for the command
+/// line (exit 2, nothing committed), but never swallowed: a search stops at the first one instead of
+/// scoring it as a failed evaluation (solvers/nlopt_optimizer).
+class OutputError : public InputError {
+ public:
+  explicit OutputError(const std::string& what) : InputError(what) {}
+};
+
 /// A broken internal invariant: a bug in flexarm, never the user's fault.
 class InternalError : public std::logic_error {
  public:
