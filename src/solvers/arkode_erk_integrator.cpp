@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "sundials_callbacks.hpp"
 
 namespace flexarm::solvers {
 namespace {
@@ -18,19 +19,6 @@ std::string flag_name(int flag) {
   std::string out = s ? s : fmt::format("ARKODE flag {}", flag);
   free(s);  // ERKStepGetReturnFlagName mallocs its result
   return out;
-}
-
-int rhs_trampoline(realtype t, N_Vector y, N_Vector ydot, void* user) {
-  try {
-    return static_cast<OdeSystem*>(user)->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-  } catch (...) {
-    return -1;
-  }
-}
-
-void err_handler(int /*code*/, const char* module, const char* function, char* msg, void* data) {
-  *static_cast<std::string*>(data) = fmt::format("{}:{}: {}", module ? module : "", function ? function : "",
-                                                 msg ? msg : "");
 }
 
 ARKODE_ERKTableID table_id(ErkTable t) {
@@ -71,7 +59,7 @@ ArkodeErkIntegrator::ArkodeErkIntegrator(OdeSystem& system, int n, const ErkOpti
   N_VConst(0.0, I.y);
   I.mem = ERKStepCreate(rhs_trampoline, 0.0, I.y, I.ctx);
   if (!I.mem) throw InternalError("ERKStepCreate failed");
-  I.check(ERKStepSetErrHandlerFn(I.mem, err_handler, &I.last_error), "ERKStepSetErrHandlerFn");
+  I.check(ERKStepSetErrHandlerFn(I.mem, keep_error_message, &I.last_error), "ERKStepSetErrHandlerFn");
   I.check(ERKStepSetUserData(I.mem, &system), "ERKStepSetUserData");
   I.check(ERKStepSetTableNum(I.mem, table_id(options.table)), "ERKStepSetTableNum");
   I.check(ERKStepSStolerances(I.mem, options.rtol, options.atol), "ERKStepSStolerances");

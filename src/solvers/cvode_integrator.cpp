@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "sundials_callbacks.hpp"
 
 namespace flexarm::solvers {
 namespace {
@@ -21,25 +22,12 @@ std::string flag_name(int flag) {
   return out;
 }
 
-int rhs_trampoline(realtype t, N_Vector y, N_Vector ydot, void* user) {
-  try {
-    return static_cast<OdeSystem*>(user)->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
-  } catch (...) {
-    return -1;
-  }
-}
-
 int jac_trampoline(realtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
   try {
     return static_cast<OdeSystem*>(user)->jacobian(t, N_VGetArrayPointer(y), SUNDenseMatrix_Data(J));
   } catch (...) {
     return -1;
   }
-}
-
-void err_handler(int /*code*/, const char* module, const char* function, char* msg, void* data) {
-  *static_cast<std::string*>(data) = fmt::format("{}:{}: {}", module ? module : "", function ? function : "",
-                                                 msg ? msg : "");
 }
 
 }  // namespace
@@ -54,7 +42,7 @@ struct CvodeIntegrator::Impl {
   int n{0};
   bool initialised{false};
   long reinits{0};
-  CvodeStats done;  // counters of the segments before the last CVodeReInit (which resets them)
+  OdeStats done;  // counters of the segments before the last CVodeReInit (which resets them)
   std::string last_error;
   OdeSystem* system{nullptr};
   CvodeOptions opt;
@@ -86,7 +74,7 @@ CvodeIntegrator::CvodeIntegrator(OdeSystem& system, int n, const CvodeOptions& o
   I.mem = CVodeCreate(options.bdf ? CV_BDF : CV_ADAMS, I.ctx);
   if (!I.y || !I.A || !I.LS || !I.mem) throw InternalError("SUNDIALS allocation failed");
   N_VConst(0.0, I.y);
-  I.check(CVodeSetErrHandlerFn(I.mem, err_handler, &I.last_error), "CVodeSetErrHandlerFn");
+  I.check(CVodeSetErrHandlerFn(I.mem, keep_error_message, &I.last_error), "CVodeSetErrHandlerFn");
   I.check(CVodeInit(I.mem, rhs_trampoline, 0.0, I.y), "CVodeInit");
   I.check(CVodeSetUserData(I.mem, &system), "CVodeSetUserData");
   I.check(CVodeSStolerances(I.mem, options.rtol, options.atol), "CVodeSStolerances");
@@ -105,7 +93,7 @@ CvodeIntegrator::CvodeIntegrator(OdeSystem& system, int n, const CvodeOptions& o
 
 CvodeIntegrator::~CvodeIntegrator() = default;
 
-CvodeStatus CvodeIntegrator::reinit(double t0, const Vec& y0) {
+OdeStatus CvodeIntegrator::reinit(double t0, const Vec& y0) {
   auto& I = *impl_;
   FLEXARM_CHECK(y0.size() == I.n, "state size mismatch");
   std::copy(y0.data(), y0.data() + I.n, N_VGetArrayPointer(I.y));
@@ -124,7 +112,7 @@ CvodeStatus CvodeIntegrator::reinit(double t0, const Vec& y0) {
   return {flag, flag_name(flag), I.last_error};
 }
 
-CvodeStatus CvodeIntegrator::advance(double tout, double tstop, double& t, Vec& y) {
+OdeStatus CvodeIntegrator::advance(double tout, double tstop, double& t, Vec& y) {
   auto& I = *impl_;
   I.last_error.clear();
   int flag = CVodeSetStopTime(I.mem, tstop);
@@ -134,9 +122,9 @@ CvodeStatus CvodeIntegrator::advance(double tout, double tstop, double& t, Vec& 
   return {flag, flag_name(flag), I.last_error};
 }
 
-CvodeStats CvodeIntegrator::stats() const {
+OdeStats CvodeIntegrator::stats() const {
   auto& I = *impl_;
-  CvodeStats s;
+  OdeStats s;
   if (!I.initialised) return s;
   CVodeGetNumSteps(I.mem, &s.steps);
   CVodeGetNumRhsEvals(I.mem, &s.rhs_evals);

@@ -18,9 +18,6 @@ struct CvodeOptions {
   double max_step{0.0};     ///< 0 = unlimited [s]
 };
 
-using CvodeStats = OdeStats;
-using CvodeStatus = OdeStatus;
-
 class CvodeIntegrator final : public OdeIntegrator {
  public:
   CvodeIntegrator(OdeSystem& system, int n, const CvodeOptions& options);
