@@ -5,7 +5,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
-#include <map>
 
 #include <fmt/format.h>
 
@@ -112,19 +111,15 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
   // curve, and the 50 s logs have ~40 columns.
   constexpr size_t kDrawRows = 1400;  // 700 buckets: about a panel's width in pixels
-  std::map<std::string, std::vector<std::string>> drawn;  // run -> columns
-  auto data = [&](const std::string& run, std::initializer_list<const char*> cols) {
-    for (const char* c : cols) drawn[run].push_back(c);
-    return (pd / (run + ".dat")).string();
-  };
+  std::vector<std::string> drawn = {"e1",       "e2",       "theta1_ref", "theta1",      "theta2_ref", "theta2",
+                                    "tip_defl1", "tip_defl2", "tau1",       "tau1_cmd",    "tau2",       "tau2_cmd",
+                                    "payload",  "mass_hat", "rl_k_err",   "rl_cost_gap", "rl_kp1",     "rl_kp2",
+                                    "rl_kd1",   "rl_kd2"};  // those a run lacks are left out of its table
+  for (int link = 1; link <= 2; ++link)
+    for (int j = 1; j <= 4; ++j) drawn.push_back(fmt::format("delta{}_{}", link, j));
+  auto data = [&](const std::string& run) { return (pd / (run + ".dat")).string(); };
   for (const auto& r : runs) {
-    std::vector<std::string> cols = {"e1", "e2", "theta1_ref", "theta1", "theta2_ref", "theta2", "tip_defl1",
-                                     "tip_defl2", "tau1", "tau1_cmd", "tau2", "tau2_cmd", "payload", "mass_hat",
-                                     "rl_k_err", "rl_cost_gap", "rl_kp1", "rl_kp2", "rl_kd1", "rl_kd2"};
-    for (int link = 1; link <= 2; ++link)
-      for (int j = 1; j <= 4; ++j) cols.push_back(fmt::format("delta{}_{}", link, j));
-    drawn[r.name] = cols;
-    const std::string f = data(r.name, {});
+    const std::string f = data(r.name);
     std::string s = header((pd / (r.name + ".png")).string(), 1400, 1500);
     s += fmt::format("set multiplot layout 4,2 title '{}: the paper''s Fig. 5-7 panels'\nset xlabel 't [s]'\n", r.name);
     s += "set title '(a) joint tracking errors [rad]'\n" + plot_cmd({{f, "e1", "e1"}, {f, "e2", "e2"}});
@@ -168,20 +163,20 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     }
   }
   if (!runs.empty()) {
-    const std::string f0 = data(runs.front().name, {});
+    const std::string f0 = data(runs.front().name);
     add("payload", header((pd / "payload.png").string(), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
                        plot_cmd({{f0, "payload", "tip mass"}}));
     for (const char* q : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
       std::vector<Series> s;
-      for (const auto& r : runs) s.push_back({data(r.name, {}), q, r.name});
+      for (const auto& r : runs) s.push_back({data(r.name), q, r.name});
       add(std::string("overlay_") + q, header((pd / (std::string("overlay_") + q + ".png")).string(), 1000, 450) +
                                            fmt::format("set title '{}: all controllers'\nset xlabel 't [s]'\n", q) +
                                            plot_cmd(s));
     }
   }
   for (const auto& r : runs)
-    write_file_atomic(pd / (r.name + ".dat"), to_csv(drawing_table(r.result.log, drawn[r.name], kDrawRows)));
+    write_file_atomic(data(r.name), to_csv(drawing_table(r.result.log, drawn, kDrawRows)));
   // Two gnuplot processes (2 cores), each on half of the scripts; no shell (the paths come from problem
   // names and --out), the run directory as the working directory, one log.
   std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
