@@ -3,7 +3,6 @@
 #include <cmath>
 #include <algorithm>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -61,10 +60,9 @@ std::string to_csv(const SimulationLog& log) {
 
 namespace {
 double parse_cell(const std::string& path, long row, const std::string& name, const std::string& s) {
-  // Decimal numbers only (std::stod would also read 0x10 as 16).
-  static const std::regex decimal(R"([+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?)");
-  static const std::regex special(R"([+-]?(inf|infinity|nan)(\(.*\))?)", std::regex::icase);
-  if (!std::regex_match(s, decimal) && !std::regex_match(s, special))
+  // Decimal numbers only: std::stod also reads hexadecimal (0x10, 0x1p3), which has an x or a p, and a
+  // decimal number, inf or nan has neither. (A character test: this runs for every cell of a log.)
+  if (s.find_first_of("xXpP") != std::string::npos)
     throw InputError(fmt::format("{}:{}: column '{}': not a number: '{}' (decimal numbers only)", path, row, name, s));
   size_t used = 0;
   double v = 0.0;

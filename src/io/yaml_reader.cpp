@@ -116,7 +116,8 @@ double YamlReader::as_double() const {
   static const std::regex special(R"([+-]?\.(inf|Inf|INF|nan|NaN|NAN))");
   if (!std::regex_match(text, special)) {
     if (!std::regex_match(text, decimal)) fail(fmt::format("must be a number (decimal: 0.5, 2, 1e-3), got '{}'", text));
-    if (std::regex_match(text, std::regex(R"([+-]?0[0-9]+.*)")) && text.find_first_of(".eE") == std::string::npos)
+    static const std::regex leading_zero(R"([+-]?0[0-9]+)");
+    if (std::regex_match(text, leading_zero))
       fail(fmt::format("must not have a leading zero (YAML would read '{}' as an octal number)", text));
   }
   try {
