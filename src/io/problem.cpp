@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
@@ -165,7 +166,7 @@ void read_simulation(const YamlReader& r, Problem& p) {
   s.analytic_jacobian = jac == "analytic";
   s.method = r.get_string("method", s.method);
   if (std::find(simulation_methods().begin(), simulation_methods().end(), s.method) == simulation_methods().end())
-    r.child("method").fail(fmt::format("must be one of dopri5, fehlberg78, bdf, adams, got '{}'", s.method));
+    r.child("method").fail(fmt::format("must be one of {}, got '{}'", fmt::join(simulation_methods(), ", "), s.method));
   s.nonlinear_solver = r.get_string("nonlinear_solver", s.nonlinear_solver);
   if (s.nonlinear_solver != "newton" && s.nonlinear_solver != "fixed_point")
     r.child("nonlinear_solver").fail(fmt::format("must be 'newton' or 'fixed_point', got '{}'", s.nonlinear_solver));

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "../solvers/arkode_erk_integrator.hpp"
 #include "../solvers/cvode_integrator.hpp"
@@ -107,7 +108,7 @@ std::string SimulationOptions::invalid_reason() const {
   if (!(std::isfinite(reinit_torque_jump) && reinit_torque_jump >= 0))
     return fmt::format("reinit_torque_jump must be >= 0, got {}", reinit_torque_jump);
   if (std::find(simulation_methods().begin(), simulation_methods().end(), method) == simulation_methods().end())
-    return fmt::format("method must be one of dopri5, fehlberg78, bdf, adams, got '{}'", method);
+    return fmt::format("method must be one of {}, got '{}'", fmt::join(simulation_methods(), ", "), method);
   if (nonlinear_solver != "newton" && nonlinear_solver != "fixed_point")
     return fmt::format("nonlinear_solver must be 'newton' or 'fixed_point', got '{}'", nonlinear_solver);
   if (max_steps < 1) return fmt::format("max_steps must be >= 1, got {}", max_steps);

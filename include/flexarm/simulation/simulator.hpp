@@ -7,9 +7,9 @@
 /// held torque (no history is lost; its first stage sees the new torque) and usually takes one step
 /// per hold. CVODE is *not* re-initialised at a sample unless the held torque jumps by more than
 /// `reinit_torque_jump` of the actuator's limit; both choices are accurate (error control sees the
-/// jump), re-initialising is only cheaper for large jumps. The payload steps are events for both.
-/// Payload steps are events: integration stops at the step time, the inertia data are rebuilt (the
-/// mode shapes stay those of the nominal payload) and CVODE restarts from the same (q, qd).
+/// jump), re-initialising is only cheaper for large jumps. Payload steps are events for both:
+/// integration stops at the step time, the inertia data are rebuilt (the mode shapes stay those of the
+/// nominal payload) and the integrator restarts from the same (q, qd).
 #include <string>
 #include <vector>
 
