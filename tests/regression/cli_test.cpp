@@ -33,14 +33,24 @@ struct CmdResult {
   std::string out;
 };
 
-CmdResult run(const std::string& args) {
-  const std::string cmd = kBinary + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
+/// Runs a shell command line, stdout and stderr together.
+CmdResult run_shell(const std::string& cmd) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
   std::string out;
   std::array<char, 4096> buf{};
   while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
   const int status = p ? pclose(p) : -1;
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+CmdResult run(const std::string& args) { return run_shell(kBinary + " " + args); }
+
+/// The whole file as text.
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 fs::path scratch(const std::string& name) {
@@ -482,10 +492,7 @@ namespace {
 
 /// The known-optimum tuning job with a smaller budget, written into `dir`.
 fs::path small_tune_job(const fs::path& dir, const std::string& search) {
-  std::ifstream in(kSource + "/problems/tune/rigid_ct_lqr.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
+  std::string text = slurp(kSource + "/problems/tune/rigid_ct_lqr.yaml");
   const std::string from = "search: {algorithm: LN_BOBYQA, max_evaluations: 200, xtol_rel: 1.0e-6}";
   const auto at = text.find(from);
   EXPECT_NE(at, std::string::npos);
@@ -652,10 +659,7 @@ TEST(Cli, TuneShardsRunWithXargsAndMergedEqualTheSingleRun) {
 TEST(Cli, TuneBadJobsExitTwoBeforeAnyWorkAndWriteNothing) {
   const fs::path d = scratch("tune_bad");
   const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 10}");
-  std::ifstream in(job);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string good = ss.str();
+  const std::string good = slurp(job);
   const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
       {"controllers.ct_pid.kd[1]", "controllers.ct_pid.kx[1]", "'controllers.ct_pid.kx' is not in the problem"},
       {"lower: 0.1, upper: 10, log: true}\n  - {key: \"controllers.ct_pid.kd[0]\"", "lower: 10, upper: 1, log: true}\n  - {key: \"controllers.ct_pid.kd[0]\"", "empty bounds"},
@@ -700,10 +704,7 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   const fs::path d = scratch("greybox");
   fs::create_directories(d);
   // The truth: the paper's arm with link 1 10 % stiffer, 2 % modal damping and a 0.357 kg tip body.
-  std::ifstream in(kSource + "/problems/paper.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string truth = ss.str();
+  std::string truth = slurp(kSource + "/problems/paper.yaml");
   auto replace = [&](const std::string& a, const std::string& b) {
     const auto at = truth.find(a);
     ASSERT_NE(at, std::string::npos) << a;
@@ -820,20 +821,7 @@ namespace {
 
 // Output safety (issue #14): nothing a user has is deleted, no name reaches a shell or leaves results/.
 CmdResult run_in(const fs::path& dir, const std::string& args) {
-  const std::string cmd = "cd '" + dir.string() + "' && " + kBinary + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return run_shell("cd '" + dir.string() + "' && " + kBinary + " " + args);
 }
 
 TEST(Cli, AnExistingOutputFolderIsNeverDeletedWithoutForce) {
