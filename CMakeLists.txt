@@ -17,9 +17,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-# The plain NLopt config is the C-only build; the C++ one lives in nlopt_cxx (STYLE.md trap).
-find_package(NLopt 2.7 REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
+# Only NLopt's C API is used (src/solvers/nlopt_optimizer.cpp): pkg-config's nlopt, found the same
+# way on every architecture (its two CMake configs, nlopt and nlopt_cxx, both answer "NLopt").
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt>=2.7)
 find_package(Ceres 2.1 REQUIRED)
+include(cmake/flexarm_ceres_blas.cmake)
 find_package(CLI11 CONFIG QUIET)
 if(NOT CLI11_FOUND)
   find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
@@ -36,6 +38,22 @@ find_library(FLEXARM_OPENBLAS NAMES openblas REQUIRED)
 include(cmake/flexarm_warnings.cmake)
 
 add_subdirectory(src)
+
+# ---- the installable package: find_package(flexarm) gives flexarm::flexarm and one target per area ----
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+get_property(_flexarm_areas GLOBAL PROPERTY FLEXARM_AREAS)
+install(TARGETS ${_flexarm_areas} flexarm_flexarm EXPORT flexarmTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS flexarm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/flexarm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(FLEXARM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/flexarm)
+install(EXPORT flexarmTargets NAMESPACE flexarm:: DESTINATION ${FLEXARM_CMAKE_DIR})
+configure_package_config_file(cmake/flexarmConfig.cmake.in ${PROJECT_BINARY_DIR}/flexarmConfig.cmake
+                              INSTALL_DESTINATION ${FLEXARM_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/flexarmConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/flexarmConfig.cmake ${PROJECT_BINARY_DIR}/flexarmConfigVersion.cmake
+              cmake/flexarm_ceres_blas.cmake DESTINATION ${FLEXARM_CMAKE_DIR})
 
 if(FLEXARM_BUILD_TESTS)
   enable_testing()

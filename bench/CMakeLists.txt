@@ -1,6 +1,6 @@
 function(flexarm_bench name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE flexarm_core benchmark::benchmark benchmark::benchmark_main flexarm_options)
+  target_link_libraries(${name} PRIVATE flexarm::flexarm benchmark::benchmark benchmark::benchmark_main flexarm_options)
   target_compile_definitions(${name} PRIVATE FLEXARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 

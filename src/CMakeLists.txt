@@ -1,83 +1,85 @@
-# flexarm_core: model, simulation, control, io. Solver adapters (src/solvers) are private sources.
-add_library(flexarm_core
-  core/error.cpp
-  core/quadrature.cpp
-  model/beam_modes.cpp
-  model/arm_model.cpp
-  model/arm_dynamics.cpp
-  control/trajectory.cpp
-  control/controller.cpp
-  control/computed_torque.cpp
-  control/slotine_li.cpp
-  control/actor_critic.cpp
-  control/arm_lqr.cpp
-  control/sensors.cpp
-  control/state_estimator.cpp
-  control/modal_lqr.cpp
-  control/modal_rl.cpp
-  core/stein.cpp
-  learning/quadratic_critic.cpp
-  learning/policy_iteration.cpp
-  learning/regression.cpp
-  learning/linear_plant.cpp
-  learning/learners.cpp
-  learning/transition_fit.cpp
-  learning/learn_job.cpp
-  simulation/metrics.cpp
-  io/plots.cpp
-  io/riccati_input.cpp
-  io/learn_problem.cpp
-  io/learn_output.cpp
-  io/identify_output.cpp
-  simulation/payload_schedule.cpp
-  simulation/simulator.cpp
-  simulation/error_dynamics.cpp
-  solvers/cvode_integrator.cpp
-  solvers/arkode_erk_integrator.cpp
-  solvers/lapack.cpp
-  riccati/riccati.cpp
-  solvers/ipopt_lqr.cpp
-  identification/subspace.cpp
-  identification/modal_model.cpp
-  identification/modal_job.cpp
-  solvers/ceres_modal.cpp
-  solvers/scaled_jacobian.cpp
-  identification/greybox_model.cpp
-  solvers/ceres_greybox.cpp
-  identification/greybox_job.cpp
-  solvers/nlopt_optimizer.cpp
-  tuning/run_terms.cpp
-  tuning/tune_job.cpp
-  tuning/tune_evaluator.cpp
-  tuning/tune_journal.cpp
-  tuning/tune_search.cpp
-  tuning/tune_output.cpp
-  solvers/versions.cpp
-  io/yaml_reader.cpp
-  io/problem.cpp
-  io/problem_keys.cpp
-  io/problem_setup.cpp
-  io/csv.cpp
-  io/atomic_output.cpp
-  io/process.cpp
-  io/input_file.cpp
-  io/interrupt_cleanup.cpp
-  io/run_output.cpp
-)
-add_library(flexarm::core ALIAS flexarm_core)
-target_include_directories(flexarm_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(flexarm_core
-  PUBLIC Eigen3::Eigen fmt::fmt flexarm_options
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared
-          PkgConfig::IPOPT NLopt::nlopt_cxx Ceres::ceres yaml-cpp nlohmann_json::nlohmann_json
-          ${FLEXARM_OPENBLAS})
-target_compile_definitions(flexarm_core PRIVATE
+# One library per area, linked along docs/ARCHITECTURE.md's graph (cmake/flexarm_area.cmake enforces
+# it at compile time). The solver adapters of src/solvers are private sources of the area whose interface
+# they implement; the two shared by several areas (ODE integrators, LAPACK) are internal targets.
+include(${PROJECT_SOURCE_DIR}/cmake/flexarm_area.cmake)
+
+flexarm_area(core
+  SOURCES core/error.cpp core/quadrature.cpp core/stein.cpp core/zoh.cpp
+  PUBLIC Eigen3::Eigen fmt::fmt Threads::Threads)
+target_compile_features(flexarm_core PUBLIC cxx_std_20)
+
+flexarm_area(lapack  # internal adapter: ordered Schur/QZ, dtrsyl (OpenBLAS)
+  SOURCES solvers/lapack.cpp
+  SHARED_HEADERS solvers/lapack.hpp
+  PUBLIC flexarm_core PRIVATE ${FLEXARM_OPENBLAS})
+
+flexarm_area(ode  # internal adapter: ARKODE ERK and CVODE behind solvers/ode_integrator.hpp
+  SOURCES solvers/arkode_erk_integrator.cpp solvers/cvode_integrator.cpp
+  SHARED_HEADERS solvers/ode_integrator.hpp solvers/arkode_erk_integrator.hpp solvers/cvode_integrator.hpp
+  PRIVATE_HEADERS solvers/sundials_callbacks.hpp
+  PUBLIC flexarm_core
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
+
+flexarm_area(model
+  SOURCES model/beam_modes.cpp model/arm_model.cpp model/arm_dynamics.cpp model/payload_schedule.cpp
+  PUBLIC flexarm_core)
+
+flexarm_area(riccati
+  SOURCES riccati/riccati.cpp solvers/ipopt_lqr.cpp
+  PRIVATE_HEADERS riccati/riccati_internal.hpp
+  PUBLIC flexarm_core
+  PRIVATE flexarm_lapack PkgConfig::IPOPT)
+
+flexarm_area(learning
+  SOURCES learning/quadratic_critic.cpp learning/policy_iteration.cpp learning/regression.cpp
+          learning/linear_plant.cpp learning/learners.cpp learning/transition_fit.cpp learning/learn_job.cpp
+  PUBLIC flexarm_riccati
+  PRIVATE flexarm_ode)
+
+flexarm_area(control
+  SOURCES control/trajectory.cpp control/controller.cpp control/computed_torque.cpp control/slotine_li.cpp
+          control/actor_critic.cpp control/arm_lqr.cpp control/sensors.cpp control/state_estimator.cpp
+          control/modal_lqr.cpp control/modal_rl.cpp
+  PUBLIC flexarm_model flexarm_learning)
+
+flexarm_area(simulation
+  SOURCES simulation/simulator.cpp simulation/metrics.cpp simulation/error_dynamics.cpp
+  PUBLIC flexarm_control
+  PRIVATE flexarm_ode)
+
+flexarm_area(io
+  SOURCES io/yaml_reader.cpp io/problem.cpp io/problem_keys.cpp io/problem_setup.cpp io/csv.cpp
+          io/atomic_output.cpp io/process.cpp io/input_file.cpp io/interrupt_cleanup.cpp io/run_output.cpp
+          io/plots.cpp io/riccati_input.cpp io/learn_problem.cpp io/learn_output.cpp solvers/versions.cpp
+  PUBLIC flexarm_simulation yaml-cpp nlohmann_json::nlohmann_json
+  # versions.cpp reads the version macros of every library (headers only)
+  PRIVATE $<BUILD_INTERFACE:CLI11::CLI11> $<BUILD_INTERFACE:Ceres::ceres> $<BUILD_INTERFACE:PkgConfig::IPOPT>
+          $<BUILD_INTERFACE:SUNDIALS::cvode_shared>)
+target_compile_definitions(flexarm_io PRIVATE
   FLEXARM_VERSION="${PROJECT_VERSION}"
   FLEXARM_YAML_CPP_VERSION="${yaml-cpp_VERSION}"
-  FLEXARM_NLOPT_VERSION="${NLopt_VERSION}")
+  FLEXARM_NLOPT_VERSION="${NLOPT_VERSION}")
+
+flexarm_area(identification
+  SOURCES identification/subspace.cpp identification/modal_model.cpp identification/modal_job.cpp
+          identification/greybox_model.cpp identification/greybox_job.cpp identification/identify_output.cpp
+          solvers/ceres_modal.cpp solvers/ceres_greybox.cpp solvers/scaled_jacobian.cpp
+  PRIVATE_HEADERS solvers/scaled_jacobian.hpp solvers/ceres_solve.hpp
+  PUBLIC flexarm_io
+  PRIVATE Ceres::ceres)  # without ATLAS: cmake/flexarm_ceres_blas.cmake
+
+flexarm_area(tuning
+  SOURCES tuning/run_terms.cpp tuning/tune_job.cpp tuning/tune_evaluator.cpp tuning/tune_journal.cpp
+          tuning/tune_search.cpp tuning/tune_output.cpp solvers/nlopt_optimizer.cpp
+  PUBLIC flexarm_io
+  PRIVATE PkgConfig::NLOPT)
+
+# The umbrella: everything a consumer of the installed package links with flexarm::flexarm.
+add_library(flexarm_flexarm INTERFACE)
+add_library(flexarm::flexarm ALIAS flexarm_flexarm)
+set_target_properties(flexarm_flexarm PROPERTIES EXPORT_NAME flexarm)
+target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification flexarm_tuning)
 
 add_executable(flexarm
   cli/main.cpp
@@ -88,7 +90,8 @@ add_executable(flexarm
   cli/cmd_identify.cpp
   cli/cmd_tune.cpp
 )
-target_link_libraries(flexarm PRIVATE flexarm_core CLI11::CLI11 nlohmann_json::nlohmann_json flexarm_options Threads::Threads)
-target_include_directories(flexarm PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(flexarm PRIVATE flexarm::flexarm CLI11::CLI11 flexarm_options)
+_flexarm_link_header(${FLEXARM_INCLUDE_ROOTS}/private/cli src/cli/commands.hpp)
+target_include_directories(flexarm PRIVATE ${FLEXARM_INCLUDE_ROOTS}/private/cli/src)
 set_target_properties(flexarm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_definitions(flexarm PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")

@@ -15,7 +15,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/identify_output.hpp"
+#include "flexarm/identification/identify_output.hpp"
 #include "flexarm/io/problem.hpp"
 
 namespace flexarm::cli {

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "flexarm/io/atomic_output.hpp"
 #include "flexarm/core/error.hpp"
 
 int main(int argc, char** argv) {
@@ -25,6 +26,12 @@ int main(int argc, char** argv) {
     // (CLI11's own codes 101-114 are not documented anywhere a user looks).
     const int code = app.exit(e);
     return code == 0 ? 0 : flexarm::cli::kExitBadInput;
+  } catch (const flexarm::ExistingOutputError& e) {
+    std::cerr << "flexarm: error: --out " << e.path.string()
+              << (e.not_a_folder ? ": exists and is not a folder; give a folder that does not exist\n"
+                                 : ": exists and is not empty; give another folder, or --force to replace it "
+                                   "(everything in it is deleted)\n");
+    return flexarm::cli::kExitBadInput;
   } catch (const flexarm::InputError& e) {
     std::cerr << "flexarm: error: " << e.what() << "\n";
     return flexarm::cli::kExitBadInput;

@@ -41,16 +41,16 @@ Vec random_start(const GreyBoxModel& m, std::uint64_t seed, int s) {
 
 GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (!(job.dt > 0)) throw InputError("grey-box identification needs the sample time in seconds (a time column t or --dt)");
-  if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("--split must be in (0, 1), got {}", job.split));
-  if (job.u.cols() != 2) throw InputError(fmt::format("--inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
-  if (job.starts < 1) throw InputError(fmt::format("--starts must be >= 1, got {}", job.starts));
+  if (!(job.dt > 0)) throw InputError("grey-box identification needs the sample time in seconds (a time column t, or the option dt)");
+  if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("option split must be in (0, 1), got {}", job.split));
+  if (job.u.cols() != 2) throw InputError(fmt::format("option inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
+  if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
   const GreyBoxModel model(job.problem, job.keys);
   (void)model.output_matrix(job.outputs);  // unknown outputs are refused here
   const auto N = job.y.rows();
   const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
   if (ne < 2 * job.segment_samples || N - ne < job.segment_samples)
-    throw InputError(fmt::format("the record has {} samples: with --split {} the estimation part ({}) needs at least two "
+    throw InputError(fmt::format("the record has {} samples: with split {} the estimation part ({}) needs at least two "
                                  "segments of {} and the validation part ({}) one",
                                  N, job.split, ne, job.segment_samples, N - ne));
   GreyBoxReport rep;

@@ -53,7 +53,7 @@ GreyParameter parse(const std::string& key, const Problem& p) {
     g.lower = 0.0;
     g.upper = std::max(10 * g.nominal, 0.1);
   } else {
-    throw InputError(fmt::format("--estimate: '{}' cannot be estimated by the grey-box fit (it would change the "
+    throw InputError(fmt::format("option estimate: '{}' cannot be estimated by the grey-box fit (it would change the "
                                  "assumed-mode basis or is not a plant parameter); estimable: {}",
                                  key, kEstimable));
   }
@@ -64,10 +64,10 @@ GreyParameter parse(const std::string& key, const Problem& p) {
 
 GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys)
     : problem_(problem), model_(problem.plant) {
-  if (keys.empty()) throw InputError(fmt::format("--estimate: no keys (estimable: {})", kEstimable));
+  if (keys.empty()) throw InputError(fmt::format("option estimate: no keys (estimable: {})", kEstimable));
   for (const auto& k : keys) {
     for (const auto& g : params_)
-      if (g.key == k) throw InputError(fmt::format("--estimate: '{}' is given twice", k));
+      if (g.key == k) throw InputError(fmt::format("option estimate: '{}' is given twice", k));
     params_.push_back(parse(k, problem));
   }
   const auto& pl = problem.plant.payload;
@@ -118,7 +118,7 @@ Mat GreyBoxModel::output_matrix(const std::vector<std::string>& outputs) const {
     } else {
       std::string list;
       for (const auto& k : output_names()) list += (list.empty() ? "" : ", ") + k;
-      throw InputError(fmt::format("--outputs: '{}' is not an output of the grey-box model ({})", o, list));
+      throw InputError(fmt::format("option outputs: '{}' is not an output of the grey-box model ({})", o, list));
     }
   }
   return C;

@@ -71,8 +71,8 @@ ModalReport run_modal_identification(const ModalJob& job) {
   const auto N = job.u.rows(), m = job.u.cols(), p = job.y.cols();
   if (job.y.rows() != N) throw InputError(fmt::format("identify: {} input rows but {} output rows", N, job.y.rows()));
   if (m < 1 || p < 1) throw InputError("identify: needs at least one input and one output column");
-  if (job.modes < 1) throw InputError(fmt::format("identify: --modal must be >= 1, got {}", job.modes));
-  if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("identify: --split must be in (0, 1), got {}", job.split));
+  if (job.modes < 1) throw InputError(fmt::format("identify: option modes must be >= 1, got {}", job.modes));
+  if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("identify: option split must be in (0, 1), got {}", job.split));
   ModalReport rep;
   rep.layout = ModalLayout{job.modes, static_cast<int>(m), static_cast<int>(p)};
   const ModalLayout& L = rep.layout;

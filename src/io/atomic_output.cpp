@@ -35,17 +35,20 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
   }
 }
 
+ExistingOutputError::ExistingOutputError(fs::path p, bool not_folder)
+    : InputError("output folder " + p.string() +
+                 (not_folder ? ": exists and is not a folder"
+                             : ": exists and is not empty (replacing it deletes everything in it)")),
+      path(std::move(p)),
+      not_a_folder(not_folder) {}
+
 void check_output_folder(const fs::path& path, ExistingOutput existing) {
   std::error_code ec;
   const auto st = fs::symlink_status(path, ec);
   if (ec || !fs::exists(st)) return;
   if (!fs::is_directory(fs::status(path, ec)))
-    throw InputError(fmt::format("--out {}: exists and is not a folder; give a folder that does not exist", path.string()));
-  if (existing == ExistingOutput::kRefuse && !fs::is_empty(path, ec))
-    throw InputError(fmt::format(
-        "--out {}: exists and is not empty; give another folder, or --force to replace it (everything in it is "
-        "deleted)",
-        path.string()));
+    throw ExistingOutputError(path, true);
+  if (existing == ExistingOutput::kRefuse && !fs::is_empty(path, ec)) throw ExistingOutputError(path, false);
 }
 
 std::string path_component(const std::string& name) {

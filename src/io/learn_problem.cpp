@@ -11,7 +11,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
-#include "yaml_reader.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 
 namespace flexarm {
 namespace {

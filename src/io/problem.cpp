@@ -12,7 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
-#include "yaml_reader.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 
 namespace flexarm {
 namespace {

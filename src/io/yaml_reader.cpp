@@ -1,4 +1,4 @@
-#include "yaml_reader.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/core/zoh.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 
 namespace flexarm {

@@ -7,9 +7,10 @@
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
-#include "../solvers/lapack.hpp"
+#include "solvers/lapack.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/riccati/ipopt_lqr.hpp"
+#include "riccati/riccati_internal.hpp"
 
 namespace flexarm {
 namespace {

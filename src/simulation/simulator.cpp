@@ -7,8 +7,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "../solvers/arkode_erk_integrator.hpp"
-#include "../solvers/cvode_integrator.hpp"
+#include "solvers/arkode_erk_integrator.hpp"
+#include "solvers/cvode_integrator.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 

@@ -1,4 +1,4 @@
-#include "arkode_erk_integrator.hpp"
+#include "solvers/arkode_erk_integrator.hpp"
 
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "sundials_callbacks.hpp"
+#include "solvers/sundials_callbacks.hpp"
 
 namespace flexarm::solvers {
 namespace {

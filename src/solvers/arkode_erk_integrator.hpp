@@ -4,7 +4,7 @@
 // jump at a sample costs a reset (the first stage at the new torque), not an order-1 restart.
 #include <memory>
 
-#include "ode_integrator.hpp"
+#include "solvers/ode_integrator.hpp"
 
 namespace flexarm::solvers {
 

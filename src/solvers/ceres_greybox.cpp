@@ -11,7 +11,8 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
-#include "scaled_jacobian.hpp"
+#include "solvers/ceres_solve.hpp"
+#include "solvers/scaled_jacobian.hpp"
 
 namespace flexarm {
 namespace {
@@ -246,13 +247,7 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-10;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
-  out.message = summary.message;
-  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out.cost = summary.final_cost;
+  solvers::solve_silently(so, problem, out);
   out.values = z.cwiseProduct(param_scale);
   out.sigma = Vec::Constant(np, std::nan(""));
 

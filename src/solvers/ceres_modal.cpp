@@ -11,7 +11,8 @@
 #include <glog/logging.h>
 
 #include "flexarm/identification/modal_fit.hpp"
-#include "scaled_jacobian.hpp"
+#include "solvers/ceres_solve.hpp"
+#include "solvers/scaled_jacobian.hpp"
 
 namespace flexarm {
 namespace {
@@ -111,16 +112,10 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const std::vector<Experime
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-14;
   so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
-  out.message = summary.message;
-  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out.cost = summary.final_cost;
+  solvers::solve_silently(so, problem, out);
   const int Pall = P + static_cast<int>(out.extra_x0.size()) * n;
   const int dof = R - Pall;
-  out.sigma = dof > 0 ? std::sqrt(2.0 * summary.final_cost / dof) : NAN;
+  out.sigma = dof > 0 ? std::sqrt(2.0 * out.cost / dof) : NAN;
   if (opt.covariance && dof > 0) {
     // Covariance from the Jacobian at the solution, column-scaled (the parameters differ by orders of
     // magnitude: residues of 1e-6 m next to pole angles) before the rank test, so that a refusal means

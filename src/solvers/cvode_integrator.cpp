@@ -1,4 +1,4 @@
-#include "cvode_integrator.hpp"
+#include "solvers/cvode_integrator.hpp"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "sundials_callbacks.hpp"
+#include "solvers/sundials_callbacks.hpp"
 
 namespace flexarm::solvers {
 namespace {

@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "ode_integrator.hpp"
+#include "solvers/ode_integrator.hpp"
 
 namespace flexarm::solvers {
 

@@ -1,6 +1,8 @@
 // Ipopt adapter (TNLP) for the P-form of the LQR / ARE. The only file that includes Ipopt headers.
 #include "flexarm/riccati/ipopt_lqr.hpp"
 
+#include "riccati/riccati_internal.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <vector>

@@ -1,4 +1,4 @@
-#include "lapack.hpp"
+#include "solvers/lapack.hpp"
 
 #include <cstdlib>
 #include <mutex>

@@ -1,4 +1,4 @@
-#include "scaled_jacobian.hpp"
+#include "solvers/scaled_jacobian.hpp"
 
 #include <algorithm>
 

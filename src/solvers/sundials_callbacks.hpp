@@ -9,7 +9,7 @@
 
 #include <fmt/format.h>
 
-#include "ode_integrator.hpp"
+#include "solvers/ode_integrator.hpp"
 
 namespace flexarm::solvers {
 

@@ -6,7 +6,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/learning/linear_plant.hpp"
+#include "flexarm/core/zoh.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/metrics.hpp"
 

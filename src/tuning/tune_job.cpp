@@ -12,7 +12,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/tuning/run_terms.hpp"
-#include "io/yaml_reader.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 
 namespace flexarm {
 namespace {

@@ -5,7 +5,7 @@
 /// Design: the arm is linearised at rest at q_lin (the reference's start, zero deflections), sampled
 /// with the zero-order hold of the control period T, and the running cost
 ///   int (x^T Q x + u^T R u) dt
-/// integrated exactly over each hold (Van Loan: learning/linear_plant.hpp) gives the DARE with the
+/// integrated exactly over each hold (Van Loan: core/zoh.hpp) gives the DARE with the
 /// cross term Sd; K solves it (riccati area, u = -K (x - x_lin)).
 ///
 /// Weights (docs/LEARNING.md, "The modal LQR"):
@@ -21,7 +21,7 @@
 #include <string>
 
 #include "flexarm/core/types.hpp"
-#include "flexarm/learning/linear_plant.hpp"
+#include "flexarm/core/zoh.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/riccati/riccati.hpp"
 

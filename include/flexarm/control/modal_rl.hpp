@@ -35,7 +35,7 @@
 #include "flexarm/control/state_estimator.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/learning/transition_fit.hpp"
-#include "flexarm/simulation/payload_schedule.hpp"
+#include "flexarm/model/payload_schedule.hpp"
 
 namespace flexarm {
 

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <string>
 
+#include "flexarm/core/error.hpp"
+
 namespace flexarm {
 
 /// Writes `content` to `path` via a temporary file in the same folder and a rename.
@@ -12,14 +14,23 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 /// What to do with an existing, non-empty output folder.
 enum class ExistingOutput {
   kRefuse,   ///< an InputError before any work (the default: nothing a user has is deleted)
-  kReplace,  ///< replaced on commit() (`--force`)
+  kReplace,  ///< replaced on commit() (the CLI's `--force`)
+};
+
+/// The output folder exists and may not be used: not a folder, or not empty and not to be replaced.
+/// The message names the path; the CLI says which flags change that.
+class ExistingOutputError : public InputError {
+ public:
+  ExistingOutputError(std::filesystem::path path, bool not_a_folder);
+  std::filesystem::path path;
+  bool not_a_folder;
 };
 
 /// A run directory staged under `<final>.tmp-<pid>`; removed unless commit() is called.
 class StagedDirectory {
  public:
-  /// @throws InputError when `final_path` exists and is not a folder, or is a non-empty folder and
-  /// `existing` is kRefuse (the message names the path and --force).
+  /// @throws ExistingOutputError when `final_path` exists and is not a folder, or is a non-empty folder
+  /// and `existing` is kRefuse.
   explicit StagedDirectory(std::filesystem::path final_path, ExistingOutput existing = ExistingOutput::kRefuse);
   ~StagedDirectory();
   StagedDirectory(const StagedDirectory&) = delete;
@@ -41,7 +52,7 @@ class StagedDirectory {
   int cleanup_slot_{-1};  ///< registered for removal on SIGINT/SIGTERM/SIGHUP (io/interrupt_cleanup)
 };
 
-/// Checks an output folder before any work: @throws InputError when `path` exists and is not a folder,
+/// Checks an output folder before any work: @throws ExistingOutputError when `path` exists and is not a folder,
 /// or is a non-empty folder and `existing` is kRefuse.
 void check_output_folder(const std::filesystem::path& path, ExistingOutput existing);
 

@@ -10,7 +10,7 @@
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/control/trajectory.hpp"
 #include "flexarm/model/arm_params.hpp"
-#include "flexarm/simulation/payload_schedule.hpp"
+#include "flexarm/model/payload_schedule.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
 namespace flexarm {

@@ -96,9 +96,6 @@ std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C);
 /// A^T X A - X + C = 0 by Smith's doubling (A must be Schur stable); nullopt if it does not converge.
 std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C);
 
-/// Ac^T X + X Ac + C = 0 (continuous problem) or Ac^T X Ac - X + C = 0 (discrete problem).
-std::optional<Mat> solve_closed_loop_equation(const RiccatiProblem& problem, const Mat& Ac, const Mat& C);
-
 /// One Newton (Kleinman / Hewer) step from gain K: the X of the closed loop, then the improved gain.
 struct NewtonIterate {
   Mat X, K;
@@ -113,13 +110,5 @@ RiccatiProblem normalized(const RiccatiProblem& problem);
 /// Bass's method in continuous time; discount continuation — Hewer's iteration on discounted DAREs with
 /// growing discount — in discrete time); nullopt with the reason otherwise.
 std::optional<Mat> stabilizing_gain(const RiccatiProblem& normalized_problem, std::string& why);
-
-/// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the
-/// long-double residual, the stabilising and near-boundary checks, and the status against `tol`.
-void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol);
-
-/// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error,
-/// unless certification already did).
-void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiResult& r);
 
 }  // namespace flexarm

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "flexarm/core/table.hpp"
-#include "flexarm/simulation/payload_schedule.hpp"
+#include "flexarm/model/payload_schedule.hpp"
 
 namespace flexarm {
 

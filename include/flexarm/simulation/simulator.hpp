@@ -18,7 +18,7 @@
 #include "flexarm/control/controller.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_model.hpp"
-#include "flexarm/simulation/payload_schedule.hpp"
+#include "flexarm/model/payload_schedule.hpp"
 
 namespace flexarm {
 

@@ -1,5 +1,5 @@
 #pragma once
-// Private to io: a YAML node that knows its file and key path, so that every error names the file,
+// A YAML node that knows its file and key path, so that every error names the file,
 // the line and column, the key and the offending value.
 #include <array>
 #include <initializer_list>

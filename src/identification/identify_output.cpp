@@ -1,4 +1,4 @@
-#include "flexarm/io/identify_output.hpp"
+#include "flexarm/identification/identify_output.hpp"
 
 #include <cmath>
 
@@ -73,7 +73,7 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
                     {"use", "the model maps u - u_mean to y - y_mean"}};
   }
   j["frequency_unit"] = freq_unit(job);
-  if (job.sample_time <= 0) j["time"] = "normalised (no time column and no --dt): frequencies in cycles/sample";
+  if (job.sample_time <= 0) j["time"] = "normalised (no time column and no sample time dt): frequencies in cycles/sample";
   nlohmann::json params, freqs = nlohmann::json::array(), damp = nlohmann::json::array();
   for (size_t k = 0; k < r.modes.size(); ++k) {
     const auto& m = r.modes[k];

@@ -1,4 +1,4 @@
-#include "flexarm/simulation/payload_schedule.hpp"
+#include "flexarm/model/payload_schedule.hpp"
 
 #include <algorithm>
 #include <limits>
