@@ -1,30 +1,51 @@
 include(GoogleTest)
 
+# flexarm_test(<name> LABEL <unit|cli> SOURCES ... [SLOW gtest-patterns...])
+# Every discovered test carries one label, <LABEL>-slow for those matching SLOW (above ~2.5 s on the
+# 2-core machine), <LABEL>-fast for the others (gtest_discover_tests of CMake 3.25 cannot give a
+# discovered test two labels). ctest's -L is a regular expression: `-L unit`, `-L cli`, `-L fast`,
+# `-LE slow`; `ctest --preset fast` runs the fast ones (under a minute).
 function(flexarm_test name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE flexarm_core GTest::gtest GTest::gtest_main flexarm_options nlohmann_json::nlohmann_json)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+  cmake_parse_arguments(PARSE_ARGV 1 T "" "LABEL" "SOURCES;SLOW")
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE flexarm::flexarm GTest::gtest GTest::gtest_main flexarm_options)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     FLEXARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     FLEXARM_BINARY="$<TARGET_FILE:flexarm>"
     FLEXARM_SHARED_DATA_DEFAULT="${FLEXARM_SHARED_DATA}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(T_SLOW)
+    list(JOIN T_SLOW ":" slow)
+    gtest_discover_tests(${name} TEST_FILTER "${slow}" DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 600 LABELS ${T_LABEL}-slow)
+    gtest_discover_tests(${name} TEST_FILTER "-${slow}" DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 600 LABELS ${T_LABEL}-fast)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${T_LABEL}-fast)
+  endif()
 endfunction()
 
-flexarm_test(beam_modes_test unit/beam_modes_test.cpp)
-flexarm_test(arm_model_test unit/arm_model_test.cpp)
-flexarm_test(simulator_test unit/simulator_test.cpp)
-flexarm_test(problem_test unit/problem_test.cpp)
-flexarm_test(learning_test unit/learning_test.cpp)
-flexarm_test(learners_test unit/learners_test.cpp)
-flexarm_test(control_test unit/control_test.cpp)
-flexarm_test(riccati_test unit/riccati_test.cpp)
-flexarm_test(identification_test unit/identification_test.cpp)
-flexarm_test(optimizer_test unit/optimizer_test.cpp)
-flexarm_test(tuning_test unit/tuning_test.cpp)
-flexarm_test(greybox_test unit/greybox_test.cpp)
-flexarm_test(modal_control_test unit/modal_control_test.cpp)
-flexarm_test(cli_test regression/cli_test.cpp)
+flexarm_test(beam_modes_test LABEL unit SOURCES unit/beam_modes_test.cpp)
+flexarm_test(arm_model_test LABEL unit SOURCES unit/arm_model_test.cpp)
+flexarm_test(simulator_test LABEL unit SOURCES unit/simulator_test.cpp)
+flexarm_test(problem_test LABEL unit SOURCES unit/problem_test.cpp)
+flexarm_test(learning_test LABEL unit SOURCES unit/learning_test.cpp)
+flexarm_test(learners_test LABEL unit SOURCES unit/learners_test.cpp)
+flexarm_test(control_test LABEL unit SOURCES unit/control_test.cpp)
+flexarm_test(riccati_test LABEL unit SOURCES unit/riccati_test.cpp
+             SLOW RiccatiIpopt.GainFormAgreesWithTheDirectSolutionOrSaysWhy)
+flexarm_test(identification_test LABEL unit SOURCES unit/identification_test.cpp)
+flexarm_test(optimizer_test LABEL unit SOURCES unit/optimizer_test.cpp)
+flexarm_test(tuning_test LABEL unit SOURCES unit/tuning_test.cpp
+             SLOW TuneSearch.GlobalSearchFindsTheRiccatiGain TuneSearch.LocalSearchFindsTheRiccatiGain
+                  TuneSearch.ReplayingPartOfTheJournalRetracesTheSameSearch)
+flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
+             SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord)
+flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
+flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
+             SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
+                  Cli.TuneShardsRunWithXargsAndMergedEqualTheSingleRun Cli.AnInterruptedRunLeavesNothingAndStopsItsGnuplots
+                  Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete)
 add_dependencies(cli_test flexarm)
 
 
@@ -32,4 +53,9 @@ add_dependencies(cli_test flexarm)
 # slurm-wlm and munge; skipped otherwise). `ctest -L slurm` runs it alone, `-LE slurm` leaves it out.
 add_test(NAME slurm_array_merge
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_array_test.sh $<TARGET_FILE:flexarm> ${PROJECT_SOURCE_DIR})
-set_tests_properties(slurm_array_merge PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900)
+set_tests_properties(slurm_array_merge PROPERTIES LABELS "cli-slow;slurm" SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# The installed package used by a project of its own (find_package(flexarm), flexarm::flexarm).
+add_test(NAME install_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install_consumer PROPERTIES LABELS cli-slow TIMEOUT 600)

@@ -20,7 +20,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "test_data.hpp"
+#include "test_support.hpp"
 
 namespace {
 
@@ -53,11 +53,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("flexarm_cli_" + name);
-  fs::remove_all(d);
-  return d;
-}
+using flexarm::testing::scratch;
 
 TEST(Cli, ModelJsonHasTheDocumentedKeysAndTheDeLucaFrequencies) {
   const CmdResult r = run("model " + kSource + "/problems/deluca_siciliano.yaml --json --q 0,0.5,0.001,0,0,0");
@@ -115,7 +111,7 @@ TEST(Cli, BadProblemExitsNonZeroAndWritesNothing) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out.string() + ".tmp-" + std::to_string(0)));
   for (const auto& e : fs::directory_iterator(out.parent_path()))
-    EXPECT_EQ(e.path().filename().string().find("flexarm_cli_bad"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find("bad"), std::string::npos) << e.path();
 }
 
 TEST(Cli, BadTorqueProfileNamesRowAndColumn) {
@@ -202,7 +198,7 @@ namespace {
 
 TEST(Cli, RiccatiJsonHasTheDocumentedKeys) {
   const std::string f = (flexarm::testing::shared_data() / "rl/subudhi_double_integrator.json").string();
-  if (!fs::exists(f)) GTEST_SKIP() << f;
+  FLEXARM_REQUIRE_DATA(f);
   const CmdResult r = run("riccati " + f + " --method all --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -278,7 +274,7 @@ TEST(Cli, RiccatiOfTheLinearisedArmTakesQAndRFromTheProblemFile) {
 TEST(Cli, RiccatiJsonOfAFailedMethodIsStillJson) {
   // DAREX 1.4 has a singular R and a known X: ipopt-gain refuses it; the JSON says why (exit 3).
   const std::string f = (flexarm::testing::shared_data() / "riccati/darex/darex_1_4.json").string();
-  if (!fs::exists(f)) GTEST_SKIP() << f;
+  FLEXARM_REQUIRE_DATA(f);
   const CmdResult r = run("riccati " + f + " --method ipopt-gain --json");
   EXPECT_EQ(r.code, 3) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -288,7 +284,7 @@ TEST(Cli, RiccatiJsonOfAFailedMethodIsStillJson) {
 
 TEST(Cli, LearnReachesTheRiccatiSolutionAndWritesItsRunDirectory) {
   const std::string f = (flexarm::testing::shared_data() / "rl/subudhi_double_integrator.json").string();
-  if (!fs::exists(f)) GTEST_SKIP() << f;
+  FLEXARM_REQUIRE_DATA(f);
   const fs::path out = scratch("learn");
   const CmdResult r = run("learn " + f + " --json --no-plots --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.out;
@@ -418,7 +414,7 @@ namespace {
 
 TEST(Cli, IdentifyModalOnTheDaisyRobotArmWritesItsRunDirectory) {
   const std::string f = (flexarm::testing::shared_data() / "daisy_robot_arm/robot_arm.dat").string();
-  if (!fs::exists(f)) GTEST_SKIP() << f;
+  FLEXARM_REQUIRE_DATA(f);
   const fs::path out = scratch("identify_arm");
   const CmdResult r = run("identify " + f + " --modal 2 --columns u,y --json --no-plots --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.out;
@@ -438,7 +434,7 @@ TEST(Cli, IdentifyModalOnTheDaisyRobotArmWritesItsRunDirectory) {
 
 TEST(Cli, IdentifyModalMimoCdPlayerArmReportsPerOutputFit) {
   const std::string f = (flexarm::testing::shared_data() / "daisy_cd_player_arm/CD_player_arm.csv").string();
-  if (!fs::exists(f)) GTEST_SKIP() << f;
+  FLEXARM_REQUIRE_DATA(f);
   const fs::path out = scratch("identify_cd");
   const CmdResult r =
       run("identify " + f + " --modal 2 --inputs u1,u2 --outputs y1,y2 --json --no-plots --out " + out.string());

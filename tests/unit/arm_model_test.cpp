@@ -10,18 +10,12 @@
 #include "flexarm/core/quadrature.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
-ArmParams deluca() {
-  ArmParams p;
-  p.links[0] = {0.5, 0.2, 1.0, 2};
-  p.links[1] = {0.5, 0.2, 1.0, 2};
-  p.hubs[0] = {0.0, 0.1};
-  p.hubs[1] = {1.0, 0.1};
-  p.payload = {0.1, 0.0005};
-  return p;
-}
+using testing::deluca;
 
 ArmParams paper_like(int n1, int n2) {
   ArmParams p;
@@ -119,7 +113,7 @@ TEST_P(ArmModelTest, InertiaMatrixIsSymmetricPositiveDefinite) {
     const Vec q = random_q(g, model.nq());
     Mat B;
     mass_matrix(model.nominal_inertia(), q, B);
-    EXPECT_LE((B - B.transpose()).norm(), 1e-15 * B.norm());
+    FLEXARM_EXPECT_MATRIX_NEAR(B, B.transpose(), 1e-15 * B.norm());
     Eigen::SelfAdjointEigenSolver<Mat> eig(B);
     EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
   }
@@ -168,7 +162,7 @@ TEST_P(ArmModelTest, InertiaDerivativeMatchesFiniteDifferences) {
     qm(k) -= h;
     mass_matrix(model.nominal_inertia(), qp, Bp);
     mass_matrix(model.nominal_inertia(), qm, Bm);
-    EXPECT_LE((dB - (Bp - Bm) / (2 * h)).norm(), 1e-8 * (1.0 + dB.norm())) << "k = " << k;
+    FLEXARM_EXPECT_MATRIX_NEAR(dB, (Bp - Bm) / (2 * h), 1e-8 * (1.0 + dB.norm())) << "k = " << k;
   }
 }
 
@@ -195,7 +189,7 @@ TEST_P(ArmModelTest, BiasForcesFollowTheLagrangian) {
       mass_matrix(model.nominal_inertia(), qm, Bm);
       ref(i) -= 0.5 * (qd.dot(Bp * qd) - qd.dot(Bm * qd)) / (2 * eps);
     }
-    EXPECT_LE((h - ref).norm(), 1e-7 * (1.0 + ref.norm()));
+    FLEXARM_EXPECT_MATRIX_NEAR(h, ref, 1e-7 * (1.0 + ref.norm()));
   }
 }
 
@@ -215,7 +209,7 @@ TEST_P(ArmModelTest, ChristoffelMatrixPassivityProperty) {
     Vec h;
     bias_forces(model.nominal_inertia(), q, qd, ws, h);
     const double scale = 1.0 + Bdot.norm() * qd.norm();
-    EXPECT_LE((C * qd - h).norm(), 1e-14 * scale);
+    FLEXARM_EXPECT_MATRIX_NEAR(C * qd, h, 1e-14 * scale);
     const Mat N = Bdot - 2.0 * C;
     EXPECT_LE((N + N.transpose()).norm(), 1e-14 * scale);      // Bdot - 2C is skew-symmetric
     EXPECT_LE(std::abs(qd.dot((0.5 * Bdot - C) * qd)), 1e-14 * scale * qd.norm());
@@ -252,9 +246,9 @@ TEST_P(ArmModelTest, LinearisationMatchesFiniteDifferences) {
     um(j) -= h;
     Bu.col(j) = (f(x, up) - f(x, um)) / (2 * h);
   }
-  EXPECT_LE((lin.A - A).norm(), 1e-6 * A.norm());
-  EXPECT_LE((lin.Bu - Bu).norm(), 1e-6 * Bu.norm());
-  EXPECT_LE((lin.xdot0 - f(x, tau)).norm(), 1e-12 * lin.xdot0.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(lin.A, A, 1e-6 * A.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(lin.Bu, Bu, 1e-6 * Bu.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(lin.xdot0, f(x, tau), 1e-12 * lin.xdot0.norm());
 }
 
 TEST_P(ArmModelTest, PayloadChangeAltersOnlyMassTermsAsAPointMassAtTheTip) {
@@ -284,7 +278,7 @@ TEST_P(ArmModelTest, PayloadChangeAltersOnlyMassTermsAsAPointMassAtTheTip) {
   r.segment(2, model.n_modes(0)) = model.modes(0).dphi_tip;
   r.segment(2 + model.n_modes(0), model.n_modes(1)) = model.modes(1).dphi_tip;
   const Mat expected = 0.25 * J.transpose() * J + 0.003 * r * r.transpose();
-  EXPECT_LE((B1 - B0 - expected).norm(), 1e-8 * expected.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(B1 - B0, expected, 1e-8 * expected.norm());
 }
 
 INSTANTIATE_TEST_SUITE_P(Arms, ArmModelTest,
@@ -307,7 +301,7 @@ TEST(ArmModel, DeLucaSicilianoClosedFormDiffersFromTheConsistentExpansionAsPubli
   q0.tail(4).setZero();
   mass_matrix(cons.nominal_inertia(), q0, Bc);
   mass_matrix(dls.nominal_inertia(), q0, Bd);
-  EXPECT_LE((Bc - Bd).norm(), 1e-15 * Bc.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(Bc, Bd, 1e-15 * Bc.norm());
   mass_matrix(cons.nominal_inertia(), q, Bc);
   mass_matrix(dls.nominal_inertia(), q, Bd);
   const Mat dB = Bd - Bc;
@@ -434,12 +428,12 @@ TEST_P(ArmModelTest, JointSpaceInversionGivesTheCommandedJointAcceleration) {
     const auto js = joint_space_dynamics(model, model.nominal_inertia(), q, qd, ws);
     const Vec2 tau = js.M * a + js.N;
     ASSERT_TRUE(forward_dynamics(model, model.nominal_inertia(), q, qd, tau, ws2));
-    EXPECT_LE((ws2.qdd.head(2) - a).norm(), 1e-8 * (1.0 + a.norm()));  // 4 + 4 modes: K ~ 1e5
+    FLEXARM_EXPECT_MATRIX_NEAR(ws2.qdd.head(2), a, 1e-8 * (1.0 + a.norm()));  // 4 + 4 modes: K ~ 1e5
     // and M is the inverse of the joint block of B^-1 (the inertia the joints see)
     Mat B;
     mass_matrix(model.nominal_inertia(), q, B);
     const Mat2 Binv_tt = B.inverse().topLeftCorner(2, 2);
-    EXPECT_LE((js.M - Binv_tt.inverse()).norm(), 1e-10 * js.M.norm());
+    FLEXARM_EXPECT_MATRIX_NEAR(js.M, Binv_tt.inverse(), 1e-10 * js.M.norm());
   }
 }
 

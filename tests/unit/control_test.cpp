@@ -13,6 +13,8 @@
 #include "flexarm/learning/policy_iteration.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
@@ -98,7 +100,7 @@ TEST(SlotineLi, RegressorIsExactlyThePayloadSensitivityOfTheRigidModel) {
   mass_matrix(terms, q, B);
   coriolis_matrix(terms, q, qd, C);
   const Vec2 direct = B.topLeftCorner(2, 2) * qddr + C.topLeftCorner(2, 2) * qdr;
-  EXPECT_LE((known + Y * Vec2(pay.mass, pay.inertia) - direct).norm(), 1e-13 * direct.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(known + Y * Vec2(pay.mass, pay.inertia), direct, 1e-13 * direct.norm());
 }
 
 TEST(SlotineLi, LyapunovFunctionDoesNotIncreaseUnderPayloadMismatch) {
@@ -156,7 +158,7 @@ TEST(ActorCritic, OnARigidPlantPolicyIterationReachesTheSampledLqrGain) {
   const Mat& Kstar = it.back().K;
   EXPECT_NEAR(Kstar(0, 0), 1.0, 0.02);  // continuous-time LQR: Kp = 1, Kd = sqrt(3)
   EXPECT_NEAR(Kstar(0, 2), std::sqrt(3.0), 0.02);
-  EXPECT_LE((rl.gain() - Kstar).norm(), 5e-3 * Kstar.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(rl.gain(), Kstar, 5e-3 * Kstar.norm());
   EXPECT_FALSE(rl.learning());  // it converged and stopped probing
   ASSERT_FALSE(rl.updates().rows.empty());
   EXPECT_LE(rl.updates().rows.size(), 12u);
@@ -181,8 +183,8 @@ TEST(TipTrajectory, InverseKinematicsReproducesTheTipPathAndItsDerivatives) {
       EXPECT_EQ(r.pos(1) < 0, up);
       const double h = 1e-5;
       const auto rp = t.at(time + h), rm = t.at(time - h);
-      EXPECT_LE(((rp.pos - rm.pos) / (2 * h) - r.vel).norm(), 1e-7);
-      EXPECT_LE(((rp.vel - rm.vel) / (2 * h) - r.acc).norm(), 1e-6);
+      FLEXARM_EXPECT_MATRIX_NEAR((rp.pos - rm.pos) / (2 * h), r.vel, 1e-7);
+      FLEXARM_EXPECT_MATRIX_NEAR((rp.vel - rm.vel) / (2 * h), r.acc, 1e-6);
     }
   }
 }

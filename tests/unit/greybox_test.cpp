@@ -10,6 +10,8 @@
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
+
+#include "test_support.hpp"
 #include "simulated_record.hpp"
 
 namespace flexarm {
@@ -35,7 +37,7 @@ TEST(GreyBoxModel, TemplatedDynamicsAgreeWithTheSimulatorsAtAnyPayload) {
     Vec xdot;
     ASSERT_TRUE(gm.derivative(values.data(), Vec(x), tau, xdot));
     ASSERT_TRUE(forward_dynamics(model, model.inertia_terms(pay), x.head(n), x.tail(n), tau, ws));
-    EXPECT_LE((xdot.tail(n) - ws.qdd).norm(), 1e-10 * ws.qdd.norm()) << "trial " << trial;
+    FLEXARM_EXPECT_MATRIX_NEAR(xdot.tail(n), ws.qdd, 1e-10 * ws.qdd.norm()) << "trial " << trial;
     EXPECT_EQ(xdot.head(n), x.tail(n));
   }
 }
@@ -47,7 +49,7 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
   const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
   const double e1 = 1.3 * p.plant.links[0].EI, e2 = 0.7 * p.plant.links[1].EI;
   const ArmModel stiff(with_problem_values(p, {{"plant.links[0].EI", e1}, {"plant.links[1].EI", e2}}).plant);
-  EXPECT_LE((stiff.modes(0).phi_tip - gm.nominal_model().modes(0).phi_tip).norm(), 1e-12);
+  FLEXARM_EXPECT_MATRIX_NEAR(stiff.modes(0).phi_tip, gm.nominal_model().modes(0).phi_tip, 1e-12);
   const int n = stiff.nq();
   Vec x = Vec::LinSpaced(2 * n, -0.3, 0.4);
   x.segment(2, n - 2) *= 1e-3;
@@ -57,7 +59,7 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
   ASSERT_TRUE(gm.derivative(values.data(), x, tau, xdot));
   ArmWorkspace ws(stiff);
   ASSERT_TRUE(forward_dynamics(stiff, stiff.nominal_inertia(), x.head(n), x.tail(n), tau, ws));
-  EXPECT_LE((xdot.tail(n) - ws.qdd).norm(), 1e-10 * ws.qdd.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(xdot.tail(n), ws.qdd, 1e-10 * ws.qdd.norm());
 }
 
 

@@ -17,7 +17,7 @@
 #include "flexarm/io/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
-#include "test_data.hpp"
+#include "test_support.hpp"
 
 namespace flexarm {
 namespace {
@@ -234,7 +234,7 @@ TEST(Identification, ADeadInputIsReportedAsNotIdentifiable) {
 
 TEST(Identification, DaisyRobotArmOrderFourMeetsTheGoal) {
   const auto f = testing::shared_data() / "daisy_robot_arm" / "robot_arm.dat";
-  if (!std::filesystem::exists(f)) GTEST_SKIP() << "DaISy data not found at " << f;
+  FLEXARM_REQUIRE_DATA(f);
   const Mat data = read_whitespace_columns(f.string(), {"u", "y"});
   ASSERT_EQ(data.rows(), 1024);
   const Mat ue = data.topRows(512).leftCols(1), ye = data.topRows(512).rightCols(1);

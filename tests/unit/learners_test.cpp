@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "test_data.hpp"
+#include "test_support.hpp"
 
 #include <cmath>
 #include <cstdlib>
@@ -92,13 +92,13 @@ TEST(LinearPlant, ExactIntervalIntegralsAgreeWithCvode) {
     LinearPlant exact(true, p.A, p.B, alpha, none, 1), ode(true, p.A, p.B, alpha, zero_sines, 1);
     const IntervalData a = exact.interval(x, K, 0.37), b = ode.interval(x, K, 0.37);
     ASSERT_TRUE(a.ok() && b.ok()) << b.error;
-    EXPECT_LE((a.x1 - b.x1).norm(), 1e-10 * a.x1.norm()) << alpha;
-    EXPECT_LE((a.x_end - b.x_end).norm(), 1e-10 * a.x_end.norm()) << alpha;
-    EXPECT_LE((a.Ixx - b.Ixx).norm(), 1e-10 * a.Ixx.norm()) << alpha;
-    EXPECT_LE((a.Ixu - b.Ixu).norm(), 1e-10 * a.Ixu.norm()) << alpha;
+    FLEXARM_EXPECT_MATRIX_NEAR(a.x1, b.x1, 1e-10 * a.x1.norm()) << alpha;
+    FLEXARM_EXPECT_MATRIX_NEAR(a.x_end, b.x_end, 1e-10 * a.x_end.norm()) << alpha;
+    FLEXARM_EXPECT_MATRIX_NEAR(a.Ixx, b.Ixx, 1e-10 * a.Ixx.norm()) << alpha;
+    FLEXARM_EXPECT_MATRIX_NEAR(a.Ixu, b.Ixu, 1e-10 * a.Ixu.norm()) << alpha;
     // The closed-loop end point is the matrix exponential's.
     const Mat Phi = ((p.A - p.B * K) * 0.37).exp();
-    EXPECT_LE((a.x_end - Phi * x).norm(), 1e-13 * x.norm());
+    FLEXARM_EXPECT_MATRIX_NEAR(a.x_end, Phi * x, 1e-13 * x.norm());
   }
 }
 
@@ -204,7 +204,7 @@ TEST(Learners, BadInputIsRefusedWithTheKey) {
 
 TEST(Learners, JiangEngineOffPolicyRunReproducesThePublishedGains) {
   const fs::path f = shared_data() / "rl" / "jiang_radpbook_ch2ex2_engine.json";
-  if (!fs::exists(f)) GTEST_SKIP() << f << " not found (set FLEXARM_SHARED_DATA)";
+  FLEXARM_REQUIRE_DATA(f);
   LearnProblem lp = load_learn_problem(f.string());
   // The case's settings: K0 = 0, one trajectory from x0 of N = 100 intervals of T = 0.01 s, 100 sines
   // per input. On 1 s of data the slow third state barely moves and the regression has condition

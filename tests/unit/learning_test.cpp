@@ -10,6 +10,8 @@
 #include "flexarm/core/stein.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
@@ -35,7 +37,7 @@ TEST(QuadraticCritic, WeightsAndMatrixAreInverseMapsAndMatchTheQuadraticForm) {
   for (int i = 0; i < 16; ++i) M.data()[i] = d(g);
   const Mat P = M * M.transpose();
   const Vec W = matrix_to_weights(P);
-  EXPECT_LE((weights_to_matrix(W, 4) - P).norm(), 1e-15 * P.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(weights_to_matrix(W, 4), P, 1e-15 * P.norm());
   Vec x(4), psi(10);
   for (int i = 0; i < 4; ++i) x(i) = d(g);
   quadratic_basis(x, psi);
@@ -49,7 +51,7 @@ TEST(Stein, SolvesTheDiscreteLyapunovEquation) {
   const Mat Q = Mat::Identity(4, 4);
   const auto P = solve_stein(Ac, Q, 0.99);
   ASSERT_TRUE(P.has_value());
-  EXPECT_LE((*P - Q - 0.99 * Ac.transpose() * *P * Ac).norm(), 1e-10 * P->norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(*P - Q, 0.99 * Ac.transpose() * *P * Ac, 1e-10 * P->norm());
 }
 
 TEST(PolicyIteration, HewerConvergesToTheContinuousLqrGainAsTheSamplePeriodShrinks) {
@@ -66,7 +68,7 @@ TEST(PolicyIteration, HewerConvergesToTheContinuousLqrGainAsTheSamplePeriodShrin
     EXPECT_NEAR(K(1, 1), 1.0, 2 * T);
     EXPECT_NEAR(K(0, 1), 0.0, 1e-12);
     // converged: the last two iterates agree to round-off
-    EXPECT_LE((it[29].K - it[28].K).norm(), 1e-12);
+    FLEXARM_EXPECT_MATRIX_NEAR(it[29].K, it[28].K, 1e-12);
   }
 }
 
@@ -96,9 +98,9 @@ TEST(PolicyIteration, LeastSquaresCriticWithExactDataReproducesHewerIterateByIte
     }
     const auto fit = fit_critic_least_squares(xs, xns, rs, gamma);
     ASSERT_TRUE(fit.ok) << fit.reason;
-    EXPECT_LE((fit.P - hewer[static_cast<size_t>(l)].P).norm(), 1e-8 * hewer[static_cast<size_t>(l)].P.norm()) << l;
+    FLEXARM_EXPECT_MATRIX_NEAR(fit.P, hewer[static_cast<size_t>(l)].P, 1e-8 * hewer[static_cast<size_t>(l)].P.norm()) << l;
     K = improve_policy(A, B, Rd, fit.P, gamma);
-    EXPECT_LE((K - hewer[static_cast<size_t>(l)].K).norm(), 1e-8 * K.norm()) << l;
+    FLEXARM_EXPECT_MATRIX_NEAR(K, hewer[static_cast<size_t>(l)].K, 1e-8 * K.norm()) << l;
   }
 }
 

@@ -9,6 +9,8 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/tuning/optimizer.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
@@ -37,7 +39,7 @@ TEST(Optimizer, LocalAlgorithmsFindTheMinimumOfAQuadratic) {
     s.xtol_rel = 1e-10;
     const auto r = minimize(f, Vec::Zero(3), box({-5, -5, -5}, {5, 5, 5}), s);
     ASSERT_TRUE(r.found);
-    EXPECT_LE((r.best_x - xs).norm(), 1e-5) << r.status;
+    FLEXARM_EXPECT_MATRIX_NEAR(r.best_x, xs, 1e-5) << r.status;
     EXPECT_EQ(r.evaluations, static_cast<int>(r.history.size()));
   }
 }

@@ -11,6 +11,8 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/atomic_output.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
@@ -37,7 +39,7 @@ TEST(Problem, PaperProblemDerivesSectionPropertiesAndKeepsTheDocumentedValues) {
 
 TEST(Problem, ResolvedYamlRoundTripsExactly) {
   const Problem p = load_problem(kSource + "/problems/paper.yaml");
-  const auto dir = std::filesystem::temp_directory_path() / "flexarm_problem_roundtrip";
+  const auto dir = flexarm::testing::scratch("problem_roundtrip");
   std::filesystem::create_directories(dir);
   const auto file = dir / "resolved.yaml";
   write_file_atomic(file, to_yaml(p));
@@ -72,7 +74,7 @@ TEST(Problem, TheLiteralDeLucaSicilianoExpansionIsChosenAndKeptInTheResolvedProb
   const Problem p = load_problem(kSource + "/problems/deluca_siciliano_literal.yaml");
   EXPECT_EQ(p.plant.inertia_expansion, InertiaExpansion::kDeLucaSiciliano);
   EXPECT_NE(to_yaml(p).find("inertia_expansion: de_luca_siciliano"), std::string::npos);
-  const auto dir = std::filesystem::temp_directory_path() / "flexarm_problem_expansion";
+  const auto dir = flexarm::testing::scratch("problem_expansion");
   std::filesystem::create_directories(dir);
   write_file_atomic(dir / "resolved.yaml", to_yaml(p));
   EXPECT_EQ(load_problem((dir / "resolved.yaml").string()).plant.inertia_expansion, InertiaExpansion::kDeLucaSiciliano);

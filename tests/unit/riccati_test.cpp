@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "test_data.hpp"
+#include "test_support.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -59,7 +59,7 @@ std::map<std::string, Reference> reference_table(const fs::path& readme) {
 
 TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
   const fs::path root = shared_data() / "riccati";
-  if (!fs::exists(root / "README.md")) GTEST_SKIP() << "shared data not found at " << root;
+  FLEXARM_REQUIRE_DATA(root / "README.md");
   const auto ref = reference_table(root / "README.md");
   ASSERT_GE(ref.size(), 40u);
   int checked = 0;
@@ -157,7 +157,7 @@ TEST(Riccati, RandomProblemsAgreeAcrossMethods) {
       o.method = m2;
       const auto b = solve_riccati(p, o);
       ASSERT_TRUE(b.ok()) << trial << " " << to_string(m2) << ": " << b.message;
-      EXPECT_LE((a.X - b.X).norm(), 1e-9 * a.X.norm()) << trial;
+      FLEXARM_EXPECT_MATRIX_NEAR(a.X, b.X, 1e-9 * a.X.norm()) << trial;
     }
     EXPECT_LE(a.residual_rel, 1e-12) << trial;
   }
@@ -190,7 +190,7 @@ TEST(Riccati, DiscreteUnstablePlantsGetAStabilisingK0ByDiscountContinuation) {
     o.method = RiccatiMethod::kNewton;
     const auto nt = solve_riccati(p, o);
     ASSERT_TRUE(nt.ok()) << trial << ": " << nt.message;
-    EXPECT_LE((nt.X - direct.X).norm(), 1e-9 * direct.X.norm()) << trial;
+    FLEXARM_EXPECT_MATRIX_NEAR(nt.X, direct.X, 1e-9 * direct.X.norm()) << trial;
   }
   EXPECT_GE(unstable, 6);
   // An unreachable unstable mode: no stabilising gain, and the reason says so.
@@ -227,9 +227,9 @@ TEST(Riccati, KleinmanIteratesFromAGivenGainAreReproducedIterateByIterate) {
       }
     const Vec x = L.fullPivLu().solve(-Eigen::Map<const Vec>(C.data(), n * n));
     const Mat X = Eigen::Map<const Mat>(x.data(), n, n);
-    EXPECT_LE((it[k].X - X).norm(), 1e-12 * X.norm()) << k;
+    FLEXARM_EXPECT_MATRIX_NEAR(it[k].X, X, 1e-12 * X.norm()) << k;
     K = p.R.ldlt().solve(p.B.transpose() * X);
-    EXPECT_LE((it[k].K - K).norm(), 1e-12 * K.norm()) << k;
+    FLEXARM_EXPECT_MATRIX_NEAR(it[k].K, K, 1e-12 * K.norm()) << k;
   }
 }
 
@@ -254,13 +254,13 @@ TEST(Riccati, HewerIteratesAndTheDiscountedDareMatchThePolicyIterationOfTheLearn
   const auto ref = hewer_iterates(p.A, p.B, p.Q, p.R, K0, gamma, 5);
   ASSERT_EQ(mine.size(), ref.size());
   for (size_t k = 0; k < ref.size(); ++k) {
-    EXPECT_LE((mine[k].X - ref[k].P).norm(), 1e-9 * ref[k].P.norm()) << k;
-    EXPECT_LE((mine[k].K - ref[k].K).norm(), 1e-9 * ref[k].K.norm()) << k;
+    FLEXARM_EXPECT_MATRIX_NEAR(mine[k].X, ref[k].P, 1e-9 * ref[k].P.norm()) << k;
+    FLEXARM_EXPECT_MATRIX_NEAR(mine[k].K, ref[k].K, 1e-9 * ref[k].K.norm()) << k;
   }
   const auto r = solve_riccati(p);
   ASSERT_TRUE(r.ok()) << r.message;
   const auto conv = hewer_iterates(p.A, p.B, p.Q, p.R, K0, gamma, 60);
-  EXPECT_LE((r.K - conv.back().K).norm(), 1e-9 * r.K.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(r.K, conv.back().K, 1e-9 * r.K.norm());
 }
 
 TEST(Riccati, ContinuousDiscountShiftsA) {
@@ -270,7 +270,7 @@ TEST(Riccati, ContinuousDiscountShiftsA) {
   q.A -= 0.2 * Mat::Identity(4, 4);
   const auto a = solve_riccati(p), b = solve_riccati(q);
   ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_LE((a.X - b.X).norm(), 1e-13 * b.X.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(a.X, b.X, 1e-13 * b.X.norm());
 }
 
 // CAREX 2.5 (Laub's H-infinity example) at margins the collection does not have: A = [3-e 1; 4 2-e],
@@ -342,7 +342,7 @@ TEST(Riccati, UnstabilisableAndBadInputsAreRejectedWithTheCause) {
 
 TEST(Riccati, PaperDoubleIntegratorFileIfPresent) {
   const fs::path f = shared_data() / "rl" / "subudhi_double_integrator.json";
-  if (!fs::exists(f)) GTEST_SKIP() << f << " not found";
+  FLEXARM_REQUIRE_DATA(f);
   const auto in = load_riccati_input(f.string());
   const auto r = solve_riccati(in.problem);
   ASSERT_TRUE(r.ok()) << r.message;
@@ -360,7 +360,7 @@ namespace {
 
 TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
   const fs::path root = shared_data() / "riccati";
-  if (!fs::exists(root)) GTEST_SKIP() << "shared data not found at " << root;
+  FLEXARM_REQUIRE_DATA(root);
   int agreed = 0, refused = 0;
   for (const char* dir : {"carex", "darex"})
     for (const auto& e : fs::directory_iterator(root / dir)) {
@@ -396,7 +396,7 @@ TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
 // the same contract as the P-form — agreement with the direct solution to 1e-9 or a status saying why.
 TEST(RiccatiIpopt, GainFormAgreesWithTheDirectSolutionOrSaysWhy) {
   const fs::path root = shared_data() / "riccati";
-  if (!fs::exists(root)) GTEST_SKIP() << "shared data not found at " << root;
+  FLEXARM_REQUIRE_DATA(root);
   int agreed = 0, other = 0;
   for (const char* dir : {"carex", "darex"})
     for (const auto& e : fs::directory_iterator(root / dir)) {
@@ -460,7 +460,7 @@ TEST(RiccatiIpopt, DoubleIntegratorInBothTimeDomains) {
   r = solve_lqr_ipopt(p, o);
   ASSERT_TRUE(r.ok()) << r.message;
   const auto d = solve_riccati(p);
-  EXPECT_LE((r.X - d.X).norm(), 1e-9 * d.X.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(r.X, d.X, 1e-9 * d.X.norm());
 }
 
 }  // namespace

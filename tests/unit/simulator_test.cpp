@@ -10,18 +10,12 @@
 
 #include "flexarm/model/arm_dynamics.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
-ArmParams deluca() {
-  ArmParams p;
-  p.links[0] = {0.5, 0.2, 1.0, 2};
-  p.links[1] = {0.5, 0.2, 1.0, 2};
-  p.hubs[0] = {0.0, 0.1};
-  p.hubs[1] = {1.0, 0.1};
-  p.payload = {0.1, 0.0005};
-  return p;
-}
+using testing::deluca;
 
 class ZeroTorque final : public Controller {
  public:
@@ -216,7 +210,7 @@ TEST_P(EveryMethod, ClosedLoopSampledRunAgreesWithATightBdfReference) {
   const bool cvode = GetParam() == "bdf" || GetParam() == "adams";
   const Vec ref = run("bdf", 1e-12, 1e-14);
   const Vec x = cvode ? run(GetParam(), 1e-10, 1e-12) : run(GetParam(), 1e-8, 1e-10);
-  EXPECT_LE((x - ref).norm(), 1e-6 * ref.norm()) << GetParam();
+  FLEXARM_EXPECT_MATRIX_NEAR(x, ref, 1e-6 * ref.norm()) << GetParam();
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod, ::testing::ValuesIn(simulation_methods()),

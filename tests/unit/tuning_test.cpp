@@ -21,6 +21,8 @@
 #include "flexarm/tuning/run_terms.hpp"
 #include "flexarm/tuning/tune_search.hpp"
 
+#include "test_support.hpp"
+
 namespace flexarm {
 namespace {
 
@@ -62,7 +64,7 @@ TEST(RunTerms, StabilityOfTheRigidComputedTorqueLoopIsThatOfTheSampledDoubleInte
   // controller's differenced torque map.
   const TuneJob job = lqr_job();
   for (const auto& [kp, kd] : {std::pair{3.0, 3.0}, std::pair{1.0, kSqrt3}, std::pair{400.0, 5.0}, std::pair{1e4, 2500.0}}) {
-    SCOPED_TRACE(testing::Message() << "kp " << kp << " kd " << kd);
+    SCOPED_TRACE(::testing::Message() << "kp " << kp << " kd " << kd);
     const Problem p = with_gains(job.scenarios[0].problem, kp, kd);
     const ArmModel model(p.plant);
     auto c = make_controller("ct_pid", p, model);
@@ -366,7 +368,7 @@ TEST(TuneJournal, EntriesRoundTripExactlyAndATornLastLineIsDropped) {
   EXPECT_EQ(back.eval.scenarios[1].terms, e.eval.scenarios[1].terms);
   EXPECT_EQ(back.eval.scenarios[1].constraints, e.eval.scenarios[1].constraints);
 
-  const auto path = std::filesystem::temp_directory_path() / "flexarm_journal_test.jsonl";
+  const auto path = flexarm::testing::scratch("journal_test.jsonl");
   const std::string line = journal_line(e);
   {
     std::ofstream out(path);
@@ -383,7 +385,7 @@ TEST(TuneJournal, EntriesRoundTripExactlyAndATornLastLineIsDropped) {
     read_journal(path.string());
     ADD_FAILURE() << "accepted";
   } catch (const InputError& err) {
-    EXPECT_NE(std::string(err.what()).find("flexarm_journal_test.jsonl:2"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("journal_test.jsonl:2"), std::string::npos) << err.what();
   }
   std::filesystem::remove(path);
 }
