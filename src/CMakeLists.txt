@@ -52,6 +52,9 @@ flexarm_area(io
   SOURCES io/yaml_reader.cpp io/problem.cpp io/problem_keys.cpp io/problem_setup.cpp io/csv.cpp
           io/atomic_output.cpp io/process.cpp io/input_file.cpp io/interrupt_cleanup.cpp io/run_output.cpp
           io/plots.cpp io/riccati_input.cpp io/learn_problem.cpp io/learn_output.cpp solvers/versions.cpp
+          io/controller_registry.cpp io/controllers/pd.cpp io/controllers/ct_pid.cpp io/controllers/adaptive.cpp
+          io/controllers/rl.cpp io/controllers/lqr.cpp io/controllers/rl_modal.cpp
+  PRIVATE_HEADERS io/controller_support.hpp
   PUBLIC flexarm_simulation yaml-cpp nlohmann_json::nlohmann_json
   # versions.cpp reads the version macros of every library (headers only)
   PRIVATE $<BUILD_INTERFACE:CLI11::CLI11> $<BUILD_INTERFACE:Ceres::ceres> $<BUILD_INTERFACE:PkgConfig::IPOPT>

@@ -77,7 +77,7 @@ LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
   hold->offset_deg = {p.reference()->at(0.0).pos(0) * 180.0 / M_PI, p.reference()->at(0.0).pos(1) * 180.0 / M_PI};
   setup.trajectory = hold;
   // rl_modal with learning off is exactly "K0 + probing, recorded".
-  p.controllers.has_rl_modal = true;
+  p.controllers.given.insert("rl_modal");
   p.controllers.rl_modal.probing = src.probing;
   p.controllers.rl_modal.state = src.state;
   p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (io/learn_problem)

@@ -72,7 +72,7 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
     in.problem.Q = p.lqr_Q;
     in.problem.R = p.lqr_R;
     in.note = fmt::format("Q, R from the key 'lqr' of {}", a.plant);
-  } else if (p.controllers.has_lqr) {
+  } else if (p.controllers.defines("lqr")) {
     const LqrWeights w = lqr_weights(p, model);
     in.problem.Q = w.Q;
     in.problem.R = w.R;
@@ -92,7 +92,7 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
     in.problem.R = Eigen::Vector2d(rl.R[0], rl.R[1]).asDiagonal();
     in.note = fmt::format("no key 'lqr' in {}: Q, R are controllers.rl's {} weights on the joint angles and rates, "
                           "deflections unweighted",
-                          a.plant, p.controllers.has_rl ? "" : "(default) ");
+                          a.plant, p.controllers.defines("rl") ? "" : "(default) ");
   }
   return in;
 }

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "flexarm/io/controller_registry.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/csv.hpp"
@@ -122,7 +123,8 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   sim->add_option("problem", sa->problem, "Problem YAML file")->required();
   sim->add_option("--torque", sa->torque, "Open-loop torque profile CSV (columns t,tau1,tau2; piecewise constant)");
   sim->add_option("--controller", sa->controller,
-                  "Controller defined in the problem: pd | ct_pid | adaptive | rl | lqr | rl_modal | none (default: the first of run.controllers)");
+                  "Controller defined in the problem: " + controller_kind_names(" | ") +
+                      " | none (default: the first of run.controllers)");
   sim->add_option("--q0", sa->q0, "Initial configuration q (nq comma-separated values)")->delimiter(',');
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");

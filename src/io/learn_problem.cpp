@@ -119,7 +119,7 @@ void read_tlfm_source(const YamlReader& root, const std::string& path, LearnProb
   src.problem = file.lexically_normal().string();
   if (!std::filesystem::exists(src.problem)) t.child("problem").fail(fmt::format("no such file: {}", src.problem));
   const Problem tp = load_problem(src.problem);
-  if (!tp.controllers.has_rl) t.child("problem").fail("the problem defines no controllers.rl (its inner loop and K0)");
+  if (!tp.controllers.defines("rl")) t.child("problem").fail("the problem defines no controllers.rl (its inner loop and K0)");
   src.payload_mass = t.get_double("payload_mass", tp.plant.payload.mass);
   if (!(src.payload_mass >= 0)) t.child("payload_mass").fail(fmt::format("must be >= 0, got {}", src.payload_mass));
   auto positive = [&](const char* key, double fallback) {

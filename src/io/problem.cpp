@@ -12,19 +12,19 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/controller_registry.hpp"
 #include "flexarm/io/yaml_reader.hpp"
+#include "io/controller_support.hpp"
 
 namespace flexarm {
-namespace {
+namespace io::detail {
 
-using io::YamlReader;
-
-double positive(const YamlReader& r, const std::string& key, std::optional<double> fallback = std::nullopt) {
+double positive(const YamlReader& r, const std::string& key, std::optional<double> fallback) {
   const double v = r.get_double(key, fallback);
   if (!(v > 0.0)) r.child(key).fail(fmt::format("must be positive, got {}", v));
   return v;
 }
-double non_negative(const YamlReader& r, const std::string& key, std::optional<double> fallback = std::nullopt) {
+double non_negative(const YamlReader& r, const std::string& key, std::optional<double> fallback) {
   const double v = r.get_double(key, fallback);
   if (!(v >= 0.0)) r.child(key).fail(fmt::format("must be >= 0, got {}", v));
   return v;
@@ -40,6 +40,51 @@ std::array<double, 2> pair_with(const YamlReader& r, const std::string& key, std
   }
   return v;
 }
+
+std::string read_inversion(const YamlReader& r, const std::string& fallback) {
+  const std::string v = r.get_string("inversion", fallback);
+  if (v != "joint_rows" && v != "rigid") r.child("inversion").fail(fmt::format("must be 'joint_rows' or 'rigid', got '{}'", v));
+  return v;
+}
+
+/// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,
+/// positive semi-definite (Q) or definite (R).
+Mat read_weight(const YamlReader& r, const std::string& key, long size, bool definite) {
+  const YamlReader w = r.child(key);
+  w.expect_sequence();
+  Mat M;
+  if (w.size() > 0 && w.item(0).is_sequence()) {
+    M = r.get_matrix(key);
+    if (M.rows() != size || M.cols() != size)
+      w.fail(fmt::format("is {}x{}, expected {}x{} (or a list of the {} diagonal entries)", M.rows(), M.cols(), size,
+                         size, size));
+    if ((M - M.transpose()).norm() > 1e-12 * std::max(1.0, M.norm())) w.fail("must be symmetric");
+  } else {
+    const auto d = r.get_doubles(key, size);
+    M = Eigen::Map<const Vec>(d.data(), size).asDiagonal();
+  }
+  const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(M).eigenvalues().minCoeff();
+  if (definite ? !(lmin > 0) : lmin < -1e-12 * std::max(1.0, M.norm()))
+    w.fail(fmt::format("must be positive {}definite (smallest eigenvalue {:.3g})", definite ? "" : "semi-", lmin));
+  return M;
+}
+
+YAML::Node rows(const Mat& M) {
+  YAML::Node n(YAML::NodeType::Sequence);
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    std::vector<double> row;
+    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    n.push_back(seq(row));
+  }
+  return n;
+}
+
+}  // namespace io::detail
+
+namespace {
+
+using io::YamlReader;
+using namespace io::detail;
 
 void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
   r.expect_map({"length", "mass_per_length", "EI", "modes", "E", "density", "section"});
@@ -206,163 +251,17 @@ void read_trajectory(const YamlReader& r, Problem& p) {
   }
 }
 
-std::string read_inversion(const YamlReader& r, const std::string& fallback) {
-  const std::string v = r.get_string("inversion", fallback);
-  if (v != "joint_rows" && v != "rigid") r.child("inversion").fail(fmt::format("must be 'joint_rows' or 'rigid', got '{}'", v));
-  return v;
-}
 
-/// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,
-/// positive semi-definite (Q) or definite (R).
-Mat read_weight(const YamlReader& r, const std::string& key, long size, bool definite) {
-  const YamlReader w = r.child(key);
-  w.expect_sequence();
-  Mat M;
-  if (w.size() > 0 && w.item(0).is_sequence()) {
-    M = r.get_matrix(key);
-    if (M.rows() != size || M.cols() != size)
-      w.fail(fmt::format("is {}x{}, expected {}x{} (or a list of the {} diagonal entries)", M.rows(), M.cols(), size,
-                         size, size));
-    if ((M - M.transpose()).norm() > 1e-12 * std::max(1.0, M.norm())) w.fail("must be symmetric");
-  } else {
-    const auto d = r.get_doubles(key, size);
-    M = Eigen::Map<const Vec>(d.data(), size).asDiagonal();
-  }
-  const double lmin = Eigen::SelfAdjointEigenSolver<Mat>(M).eigenvalues().minCoeff();
-  if (definite ? !(lmin > 0) : lmin < -1e-12 * std::max(1.0, M.norm()))
-    w.fail(fmt::format("must be positive {}definite (smallest eigenvalue {:.3g})", definite ? "" : "semi-", lmin));
-  return M;
-}
 
 void read_controllers(const YamlReader& r, Problem& p) {
-  r.expect_map({"pd", "ct_pid", "adaptive", "rl", "lqr", "rl_modal"});
-  auto& c = p.controllers;
-  if (r.has("pd")) {
-    const YamlReader s = r.child("pd");
-    s.expect_map({"kp", "kd"});
-    c.has_pd = true;
-    c.pd.kp = pair_with(s, "kp", c.pd.kp, false);
-    c.pd.kd = pair_with(s, "kd", c.pd.kd, false);
-  }
-  if (r.has("ct_pid")) {
-    const YamlReader s = r.child("ct_pid");
-    s.expect_map({"kp", "ki", "kd", "inversion"});
-    c.has_ct_pid = true;
-    c.ct_pid.inversion = read_inversion(s, c.ct_pid.inversion);
-    c.ct_pid.kp = pair_with(s, "kp", c.ct_pid.kp, true);
-    c.ct_pid.ki = pair_with(s, "ki", c.ct_pid.ki, false);
-    c.ct_pid.kd = pair_with(s, "kd", c.ct_pid.kd, true);
-    // Routh: s^3 + kd s^2 + kp s + ki is stable iff kd kp > ki.
-    for (size_t i = 0; i < 2; ++i)
-      if (!(c.ct_pid.kd[i] * c.ct_pid.kp[i] > c.ct_pid.ki[i]))
-        s.child("ki").item(i).fail(fmt::format("must be < kp kd = {} for a stable error dynamics, got {}",
-                                               c.ct_pid.kd[i] * c.ct_pid.kp[i], c.ct_pid.ki[i]));
-  }
-  if (r.has("adaptive")) {
-    const YamlReader s = r.child("adaptive");
-    s.expect_map({"lambda", "kd", "gamma"});
-    c.has_adaptive = true;
-    c.adaptive.lambda = pair_with(s, "lambda", c.adaptive.lambda, true);
-    c.adaptive.kd = pair_with(s, "kd", c.adaptive.kd, true);
-    c.adaptive.gamma = pair_with(s, "gamma", c.adaptive.gamma, false);
-  }
-  if (r.has("rl")) {
-    const YamlReader s = r.child("rl");
-    s.expect_map({"inversion", "period", "Q", "R", "discount_rate", "evaluation", "window", "gradient_gain", "K0", "probing_std",
-                  "max_iterations", "converge_tol"});
-    c.has_rl = true;
-    auto& l = c.rl;
-    if (s.has("Q")) {
-      const auto q = s.get_doubles("Q", 4);
-      for (size_t i = 0; i < 4; ++i) {
-        if (!(q[i] >= 0)) s.child("Q").item(i).fail(fmt::format("must be >= 0, got {}", q[i]));
-        l.Q[i] = q[i];
-      }
+  std::vector<std::string> names;
+  for (const auto& k : controller_kinds()) names.push_back(k.name);
+  r.expect_map(names);
+  for (const auto& k : controller_kinds())
+    if (r.has(k.name)) {
+      k.read(r.child(k.name), p);
+      p.controllers.given.insert(k.name);
     }
-    l.R = pair_with(s, "R", l.R, true);
-    l.inversion = read_inversion(s, l.inversion);
-    l.period = positive(s, "period", l.period);
-    l.converge_tol = non_negative(s, "converge_tol", l.converge_tol);
-    l.discount_rate = non_negative(s, "discount_rate", l.discount_rate);
-    l.evaluation = s.get_string("evaluation", l.evaluation);
-    if (l.evaluation != "least_squares" && l.evaluation != "gradient")
-      s.child("evaluation").fail(fmt::format("must be 'least_squares' or 'gradient', got '{}'", l.evaluation));
-    l.window = s.get_integer("window", l.window);
-    if (l.window < 10) s.child("window").fail(fmt::format("must be >= 10 (the critic has 10 weights), got {}", l.window));
-    l.gradient_gain = positive(s, "gradient_gain", l.gradient_gain);
-    if (s.has("K0")) {
-      const YamlReader k = s.child("K0");
-      k.expect_map({"kp", "kd"});
-      l.K0_kp = pair_with(k, "kp", l.K0_kp, false);
-      l.K0_kd = pair_with(k, "kd", l.K0_kd, false);
-    }
-    l.probing_std = non_negative(s, "probing_std", l.probing_std);
-    l.max_iterations = s.get_integer("max_iterations", l.max_iterations);
-    if (l.max_iterations < 0) s.child("max_iterations").fail(fmt::format("must be >= 0, got {}", l.max_iterations));
-    // The rest needs the sampled error model: K0 must stabilise it, the period must fit the hold.
-    const std::string why = invalid_reason(rl_options(l, p.seed), p.simulation.control_period);
-    if (!why.empty()) s.fail(why);
-  }
-  if (r.has("lqr")) {
-    const YamlReader s = r.child("lqr");
-    s.expect_map({"weights", "scales", "Q", "R"});
-    c.has_lqr = true;
-    auto& l = c.lqr;
-    l.weights = s.get_string("weights", s.has("Q") ? "matrices" : l.weights);
-    if (l.weights != "vibration" && l.weights != "paper" && l.weights != "matrices")
-      s.child("weights").fail(fmt::format("must be 'vibration', 'paper' or 'matrices', got '{}'", l.weights));
-    if (s.has("scales")) {
-      const YamlReader k = s.child("scales");
-      k.expect_map({"joint_angle_deg", "joint_rate", "tip_deflection", "tip_rate", "torque_fraction"});
-      l.scales.joint_angle = positive(k, "joint_angle_deg", l.scales.joint_angle * 180.0 / M_PI) * M_PI / 180.0;
-      l.scales.joint_rate = positive(k, "joint_rate", l.scales.joint_rate);
-      l.scales.tip_deflection = positive(k, "tip_deflection", l.scales.tip_deflection);
-      l.scales.tip_rate = positive(k, "tip_rate", l.scales.tip_rate);
-      l.scales.torque_fraction = positive(k, "torque_fraction", l.scales.torque_fraction);
-    }
-    if (l.weights == "matrices") {
-      const long nq = 2 + p.plant.links[0].modes + p.plant.links[1].modes;
-      if (!s.has("Q") || !s.has("R")) s.fail("weights: matrices needs both Q and R");
-      l.Q = read_weight(s, "Q", 2 * nq, false);
-      l.R = read_weight(s, "R", 2, true);
-    } else if (s.has("Q") || s.has("R")) {
-      s.child(s.has("Q") ? "Q" : "R").fail(fmt::format("is only read with weights: matrices (weights is '{}')", l.weights));
-    }
-  }
-  if (r.has("rl_modal")) {
-    const YamlReader s = r.child("rl_modal");
-    s.expect_map({"learner", "window", "update_period", "probing", "adapt_filter", "instruments", "state", "K0", "q_iterations",
-                  "max_condition"});
-    c.has_rl_modal = true;
-    auto& l = c.rl_modal;
-    l.learner = s.get_string("learner", l.learner);
-    if (l.learner != "identify_dare" && l.learner != "q_learning")
-      s.child("learner").fail(fmt::format("must be 'identify_dare' or 'q_learning', got '{}'", l.learner));
-    l.update_period = positive(s, "update_period", l.update_period);
-    l.window = positive(s, "window", l.window);
-    if (l.window < 2 * l.update_period)
-      s.child("window").fail(fmt::format("must be at least two update periods ({} s: the split-half check), got {}",
-                                         2 * l.update_period, l.window));
-    if (l.update_period < p.simulation.control_period)
-      s.child("update_period").fail(fmt::format("must be >= the control period {} s, got {}", p.simulation.control_period,
-                                                l.update_period));
-    l.probing = non_negative(s, "probing", l.probing);
-    if (l.probing > 1.0) s.child("probing").fail(fmt::format("is a fraction of the torque limit, at most 1, got {}", l.probing));
-    l.adapt_filter = s.get_bool("adapt_filter", l.adapt_filter);
-    l.instruments = s.get_string("instruments", l.instruments);
-    l.state = s.get_string("state", l.state);
-    if (l.state != "estimate" && l.state != "true")
-      s.child("state").fail(fmt::format("must be 'estimate' (the sensors' estimator) or 'true', got '{}'", l.state));
-    if (l.instruments != "model" && l.instruments != "regressors")
-      s.child("instruments").fail(fmt::format("must be 'model' or 'regressors', got '{}'", l.instruments));
-    l.K0 = s.get_string("K0", l.K0);
-    if (l.K0 != "pd" && l.K0 != "paper" && l.K0 != "lqr")
-      s.child("K0").fail(fmt::format("must be 'pd', 'paper' or 'lqr', got '{}'", l.K0));
-    l.q_iterations = s.get_integer("q_iterations", l.q_iterations);
-    if (l.q_iterations < 1 || l.q_iterations > 100)
-      s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
-    l.max_condition = positive(s, "max_condition", l.max_condition);
-  }
 }
 
 void read_sensors(const YamlReader& r, Problem& p) {
@@ -416,13 +315,6 @@ void read_lqr(const YamlReader& r, Problem& p) {
   p.lqr_R = read_weight(r, "R", 2, true);
 }
 
-template <typename T>
-YAML::Node seq(const T& v) {
-  YAML::Node n(YAML::NodeType::Sequence);
-  for (const auto& x : v) n.push_back(x);
-  n.SetStyle(YAML::EmitterStyle::Flow);
-  return n;
-}
 
 }  // namespace
 
@@ -448,17 +340,12 @@ ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
   return o;
 }
 
-bool ControllersSpec::defines(const std::string& name) const {
-  return (name == "pd" && has_pd) || (name == "ct_pid" && has_ct_pid) || (name == "adaptive" && has_adaptive) ||
-         (name == "rl" && has_rl) || (name == "lqr" && has_lqr) || (name == "rl_modal" && has_rl_modal) ||
-         name == "none";
-}
+bool ControllersSpec::defines(const std::string& name) const { return name == "none" || given.count(name) > 0; }
 
 std::vector<std::string> ControllersSpec::defined() const {
   std::vector<std::string> out;
-  for (auto [has, name] : {std::pair{has_ct_pid, "ct_pid"}, std::pair{has_adaptive, "adaptive"}, std::pair{has_rl, "rl"},
-                           std::pair{has_lqr, "lqr"}, std::pair{has_rl_modal, "rl_modal"}, std::pair{has_pd, "pd"}})
-    if (has) out.emplace_back(name);
+  for (const auto& k : controller_kinds())
+    if (given.count(k.name)) out.push_back(k.name);
   return out;
 }
 
@@ -578,79 +465,9 @@ std::string to_yaml(const Problem& p) {
     root["trajectory"]["omega"] = T.tip.omega;
     root["trajectory"]["elbow"] = T.tip.elbow_up ? "up" : "down";
   }
-  const auto& c = p.controllers;
   YAML::Node ctrl(YAML::NodeType::Map);
-  if (c.has_pd) {
-    ctrl["pd"]["kp"] = seq(c.pd.kp);
-    ctrl["pd"]["kd"] = seq(c.pd.kd);
-  }
-  if (c.has_ct_pid) {
-    ctrl["ct_pid"]["inversion"] = c.ct_pid.inversion;
-    ctrl["ct_pid"]["kp"] = seq(c.ct_pid.kp);
-    ctrl["ct_pid"]["ki"] = seq(c.ct_pid.ki);
-    ctrl["ct_pid"]["kd"] = seq(c.ct_pid.kd);
-  }
-  if (c.has_adaptive) {
-    ctrl["adaptive"]["lambda"] = seq(c.adaptive.lambda);
-    ctrl["adaptive"]["kd"] = seq(c.adaptive.kd);
-    ctrl["adaptive"]["gamma"] = seq(c.adaptive.gamma);
-  }
-  if (c.has_rl) {
-    YAML::Node rl;
-    rl["inversion"] = c.rl.inversion;
-    rl["period"] = c.rl.period;
-    rl["converge_tol"] = c.rl.converge_tol;
-    rl["Q"] = seq(c.rl.Q);
-    rl["R"] = seq(c.rl.R);
-    rl["discount_rate"] = c.rl.discount_rate;
-    rl["evaluation"] = c.rl.evaluation;
-    rl["window"] = c.rl.window;
-    rl["gradient_gain"] = c.rl.gradient_gain;
-    rl["K0"]["kp"] = seq(c.rl.K0_kp);
-    rl["K0"]["kd"] = seq(c.rl.K0_kd);
-    rl["probing_std"] = c.rl.probing_std;
-    rl["max_iterations"] = c.rl.max_iterations;
-    ctrl["rl"] = rl;
-  }
-  auto rows = [](const Mat& M) {
-    YAML::Node n(YAML::NodeType::Sequence);
-    for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      std::vector<double> row;
-      for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-      n.push_back(seq(row));
-    }
-    return n;
-  };
-  if (c.has_lqr) {
-    YAML::Node l;
-    l["weights"] = c.lqr.weights;
-    const auto& k = c.lqr.scales;
-    l["scales"]["joint_angle_deg"] = k.joint_angle * 180.0 / M_PI;
-    l["scales"]["joint_rate"] = k.joint_rate;
-    l["scales"]["tip_deflection"] = k.tip_deflection;
-    l["scales"]["tip_rate"] = k.tip_rate;
-    l["scales"]["torque_fraction"] = k.torque_fraction;
-    if (c.lqr.weights == "matrices") {
-      l["Q"] = rows(c.lqr.Q);
-      l["R"] = rows(c.lqr.R);
-    }
-    ctrl["lqr"] = l;
-  }
-  if (c.has_rl_modal) {
-    YAML::Node l;
-    const auto& m = c.rl_modal;
-    l["learner"] = m.learner;
-    l["window"] = m.window;
-    l["update_period"] = m.update_period;
-    l["probing"] = m.probing;
-    l["adapt_filter"] = m.adapt_filter;
-    l["instruments"] = m.instruments;
-    l["state"] = m.state;
-    l["K0"] = m.K0;
-    l["q_iterations"] = m.q_iterations;
-    l["max_condition"] = m.max_condition;
-    ctrl["rl_modal"] = l;
-  }
+  for (const auto& k : controller_kinds())
+    if (p.controllers.given.count(k.name)) ctrl[k.name] = k.write(p);
   root["controllers"] = ctrl;
   {
     const auto& ss = p.sensors;
@@ -663,7 +480,7 @@ std::string to_yaml(const Problem& p) {
     sn["state_noise_fraction"] = ss.state_noise_fraction;
     root["sensors"] = sn;
   }
-  root["run"]["controllers"] = seq(c.run);
+  root["run"]["controllers"] = seq(p.controllers.run);
   root["metrics"]["settling_band_rad"] = p.settling_band_rad;
   if (!p.q0.empty()) root["initial_state"]["q"] = seq(p.q0);
   if (!p.qdot0.empty()) root["initial_state"]["qdot"] = seq(p.qdot0);

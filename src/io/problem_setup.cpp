@@ -2,15 +2,12 @@
 
 #include <fmt/format.h>
 
-#include "flexarm/control/actor_critic.hpp"
-#include "flexarm/control/computed_torque.hpp"
-#include "flexarm/control/modal_lqr.hpp"
-#include "flexarm/control/modal_rl.hpp"
-#include "flexarm/control/slotine_li.hpp"
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/controller_registry.hpp"
+#include "io/controller_support.hpp"
 
 namespace flexarm {
-namespace {
+namespace io::detail {
 
 Vec2 v2(const std::array<double, 2>& a) { return Vec2(a[0], a[1]); }
 Inversion inversion(const std::string& s) { return s == "rigid" ? Inversion::kRigid : Inversion::kJointRows; }
@@ -32,7 +29,7 @@ ArmLqr checked_design(const Problem& p, const ArmModel& model, const LqrWeights&
 }
 
 std::unique_ptr<StateEstimator> estimator(const Problem& p, const ArmModel& model, const ArmLqr& d,
-                                          const Vec2& extra_torque_std, bool true_state = false) {
+                                          const Vec2& extra_torque_std, bool true_state) {
   SensorSpec spec = p.sensors;
   if (true_state) spec.estimator = "ideal";
   try {
@@ -54,7 +51,9 @@ std::vector<PayloadParams> schedule_payloads(const Problem& p) {
   return out;
 }
 
-}  // namespace
+}  // namespace io::detail
+
+using namespace io::detail;
 
 Vec linearization_point(const Problem& p, const ArmModel& model) {
   Vec q = Vec::Zero(model.nq());
@@ -88,51 +87,11 @@ Mat rl_modal_initial_gain(const Problem& p, const ArmModel& model) {
 }
 
 std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& p, const ArmModel& model) {
-  const auto& c = p.controllers;
   if (name == "none") return std::make_unique<TorqueProfile>(std::vector<double>{}, std::vector<Vec2>{});
-  if (name == "pd" && c.has_pd) return std::make_unique<PDController>(v2(c.pd.kp), v2(c.pd.kd));
-  if (name == "ct_pid" && c.has_ct_pid)
-    return std::make_unique<ComputedTorquePID>(model, v2(c.ct_pid.kp), v2(c.ct_pid.ki), v2(c.ct_pid.kd),
-                                               inversion(c.ct_pid.inversion));
-  if (name == "adaptive" && c.has_adaptive)
-    return std::make_unique<SlotineLiAdaptive>(model, v2(c.adaptive.lambda), v2(c.adaptive.kd), v2(c.adaptive.gamma));
-  if (name == "rl" && c.has_rl)
-    return std::make_unique<ActorCriticRL>(model, rl_options(c.rl, p.seed), p.simulation.control_period);
-  if (name == "lqr" && c.has_lqr) {
-    ArmLqr d = checked_design(p, model, lqr_weights(p, model), true, "controllers.lqr");
-    auto est = estimator(p, model, d, Vec2::Zero());
-    auto lqr = std::make_unique<ModalLqr>(model, d, std::move(est));
-    for (const auto& payload : schedule_payloads(p)) {
-      const ArmLqr truth = sample_arm(model, model.inertia_terms(payload), d.x_lin.head(model.nq()), d.weights, d.T);
-      lqr->payload_stability.push_back(
-          {payload.mass, closed_loop_radius(truth.sampled.Ad, truth.sampled.Bd, d.K, lqr->estimator())});
-    }
-    return lqr;
-  }
-  if (name == "rl_modal" && c.has_rl_modal) {
-    const auto& s = c.rl_modal;
-    ArmLqr d = checked_design(p, model, lqr_weights(p, model), false, "controllers.rl_modal (the cost of controllers.lqr)");
-    Mat K0 = rl_modal_initial_gain(p, model);
-    const double rho = spectral_radius(d.sampled.Ad - d.sampled.Bd * K0);
-    if (!(rho < 1.0))
-      throw InputError(fmt::format("{}: controllers.rl_modal.K0: the initial gain '{}' does not stabilise the arm's "
-                                   "sampled linearisation (spectral radius {:.9g})",
-                                   p.source, s.K0, rho));
-    ModalRlOptions o;
-    o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning : ModalLearner::kIdentifyDare;
-    o.window = s.window;
-    o.update_period = s.update_period;
-    o.probing = s.probing;
-    o.adapt_filter = s.adapt_filter;
-    o.model_instruments = s.instruments == "model";
-    o.q_iterations = static_cast<int>(s.q_iterations);
-    o.max_condition = s.max_condition;
-    o.seed = p.seed;
-    auto est = estimator(p, model, d, Vec2::Zero(), s.state == "true");  // the probing is a known input, not noise
-    return std::make_unique<ModalRL>(model, d, std::move(K0), std::move(est), o, p.schedule());
-  }
+  const ControllerKind* kind = find_controller_kind(name);
+  if (kind && p.controllers.defines(name)) return kind->make(p, model);
   std::string defined;
-  for (const auto& d : c.defined()) defined += d + ", ";
+  for (const auto& d : p.controllers.defined()) defined += d + ", ";
   throw InputError(fmt::format("{}: controller '{}' is not defined under 'controllers' (defined: {}none)", p.source,
                                name, defined));
 }

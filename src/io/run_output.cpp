@@ -8,11 +8,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "flexarm/control/actor_critic.hpp"
-#include "flexarm/control/modal_lqr.hpp"
-#include "flexarm/control/modal_rl.hpp"
+#include "flexarm/io/controller_registry.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/versions.hpp"
+#include "io/controller_support.hpp"
 
 namespace flexarm {
 namespace {
@@ -98,7 +97,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
   return j.dump(2) + "\n";
 }
 
-namespace {
+namespace io::detail {
 nlohmann::json modal_design(const ArmLqr& d, const StateEstimator& e) {
   nlohmann::json j;
   j["status"] = d.ok() ? std::string("ok") : std::string(to_string(d.status)) + ": " + d.message;
@@ -143,43 +142,15 @@ void warn_if_nothing_accepted(ControllerRun& run) {
     run.warnings.push_back(fmt::format("the learner accepted none of its {} updates: the gain stayed the initial one",
                                        run.updates.rows.size()));
 }
-}  // namespace
+}  // namespace io::detail
 
 std::string modal_design_json(const ArmLqr& design, const StateEstimator& estimator) {
-  return modal_design(design, estimator).dump(2) + "\n";
+  return io::detail::modal_design(design, estimator).dump(2) + "\n";
 }
 
 void collect_controller_outputs(const Controller& controller, ControllerRun& run) {
-  if (const auto* rl = dynamic_cast<const ActorCriticRL*>(&controller)) {
-    run.updates = rl->updates();
-    warn_if_nothing_accepted(run);
-  }
-  if (const auto* l = dynamic_cast<const ModalLqr*>(&controller)) {
-    run.gain = l->design().K;
-    auto j = modal_design(l->design(), l->estimator());
-    j["payload_stability"] = nlohmann::json::array();
-    for (const auto& s : l->payload_stability) {
-      j["payload_stability"].push_back({{"payload_mass", s.mass}, {"spectral_radius", json_number(s.radius)}});
-      if (!(s.radius < 1.0))
-        run.warnings.push_back(fmt::format(
-            "the design (at the nominal payload{}) is unstable on the linearised arm with a {} kg payload: spectral "
-            "radius {:.9f}",
-            l->estimator().ideal() ? "" : ", Kalman filter included", s.mass, s.radius));
-    }
-    run.design_json = j.dump(2) + "\n";
-  }
-  if (const auto* m = dynamic_cast<const ModalRL*>(&controller)) {
-    run.updates = m->updates();
-    run.updates_file = "rl_modal_updates.csv";
-    run.gain = m->gain();
-    auto j = modal_design(m->design(), m->estimator());
-    std::map<std::string, int> why;
-    for (const auto& r : m->update_reasons())
-      if (!r.empty()) ++why[r];
-    j["refusals"] = why;
-    run.design_json = j.dump(2) + "\n";
-    warn_if_nothing_accepted(run);
-  }
+  const ControllerKind* kind = find_controller_kind(controller.name());
+  if (kind && kind->collect) kind->collect(controller, run);
 }
 
 std::string versions_json() {

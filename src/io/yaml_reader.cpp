@@ -78,14 +78,18 @@ void YamlReader::fail(const std::string& message) const {
 }
 
 void YamlReader::expect_map(std::initializer_list<const char*> allowed) const {
+  expect_map(std::vector<std::string>(allowed.begin(), allowed.end()));
+}
+
+void YamlReader::expect_map(const std::vector<std::string>& allowed) const {
   if (!node_.IsMap()) fail("must be a map");
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = it->first.as<std::string>();
     bool ok = false;
-    for (const char* a : allowed) ok = ok || key == a;
+    for (const auto& a : allowed) ok = ok || key == a;
     if (!ok) {
       std::string list;
-      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
       YamlReader(it->first, file_, path_.empty() ? key : path_ + "." + key)
           .fail(fmt::format("unknown key '{}' (allowed here: {})", key, list));
     }

@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/controller_registry.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/tuning/run_terms.hpp"
 #include "flexarm/io/yaml_reader.hpp"
@@ -231,8 +232,8 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
   const auto& c = job.base.controllers;
   const std::string& name = job.controller;
   // rl_modal learns its gain: there is nothing fixed to tune (its cost is controllers.lqr's).
-  if (name != "ct_pid" && name != "adaptive" && name != "rl" && name != "pd" && name != "lqr")
-    root.child("controller").fail(fmt::format("must be ct_pid, adaptive, rl, pd or lqr, got '{}'", name));
+  if (const ControllerKind* kind = find_controller_kind(name); !kind || !kind->tunable)
+    root.child("controller").fail(fmt::format("must be one of {}, got '{}'", controller_kind_names(", ", true), name));
   if (!c.defines(name)) root.child("controller").fail(fmt::format("controller '{}' is not defined in the problem", name));
 
   read_variables(root.child("variables"), job);

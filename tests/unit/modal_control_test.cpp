@@ -357,7 +357,7 @@ TEST(ModalBadInput, ResolvedProblemWithTheModalKeysReloadsTheSame) {
   const Problem p = load_problem(kSource + "/problems/paper.yaml");
   const Problem q = load_problem_text(to_yaml(p), "resolved");
   EXPECT_EQ(to_yaml(q).substr(to_yaml(q).find("\nname:")), to_yaml(p).substr(to_yaml(p).find("\nname:")));
-  EXPECT_TRUE(q.controllers.has_lqr && q.controllers.has_rl_modal);
+  EXPECT_TRUE(q.controllers.defines("lqr") && q.controllers.defines("rl_modal"));
   EXPECT_EQ(q.sensors.strain_noise, p.sensors.strain_noise);
 }
 

@@ -208,3 +208,48 @@ TEST(ProblemKeys, BadKeysAndValuesNameTheKey) {
 
 }  // namespace
 }  // namespace flexarm
+
+#include "flexarm/control/controller.hpp"
+#include "flexarm/io/controller_registry.hpp"
+#include "flexarm/io/problem_setup.hpp"
+
+namespace flexarm {
+namespace {
+
+// The registry is the one list of controllers: names unique, every kind defined by the paper's problem,
+// its spec written as it is read (the resolved YAML loads back to the same text), and the controller it
+// builds answers to the kind's name (the run outputs find the kind by Controller::name()).
+TEST(ControllerRegistry, EveryKindReadsBackWhatItWritesAndBuildsTheControllerOfItsName) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  const ArmModel model(p.plant);
+  const std::string once = to_yaml(p);
+  auto body = [](const std::string& yaml) { return yaml.substr(yaml.find("\nname:")); };  // past the # header
+  EXPECT_EQ(body(to_yaml(load_problem_text(once, "resolved paper.yaml"))), body(once));
+  std::set<std::string> names;
+  for (const auto& k : controller_kinds()) {
+    SCOPED_TRACE(k.name);
+    EXPECT_TRUE(names.insert(k.name).second) << "twice";
+    EXPECT_TRUE(p.controllers.defines(k.name));
+    EXPECT_NE(once.find(std::string("  ") + k.name + ":"), std::string::npos);
+    EXPECT_EQ(find_controller_kind(k.name), &k);
+    EXPECT_EQ(make_controller(k.name, p, model)->name(), k.name);
+    EXPECT_NE(controller_kind_names(" | ").find(k.name), std::string::npos);
+    EXPECT_EQ(controller_kind_names(", ", true).find(k.name) != std::string::npos, k.tunable);
+  }
+  EXPECT_EQ(names.size(), 6u);
+  EXPECT_EQ(find_controller_kind("none"), nullptr);
+  EXPECT_EQ(p.controllers.defined().front(), controller_kinds().front().name);
+  // a name that is no kind is refused where it is read, naming the kinds
+  try {
+    std::string bad = once;
+    bad.insert(bad.find("controllers:\n") + 13, "  pid: {kp: [1, 1]}\n");
+    (void)load_problem_text(bad, "inline");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'pid'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(controller_kind_names(", ")), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace flexarm

@@ -2,6 +2,7 @@
 /// @file Problem files: a YAML job (plant, payload schedule, simulation, trajectory, controller).
 /// The format is documented in problems/README.md; every key there is read here and nowhere else.
 #include <cstdint>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -70,7 +71,7 @@ struct RlModalSpec {
 };
 /// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
 struct ControllersSpec {
-  bool has_pd{false}, has_ct_pid{false}, has_adaptive{false}, has_rl{false}, has_lqr{false}, has_rl_modal{false};
+  std::set<std::string> given;  ///< the kinds defined under `controllers:` (io/controller_registry.hpp)
   PdSpec pd;
   CtPidSpec ct_pid;
   AdaptiveSpec adaptive;

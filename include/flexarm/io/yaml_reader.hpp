@@ -31,6 +31,7 @@ class YamlReader {
 
   /// Fails unless this node is a map whose keys are all among `allowed`.
   void expect_map(std::initializer_list<const char*> allowed) const;
+  void expect_map(const std::vector<std::string>& allowed) const;
   /// Fails unless this node is a sequence (of `count` items if count >= 0).
   void expect_sequence(long count = -1) const;
 

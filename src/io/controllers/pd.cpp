@@ -1,0 +1,39 @@
+// controllers.pd of a problem file: joint PD on the joint angles. Listed in src/io/controller_registry.cpp.
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/control/controller.hpp"
+#include "io/controller_support.hpp"
+
+namespace flexarm::io::detail {
+namespace {
+
+void read(const YamlReader& s, Problem& p) {
+  auto& c = p.controllers;
+  s.expect_map({"kp", "kd"});
+  c.pd.kp = pair_with(s, "kp", c.pd.kp, false);
+  c.pd.kd = pair_with(s, "kd", c.pd.kd, false);
+}
+
+YAML::Node write(const Problem& p) {
+  const auto& c = p.controllers;
+  YAML::Node node;
+  node["kp"] = seq(c.pd.kp);
+  node["kd"] = seq(c.pd.kd);
+  return node;
+}
+
+std::unique_ptr<Controller> make(const Problem& p, const ArmModel& /*model*/) {
+  const auto& c = p.controllers;
+  return std::make_unique<PDController>(v2(c.pd.kp), v2(c.pd.kd));
+}
+
+}  // namespace
+
+ControllerKind pd_kind() {
+  return {"pd", "joint PD on the joint angles", true, read, write, make, nullptr};
+}
+
+}  // namespace flexarm::io::detail

@@ -1,0 +1,109 @@
+// controllers.rl_modal of a problem file: online learner on the modal state whose gain converges to the arm's DARE. Listed in src/io/controller_registry.cpp.
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/control/modal_rl.hpp"
+#include "io/controller_support.hpp"
+
+namespace flexarm::io::detail {
+namespace {
+
+void read(const YamlReader& s, Problem& p) {
+  auto& c = p.controllers;
+  s.expect_map({"learner", "window", "update_period", "probing", "adapt_filter", "instruments", "state", "K0", "q_iterations",
+                "max_condition"});
+  auto& l = c.rl_modal;
+  l.learner = s.get_string("learner", l.learner);
+  if (l.learner != "identify_dare" && l.learner != "q_learning")
+    s.child("learner").fail(fmt::format("must be 'identify_dare' or 'q_learning', got '{}'", l.learner));
+  l.update_period = positive(s, "update_period", l.update_period);
+  l.window = positive(s, "window", l.window);
+  if (l.window < 2 * l.update_period)
+    s.child("window").fail(fmt::format("must be at least two update periods ({} s: the split-half check), got {}",
+                                       2 * l.update_period, l.window));
+  if (l.update_period < p.simulation.control_period)
+    s.child("update_period").fail(fmt::format("must be >= the control period {} s, got {}", p.simulation.control_period,
+                                              l.update_period));
+  l.probing = non_negative(s, "probing", l.probing);
+  if (l.probing > 1.0) s.child("probing").fail(fmt::format("is a fraction of the torque limit, at most 1, got {}", l.probing));
+  l.adapt_filter = s.get_bool("adapt_filter", l.adapt_filter);
+  l.instruments = s.get_string("instruments", l.instruments);
+  l.state = s.get_string("state", l.state);
+  if (l.state != "estimate" && l.state != "true")
+    s.child("state").fail(fmt::format("must be 'estimate' (the sensors' estimator) or 'true', got '{}'", l.state));
+  if (l.instruments != "model" && l.instruments != "regressors")
+    s.child("instruments").fail(fmt::format("must be 'model' or 'regressors', got '{}'", l.instruments));
+  l.K0 = s.get_string("K0", l.K0);
+  if (l.K0 != "pd" && l.K0 != "paper" && l.K0 != "lqr")
+    s.child("K0").fail(fmt::format("must be 'pd', 'paper' or 'lqr', got '{}'", l.K0));
+  l.q_iterations = s.get_integer("q_iterations", l.q_iterations);
+  if (l.q_iterations < 1 || l.q_iterations > 100)
+    s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
+  l.max_condition = positive(s, "max_condition", l.max_condition);
+}
+
+YAML::Node write(const Problem& p) {
+  const auto& c = p.controllers;
+  YAML::Node l;
+  const auto& m = c.rl_modal;
+  l["learner"] = m.learner;
+  l["window"] = m.window;
+  l["update_period"] = m.update_period;
+  l["probing"] = m.probing;
+  l["adapt_filter"] = m.adapt_filter;
+  l["instruments"] = m.instruments;
+  l["state"] = m.state;
+  l["K0"] = m.K0;
+  l["q_iterations"] = m.q_iterations;
+  l["max_condition"] = m.max_condition;
+  return l;
+}
+
+std::unique_ptr<Controller> make(const Problem& p, const ArmModel& model) {
+  const auto& c = p.controllers;
+  const auto& s = c.rl_modal;
+  ArmLqr d = checked_design(p, model, lqr_weights(p, model), false, "controllers.rl_modal (the cost of controllers.lqr)");
+  Mat K0 = rl_modal_initial_gain(p, model);
+  const double rho = spectral_radius(d.sampled.Ad - d.sampled.Bd * K0);
+  if (!(rho < 1.0))
+    throw InputError(fmt::format("{}: controllers.rl_modal.K0: the initial gain '{}' does not stabilise the arm's "
+                                 "sampled linearisation (spectral radius {:.9g})",
+                                 p.source, s.K0, rho));
+  ModalRlOptions o;
+  o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning : ModalLearner::kIdentifyDare;
+  o.window = s.window;
+  o.update_period = s.update_period;
+  o.probing = s.probing;
+  o.adapt_filter = s.adapt_filter;
+  o.model_instruments = s.instruments == "model";
+  o.q_iterations = static_cast<int>(s.q_iterations);
+  o.max_condition = s.max_condition;
+  o.seed = p.seed;
+  auto est = estimator(p, model, d, Vec2::Zero(), s.state == "true");  // the probing is a known input, not noise
+  return std::make_unique<ModalRL>(model, d, std::move(K0), std::move(est), o, p.schedule());
+}
+
+void collect(const Controller& controller, ControllerRun& run) {
+  const auto* m = dynamic_cast<const ModalRL*>(&controller);
+  if (!m) return;
+  run.updates = m->updates();
+  run.updates_file = "rl_modal_updates.csv";
+  run.gain = m->gain();
+  auto j = modal_design(m->design(), m->estimator());
+  std::map<std::string, int> why;
+  for (const auto& r : m->update_reasons())
+    if (!r.empty()) ++why[r];
+  j["refusals"] = why;
+  run.design_json = j.dump(2) + "\n";
+  warn_if_nothing_accepted(run);
+}
+
+}  // namespace
+
+ControllerKind rl_modal_kind() {
+  return {"rl_modal", "online learner on the modal state whose gain converges to the arm's DARE", false, read, write, make, collect};
+}
+
+}  // namespace flexarm::io::detail
