@@ -59,3 +59,16 @@ set_tests_properties(slurm_array_merge PROPERTIES LABELS "cli-slow;slurm" SKIP_R
 add_test(NAME install_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_consumer PROPERTIES LABELS cli-slow TIMEOUT 600)
+
+# The dependency graph is enforced: with the include directories the model target really has, a header
+# of its own area compiles and one of an area it does not link (tuning) is not found.
+set(_model_includes "$<TARGET_PROPERTY:flexarm_model,INCLUDE_DIRECTORIES>")
+foreach(case IN ITEMS model_includes_model model_includes_tuning)
+  add_test(NAME architecture_${case}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only "-I$<JOIN:${_model_includes},;-I>"
+                   ${CMAKE_CURRENT_SOURCE_DIR}/architecture/${case}.cpp
+           COMMAND_EXPAND_LISTS)
+  set_tests_properties(architecture_${case} PROPERTIES LABELS unit-fast)
+endforeach()
+set_tests_properties(architecture_model_includes_tuning PROPERTIES
+                     PASS_REGULAR_EXPRESSION "flexarm/tuning/optimizer.hpp: No such file or directory")
