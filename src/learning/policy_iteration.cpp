@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/core/stein.hpp"
+#include "flexarm/riccati/matrix_equations.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 #include "flexarm/learning/regression.hpp"
 

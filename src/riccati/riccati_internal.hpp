@@ -1,7 +1,13 @@
 #pragma once
-/// @file Private to the riccati area: the steps of solve_riccati that the Ipopt adapter
-/// (src/solvers/ipopt_lqr.cpp) shares, so that its answers are certified exactly as the direct ones.
+/// @file Private to the riccati area: what its sources (riccati, direct_solvers, certification,
+/// stabilizing_gain, diagnostics, matrix_equations) share, and the steps of solve_riccati that the
+/// Ipopt adapter (src/solvers/ipopt_lqr.cpp) uses so that its answers are certified as the direct ones.
+#include <complex>
 #include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/LU>
 
 #include "flexarm/riccati/riccati.hpp"
 
@@ -17,5 +23,71 @@ void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, Ri
 /// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error,
 /// unless certification already did).
 void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiResult& r);
+
+namespace riccati_detail {
+
+using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+inline bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
+
+/// Res(X) evaluated in the scalar type S (p must be normalized): long double for the certified residual,
+/// double for the corrections of large problems.
+template <typename S>
+inline Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> residual_in(const RiccatiProblem& p, const Mat& Xd) {
+  using M = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+  const M A = p.A.cast<S>(), B = p.B.cast<S>(), Q = p.Q.cast<S>(), R = p.R.cast<S>(), Sx = p.S.cast<S>(),
+          X = Xd.cast<S>();
+  if (is_continuous(p)) {
+    const M F = X * B + Sx;
+    const M AX = A.transpose() * X;
+    // X A = (A^T X)^T for a symmetric X: one n^3 product instead of two.
+    return Q + AX + (Xd == Xd.transpose() ? M(AX.transpose()) : M(X * A)) - F * R.ldlt().solve(F.transpose());
+  }
+  const M F = A.transpose() * X * B + Sx;
+  const M W = R + B.transpose() * X * B;
+  return A.transpose() * X * A - X - F * W.ldlt().solve(F.transpose()) + Q;
+}
+
+inline LMat residual_matrix(const RiccatiProblem& p, const Mat& X) { return residual_in<long double>(p, X); }
+
+// certification.cpp
+/// K(X) of the (normalized) problem.
+Mat gain(const RiccatiProblem& p, const Mat& X);
+/// Eigenvalues by LAPACK dgeev (NaN when it fails).
+std::vector<std::complex<double>> eigenvalues(const Mat& M);
+/// Asymptotically stable: Re(lambda) < 0 (continuous), |lambda| < 1 (discrete).
+bool stable(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev);
+/// Stable beyond rounding (for gains that start an iteration).
+bool clearly_stable(const RiccatiProblem& p, const Mat& M);
+/// min |Re lambda| (continuous) or |1 - |lambda|| (discrete).
+double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev);
+
+// direct_solvers.cpp
+/// A direct method's unrefined solution. For the continuous Schur method also the closed loop in Schur
+/// form: the stable invariant subspace [U1; U2] of the Hamiltonian with H [U1; U2] = [U1; U2] T gives
+/// X = U2 U1^-1 and A - B K(X) = U1 T U1^-1, so a Newton correction needs no new Schur decomposition.
+struct DirectSolution {
+  RiccatiResult r;  ///< method and condition; status and message when there is no X
+  Mat X;            ///< empty when the method failed
+  Mat T;            ///< stable n x n block of the ordered Schur form (empty: not available)
+  Mat U1;                        ///< top block of the basis
+  Eigen::PartialPivLU<Mat> U1t;  ///< LU factors of U1^T
+};
+DirectSolution schur_method(const RiccatiProblem& p);
+DirectSolution qz_method(const RiccatiProblem& p);
+RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int steps, double tol);
+
+// stabilizing_gain.cpp
+double spectral_radius(const Mat& M);
+
+// diagnostics.cpp
+/// R's definiteness (status kRNotPositiveDefinite when it fails).
+std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status, std::string& message);
+/// The PBH test of every non-decaying mode of A (one SVD per mode: only to explain a failure).
+std::vector<std::string> stabilizability(const RiccatiProblem& p, RiccatiStatus& status, std::string& message);
+/// The reason a stabilising solution is not guaranteed to exist, or nullopt when it is.
+std::optional<std::string> existence_not_guaranteed(const RiccatiProblem& p);
+
+}  // namespace riccati_detail
 
 }  // namespace flexarm

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-#include "flexarm/core/stein.hpp"
+#include "flexarm/riccati/matrix_equations.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 
 #include "test_support.hpp"

@@ -98,7 +98,7 @@ TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
 }  // namespace
 }  // namespace flexarm
 
-#include "flexarm/core/stein.hpp"
+#include "flexarm/riccati/matrix_equations.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
 
 namespace flexarm {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "flexarm/core/types.hpp"
+#include "flexarm/riccati/matrix_equations.hpp"
 
 namespace flexarm {
 
@@ -90,11 +91,6 @@ RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions&
 
 /// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in long double.
 double riccati_residual(const RiccatiProblem& problem, const Mat& X);
-
-/// A^T X + X A + C = 0 by Bartels–Stewart (real Schur + LAPACK dtrsyl); nullopt if singular.
-std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C);
-/// A^T X A - X + C = 0 by Smith's doubling (A must be Schur stable); nullopt if it does not converge.
-std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C);
 
 /// One Newton (Kleinman / Hewer) step from gain K: the X of the closed loop, then the improved gain.
 struct NewtonIterate {

@@ -1,4 +1,5 @@
-// controllers.ct_pid of a problem file: feedback-linearisation (computed-torque) PID. Listed in src/io/controller_registry.cpp.
+// controllers.ct_pid of a problem file: feedback-linearisation (computed-torque) PID. Listed in
+// src/io/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

@@ -1,4 +1,5 @@
-// controllers.rl of a problem file: the paper's online actor–critic on the joint errors. Listed in src/io/controller_registry.cpp.
+// controllers.rl of a problem file: the paper's online actor–critic on the joint errors. Listed in
+// src/io/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

@@ -1,0 +1,210 @@
+// The direct methods: the ordered real Schur form of the Hamiltonian / symplectic matrix and the QZ of the
+// extended pencil (LAPACK), then Newton refinement in correction form and one certification.
+#include "flexarm/riccati/riccati.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "flexarm/core/error.hpp"
+#include "riccati/riccati_internal.hpp"
+#include "solvers/lapack.hpp"
+
+namespace flexarm {
+namespace riccati_detail {
+
+namespace {
+
+/// X = V2 V1^-1 from the basis [V1; V2] of the stable subspace; cond(V1) by LAPACK-style 1-norm
+/// estimation (Eigen's rcond).
+void basis_solution(const Mat& V, int n, DirectSolution& d) {
+  d.U1 = V.topRows(n);
+  d.U1t.compute(d.U1.transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
+  const double rc = d.U1t.rcond();
+  d.r.condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
+  d.X = d.U1t.solve(V.middleRows(n, n).transpose()).transpose();
+}
+
+/// Did the ordered decomposition succeed and select exactly n eigenvalues (an n-dimensional stable
+/// invariant / deflating subspace)? If not, says why in r.
+bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int selected, int n, RiccatiResult& r) {
+  if (info != 0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("LAPACK {} INFO = {}", routine, info);
+    return false;
+  }
+  if (selected != n) {
+    r.status = RiccatiStatus::kBoundaryEigenvalues;
+    r.message = fmt::format("{} of the {} eigenvalues are {}, not {}: eigenvalues on or too near the {}", selected,
+                            2 * n, is_continuous(p) ? "in the open left half plane" : "inside the unit circle", n,
+                            is_continuous(p) ? "imaginary axis" : "unit circle");
+    return false;
+  }
+  return true;
+}
+
+/// Solves Ac^T dX + dX Ac + Rm = 0 with Ac = U1 T U1^-1 known in Schur form: Y = U1^T dX U1 solves
+/// T^T Y + Y T + U1^T Rm U1 = 0 (LAPACK dtrsyl), dX = U1^-T Y U1^-1.
+std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& Rm) {
+  Mat Y = -(d.U1.transpose() * Rm * d.U1);
+  double scale = 1.0;
+  if (solvers::triangular_sylvester(true, false, 1, d.T, d.T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
+  const Mat Z = d.U1t.solve(Y / scale);
+  const Mat dX = d.U1t.solve(Z.transpose()).transpose();
+  return Mat(0.5 * (dX + dX.transpose()));
+}
+
+}  // namespace
+
+DirectSolution schur_method(const RiccatiProblem& p) {
+  DirectSolution d;
+  RiccatiResult& r = d.r;
+  r.method = "schur";
+  const int n = static_cast<int>(p.A.rows());
+  const Eigen::LDLT<Mat> Rf(p.R);
+  if (Rf.info() != Eigen::Success || !(Rf.vectorD().minCoeff() > 0)) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = "R is singular: the Schur method needs R^-1 (use qz)";
+    return d;
+  }
+  const Mat At = p.A - p.B * Rf.solve(p.S.transpose());
+  const Mat Qt = p.Q - p.S * Rf.solve(p.S.transpose());
+  const Mat G = p.B * Rf.solve(p.B.transpose());
+  Mat H(2 * n, 2 * n);
+  solvers::Select sel;
+  if (is_continuous(p)) {
+    H << At, -G, -Qt, -At.transpose();
+    sel = solvers::Select::kOpenLeftHalfPlane;
+  } else {
+    Eigen::FullPivLU<Mat> lu(At);
+    if (!lu.isInvertible()) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "A - B R^-1 S^T is singular: the symplectic-matrix Schur method does not apply (use qz)";
+      return d;
+    }
+    const Mat AinvT = lu.inverse().transpose();
+    H << At + G * AinvT * Qt, -G * AinvT, -AinvT * Qt, AinvT;
+    sel = solvers::Select::kOpenUnitDisk;
+  }
+  Mat U;
+  Vec wr, wi;
+  int selected = 0;
+  const int info = solvers::real_schur(H, U, wr, wi, sel, selected);
+  if (!subspace_found(p, info, "dgees", selected, n, r)) return d;
+  basis_solution(U.leftCols(n), n, d);
+  if (is_continuous(p)) d.T = H.topLeftCorner(n, n);
+  return d;
+}
+
+DirectSolution qz_method(const RiccatiProblem& p) {
+  DirectSolution d;
+  RiccatiResult& r = d.r;
+  r.method = "qz";
+  const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
+  const int N = 2 * n + m;
+  Mat L = Mat::Zero(N, N), M = Mat::Zero(N, N);
+  L.block(0, 0, n, n) = p.A;
+  L.block(0, 2 * n, n, m) = p.B;
+  L.block(n, 0, n, n) = -p.Q;
+  L.block(n, 2 * n, n, m) = -p.S;
+  L.block(2 * n, 0, m, n) = p.S.transpose();
+  L.block(2 * n, 2 * n, m, m) = p.R;
+  M.block(0, 0, n, n).setIdentity();
+  if (is_continuous(p)) {
+    L.block(n, n, n, n) = -p.A.transpose();
+    L.block(2 * n, n, m, n) = p.B.transpose();
+    M.block(n, n, n, n).setIdentity();
+  } else {
+    L.block(n, n, n, n).setIdentity();
+    M.block(n, n, n, n) = p.A.transpose();
+    M.block(2 * n, n, m, n) = -p.B.transpose();
+  }
+  // Compress the input columns: an orthogonal Q_f with Q_f^T [B; -S; R] = [R_f; 0].
+  Eigen::HouseholderQR<Mat> qr(L.rightCols(m));
+  const Mat Qf = qr.householderQ() * Mat::Identity(N, N);
+  const Mat Q2 = Qf.rightCols(2 * n);
+  Mat Lh = Q2.transpose() * L.leftCols(2 * n), Mh = Q2.transpose() * M.leftCols(2 * n);
+  Mat QQ, Z;
+  Vec ar, ai, be;
+  int selected = 0;
+  const int info = solvers::generalized_schur(Lh, Mh, QQ, Z, ar, ai, be,
+                                              is_continuous(p) ? solvers::Select::kOpenLeftHalfPlane
+                                                               : solvers::Select::kOpenUnitDisk,
+                                              selected);
+  if (!subspace_found(p, info, "dgges", selected, n, r)) return d;
+  basis_solution(Z.leftCols(n), n, d);
+  return d;
+}
+
+/// Newton refinement in correction form, then one certification: Res(X), then the closed-loop
+/// Lyapunov / Stein equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate,
+/// computed so that the rounding errors scale with the small correction, not with X). The closed loop
+/// of the Hamiltonian's Schur form is tried first (no new decomposition; a quasi-Newton step, since it
+/// is the closed loop of the unrefined X), the exact Newton step when that does not reduce the
+/// residual. Corrections are accepted while the residual decreases; the refined X is kept only if it
+/// certifies as stabilising.
+RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int steps, double tol) {
+  if (d.X.size() == 0) return std::move(d.r);
+  // The residual that drives (and judges) the corrections is evaluated in long double up to n = 60 and
+  // in double above, where the long-double products (Eigen does not block them) would cost more than the
+  // whole solve; the certified long-double residual, the closed-loop spectrum and the status are
+  // computed once, for the final iterate.
+  const bool extended = p.A.rows() <= 60;
+  auto residual = [&](const Mat& X) {
+    return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_in<double>(p, X);
+  };
+  const Mat X0 = 0.5 * (d.X + d.X.transpose());
+  Mat X = X0;
+  double res = residual(X).norm() / std::max(X.norm(), 1e-300);
+  int accepted = 0;
+  for (int k = 0; k < steps && X.allFinite(); ++k) {
+    const Mat Rm = residual(X);
+    auto corrected = [&](const std::optional<Mat>& dX, Mat& Xn, double& rn) {
+      if (!dX) return false;
+      Xn = X + *dX;
+      rn = residual(Xn).norm() / std::max(Xn.norm(), 1e-300);
+      return Xn.allFinite() && rn < res;
+    };
+    Mat Xn;
+    double rn = INFINITY;
+    bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, Rm), Xn, rn);
+    if (!ok) {
+      const Mat Ac = p.A - p.B * gain(p, X);
+      ok = corrected(solve_closed_loop_equation(p, Ac, Rm), Xn, rn);
+    }
+    if (!ok) break;
+    X = Xn;
+    res = rn;
+    ++accepted;
+    if (rn <= 4 * std::numeric_limits<double>::epsilon()) break;
+  }
+  RiccatiResult r = d.r;
+  certify_solution(p, X, r, tol);
+  if (accepted > 0 && !r.stabilizing) {
+    r = d.r;
+    certify_solution(p, X0, r, tol);
+  } else if (accepted > 0) {
+    r.iterations += accepted;
+    r.method += "+newton";
+  }
+  if (r.stabilizing && std::isnan(r.forward_error)) {
+    const Mat Rm = residual(r.X);
+    const auto dX = is_continuous(p) && d.T.size() ? lyapunov_in_schur_basis(d, Rm) : std::optional<Mat>();
+    if (dX) {
+      r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
+    } else {
+      estimate_forward_error(p, r);
+    }
+  }
+  return r;
+}
+
+}  // namespace riccati_detail
+
+using namespace riccati_detail;
+
+}  // namespace flexarm
