@@ -5,24 +5,16 @@
 #include <Eigen/Eigenvalues>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/model/arm_dynamics_t.hpp"
 
 namespace flexarm {
 namespace {
 
 constexpr int kTheta2 = 1;
 
-// alpha(q) and its gradient for one trig-affine term.
+// alpha(q) and its gradient for one trig-affine term (model/arm_dynamics_t.hpp).
 inline double eval_term(const InertiaTerm& m, double c, double s, const Eigen::Ref<const Vec>& q, Vec& g) {
-  const double lin_c = m.a_c + m.b_c.dot(q);
-  const double lin_s = m.a_s + m.b_s.dot(q);
-  g.noalias() = c * m.b_c + s * m.b_s;
-  g(kTheta2) += -s * lin_c + c * lin_s;
-  return c * lin_c + s * lin_s;
-}
-
-// alpha(q) alone.
-inline double eval_alpha(const InertiaTerm& m, double c, double s, const Eigen::Ref<const Vec>& q) {
-  return c * (m.a_c + m.b_c.dot(q)) + s * (m.a_s + m.b_s.dot(q));
+  return inertia_term_value<double>(m, c, s, q, &g);
 }
 
 }  // namespace
@@ -31,6 +23,7 @@ ArmWorkspace::ArmWorkspace(const ArmModel& model)
     : B(model.nq(), model.nq()),
       llt(model.nq()),
       h(model.nq()),
+      g(model.nq()),
       rhs(model.nq()),
       qdd(model.nq()),
       tmp_nn(model.nq(), model.nq()),
@@ -45,9 +38,8 @@ ArmWorkspace::ArmWorkspace(const ArmModel& model)
 }
 
 void mass_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, Mat& B) {
-  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
   B = terms.B_const;
-  for (const auto& m : terms.terms) B.noalias() += eval_alpha(m, c, s, q) * m.S;
+  add_inertia_terms<double>(terms, q, 1.0, B);  // model/arm_dynamics_t.hpp: the Jets' code too
 }
 
 void mass_matrix_derivative(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, int k, Mat& dB) {
@@ -62,21 +54,8 @@ void mass_matrix_derivative(const InertiaTerms& terms, const Eigen::Ref<const Ve
 
 void bias_forces(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
                  ArmWorkspace& ws, Vec& h) {
-  const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
   h.setZero(q.size());
-  // h = sum_m (grad alpha_m . qd) S_m qd - 1/2 (qd^T S_m qd) grad alpha_m,  S_m = x y^T + y x^T.
-  for (size_t i = 0; i < terms.terms.size(); ++i) {
-    const auto& m = terms.terms[i];
-    Vec& g = ws.grad[i];
-    ws.alpha[i] = eval_term(m, c, s, q, g);
-    const double xq = m.x.dot(qd), yq = m.y.dot(qd), gq = g.dot(qd);
-    ws.xq[i] = xq;
-    ws.yq[i] = yq;
-    ws.gq[i] = gq;
-    h.noalias() += (gq * yq) * m.x;
-    h.noalias() += (gq * xq) * m.y;
-    h.noalias() -= (xq * yq) * g;
-  }
+  add_bias_forces<double>(terms, q, qd, 1.0, h, ws.g, {&ws.grad, &ws.alpha, &ws.xq, &ws.yq, &ws.gq});
 }
 
 void coriolis_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,

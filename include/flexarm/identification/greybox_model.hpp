@@ -101,12 +101,13 @@ bool GreyBoxModel::derivative(const T* p, const VecT<T>& x, const Vec2& tau, Vec
   VecT<T> h = VecT<T>::Zero(n);
   // B and h are affine in the tip body's (mass, inertia): weights of the three term sets.
   const T w_mass = mp, w_inertia = Jp - T(pr.payload.inertia), w_base = T(1.0) - w_mass - w_inertia;
-  add_mass_matrix(base_, q, w_base, B);
-  add_mass_matrix(mass_one_, q, w_mass, B);
-  add_mass_matrix(inertia_one_, q, w_inertia, B);
-  add_bias_forces(base_, q, qd, w_base, h);
-  add_bias_forces(mass_one_, q, qd, w_mass, h);
-  add_bias_forces(inertia_one_, q, qd, w_inertia, h);
+  add_mass_matrix<T>(base_, q, w_base, B);
+  add_mass_matrix<T>(mass_one_, q, w_mass, B);
+  add_mass_matrix<T>(inertia_one_, q, w_inertia, B);
+  VecT<T> g(n);
+  add_bias_forces<T>(base_, q, qd, w_base, h, g);
+  add_bias_forces<T>(mass_one_, q, qd, w_mass, h, g);
+  add_bias_forces<T>(inertia_one_, q, qd, w_inertia, h, g);
   VecT<T> rhs = -h;
   rhs(0) += tau(0) - visc[0] * qd(0);
   rhs(1) += tau(1) - visc[1] * qd(1);

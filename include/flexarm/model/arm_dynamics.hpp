@@ -14,7 +14,7 @@ class ArmWorkspace {
   explicit ArmWorkspace(const ArmModel& model);
   Mat B;                   ///< inertia matrix at the last evaluation
   Eigen::LLT<Mat> llt;     ///< its Cholesky factor
-  Vec h, rhs, qdd;         ///< bias forces, right-hand side, accelerations
+  Vec h, g, rhs, qdd;      ///< bias forces, gradient scratch, right-hand side, accelerations
   std::vector<Vec> grad;   ///< gradient of each alpha_m
   std::vector<double> alpha, xq, yq, gq;  ///< alpha_m, x_m.qd, y_m.qd, grad_m.qd
   Mat tmp_nn;              ///< scratch
