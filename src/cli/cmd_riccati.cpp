@@ -30,7 +30,7 @@ struct RiccatiArgs {
 nlohmann::json to_json(const RiccatiResult& r) {
   nlohmann::json j;
   j["status"] = r.ok() ? std::string("ok") : std::string(to_string(r.status)) + ": " + r.message;
-  j["method"] = r.method;
+  j["method"] = method_label(r);
   j["X"] = json_rows(r.X);
   j["K"] = json_rows(r.K);
   nlohmann::json ev = nlohmann::json::array();
@@ -159,7 +159,7 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
                                ? (r.X - first.X).norm() / std::max(first.X.norm(), 1e-300)
                                : NAN;
       fmt::print("{:<10} {:<26} {:<16} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.3f}\n", methods[i], to_string(r.status),
-                 r.method, r.residual_rel, agree, r.condition, 1e3 * r.time_s);
+                 method_label(r), r.residual_rel, agree, r.condition, 1e3 * r.time_s);
       if (!r.ok() && !r.message.empty()) fmt::print("           {}\n", r.message);
     }
     if (first.X.size()) {

@@ -50,7 +50,7 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 /// Iteration bookkeeping shared by the learners: records an iterate and decides whether to stop.
 class Tracer {
  public:
-  explicit Tracer(const char* name, const LearnSettings& s) : s_(s), t0_(Clock::now()) { trace_.algorithm = name; }
+  explicit Tracer(LearnAlgorithm a, const LearnSettings& s) : s_(s), t0_(Clock::now()) { trace_.algorithm = a; }
   /// Records (P_l, K_l); returns true when the learner should stop (converged or out of iterations).
   bool record(const Mat& P, const Mat& K, const Mat& K_prev, long samples, const Regression& reg, int unknowns) {
     LearnIterate it;
@@ -154,7 +154,7 @@ bool improve_from_data(const Window& w, const Mat& B, const Mat& P, const Mat& R
 LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Qd, const Mat& Rd, double gamma,
                                   const Mat& K0, const Vec& x0, const LearnSettings& s, bool recursive) {
   FLEXARM_CHECK(!plant.continuous(), "ls-pi learns a discrete-time problem");
-  Tracer tr(recursive ? "rls-pi" : "ls-pi", s);
+  Tracer tr(recursive ? LearnAlgorithm::kRlsPi : LearnAlgorithm::kLsPi, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int N = std::max(default_samples(s, nb), n);
   Mat K = K0;
@@ -209,7 +209,7 @@ LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Q
 LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, const Mat& Rd, double gamma,
                               const Mat& K0, const Vec& x0, const LearnSettings& s) {
   FLEXARM_CHECK(!plant.continuous(), "actor-critic learns a discrete-time problem");
-  Tracer tr("actor-critic", s);
+  Tracer tr(LearnAlgorithm::kActorCritic, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int block = 10 * nb;
   Mat K = K0;
@@ -306,7 +306,7 @@ bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const
 
 LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma,
                          const Mat& K0, const LearnSettings& s, const QInstruments* instruments) {
-  Tracer tr("q-learning", s);
+  Tracer tr(LearnAlgorithm::kQLearning, s);
   const int nb = quadratic_basis_size(static_cast<int>(X.rows() + U.rows()));
   const long samples = X.cols();
   if (instruments)
@@ -349,7 +349,7 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
     samples += N;
     return true;
   };
-  Tracer tr("q-learning", s);
+  Tracer tr(LearnAlgorithm::kQLearning, s);
   if (s.reuse_data) {
     if (!collect(K0)) return tr.refuse("the state diverged", samples);
     return learn_q_batch(X, U, Xn, Qd, Rd, gamma, K0, s);
@@ -370,7 +370,7 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
 LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& R, const Mat& K0,
                      const LearnSettings& s) {
   FLEXARM_CHECK(plant.continuous(), "irl learns a continuous-time problem");
-  Tracer tr("irl", s);
+  Tracer tr(LearnAlgorithm::kIrl, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int N = default_samples(s, nb);
   Mat K = K0;
@@ -404,7 +404,7 @@ LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& 
 LearnTrace learn_off_policy(LinearPlant& plant, const Mat& Q, const Mat& R, const Mat& K0, const Vec& x0,
                             const LearnSettings& s) {
   FLEXARM_CHECK(plant.continuous(), "off-policy learns a continuous-time problem");
-  Tracer tr("off-policy", s);
+  Tracer tr(LearnAlgorithm::kOffPolicy, s);
   const int n = plant.n(), m = plant.m(), nb = quadratic_basis_size(n), unknowns = nb + m * n;
   const int N = default_samples(s, unknowns);
   // One batch under the exploratory behaviour u = -K0 x + e, reused by every iteration.

@@ -63,7 +63,7 @@ std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& R
 DirectSolution schur_method(const RiccatiProblem& p) {
   DirectSolution d;
   RiccatiResult& r = d.r;
-  r.method = "schur";
+  r.method = RiccatiMethod::kSchur;
   const int n = static_cast<int>(p.A.rows());
   const Eigen::LDLT<Mat> Rf(p.R);
   if (Rf.info() != Eigen::Success || !(Rf.vectorD().minCoeff() > 0)) {
@@ -103,7 +103,7 @@ DirectSolution schur_method(const RiccatiProblem& p) {
 DirectSolution qz_method(const RiccatiProblem& p) {
   DirectSolution d;
   RiccatiResult& r = d.r;
-  r.method = "qz";
+  r.method = RiccatiMethod::kQz;
   const int n = static_cast<int>(p.A.rows()), m = static_cast<int>(p.B.cols());
   const int N = 2 * n + m;
   Mat L = Mat::Zero(N, N), M = Mat::Zero(N, N);
@@ -189,7 +189,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     certify_solution(p, X0, r, tol);
   } else if (accepted > 0) {
     r.iterations += accepted;
-    r.method += "+newton";
+    r.newton_refined = true;
   }
   if (r.stabilizing && std::isnan(r.forward_error)) {
     const Mat Rm = residual(r.X);

@@ -52,6 +52,10 @@ const char* to_string(RiccatiStatus s) {
   return "?";
 }
 
+std::string method_label(const RiccatiResult& r) {
+  return std::string(to_string(r.method)) + (r.newton_refined ? "+newton" : "");
+}
+
 RiccatiProblem normalized(const RiccatiProblem& in) {
   RiccatiProblem p = in;
   const auto n = p.A.rows(), m = p.B.cols();
@@ -143,7 +147,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     case RiccatiMethod::kQz: run_direct(scaled(qz_method(ps))); break;
     case RiccatiMethod::kNewton: {
       RiccatiResult r;
-      r.method = "newton";
+      r.method = RiccatiMethod::kNewton;
       std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : stabilizing_gain(p, why);
       if (!K0) {
         r.status = RiccatiStatus::kInvalidInput;
@@ -192,7 +196,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
   if (opt.method == RiccatiMethod::kAuto) {
     std::string tried;
     for (const auto& c : candidates)
-      tried += fmt::format("{}{}: {} (residual {:.2g})", tried.empty() ? "" : "; ", c.method, to_string(c.status),
+      tried += fmt::format("{}{}: {} (residual {:.2g})", tried.empty() ? "" : "; ", method_label(c), to_string(c.status),
                            c.residual_rel);
     diag.push_back("auto tried " + tried);
   }

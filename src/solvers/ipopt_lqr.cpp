@@ -413,8 +413,9 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   const auto start = std::chrono::steady_clock::now();
   const RiccatiProblem p = normalized(in);
   RiccatiResult r;
-  const std::string name = form == IpoptForm::kP ? "ipopt-p" : "ipopt-gain";
-  r.method = name;
+  const RiccatiMethod method = form == IpoptForm::kP ? RiccatiMethod::kIpoptP : RiccatiMethod::kIpoptGain;
+  r.method = method;
+  const std::string name = to_string(method);
   const int n = static_cast<int>(p.A.rows());
   auto done = [&] {
     r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -513,7 +514,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   // and K recomputed from X as for every method.
   const int iterations = r.iterations;
   certify_solution(p, X, r, std::min(opt.residual_tol, 1e-12));
-  r.method = name;
+  r.method = method;
   r.iterations = iterations;
   estimate_forward_error(p, r);
   // "Search direction too small" means Ipopt's own test cannot be met at working precision; the

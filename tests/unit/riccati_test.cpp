@@ -73,7 +73,7 @@ TEST(Riccati, CollectionAccuracyAgainstTheReferenceSolvers) {
       ASSERT_NE(it, ref.end());
       const double relerr = in.X_known ? (r.X - *in.X_known).norm() / in.X_known->norm() : NAN;
       std::printf("%-30s %-24s %-10s relres %.2e (best ref %.2e)  relerr %.2e (best ref %.2e)\n", name.c_str(),
-                  to_string(r.status), r.method.c_str(), r.residual_rel, it->second.relres, relerr,
+                  to_string(r.status), method_label(r).c_str(), r.residual_rel, it->second.relres, relerr,
                   it->second.relerr);
       if (name == "carex_2_5_eps0_default") {
         // No stabilising solution (closed loop exactly +-i). Its computed closed loop is as near the axis

@@ -65,7 +65,7 @@ struct LearnIterate {
 };
 
 struct LearnTrace {
-  std::string algorithm;
+  LearnAlgorithm algorithm{};
   bool ok{false};
   std::string status;  ///< "converged", "max_iterations" or why the learner stopped
   std::vector<LearnIterate> iterates;

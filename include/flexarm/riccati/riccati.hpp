@@ -61,7 +61,8 @@ const char* to_string(RiccatiStatus s);
 struct RiccatiResult {
   RiccatiStatus status{RiccatiStatus::kNumericalFailure};
   std::string message;
-  std::string method;
+  RiccatiMethod method{RiccatiMethod::kAuto};  ///< the method that produced X (never kAuto once solved)
+  bool newton_refined{false};                  ///< a direct solution improved by Newton corrections
   Mat X, K;
   std::vector<std::complex<double>> closed_loop_eigenvalues;  ///< of A - B K (transformed problem)
   double residual_rel{0.0};   ///< ||Res(X)||_F / ||X||_F, in long double
@@ -88,6 +89,9 @@ struct RiccatiResult {
 /// Solves the problem with the chosen method (auto: refined Schur, refined QZ as the fallback;
 /// ipopt-p: riccati/ipopt_lqr.hpp after the same up-front checks).
 RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions& options = {});
+
+/// "schur", "qz+newton", "ipopt-p", ...: the method and whether Newton refined it (for the outputs).
+std::string method_label(const RiccatiResult& result);
 
 /// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in long double.
 double riccati_residual(const RiccatiProblem& problem, const Mat& X);
