@@ -36,7 +36,7 @@ void run(benchmark::State& state, LearnAlgorithm a, bool exact_exploration) {
   const LearnReport& r = job.reports.front();
   state.counters["iterations"] = static_cast<double>(r.trace.iterates.size());
   state.counters["samples"] = static_cast<double>(r.trace.samples);
-  state.counters["samples_to_1e-8"] = static_cast<double>(r.samples_to_1e8);
+  state.counters["samples_to_1e-8"] = r.samples_to_1e8 ? static_cast<double>(*r.samples_to_1e8) : NAN;
   state.counters["rel_err_P"] = r.rel_err_P;
   state.SetLabel(r.trace.status);
 }

@@ -20,9 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 
 nlohmann::json number_or_null(double v) {
-  return (v < 0 || !std::isfinite(v)) ? nlohmann::json(nullptr) : nlohmann::json(v);
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
-nlohmann::json count_or_null(long v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+nlohmann::json count_or_null(const std::optional<long>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
 
 }  // namespace
 
@@ -87,7 +87,7 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       nlohmann::json id;
       id["A"] = json_rows(r.A_id);
       id["B"] = json_rows(r.B_id);
-      id["one_step_residual_rel"] = r.id_residual_rel;
+      id["one_step_residual_rel"] = number_or_null(r.id_residual_rel);
       id["status"] = r.identified_reference.ok() ? std::string("ok") : r.identified_reference.message;
       id["P_star"] = json_rows(r.identified_reference.X);
       id["K_star"] = json_rows(r.identified_reference.K);
@@ -177,8 +177,8 @@ std::string learn_table(const LearnJob& job) {
                                 "samples", "|P-P*|/|P*|", "|K-K*|/|K*|", "n to 1e-3", "n to 1e-8", "time ms",
                                 "learner status");
   for (const auto& r : job.reports) {
-    auto n = [](long v) { return v < 0 ? std::string("-") : std::to_string(v); };
-    auto e = [](double v) { return v < 0 ? std::string("unknown") : fmt::format("{:.3e}", v); };  // no reference
+    auto n = [](const std::optional<long>& v) { return v ? std::to_string(*v) : std::string("-"); };
+    auto e = [](double v) { return std::isfinite(v) ? fmt::format("{:.3e}", v) : std::string("unknown"); };  // no reference
     out += fmt::format("{:<13} {:>5} {:>8} {:>11} {:>11} {:>10} {:>10} {:>9.2f}  {}\n", to_string(r.algorithm),
                        r.trace.iterates.size(), r.trace.samples, e(r.rel_err_P), e(r.rel_err_K), n(r.samples_to_1e3),
                        n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status);

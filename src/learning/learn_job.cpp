@@ -161,11 +161,11 @@ LearnJob run_learning(const LearnProblem& lp) {
       }
       c.stabilizing = stability_margin(q, it.K) < 0;
       if (have_ref) {
-        if (rep.samples_to_1e3 < 0 && c.rel_err_P <= 1e-3) {
+        if (!rep.samples_to_1e3 && c.rel_err_P <= 1e-3) {
           rep.samples_to_1e3 = it.samples;
           rep.seconds_to_1e3 = it.seconds;
         }
-        if (rep.samples_to_1e8 < 0 && c.rel_err_P <= 1e-8) {
+        if (!rep.samples_to_1e8 && c.rel_err_P <= 1e-8) {
           rep.samples_to_1e8 = it.samples;
           rep.seconds_to_1e8 = it.seconds;
         }

@@ -21,7 +21,7 @@ namespace flexarm {
 /// inner loop (which assumes the problem's payload) carrying payload_mass, outer loop K0 + probing.
 struct TlfmSource {
   std::string problem;        ///< the TLFM problem file
-  double payload_mass{-1.0};  ///< [kg] what the arm carries (< 0: the problem's payload, no mismatch)
+  double payload_mass{NAN};  ///< [kg] what the arm carries (the reader fills in the problem's payload: no mismatch)
   double duration{10.0};      ///< [s] of recorded motion
   double period{0.01};        ///< [s] RL sampling period (a multiple of the problem's control period)
   double probing_std{0.5};    ///< [rad/s^2]
@@ -37,7 +37,7 @@ struct TlfmSource {
 /// physics' sampled linearisation at payload_mass with the sampled cost (Q T, R T).
 struct TlfmModalSource {
   std::string problem;
-  double payload_mass{-1.0};  ///< [kg] (< 0: the problem's payload)
+  double payload_mass{NAN};  ///< [kg] (the reader fills in the problem's payload)
   double duration{5.0};       ///< [s]
   double probing{0.02};       ///< probing std / torque limit
   std::string state{"true"};  ///< true | estimate
@@ -77,12 +77,12 @@ LearnAlgorithm default_learn_algorithm(TimeDomain d);
 
 /// Every iterate against the reference.
 struct IterateCheck {
-  /// ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius); -1 when the reference failed (unknown,
-  /// never 0: written as null).
-  double rel_err_P{-1}, rel_err_K{-1};
-  double rel_dev_P{-1}, rel_dev_K{-1};    ///< against the model-based Newton iterate l (-1: none)
-  /// Recorded data: against Hewer's iterate l on the model identified from the same data (-1: none).
-  double rel_dev_P_identified{-1}, rel_dev_K_identified{-1};
+  /// ||P_l - P*|| / ||P*||, ||K_l - K*|| / ||K*|| (Frobenius); NaN when the reference failed (unknown,
+  /// never 0: written as null, "unknown" or nan).
+  double rel_err_P{NAN}, rel_err_K{NAN};
+  double rel_dev_P{NAN}, rel_dev_K{NAN};  ///< against the model-based Newton iterate l (NaN: none)
+  /// Recorded data: against Hewer's iterate l on the model identified from the same data (NaN: none).
+  double rel_dev_P_identified{NAN}, rel_dev_K_identified{NAN};
   bool stabilizing{false};                ///< K_l stabilises the true plant (of the learner's problem)
 };
 
@@ -95,17 +95,17 @@ struct LearnReport {
   std::vector<NewtonIterate> model_iterates;
   LearnTrace trace;
   std::vector<IterateCheck> checks;
-  double rel_err_P{-1}, rel_err_K{-1};   ///< of the last iterate
-  long samples_to_1e3{-1}, samples_to_1e8{-1};
-  double seconds_to_1e3{-1}, seconds_to_1e8{-1};
+  double rel_err_P{NAN}, rel_err_K{NAN};  ///< of the last iterate (NaN: unknown)
+  std::optional<long> samples_to_1e3, samples_to_1e8;  ///< none: never reached
+  double seconds_to_1e3{NAN}, seconds_to_1e8{NAN};
   bool ok{false};        ///< learner ok, reference ok and the last iterate within 1e-8 of P*
   std::string verdict;
   // Recorded data only (run_learning_on_data): the second reference, from (A, B) identified by least squares.
   bool identified{false};
   Mat A_id, B_id;
-  double id_residual_rel{-1};  ///< ||Xn - A_id X - B_id U|| / ||Xn - X||: the one-step fit of the increments
+  double id_residual_rel{NAN};  ///< ||Xn - A_id X - B_id U|| / ||Xn - X||: the one-step fit of the increments
   RiccatiResult identified_reference;
-  double rel_err_P_identified{-1}, rel_err_K_identified{-1};
+  double rel_err_P_identified{NAN}, rel_err_K_identified{NAN};
 };
 
 struct LearnJob {
