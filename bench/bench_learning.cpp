@@ -38,7 +38,7 @@ void run(benchmark::State& state, LearnAlgorithm a, bool exact_exploration) {
   state.counters["samples"] = static_cast<double>(r.trace.samples);
   state.counters["samples_to_1e-8"] = r.samples_to_1e8 ? static_cast<double>(*r.samples_to_1e8) : NAN;
   state.counters["rel_err_P"] = r.rel_err_P;
-  state.SetLabel(r.trace.status);
+  state.SetLabel(r.trace.status_text());
 }
 
 BENCHMARK_CAPTURE(run, off_policy_multisine_cvode, LearnAlgorithm::kOffPolicy, false)->Unit(benchmark::kMillisecond);

@@ -18,7 +18,7 @@ void BM_PaperJobEvaluation(benchmark::State& st) {
   TuneEvaluation e;
   for (auto _ : st) {
     e = ev.evaluate(x);
-    if (e.status != "ok") st.SkipWithError(e.reason.c_str());
+    if (e.status != EvalStatus::kOk) st.SkipWithError(e.reason.c_str());
   }
   double sim = 0.0;
   for (const auto& o : e.scenarios) sim += o.wall_time_s;

@@ -88,7 +88,7 @@ std::function<void(const TuneProgress&)> progress_printer(const std::string& mod
     const double remaining = per * std::max(0, p.budget - p.evaluations);
     if (js) {
       nlohmann::json j = {{"evaluation", p.evaluations}, {"budget", p.budget}, {"start", p.entry->start},
-                          {"index", p.entry->index},    {"status", e.status},  {"replayed", e.replayed},
+                          {"index", p.entry->index},    {"status", to_string(e.status)},  {"replayed", e.replayed},
                           {"elapsed_s", p.elapsed_s},   {"remaining_s_at_most", remaining}};
       j["value"] = json_number(e.value);
       j["best"] = p.best_value;
@@ -150,7 +150,7 @@ int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vecto
   const TuneResult r = run_tune(job, opt);
   const TuneWritten w = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
   print_result(job, r, dir, w, a.json, a.progress);
-  return r.status == "ok" ? kExitOk : kExitNotOk;
+  return r.status == TuneStatus::kOk ? kExitOk : kExitNotOk;
 }
 
 int execute_tune(const TuneArgs& a) {
@@ -272,7 +272,7 @@ int execute_merge(const MergeArgs& a) {
   const TuneWritten w = write_tune_results(dir.path(), job, r, info, !a.no_plots, info.threads);
   dir.commit();
   print_result(job, r, out, w, a.json, "none");
-  return r.status == "ok" ? kExitOk : kExitNotOk;
+  return r.status == TuneStatus::kOk ? kExitOk : kExitNotOk;
 }
 
 }  // namespace

@@ -219,8 +219,8 @@ void ModalRL::propose(double t) {
     s.tol = 1e-9;
     s.rank_tol = 1e-12;
     const LearnTrace tr = learn_q_batch(X, U, Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &iv : nullptr);
-    if (tr.iterates.empty() || !tr.ok)
-      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status);
+    if (tr.iterates.empty() || !tr.ok())
+      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status_text());
     K_new = us.asDiagonal() * tr.iterates.back().K * xs.cwiseInverse().asDiagonal();
     P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
   }

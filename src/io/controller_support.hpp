@@ -3,6 +3,7 @@
 // (src/io/problem.cpp), the controller setup (src/io/problem_setup.cpp) and the run outputs
 // (src/io/run_output.cpp), where each of these is defined.
 #include <array>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <string>
@@ -27,6 +28,16 @@ double positive(const YamlReader& r, const std::string& key, std::optional<doubl
 double non_negative(const YamlReader& r, const std::string& key, std::optional<double> fallback = std::nullopt);
 std::array<double, 2> pair_with(const YamlReader& r, const std::string& key, std::array<double, 2> fallback,
                                 bool strictly_positive);
+/// A spec's pair of gains: its key, where it goes, and whether it must be positive (else >= 0).
+struct GainPairKey {
+  const char* key;
+  std::array<double, 2>* value;
+  bool strictly_positive;
+};
+/// Reads each pair given (keeping the current value as the default).
+void read_gain_pairs(const YamlReader& r, std::initializer_list<GainPairKey> keys);
+/// {key: [a, b], ...} of the pairs.
+YAML::Node gain_pairs_node(std::initializer_list<std::pair<const char*, const std::array<double, 2>*>> pairs);
 /// joint_rows | rigid
 std::string read_inversion(const YamlReader& r, const std::string& fallback);
 /// A weight matrix: a list of its diagonal (size entries) or a size x size nested list; symmetric,

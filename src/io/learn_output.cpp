@@ -39,7 +39,7 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
   for (const auto& r : job.reports) {
     nlohmann::json a;
     a["status"] = r.ok ? std::string("ok") : r.verdict;
-    a["learner_status"] = r.trace.status;
+    a["learner_status"] = r.trace.status_text();
     a["verdict"] = r.verdict;
     a["checked_against"] = r.problem_label;
     a["reference_status"] = r.reference.ok() ? std::string("ok") : std::string(to_string(r.reference.status));
@@ -181,7 +181,7 @@ std::string learn_table(const LearnJob& job) {
     auto e = [](double v) { return std::isfinite(v) ? fmt::format("{:.3e}", v) : std::string("unknown"); };  // no reference
     out += fmt::format("{:<13} {:>5} {:>8} {:>11} {:>11} {:>10} {:>10} {:>9.2f}  {}\n", to_string(r.algorithm),
                        r.trace.iterates.size(), r.trace.samples, e(r.rel_err_P), e(r.rel_err_K), n(r.samples_to_1e3),
-                       n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status);
+                       n(r.samples_to_1e8), 1e3 * r.trace.seconds, r.trace.status_text());
   }
   out += "\n";
   for (const auto& r : job.reports) {

@@ -41,6 +41,16 @@ std::array<double, 2> pair_with(const YamlReader& r, const std::string& key, std
   return v;
 }
 
+void read_gain_pairs(const YamlReader& r, std::initializer_list<GainPairKey> keys) {
+  for (const auto& k : keys) *k.value = pair_with(r, k.key, *k.value, k.strictly_positive);
+}
+
+YAML::Node gain_pairs_node(std::initializer_list<std::pair<const char*, const std::array<double, 2>*>> pairs) {
+  YAML::Node n(YAML::NodeType::Map);
+  for (const auto& [key, value] : pairs) n[key] = seq(*value);
+  return n;
+}
+
 std::string read_inversion(const YamlReader& r, const std::string& fallback) {
   const std::string v = r.get_string("inversion", fallback);
   if (v != "joint_rows" && v != "rigid") r.child("inversion").fail(fmt::format("must be 'joint_rows' or 'rigid', got '{}'", v));

@@ -180,7 +180,7 @@ LearnJob run_learning(const LearnProblem& lp) {
       rep.verdict = fmt::format("no reference: the Riccati solution failed ({}: {})", to_string(rep.reference.status),
                                 rep.reference.message);
     } else if (rep.trace.iterates.empty()) {
-      rep.verdict = fmt::format("no iterate: {}", rep.trace.status);
+      rep.verdict = fmt::format("no iterate: {}", rep.trace.status_text());
     } else if (rep.rel_err_P <= 1e-8 && rep.rel_err_K <= 1e-8) {
       rep.ok = true;
       rep.verdict = fmt::format("reached the Riccati solution: |P - P*|/|P*| = {:.2e}, |K - K*|/|K*| = {:.2e} after "
@@ -189,11 +189,11 @@ LearnJob run_learning(const LearnProblem& lp) {
     } else {
       rep.verdict = fmt::format("did not reach the Riccati solution to 1e-8: |P - P*|/|P*| = {:.2e}, |K - K*|/|K*| = "
                                 "{:.2e} ({})",
-                                rep.rel_err_P, rep.rel_err_K, rep.trace.status);
+                                rep.rel_err_P, rep.rel_err_K, rep.trace.status_text());
     }
-    if (!rep.trace.ok) {
+    if (!rep.trace.ok()) {
       rep.ok = false;
-      rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status);
+      rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status_text());
     }
     job.reports.push_back(std::move(rep));
   }
@@ -268,18 +268,18 @@ LearnJob run_learning_on_data(const LearnProblem& lp, const RecordedData& d) {
     }
   }
   if (rep.trace.iterates.empty()) {
-    rep.verdict = fmt::format("no iterate: {}", rep.trace.status);
+    rep.verdict = fmt::format("no iterate: {}", rep.trace.status_text());
   } else if (!rep.identified_reference.ok()) {
     rep.verdict = fmt::format("the identified model has no stabilising Riccati solution ({})",
                               rep.identified_reference.message);
   } else {
-    rep.ok = rep.trace.ok && rep.rel_err_K_identified <= 1e-3;
+    rep.ok = rep.trace.ok() && rep.rel_err_K_identified <= 1e-3;
     rep.verdict = fmt::format(
         "learned K vs the identified model's K*: {:.2e} (P: {:.2e}); vs the nominal model's: {:.2e} (P: {:.2e}); "
         "the identified model has a one-step residual {:.3g} % of the increments",
         rep.rel_err_K_identified, rep.rel_err_P_identified, rep.rel_err_K, rep.rel_err_P, 100 * rep.id_residual_rel);
   }
-  if (!rep.trace.ok) rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status);
+  if (!rep.trace.ok()) rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status_text());
   job.reports.push_back(std::move(rep));
   return job;
 }

@@ -14,6 +14,11 @@
 
 namespace flexarm {
 
+const char* to_string(LearnStatus s) {
+  static constexpr const char* kNames[] = {"converged", "max_iterations", "failed"};
+  return kNames[static_cast<int>(s)];
+}
+
 const char* to_string(LearnAlgorithm a) {
   switch (a) {
     case LearnAlgorithm::kActorCritic: return "actor-critic";
@@ -64,14 +69,14 @@ class Tracer {
     it.seconds = seconds_since(t0_);
     trace_.iterates.push_back(it);
     trace_.samples = samples;
-    if ((K - K_prev).norm() <= s_.tol * K.norm()) return finish(true, "converged");
-    if (it.iteration >= s_.max_iterations) return finish(true, "max_iterations");
+    if ((K - K_prev).norm() <= s_.tol * K.norm()) return finish(LearnStatus::kConverged, "");
+    if (it.iteration >= s_.max_iterations) return finish(LearnStatus::kMaxIterations, "");
     return false;
   }
   /// Stops with a refusal (the last accepted iterate stays).
   LearnTrace refuse(const std::string& why, long samples) {
     trace_.samples = samples;
-    finish(false, fmt::format("iteration {}: {}", trace_.iterates.size() + 1, why));
+    finish(LearnStatus::kFailed, fmt::format("iteration {}: {}", trace_.iterates.size() + 1, why));
     return take();
   }
   LearnTrace take() {
@@ -80,9 +85,9 @@ class Tracer {
   }
 
  private:
-  bool finish(bool ok, std::string status) {
-    trace_.ok = ok;
-    trace_.status = std::move(status);
+  bool finish(LearnStatus status, std::string message) {
+    trace_.status = status;
+    trace_.message = std::move(message);
     return true;
   }
   const LearnSettings& s_;

@@ -14,6 +14,17 @@
 #include "flexarm/tuning/run_terms.hpp"
 
 namespace flexarm {
+
+const char* to_string(EvalStatus s) {
+  static constexpr const char* kNames[] = {"ok", "infeasible", "failed"};
+  return kNames[static_cast<int>(s)];
+}
+
+std::optional<EvalStatus> parse_eval_status(const std::string& s) {
+  for (auto v : {EvalStatus::kOk, EvalStatus::kInfeasible, EvalStatus::kFailed})
+    if (s == to_string(v)) return v;
+  return std::nullopt;
+}
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -32,7 +43,7 @@ ScenarioOutcome TuneEvaluator::run_scenario(size_t s, const Vec& x) const {
   ScenarioOutcome o;
   o.name = job_.scenarios[s].name;
   o.objective = kNaN;
-  auto finish = [&](const std::string& status, const std::string& reason) {
+  auto finish = [&](EvalStatus status, const std::string& reason) {
     o.status = status;
     o.reason = reason;
     o.wall_time_s = seconds_since(t0);
@@ -48,26 +59,26 @@ ScenarioOutcome TuneEvaluator::run_scenario(size_t s, const Vec& x) const {
       const double growth = std::log(rho) / setup.options.control_period;
       o.constraints["stability"] = growth - job_.constraints.max_growth_rate;
       if (!(o.constraints["stability"] <= kConstraintTolerance))
-        return finish("infeasible", fmt::format("stability: the linearised sampled loop has spectral radius {:.9g}, "
+        return finish(EvalStatus::kInfeasible, fmt::format("stability: the linearised sampled loop has spectral radius {:.9g}, "
                                                 "growth rate ln(rho)/T = {:.6g} /s > {} /s (not simulated)",
                                                 rho, growth, job_.constraints.max_growth_rate));
     }
     const SimulationResult run = simulate(model, setup, *controller);
     if (!run.ok())
-      return finish("failed", fmt::format("{} at t = {:.6g} s: {}", to_string(run.status), run.t_reached, run.message));
+      return finish(EvalStatus::kFailed, fmt::format("{} at t = {:.6g} s: {}", to_string(run.status), run.t_reached, run.message));
     o.terms = objective_terms(run, model, setup, p.settling_band_rad);
     for (const auto& [k, v] : o.terms)
-      if (!std::isfinite(v)) return finish("failed", fmt::format("objective term {} is {}", k, v));
+      if (!std::isfinite(v)) return finish(EvalStatus::kFailed, fmt::format("objective term {} is {}", k, v));
     const auto c = run_constraints(run, model);
     if (job_.constraints.peak_torque) o.constraints["peak_torque"] = c.at("peak_torque");
     if (job_.constraints.joint_range) o.constraints["joint_range"] = c.at("joint_range");
     std::string violated;
     for (const auto& [k, v] : o.constraints)
       if (!(v <= kConstraintTolerance)) violated += fmt::format("{}{} = {:.6g}", violated.empty() ? "" : ", ", k, v);
-    if (!violated.empty()) return finish("infeasible", "violated: " + violated);
-    return finish("ok", "");
+    if (!violated.empty()) return finish(EvalStatus::kInfeasible, "violated: " + violated);
+    return finish(EvalStatus::kOk, "");
   } catch (const std::exception& e) {
-    return finish("failed", e.what());
+    return finish(EvalStatus::kFailed, e.what());
   }
 }
 
@@ -79,9 +90,9 @@ void TuneEvaluator::score(TuneEvaluation& e) const {
   e.reason.clear();
   for (size_t s = 0; s < e.scenarios.size(); ++s) {
     auto& o = e.scenarios[s];
-    if (o.status == "failed") failed = true;
-    if (o.status == "infeasible") infeasible = true;
-    if (o.status != "ok" && e.reason.empty()) e.reason = o.name + ": " + o.reason;
+    if (o.status == EvalStatus::kFailed) failed = true;
+    if (o.status == EvalStatus::kInfeasible) infeasible = true;
+    if (o.status != EvalStatus::kOk && e.reason.empty()) e.reason = o.name + ": " + o.reason;
     for (const auto& [k, v] : o.constraints) violation += std::max(0.0, v);
     if (o.terms.empty()) {
       o.objective = kNaN;
@@ -107,14 +118,14 @@ void TuneEvaluator::score(TuneEvaluation& e) const {
   e.objective = all_simulated ? (job_.objective.worst_case ? worst : sum / static_cast<double>(e.scenarios.size())) : kNaN;
   const double scale = ref_objective_ != 0.0 ? std::abs(ref_objective_) : 1.0;
   if (failed) {
-    e.status = "failed";
+    e.status = EvalStatus::kFailed;
     e.value = ref_objective_ + kFailurePenalty * scale;
   } else if (infeasible) {
-    e.status = "infeasible";
+    e.status = EvalStatus::kInfeasible;
     const double j = std::isfinite(e.objective) ? std::max(e.objective, ref_objective_) : ref_objective_;
     e.value = j + scale * (1.0 + violation);
   } else {
-    e.status = "ok";
+    e.status = EvalStatus::kOk;
     e.value = e.objective;
   }
 }
@@ -139,7 +150,7 @@ void TuneEvaluator::set_reference(const TuneEvaluation& start) {
   FLEXARM_CHECK(start.scenarios.size() == job_.scenarios.size(), "reference with the wrong number of scenarios");
   ref_terms_.clear();
   for (const auto& o : start.scenarios) {
-    if (o.status != "ok")
+    if (o.status != EvalStatus::kOk)
       throw InputError(fmt::format("{}: the start point is not feasible in scenario '{}': {} (tuning needs a "
                                    "feasible start: change the initial values or the bounds)",
                                    job_.source, o.name, o.reason));

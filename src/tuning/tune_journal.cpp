@@ -15,6 +15,12 @@
 
 namespace flexarm {
 namespace {
+EvalStatus journal_status(const std::string& s) {
+  if (const auto v = parse_eval_status(s)) return *v;
+  throw InputError(fmt::format("status '{}' is not ok, infeasible or failed", s));
+}
+}  // namespace
+namespace {
 
 using nlohmann::json;
 
@@ -38,7 +44,7 @@ std::string journal_line(const JournalEntry& e) {
   j["start"] = e.start;
   j["index"] = e.index;
   j["x"] = std::vector<double>(e.eval.x.data(), e.eval.x.data() + e.eval.x.size());
-  j["status"] = e.eval.status;
+  j["status"] = to_string(e.eval.status);
   j["reason"] = e.eval.reason;
   j["objective"] = json_number(e.eval.objective);
   j["value"] = json_number(e.eval.value);
@@ -46,7 +52,7 @@ std::string journal_line(const JournalEntry& e) {
   json sc = json::array();
   for (const auto& o : e.eval.scenarios)
     sc.push_back({{"name", o.name},
-                  {"status", o.status},
+                  {"status", to_string(o.status)},
                   {"reason", o.reason},
                   {"objective", json_number(o.objective)},
                   {"wall_time_s", o.wall_time_s},
@@ -64,7 +70,7 @@ JournalEntry parse_journal_line(const std::string& line, const std::string& wher
     e.index = j.at("index").get<int>();
     const auto x = j.at("x").get<std::vector<double>>();
     e.eval.x = Eigen::Map<const Vec>(x.data(), static_cast<Eigen::Index>(x.size()));
-    e.eval.status = j.at("status").get<std::string>();
+    e.eval.status = journal_status(j.at("status").get<std::string>());
     e.eval.reason = j.at("reason").get<std::string>();
     e.eval.objective = number_or_nan(j.at("objective"));
     e.eval.value = number_or_nan(j.at("value"));
@@ -72,7 +78,7 @@ JournalEntry parse_journal_line(const std::string& line, const std::string& wher
     for (const auto& s : j.at("scenarios")) {
       ScenarioOutcome o;
       o.name = s.at("name").get<std::string>();
-      o.status = s.at("status").get<std::string>();
+      o.status = journal_status(s.at("status").get<std::string>());
       o.reason = s.at("reason").get<std::string>();
       o.objective = number_or_nan(s.at("objective"));
       o.wall_time_s = s.at("wall_time_s").get<double>();

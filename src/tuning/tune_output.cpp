@@ -31,7 +31,7 @@ json outcome(const ScenarioOutcome& o) {
   json t = json::object(), c = json::object();
   for (const auto& [k, v] : o.terms) t[k] = json_number(v);
   for (const auto& [k, v] : o.constraints) c[k] = json_number(v);
-  return {{"status", o.status}, {"reason", o.reason}, {"objective", json_number(o.objective)}, {"terms", t}, {"constraints", c}};
+  return {{"status", to_string(o.status)}, {"reason", o.reason}, {"objective", json_number(o.objective)}, {"terms", t}, {"constraints", c}};
 }
 
 }  // namespace
@@ -39,7 +39,7 @@ json outcome(const ScenarioOutcome& o) {
 std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const TuneRunInfo& info,
                               const std::vector<ControllerRun>& comparison) {
   json j;
-  j["status"] = r.status;
+  j["status"] = to_string(r.status);
   j["job"] = job.name;
   j["controller"] = job.controller;
   j["best"] = values(job, r.best.x);
@@ -75,7 +75,7 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
                       {"status", s.status},
                       {"evaluations", s.evaluations},
                       {"best_value", json_number(s.best.value)},
-                      {"best_status", s.best.status},
+                      {"best_status", to_string(s.best.status)},
                       {"best", values(job, s.best.x)}});
   j["starts"] = starts;
   json sc = json::array();
@@ -105,14 +105,14 @@ std::string tune_history_csv(const TuneResult& r) {
   std::string out = "evaluation,start,index,value,status,best_in_start,best_overall\n";
   int n = 0;
   double overall = r.start_point.value;
-  out += fmt::format("{},-1,0,{:.17g},{},{:.17g},{:.17g}\n", n++, r.start_point.value, r.start_point.status,
+  out += fmt::format("{},-1,0,{:.17g},{},{:.17g},{:.17g}\n", n++, r.start_point.value, to_string(r.start_point.status),
                      r.start_point.value, overall);
   for (const auto& s : r.starts) {
     double best = std::numeric_limits<double>::infinity();
     for (size_t k = 0; k < s.values.size(); ++k) {
       best = std::min(best, s.values[k]);
       overall = std::min(overall, s.values[k]);
-      out += fmt::format("{},{},{},{:.17g},{},{:.17g},{:.17g}\n", n++, s.start, k, s.values[k], s.statuses[k], best,
+      out += fmt::format("{},{},{},{:.17g},{},{:.17g},{:.17g}\n", n++, s.start, k, s.values[k], to_string(s.statuses[k]), best,
                          overall);
     }
   }

@@ -11,6 +11,8 @@
 #include "flexarm/core/error.hpp"
 
 namespace flexarm {
+
+const char* to_string(TuneStatus s) { return s == TuneStatus::kOk ? "ok" : "no_feasible_point"; }
 namespace {
 
 using Key = std::vector<std::uint64_t>;
@@ -72,8 +74,8 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
   };
 
   auto count = [&](const TuneEvaluation& e) {
-    res.failed += e.status == "failed";
-    res.infeasible += e.status == "infeasible";
+    res.failed += e.status == EvalStatus::kFailed;
+    res.infeasible += e.status == EvalStatus::kInfeasible;
     if (!e.replayed)
       for (const auto& o : e.scenarios)
         if (!o.terms.empty()) {
@@ -143,7 +145,7 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
     so.status = r.status;
     res.starts.push_back(std::move(so));
   }
-  res.status = res.best.status == "ok" ? "ok" : "no_feasible_point";
+  res.status = res.best.status == EvalStatus::kOk ? TuneStatus::kOk : TuneStatus::kNoFeasiblePoint;
   res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

@@ -164,14 +164,20 @@ TEST(ActorCritic, OnARigidPlantPolicyIterationReachesTheSampledLqrGain) {
   EXPECT_LE(rl.updates().rows.size(), 12u);
 }
 
+TipSineTrajectory tip_sine(double l1, double l2, std::array<double, 2> center, std::array<double, 2> amplitude,
+                           double omega) {
+  TipSineTrajectory t;
+  t.l1 = l1;
+  t.l2 = l2;
+  t.center = center;
+  t.amplitude = amplitude;
+  t.omega = omega;
+  return t;
+}
+
 TEST(TipTrajectory, InverseKinematicsReproducesTheTipPathAndItsDerivatives) {
   for (bool up : {false, true}) {
-    TipSineTrajectory t;
-    t.l1 = 0.3493;
-    t.l2 = 0.2975;
-    t.center = {0.55, 0.15};
-    t.amplitude = {0.05, 0.03};
-    t.omega = 0.7;
+    TipSineTrajectory t = tip_sine(0.3493, 0.2975, {0.55, 0.15}, {0.05, 0.03}, 0.7);
     t.elbow_up = up;
     EXPECT_EQ(t.check(10.0, 1e-3, {90, 90}), "");
     for (double time : {0.0, 1.3, 4.0}) {
@@ -190,12 +196,7 @@ TEST(TipTrajectory, InverseKinematicsReproducesTheTipPathAndItsDerivatives) {
 }
 
 TEST(TipTrajectory, UnreachablePointNamesItsTime) {
-  TipSineTrajectory t;
-  t.l1 = 0.5;
-  t.l2 = 0.5;
-  t.center = {0.9, 0.0};
-  t.amplitude = {0.2, 0.0};
-  t.omega = 0.5;
+  const TipSineTrajectory t = tip_sine(0.5, 0.5, {0.9, 0.0}, {0.2, 0.0}, 0.5);
   const std::string why = t.check(10.0, 1e-3, {90, 90});
   EXPECT_NE(why.find("out of reach"), std::string::npos) << why;
   // 0.9 + 0.2 sin(0.5 t) > 1 = l1 + l2 from sin(0.5 t) > 1/2, t > pi/3 = 1.0472 s: the first 1 ms grid

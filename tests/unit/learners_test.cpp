@@ -62,9 +62,9 @@ LearnProblem exact_problem(LearnAlgorithm a) {
 }
 
 void expect_reproduces_newton(const LearnReport& r, double iterate_tol, double final_tol) {
-  SCOPED_TRACE(std::string(to_string(r.algorithm)) + ": " + r.trace.status);
+  SCOPED_TRACE(std::string(to_string(r.algorithm)) + ": " + r.trace.status_text());
   ASSERT_TRUE(r.reference.ok()) << r.reference.message;
-  ASSERT_TRUE(r.trace.ok) << r.trace.status;
+  ASSERT_TRUE(r.trace.ok()) << r.trace.status_text();
   ASSERT_GE(r.trace.iterates.size(), 3u);
   for (size_t l = 0; l < r.checks.size() && l < r.model_iterates.size(); ++l) {
     EXPECT_LE(r.checks[l].rel_dev_P, iterate_tol) << "iterate " << l + 1;
@@ -157,8 +157,8 @@ TEST(Learners, TheGradientCriticOfThePaperFollowsTheSameIteratesWithFarMoreSampl
   const LearnJob job = run_learning(lp);
   const LearnReport& g = job.reports[0];
   const LearnReport& ls = job.reports[1];
-  ASSERT_TRUE(g.trace.ok) << g.trace.status;
-  ASSERT_TRUE(ls.trace.ok) << ls.trace.status;
+  ASSERT_TRUE(g.trace.ok()) << g.trace.status_text();
+  ASSERT_TRUE(ls.trace.ok()) << ls.trace.status_text();
   ASSERT_EQ(g.trace.iterates.size(), 4u);
   for (size_t l = 0; l < g.checks.size(); ++l) {
     EXPECT_LE(g.checks[l].rel_dev_P, 1e-6) << "iterate " << l + 1;
@@ -173,10 +173,10 @@ TEST(Learners, RankDeficientDataAreRefusedNotUsed) {
   lp.probing.kind = Exploration::Kind::kNone;
   const LearnJob job = run_learning(lp);
   const LearnReport& r = job.reports[0];
-  EXPECT_FALSE(r.trace.ok);
+  EXPECT_FALSE(r.trace.ok());
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.trace.iterates.empty());
-  EXPECT_NE(r.trace.status.find("rank"), std::string::npos) << r.trace.status;
+  EXPECT_NE(r.trace.status_text().find("rank"), std::string::npos) << r.trace.status_text();
 }
 
 TEST(Learners, BadInputIsRefusedWithTheKey) {
@@ -220,7 +220,7 @@ TEST(Learners, JiangEngineOffPolicyRunReproducesThePublishedGains) {
     const LearnReport& r = job.reports[0];
     EXPECT_EQ(r.algorithm, LearnAlgorithm::kOffPolicy);
     EXPECT_FALSE(r.ok);
-    EXPECT_NE(r.trace.status.find("rank"), std::string::npos) << r.trace.status;
+    EXPECT_NE(r.trace.status_text().find("rank"), std::string::npos) << r.trace.status_text();
   }
   // The same learner, batch size and interval, with each interval from a fresh random state: the
   // published run is reproduced.
@@ -228,7 +228,7 @@ TEST(Learners, JiangEngineOffPolicyRunReproducesThePublishedGains) {
   lp.settings.reset_scale = 10.0;
   const LearnJob job = run_learning(lp);
   const LearnReport& r = job.reports[0];
-  ASSERT_TRUE(r.trace.ok) << r.trace.status;
+  ASSERT_TRUE(r.trace.ok()) << r.trace.status_text();
   std::ifstream in(f);
   const nlohmann::json j = nlohmann::json::parse(in);
   auto mat = [](const nlohmann::json& a) {

@@ -122,7 +122,7 @@ TEST(ModalLqr, QLearningOnTheLinear12StateArmReachesTheDareAndEveryIterateIsHewe
   s.tol = 1e-12;
   s.rank_tol = 1e-13;
   const LearnTrace tr = learn_q_batch(X, U, Xn, Qd, Rd, 1.0, K0, s);
-  ASSERT_FALSE(tr.iterates.empty()) << tr.status;
+  ASSERT_FALSE(tr.iterates.empty()) << tr.status_text();
   const auto hewer = hewer_iterates(A, B, Qd, Rd, K0, 1.0, static_cast<int>(tr.iterates.size()));
   ASSERT_EQ(hewer.size(), tr.iterates.size());
   for (size_t l = 0; l < hewer.size(); ++l) {

@@ -358,10 +358,10 @@ TEST(Riccati, PaperDoubleIntegratorFileIfPresent) {
 namespace flexarm {
 namespace {
 
-TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
-  const fs::path root = shared_data() / "riccati";
-  FLEXARM_REQUIRE_DATA(root);
-  int agreed = 0, refused = 0;
+/// Calls f(name, input, direct solution) for every CAREX/DAREX case with n <= 12 whose direct solution
+/// is ok (and, unless allow_near_boundary, not near the boundary).
+template <typename F>
+void for_each_small_collection_case(const fs::path& root, bool allow_near_boundary, F f) {
   for (const char* dir : {"carex", "darex"})
     for (const auto& e : fs::directory_iterator(root / dir)) {
       const auto in = load_riccati_input(e.path().string());
@@ -369,25 +369,34 @@ TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
       const std::string name = e.path().stem().string();
       SCOPED_TRACE(name);
       const auto direct = solve_riccati(in.problem);
-      if (!direct.ok() || direct.near_boundary) continue;
-      RiccatiOptions o;
-      o.K0 = in.K0;
-      const auto ip = solve_lqr_ipopt(in.problem, o);
-      if (ip.status == RiccatiStatus::kInvalidInput) {  // no stabilising K0 available: says why
-        EXPECT_NE(ip.message.find("K0"), std::string::npos);
-        ++refused;
-        continue;
-      }
-      const double agree = (ip.X - direct.X).norm() / direct.X.norm();
-      std::printf("%-28s ipopt %-22s iterations %3d agreement %.2e residual %.2e\n", name.c_str(), to_string(ip.status),
-                  ip.iterations, agree, ip.residual_rel);
-      if (ip.ok() && agree <= 1e-9) {
-        ++agreed;
-      } else {
-        // the only acceptable other outcome is a status that says why (never a wrong "ok")
-        EXPECT_FALSE(ip.ok() && agree > 1e-9) << "ok but disagrees by " << agree;
-      }
+      if (!direct.ok() || (!allow_near_boundary && direct.near_boundary)) continue;
+      f(name, in, direct);
     }
+}
+
+TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
+  const fs::path root = shared_data() / "riccati";
+  FLEXARM_REQUIRE_DATA(root);
+  int agreed = 0, refused = 0;
+  for_each_small_collection_case(root, false, [&](const std::string& name, const auto& in, const auto& direct) {
+    RiccatiOptions o;
+    o.K0 = in.K0;
+    const auto ip = solve_lqr_ipopt(in.problem, o);
+    if (ip.status == RiccatiStatus::kInvalidInput) {  // no stabilising K0 available: says why
+      EXPECT_NE(ip.message.find("K0"), std::string::npos);
+      ++refused;
+      return;
+    }
+    const double agree = (ip.X - direct.X).norm() / direct.X.norm();
+    std::printf("%-28s ipopt %-22s iterations %3d agreement %.2e residual %.2e\n", name.c_str(), to_string(ip.status),
+                ip.iterations, agree, ip.residual_rel);
+    if (ip.ok() && agree <= 1e-9) {
+      ++agreed;
+    } else {
+      // the only acceptable other outcome is a status that says why (never a wrong "ok")
+      EXPECT_FALSE(ip.ok() && agree > 1e-9) << "ok but disagrees by " << agree;
+    }
+  });
   std::printf("ipopt-p agreed on %d problems, refused %d (no stabilising K0)\n", agreed, refused);
   EXPECT_GE(agreed, 15);
 }
@@ -398,28 +407,21 @@ TEST(RiccatiIpopt, GainFormAgreesWithTheDirectSolutionOrSaysWhy) {
   const fs::path root = shared_data() / "riccati";
   FLEXARM_REQUIRE_DATA(root);
   int agreed = 0, other = 0;
-  for (const char* dir : {"carex", "darex"})
-    for (const auto& e : fs::directory_iterator(root / dir)) {
-      const auto in = load_riccati_input(e.path().string());
-      if (in.problem.A.rows() > 12) continue;
-      const std::string name = e.path().stem().string();
-      SCOPED_TRACE(name);
-      const auto direct = solve_riccati(in.problem);
-      if (!direct.ok()) continue;
-      RiccatiOptions o;
-      o.K0 = in.K0;
-      const auto ip = solve_lqr_ipopt(in.problem, o, IpoptForm::kGain);
-      const double agree = ip.X.size() ? (ip.X - direct.X).norm() / direct.X.norm() : NAN;
-      std::printf("%-28s ipopt-gain %-22s iterations %3d agreement %.2e\n", name.c_str(), to_string(ip.status),
-                  ip.iterations, agree);
-      if (ip.ok()) {
-        EXPECT_LE(agree, 1e-9);  // never a wrong "ok"
-        ++agreed;
-      } else {
-        EXPECT_FALSE(ip.message.empty());
-        ++other;
-      }
+  for_each_small_collection_case(root, true, [&](const std::string& name, const auto& in, const auto& direct) {
+    RiccatiOptions o;
+    o.K0 = in.K0;
+    const auto ip = solve_lqr_ipopt(in.problem, o, IpoptForm::kGain);
+    const double agree = ip.X.size() ? (ip.X - direct.X).norm() / direct.X.norm() : NAN;
+    std::printf("%-28s ipopt-gain %-22s iterations %3d agreement %.2e\n", name.c_str(), to_string(ip.status),
+                ip.iterations, agree);
+    if (ip.ok()) {
+      EXPECT_LE(agree, 1e-9);  // never a wrong "ok"
+      ++agreed;
+    } else {
+      EXPECT_FALSE(ip.message.empty());
+      ++other;
     }
+  });
   std::printf("ipopt-gain agreed on %d problems, said why on %d\n", agreed, other);
   EXPECT_GE(agreed, 15);
 }

@@ -234,16 +234,16 @@ TEST(TuneEvaluator, InfeasibleAndFailedPointsScoreAboveTheStart) {
                                 "{key: \"controllers.ct_pid.kd[1]\", lower: 0.1, upper: 10, log: true}\n  - {key: \"controllers.ct_pid.ki[1]\", lower: 0, upper: 100}"}});
   TuneEvaluator ev(job, 2);
   const TuneEvaluation start = ev.calibrate();
-  EXPECT_EQ(start.status, "ok");
+  EXPECT_EQ(start.status, EvalStatus::kOk);
   EXPECT_EQ(start.value, start.objective);
   // kp = 3000 at 0.1 rad needs far more torque than the motors have (the sampled loop is stable).
   const TuneEvaluation hot = ev.evaluate((Vec(5) << 3000, 100, 3, 3, 0).finished());
-  EXPECT_EQ(hot.status, "infeasible");
+  EXPECT_EQ(hot.status, EvalStatus::kInfeasible);
   EXPECT_NE(hot.reason.find("peak_torque"), std::string::npos) << hot.reason;
   EXPECT_GT(hot.value, start.value + std::abs(start.value));
   // ki >= kp kd violates Routh's condition: the problem refuses it, the evaluation fails with the reason.
   const TuneEvaluation bad = ev.evaluate((Vec(5) << 3, 3, 3, 3, 50).finished());
-  EXPECT_EQ(bad.status, "failed");
+  EXPECT_EQ(bad.status, EvalStatus::kFailed);
   EXPECT_NE(bad.reason.find("ki"), std::string::npos) << bad.reason;
   EXPECT_DOUBLE_EQ(bad.value, start.value + 1000 * std::abs(start.value));
 }
@@ -269,7 +269,7 @@ TEST(TuneEvaluator, EveryControllerOfThePaperCanBeTuned) {
     TuneRunOptions opt;
     opt.threads = 1;
     const TuneResult r = run_tune(job, opt);
-    EXPECT_EQ(r.status, "ok");
+    EXPECT_EQ(r.status, TuneStatus::kOk);
     EXPECT_DOUBLE_EQ(r.start_point.objective, 1.0);  // normalised by itself
     EXPECT_LT(r.start_point.scenarios[0].constraints.at("stability"), 0.0);
     EXPECT_EQ(r.failed, 0);
@@ -282,7 +282,7 @@ TEST(TuneSearch, LocalSearchFindsTheRiccatiGain) {
   TuneRunOptions opt;
   opt.threads = 2;
   const TuneResult r = run_tune(job, opt);
-  ASSERT_EQ(r.status, "ok");
+  ASSERT_EQ(r.status, TuneStatus::kOk);
   // The CARE optimum [1, sqrt 3] of every joint, and its cost; the 1 ms sampling moves it by ~0.1 %.
   for (int j : {0, 2}) {
     EXPECT_NEAR(r.best.x(j), 1.0, 5e-3);
@@ -307,7 +307,7 @@ TEST(TuneSearch, GlobalSearchFindsTheRiccatiGain) {
   TuneRunOptions opt;
   opt.threads = 2;
   const TuneResult r = run_tune(job, opt);
-  ASSERT_EQ(r.status, "ok");
+  ASSERT_EQ(r.status, TuneStatus::kOk);
   EXPECT_NEAR(r.best.x(0), 1.0, 1e-2);
   EXPECT_NEAR(r.best.x(1), kSqrt3, 1e-2 * kSqrt3);
   EXPECT_NEAR(r.best.objective, lqr_optimum_value(), 2e-3 * lqr_optimum_value());
@@ -330,7 +330,7 @@ TEST(TuneSearch, AnActiveTorqueConstraintHoldsAtTheOptimum) {
   TuneRunOptions opt;
   opt.threads = 2;
   const TuneResult r = run_tune(job, opt);
-  ASSERT_EQ(r.status, "ok");
+  ASSERT_EQ(r.status, TuneStatus::kOk);
   EXPECT_GT(r.infeasible, 0);  // the search did run into the limit
   const auto& c = r.best.scenarios[0].constraints;
   EXPECT_LE(c.at("peak_torque"), kConstraintTolerance);

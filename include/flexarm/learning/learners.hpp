@@ -64,10 +64,20 @@ struct LearnIterate {
   double seconds{0};    ///< cumulative wall time
 };
 
+/// How a learner ended: its gain stopped changing, it used its iterations, or it stopped early
+/// (a rank-deficient regression, a non-stabilising gain, ...: the message says which).
+enum class LearnStatus { kConverged, kMaxIterations, kFailed };
+const char* to_string(LearnStatus s);  ///< converged | max_iterations | failed
+
 struct LearnTrace {
   LearnAlgorithm algorithm{};
-  bool ok{false};
-  std::string status;  ///< "converged", "max_iterations" or why the learner stopped
+  LearnStatus status{LearnStatus::kFailed};
+  std::string message;  ///< why it stopped (kFailed)
+  /// It ran to its end (converged or used its iterations); whether the result is right is the learn
+  /// job's check against the ARE.
+  bool ok() const { return status != LearnStatus::kFailed; }
+  /// "converged", "max_iterations" or the reason it stopped.
+  std::string status_text() const { return status == LearnStatus::kFailed ? message : to_string(status); }
   std::vector<LearnIterate> iterates;
   long samples{0};
   double seconds{0};

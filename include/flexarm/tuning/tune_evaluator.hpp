@@ -12,6 +12,7 @@
 /// An infeasible point therefore never scores better than the (feasible) start, so the best point is
 /// always feasible, and the violation still tells the search the way back.
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,15 @@
 
 namespace flexarm {
 
+/// An evaluation's (or one scenario's) outcome: every constraint met, a constraint violated, or not
+/// simulated to the end (integrator failure, a non-finite term, an invalid candidate).
+enum class EvalStatus { kOk, kInfeasible, kFailed };
+const char* to_string(EvalStatus s);  ///< ok | infeasible | failed
+std::optional<EvalStatus> parse_eval_status(const std::string& s);
+
 struct ScenarioOutcome {
   std::string name;
-  std::string status{"ok"};  ///< ok | infeasible | failed
+  EvalStatus status{EvalStatus::kOk};
   std::string reason;        ///< the violated constraints, or why it failed
   std::map<std::string, double> terms;        ///< every objective term (empty if not simulated)
   std::map<std::string, double> constraints;  ///< value ≤ 0 when satisfied
@@ -31,7 +38,7 @@ struct ScenarioOutcome {
 
 struct TuneEvaluation {
   Vec x;
-  std::string status{"ok"};  ///< ok | infeasible | failed
+  EvalStatus status{EvalStatus::kOk};
   std::string reason;
   double objective{0.0};  ///< J (NaN when a scenario was not simulated)
   double value{0.0};      ///< what the search minimises

@@ -37,11 +37,15 @@ struct StartOutcome {
   int evaluations{0};
   TuneEvaluation best;
   std::vector<double> values;        ///< value of each evaluation, in order
-  std::vector<std::string> statuses;  ///< and its status
+  std::vector<EvalStatus> statuses;  ///< and its status
 };
 
+/// ok: the best point is feasible (it is at worst the start); no_feasible_point otherwise.
+enum class TuneStatus { kOk, kNoFeasiblePoint };
+const char* to_string(TuneStatus s);
+
 struct TuneResult {
-  std::string status{"ok"};  ///< ok (the best point is feasible: it is at worst the start)
+  TuneStatus status{TuneStatus::kOk};
   TuneEvaluation start_point;  ///< the reference: the initial values
   TuneEvaluation best;
   std::vector<StartOutcome> starts;

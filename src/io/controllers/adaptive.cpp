@@ -12,20 +12,14 @@ namespace flexarm::io::detail {
 namespace {
 
 void read(const YamlReader& s, Problem& p) {
-  auto& c = p.controllers;
+  auto& g = p.controllers.adaptive;
   s.expect_map({"lambda", "kd", "gamma"});
-  c.adaptive.lambda = pair_with(s, "lambda", c.adaptive.lambda, true);
-  c.adaptive.kd = pair_with(s, "kd", c.adaptive.kd, true);
-  c.adaptive.gamma = pair_with(s, "gamma", c.adaptive.gamma, false);
+  read_gain_pairs(s, {{"lambda", &g.lambda, true}, {"kd", &g.kd, true}, {"gamma", &g.gamma, false}});
 }
 
 YAML::Node write(const Problem& p) {
-  const auto& c = p.controllers;
-  YAML::Node node;
-  node["lambda"] = seq(c.adaptive.lambda);
-  node["kd"] = seq(c.adaptive.kd);
-  node["gamma"] = seq(c.adaptive.gamma);
-  return node;
+  const auto& g = p.controllers.adaptive;
+  return gain_pairs_node({{"lambda", &g.lambda}, {"kd", &g.kd}, {"gamma", &g.gamma}});
 }
 
 std::unique_ptr<Controller> make(const Problem& p, const ArmModel& model) {

@@ -15,9 +15,7 @@ void read(const YamlReader& s, Problem& p) {
   auto& c = p.controllers;
   s.expect_map({"kp", "ki", "kd", "inversion"});
   c.ct_pid.inversion = read_inversion(s, c.ct_pid.inversion);
-  c.ct_pid.kp = pair_with(s, "kp", c.ct_pid.kp, true);
-  c.ct_pid.ki = pair_with(s, "ki", c.ct_pid.ki, false);
-  c.ct_pid.kd = pair_with(s, "kd", c.ct_pid.kd, true);
+  read_gain_pairs(s, {{"kp", &c.ct_pid.kp, true}, {"ki", &c.ct_pid.ki, false}, {"kd", &c.ct_pid.kd, true}});
   // Routh: s^3 + kd s^2 + kp s + ki is stable iff kd kp > ki.
   for (size_t i = 0; i < 2; ++i)
     if (!(c.ct_pid.kd[i] * c.ct_pid.kp[i] > c.ct_pid.ki[i]))
@@ -26,12 +24,9 @@ void read(const YamlReader& s, Problem& p) {
 }
 
 YAML::Node write(const Problem& p) {
-  const auto& c = p.controllers;
-  YAML::Node node;
-  node["inversion"] = c.ct_pid.inversion;
-  node["kp"] = seq(c.ct_pid.kp);
-  node["ki"] = seq(c.ct_pid.ki);
-  node["kd"] = seq(c.ct_pid.kd);
+  const auto& g = p.controllers.ct_pid;
+  YAML::Node node = gain_pairs_node({{"kp", &g.kp}, {"ki", &g.ki}, {"kd", &g.kd}});
+  node["inversion"] = g.inversion;
   return node;
 }
 

@@ -11,18 +11,14 @@ namespace flexarm::io::detail {
 namespace {
 
 void read(const YamlReader& s, Problem& p) {
-  auto& c = p.controllers;
+  auto& g = p.controllers.pd;
   s.expect_map({"kp", "kd"});
-  c.pd.kp = pair_with(s, "kp", c.pd.kp, false);
-  c.pd.kd = pair_with(s, "kd", c.pd.kd, false);
+  read_gain_pairs(s, {{"kp", &g.kp, false}, {"kd", &g.kd, false}});
 }
 
 YAML::Node write(const Problem& p) {
-  const auto& c = p.controllers;
-  YAML::Node node;
-  node["kp"] = seq(c.pd.kp);
-  node["kd"] = seq(c.pd.kd);
-  return node;
+  const auto& g = p.controllers.pd;
+  return gain_pairs_node({{"kp", &g.kp}, {"kd", &g.kd}});
 }
 
 std::unique_ptr<Controller> make(const Problem& p, const ArmModel& /*model*/) {
