@@ -144,7 +144,7 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   job.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (job.segment_samples < 2) throw InputError(fmt::format("--segment-samples must be >= 2, got {}", job.segment_samples));
   const GreyBoxReport rep = run_greybox_identification(job);
-  exit_code = publish(a, rep.ok, [&](const StagedDirectory& d) { return write_greybox_files(d, job, rep, a.log, !a.no_plots); },
+  exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_greybox_files(d, job, rep, a.log, !a.no_plots); },
                       [&] { return greybox_summary(job, rep, a.log); }, [&] { return greybox_table(job, rep); });
 }
 
@@ -159,7 +159,7 @@ void run_identify(const IdentifyArgs& a, int& exit_code) {
   if (!(a.dt >= 0)) throw InputError(fmt::format("--dt must be > 0, got {}", a.dt));
   const ModalJob job = load_job(a);
   const ModalReport rep = run_modal_identification(job);
-  exit_code = publish(a, rep.ok, [&](const StagedDirectory& d) { return write_modal_files(d, job, rep, a.log, !a.no_plots); },
+  exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_modal_files(d, job, rep, a.log, !a.no_plots); },
                       [&] { return modal_summary(job, rep, a.log); }, [&] { return modal_table(job, rep); });
 }
 

@@ -109,11 +109,13 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       rep.clamped_hz[static_cast<size_t>(i)].push_back(idm.modes(i).omega[static_cast<size_t>(j)] / (2 * M_PI));
   rep.locked_hz = locked_joint_frequencies_hz(idm, idm.nominal_inertia(), Vec::Zero(idm.nq()));
 
-  rep.ok = rep.fit.converged && rep.fit.sigma.allFinite() && sim.has_value();
-  rep.status = rep.ok ? "ok"
-               : !rep.fit.converged ? "not_converged: " + rep.fit.message
-               : !sim ? "validation_failed"
-                      : "no_covariance: " + rep.fit.covariance_note;
+  rep.status = !rep.fit.converged          ? IdentifyStatus::kNotConverged
+               : !sim                      ? IdentifyStatus::kValidationFailed
+               : !rep.fit.sigma.allFinite() ? IdentifyStatus::kNoCovariance
+                                            : IdentifyStatus::kOk;
+  rep.message = rep.status == IdentifyStatus::kNotConverged   ? rep.fit.message
+                : rep.status == IdentifyStatus::kNoCovariance ? rep.fit.covariance_note
+                                                              : std::string();
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -11,6 +11,11 @@
 
 namespace flexarm {
 namespace {
+std::string status_line(IdentifyStatus s, const std::string& message) {
+  return message.empty() ? std::string(to_string(s)) : std::string(to_string(s)) + ": " + message;
+}
+}  // namespace
+namespace {
 
 namespace fs = std::filesystem;
 
@@ -60,7 +65,8 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
 
 nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const std::string& log_path) {
   nlohmann::json j;
-  j["status"] = r.status;
+  j["status"] = to_string(r.status);
+  if (!r.message.empty()) j["status_message"] = r.message;
   j["log"] = log_path;
   j["inputs"] = job.inputs;
   j["outputs"] = job.outputs;
@@ -181,7 +187,7 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
 
 std::string modal_table(const ModalJob& job, const ModalReport& r) {
   std::string s = fmt::format("{} modes, {} inputs, {} outputs: {}\n  {}\n", job.modes, job.inputs.size(),
-                              job.outputs.size(), r.status, r.protocol);
+                              job.outputs.size(), status_line(r.status, r.message), r.protocol);
   s += "  singular values:";
   for (Eigen::Index i = 0; i < std::min<Eigen::Index>(r.singular_values.size(), 2 * job.modes + 4); ++i)
     s += fmt::format(" {:.4g}{}", r.singular_values(i), i + 1 == 2 * job.modes ? " |" : "");
@@ -210,7 +216,8 @@ namespace flexarm {
 
 nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, const std::string& log_path) {
   nlohmann::json j;
-  j["status"] = r.status;
+  j["status"] = to_string(r.status);
+  if (!r.message.empty()) j["status_message"] = r.message;
   j["log"] = log_path;
   j["problem"] = job.problem.source;
   j["model"] = "grey-box TLFM: the problem's assumed-mode arm with the estimated parameters free";
@@ -303,7 +310,7 @@ std::string write_greybox_files(const StagedDirectory& dir, const GreyBoxJob& jo
 
 std::string greybox_table(const GreyBoxJob& job, const GreyBoxReport& r) {
   std::string s = fmt::format("grey-box fit of {} parameter(s) of {}: {}\n  {}\n\n", job.keys.size(), job.problem.source,
-                              r.status, r.protocol);
+                              status_line(r.status, r.message), r.protocol);
   s += fmt::format("  {:<34} {:>14} {:>11} {:>14}   split halves\n", "parameter", "value", "sigma", "start");
   for (size_t i = 0; i < job.keys.size(); ++i) {
     const auto k = static_cast<Eigen::Index>(i);

@@ -10,6 +10,11 @@
 #include "flexarm/core/error.hpp"
 
 namespace flexarm {
+
+const char* to_string(IdentifyStatus s) {
+  static constexpr const char* kNames[] = {"ok", "not_converged", "validation_failed", "no_covariance"};
+  return kNames[static_cast<int>(s)];
+}
 namespace {
 
 /// Frequency and damping of mode k with their delta-method sigmas from the covariance of (rho, phi).
@@ -201,8 +206,10 @@ ModalReport run_modal_identification(const ModalJob& job) {
       "on samples {} initialises the output-error fit",
       ranges(est), job.split, total, ranges(val), job.detrend ? "; estimation means removed from u and y" : "", s,
       ranges({est[longest]}));
-  rep.ok = rep.fit.converged && rep.fit_validation.allFinite();
-  rep.status = rep.ok ? "ok" : "not_converged: " + rep.fit.message;
+  rep.status = !rep.fit.converged               ? IdentifyStatus::kNotConverged
+               : !rep.fit_validation.allFinite() ? IdentifyStatus::kValidationFailed
+                                                 : IdentifyStatus::kOk;
+  if (!rep.fit.converged) rep.message = rep.fit.message;
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -168,7 +168,7 @@ TEST(Identification, ModalFitOfASimulatedArmRecoversItsLinearisedModes) {
       for (Eigen::Index t = 0; t < y.rows(); ++t) job.y(t, j) += noise * sd * d(g);
     }
     const auto rep = run_modal_identification(job);
-    EXPECT_TRUE(rep.ok) << rep.status;
+    EXPECT_TRUE(rep.ok()) << to_string(rep.status) << " " << rep.message;
     for (size_t k = 0; k < 4; ++k) {
       std::printf("noise %.0f %%: mode %zu f %.4f Hz (true %.4f), zeta %.4f (true %.4f), sigma f %.2g zeta %.2g\n",
                   100 * noise, k + 1, rep.modes[k].frequency, truth[k].first, rep.modes[k].damping, truth[k].second,
@@ -200,7 +200,7 @@ TEST(Identification, SegmentsCutOutABadStretchWithoutJoiningAcrossIt) {
   const auto whole = run_modal_identification(job);
   job.segments = {{0, 200}, {260, 1200}};
   const auto cut = run_modal_identification(job);
-  ASSERT_TRUE(cut.ok) << cut.status;
+  ASSERT_TRUE(cut.ok()) << to_string(cut.status) << " " << cut.message;
   EXPECT_EQ(cut.estimation_pieces, 2);
   EXPECT_EQ(cut.n_estimation + cut.n_validation, 1140);
   EXPECT_NEAR(cut.modes[0].frequency, 0.05, 1e-8);

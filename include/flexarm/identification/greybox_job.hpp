@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/identification/identify_status.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
 
 namespace flexarm {
@@ -34,8 +35,9 @@ struct GreyBoxStart {
 };
 
 struct GreyBoxReport {
-  bool ok{false};
-  std::string status;  ///< ok, or why not
+  IdentifyStatus status{IdentifyStatus::kNotConverged};
+  std::string message;  ///< why, when not ok
+  bool ok() const { return status == IdentifyStatus::kOk; }
   std::vector<std::string> notes;
   std::string protocol;
   int n_estimation{0}, n_validation{0};

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/identification/identify_status.hpp"
 #include "flexarm/identification/modal_fit.hpp"
 
 namespace flexarm {
@@ -31,8 +32,9 @@ struct ModeEstimate {
 };
 
 struct ModalReport {
-  bool ok{false};
-  std::string status;  ///< "ok" or the reason
+  IdentifyStatus status{IdentifyStatus::kNotConverged};
+  std::string message;  ///< why, when not ok
+  bool ok() const { return status == IdentifyStatus::kOk; }
   std::vector<std::string> notes;
   std::string protocol;  ///< estimation / validation split and initial-state handling, in words
   int n_estimation{0}, n_validation{0};
