@@ -12,11 +12,6 @@ namespace {
 
 constexpr int kTheta2 = 1;
 
-// alpha(q) and its gradient for one trig-affine term (model/arm_dynamics_t.hpp).
-inline double eval_term(const InertiaTerm& m, double c, double s, const Eigen::Ref<const Vec>& q, Vec& g) {
-  return inertia_term_value<double>(m, c, s, q, &g);
-}
-
 }  // namespace
 
 ArmWorkspace::ArmWorkspace(const ArmModel& model)
@@ -47,7 +42,7 @@ void mass_matrix_derivative(const InertiaTerms& terms, const Eigen::Ref<const Ve
   dB.setZero(q.size(), q.size());
   Vec g(q.size());
   for (const auto& m : terms.terms) {
-    eval_term(m, c, s, q, g);
+    inertia_term_value<double>(m, c, s, q, &g);
     dB.noalias() += g(k) * m.S;
   }
 }
@@ -66,7 +61,7 @@ void coriolis_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, 
   Vec g(n), Sqd(n);
   // C = 1/2 sum_m [ (g.qd) S + (S qd) g^T - g (S qd)^T ]
   for (const auto& m : terms.terms) {
-    eval_term(m, c, s, q, g);
+    inertia_term_value<double>(m, c, s, q, &g);
     Sqd = m.x * m.y.dot(qd) + m.y * m.x.dot(qd);
     C.noalias() += (0.5 * g.dot(qd)) * m.S;
     C.noalias() += 0.5 * Sqd * g.transpose();
