@@ -30,8 +30,8 @@ plant:
   joint_limits_deg: [90, 90]        # Table I: +/-90 deg
 # Fig. 8's pick-up and release: the step values are not given; CHOSEN: a 0.2 kg load is picked up at
 # t = 15 s (tip mass 0.157 -> 0.357 kg) and released at t = 35 s. Inertia scales with the mass (here 0).
+# plant.payload is the payload until the first step; a step at t = 0 that differs is refused.
 payload_schedule:
-  - {t: 0.0,  mass: 0.157}
   - {t: 15.0, mass: 0.357}
   - {t: 35.0, mass: 0.157}
 # ARKODE's Dormand-Prince 5(4) at rtol 1e-6, atol 1e-9: one step per 1 ms hold, metrics within 1.3e-5

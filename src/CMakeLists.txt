@@ -93,9 +93,11 @@ add_executable(flexarm
   cli/cmd_learn.cpp
   cli/cmd_identify.cpp
   cli/cmd_tune.cpp
+  cli/problem_options.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm::flexarm CLI11::CLI11 flexarm_options)
 _flexarm_link_header(${FLEXARM_INCLUDE_ROOTS}/private/cli src/cli/commands.hpp)
+_flexarm_link_header(${FLEXARM_INCLUDE_ROOTS}/private/cli src/cli/problem_options.hpp)
 target_include_directories(flexarm PRIVATE ${FLEXARM_INCLUDE_ROOTS}/private/cli/src)
 set_target_properties(flexarm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_definitions(flexarm PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")

@@ -32,7 +32,6 @@ plant:
 # Fig. 8's pick-up and release: the step values are not given; CHOSEN: a 0.2 kg load is picked up at
 # t = 15 s (tip mass 0.157 -> 0.357 kg) and released at t = 35 s. Inertia scales with the mass (here 0).
 payload_schedule:
-  - {t: 0.0,  mass: 0.157}
   - {t: 15.0, mass: 0.357}
   - {t: 35.0, mass: 0.157}
 # Tolerances: rtol 1e-6, atol 1e-9 give the same metrics as 1e-8 / 1e-10 to 3 significant digits (max

@@ -15,7 +15,7 @@ scenarios:
   - {name: no_payload, problem: {payload_schedule: []}}
   - {name: paper}
   - name: heaviest
-    problem: {payload_schedule: [{t: 0.0, mass: 0.157}, {t: 15.0, mass: 0.657}, {t: 35.0, mass: 0.157}]}
+    problem: {payload_schedule: [{t: 15.0, mass: 0.657}, {t: 35.0, mass: 0.157}]}
 objective:
   terms: {ise_joint: 1, ise_tip: 1, rms_tip_deflection: 1}
   aggregate: worst

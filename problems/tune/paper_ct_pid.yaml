@@ -19,7 +19,7 @@ scenarios:
   - {name: no_payload, problem: {payload_schedule: []}}
   - {name: paper}    # 0.2 kg picked up at 15 s, released at 35 s
   - name: heaviest   # 0.5 kg picked up at 15 s, released at 35 s
-    problem: {payload_schedule: [{t: 0.0, mass: 0.157}, {t: 15.0, mass: 0.657}, {t: 35.0, mass: 0.157}]}
+    problem: {payload_schedule: [{t: 15.0, mass: 0.657}, {t: 35.0, mass: 0.157}]}
 objective:
   terms: {ise_joint: 1, ise_tip: 1, rms_tip_deflection: 1}
   aggregate: worst

@@ -12,6 +12,7 @@
 #include <fmt/ranges.h>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
@@ -23,7 +24,7 @@ namespace {
 
 struct IdentifyArgs {
   std::string log, problem, out;
-  std::vector<std::string> columns, inputs, outputs, segments, estimate;
+  std::vector<std::string> columns, inputs, outputs, segments, estimate, sets;
   int modal{0}, block_rows{0}, segment_samples{50}, starts{1};
   long seed{1};
   unsigned threads{0};
@@ -119,7 +120,7 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
     throw InputError("identify --problem: name the parameters with --estimate KEY,KEY,... (e.g. plant.links[0].EI)");
   if (!a.segments.empty() || a.detrend || a.block_rows > 0)
     throw InputError("identify --problem: --segments, --detrend and --block-rows belong to the modal fit (--modal N)");
-  const Problem problem = load_problem(a.problem);
+  const Problem problem = load_problem_with(a.problem, a.sets);
   // Defaults: inputs tau1, tau2; outputs theta1, theta2, tip_defl1, tip_defl2, whichever the log has.
   if (a.inputs.empty()) a.inputs = {"tau1", "tau2"};
   if (a.outputs.empty()) {
@@ -150,7 +151,8 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
 
 void run_identify(const IdentifyArgs& a, int& exit_code) {
   if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
-  if (!a.problem.empty() || !a.estimate.empty()) {
+  if (!a.problem.empty() || !a.estimate.empty() || !a.sets.empty()) {
+    if (a.problem.empty() && !a.sets.empty()) throw InputError("identify --set needs --problem PROBLEM (the values it sets)");
     if (a.problem.empty()) throw InputError("identify --estimate needs --problem PROBLEM (the arm the parameters belong to)");
     run_greybox(a, exit_code);
     return;
@@ -184,6 +186,7 @@ void add_identify_command(CLI::App& app, int& exit_code) {
       ->delimiter(',');
   sub->add_flag("--detrend", a->detrend, "Remove the estimation part's means from inputs and outputs (recorded)");
   sub->add_option("--problem", a->problem, "Grey-box: the TLFM problem file whose parameters are estimated");
+  add_set_option(sub, a->sets, "the --problem (values held, and the start of the estimated ones)");
   sub->add_option("--estimate", a->estimate,
                   "Grey-box: parameter key paths, e.g. plant.links[0].EI,plant.links[1].EI,plant.payload.mass")
       ->delimiter(',');

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
@@ -17,17 +18,11 @@ namespace {
 struct ModelArgs {
   std::string problem;
   std::vector<double> q, qdot;
+  std::vector<std::string> sets;
   bool json{false};
 };
 
 std::vector<double> vec(const Vec& v) { return {v.data(), v.data() + v.size()}; }
-
-Vec state_arg(const std::vector<double>& v, int n, const char* name) {
-  if (v.empty()) return Vec::Zero(n);
-  if (static_cast<int>(v.size()) != n)
-    throw InputError(fmt::format("--{} has {} values, the model has nq = {}", name, v.size(), n));
-  return Eigen::Map<const Vec>(v.data(), n);
-}
 
 void print_matrix(const char* title, const Mat& m) {
   fmt::print("{}:\n", title);
@@ -38,10 +33,10 @@ void print_matrix(const char* title, const Mat& m) {
 }
 
 void run_model(const ModelArgs& a) {
-  const Problem p = load_problem(a.problem);
+  const Problem p = load_problem_with(a.problem, a.sets);
   const ArmModel model(p.plant);
   const int n = model.nq();
-  const Vec q = state_arg(a.q, n, "q"), qd = state_arg(a.qdot, n, "qdot");
+  const Vec q = configuration_arg(a.q, n), qd = configuration_arg(a.qdot, n, "--qdot");
   const auto& terms = model.nominal_inertia();
   Mat B;
   mass_matrix(terms, q, B);
@@ -104,6 +99,7 @@ void add_model_command(CLI::App& app, int& exit_code) {
   sub->add_option("problem", args->problem, "Problem YAML file")->required();
   sub->add_option("--q", args->q, "Configuration q (nq comma-separated values) [rad, m]")->delimiter(',');
   sub->add_option("--qdot", args->qdot, "Velocity qdot (nq comma-separated values)")->delimiter(',');
+  add_set_option(sub, args->sets);
   sub->add_flag("--json", args->json, "One JSON object on stdout");
   sub->callback([args, &exit_code] {
     run_model(*args);

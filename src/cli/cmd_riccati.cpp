@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
@@ -22,6 +23,7 @@ namespace {
 struct RiccatiArgs {
   std::string input, plant, method{"auto"};
   std::vector<double> at;
+  std::vector<std::string> sets;
   std::optional<double> discount;  ///< unset: the input's own
   bool json{false};
 };
@@ -50,19 +52,14 @@ nlohmann::json to_json(const RiccatiResult& r) {
 }
 
 RiccatiInput plant_input(const RiccatiArgs& a) {
-  const Problem p = load_problem(a.plant);
+  const Problem p = load_problem_with(a.plant, a.sets);
   const ArmModel model(p.plant);
   const int n = model.nq();
-  Vec q = Vec::Zero(n);
-  if (!a.at.empty()) {
-    if (static_cast<int>(a.at.size()) != n)
-      throw InputError(fmt::format("--linearize-at has {} values, the model has nq = {}", a.at.size(), n));
-    q = Eigen::Map<const Vec>(a.at.data(), n);
-  }
+  const Vec q = configuration_arg(a.at, n);
   // Equilibrium torque: with zero velocity the model has h = 0 and K q acts on deflections only, so an
   // equilibrium needs zero deflections; the joints can be anywhere.
   if (q.tail(n - 2).norm() > 0)
-    throw InputError("--linearize-at: deflections must be zero (the arm is only in equilibrium undeflected)");
+    throw InputError("--q: deflections must be zero (the arm is only in equilibrium undeflected)");
   const auto lin = linearize(model, model.nominal_inertia(), q, Vec::Zero(n), Vec2::Zero());
   RiccatiInput in;
   in.name = p.name + " linearised";
@@ -99,6 +96,7 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
 
 void run_riccati(const RiccatiArgs& a, int& exit_code) {
   if (a.input.empty() == a.plant.empty()) throw InputError("give either an INPUT file or --plant PROBLEM");
+  if (a.plant.empty() && (!a.sets.empty() || !a.at.empty())) throw InputError("--set and --q need --plant PROBLEM");
   RiccatiInput in = a.plant.empty() ? load_riccati_input(a.input) : plant_input(a);
   if (a.discount && (!std::isfinite(*a.discount) || *a.discount < 0))
     throw InputError(fmt::format("--discount {}: must be a finite number >= 0 (a rate for a continuous problem, a "
@@ -181,7 +179,10 @@ void add_riccati_command(CLI::App& app, int& exit_code) {
   CLI::App* sub = app.add_subcommand("riccati", "Solve a CARE/DARE (LQR): direct Schur/QZ, Newton, or Ipopt");
   sub->add_option("input", a->input, "JSON/YAML with A, B, Q, R (S, kind/collection/time_domain, discount optional)");
   sub->add_option("--plant", a->plant, "Problem YAML: the arm linearised (Q = I, R = I)");
-  sub->add_option("--linearize-at", a->at, "Configuration q for --plant (nq values; zero deflections)")->delimiter(',');
+  sub->add_option("--q,--linearize-at", a->at,
+                  "Configuration q for --plant (nq values; zero deflections; --linearize-at is the old spelling)")
+      ->delimiter(',');
+  add_set_option(sub, a->sets, "the --plant problem");
   sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | ipopt-gain | all");
   sub->add_option("--discount", a->discount, "continuous: rate alpha [1/s]; discrete: factor gamma");
   sub->add_flag("--json", a->json, "One JSON object on stdout");

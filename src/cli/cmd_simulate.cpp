@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/io/controller_registry.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
@@ -23,6 +24,7 @@ namespace {
 struct SimArgs {
   std::string problem, torque, out, controller;
   std::vector<double> q0;
+  std::vector<std::string> sets;
   double t_end{0.0};
   long seed{-1};
   bool no_plots{false}, force{false};
@@ -30,7 +32,7 @@ struct SimArgs {
 
 int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
-  Problem p = load_problem(problem_path);
+  Problem p = load_problem_with(problem_path, a.sets);
   if (a.seed >= 0) p.seed = static_cast<std::uint64_t>(a.seed);
   if (!std::isfinite(a.t_end) || a.t_end < 0)
     throw InputError(fmt::format("--t-end {}: must be a positive, finite time in seconds", a.t_end));
@@ -42,11 +44,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   const ArmModel model(p.plant);
   const int n = model.nq();
   if (!a.q0.empty()) {
-    if (static_cast<int>(a.q0.size()) != n)
-      throw InputError(fmt::format("--q0 has {} values, the model has nq = {}", a.q0.size(), n));
-    for (size_t i = 0; i < a.q0.size(); ++i)
-      if (!std::isfinite(a.q0[i])) throw InputError(fmt::format("--q0: value {} is {}; give finite numbers", i + 1, a.q0[i]));
-    p.q0 = a.q0;
+    const Vec q = configuration_arg(a.q0, n);
+    p.q0.assign(q.data(), q.data() + n);
   }
   const SimulationSetup setup = simulation_setup(p, model);
 
@@ -125,7 +124,9 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   sim->add_option("--controller", sa->controller,
                   "Controller defined in the problem: " + controller_kind_names(" | ") +
                       " | none (default: the first of run.controllers)");
-  sim->add_option("--q0", sa->q0, "Initial configuration q (nq comma-separated values)")->delimiter(',');
+  sim->add_option("--q,--q0", sa->q0, "Initial configuration q (nq comma-separated values; --q0 is the old spelling)")
+      ->delimiter(',');
+  add_set_option(sim, sa->sets);
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");
   sim->add_flag("--force", sa->force, "Replace --out if it exists and is not empty (its contents are deleted)");
@@ -137,6 +138,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   CLI::App* run = app.add_subcommand(
       "run", "The main job: every controller of run.controllers on the problem (default problems/paper.yaml)");
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
+  add_set_option(run, ra->sets);
   run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
   run->add_option("--out", ra->out, "Run directory (default results/<name>-<UTC time>)");
   run->add_flag("--force", ra->force, "Replace --out if it exists and is not empty (its contents are deleted)");

@@ -1,5 +1,6 @@
 // flexarm tune JOB | tune --resume DIR | merge DIR...: the gain search (docs/TUNING.md).
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/atomic_output.hpp"
@@ -27,7 +29,10 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TuneArgs {
-  std::string job, out, resume, progress{"auto"}, shard;
+  std::string job, out, resume, progress{"auto"}, shard, problem;
+  std::vector<std::string> sets;
+  int max_evaluations{0};
+  double max_time{-1.0};
   unsigned threads{0};
   long seed{-1};
   bool json{false}, no_plots{false};
@@ -159,8 +164,10 @@ int execute_tune(const TuneArgs& a) {
   TuneRunInfo info;
   info.threads = resolve_threads(a.threads);
   if (!a.resume.empty()) {
-    if (!a.job.empty() || !a.shard.empty() || a.seed >= 0 || !a.out.empty())
-      throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed or --out");
+    if (!a.job.empty() || !a.shard.empty() || a.seed >= 0 || !a.out.empty() || !a.problem.empty() || !a.sets.empty() ||
+        a.max_evaluations > 0 || a.max_time >= 0)
+      throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed, --out, --problem, "
+                       "--set, --max-evaluations or --max-time");
     const fs::path dir = a.resume;
     if (!fs::is_regular_file(dir / "job.yaml") || !fs::is_regular_file(dir / "journal.jsonl"))
       throw InputError(fmt::format("--resume {}: not a flexarm tune run directory (no job.yaml and journal.jsonl)",
@@ -178,7 +185,17 @@ int execute_tune(const TuneArgs& a) {
     return run_in(job, dir, info, std::move(entries), a);
   }
   if (a.job.empty()) throw InputError("tune: give a JOB file, or --resume DIR");
-  TuneJob job = load_tune_job(a.job);
+  TuneJobOverrides over;
+  over.problem = a.problem;
+  for (const auto& text : a.sets) over.set.push_back(parse_problem_setting(text));
+  if (a.max_evaluations < 0) throw InputError(fmt::format("--max-evaluations {}: must be >= 1", a.max_evaluations));
+  over.max_evaluations = a.max_evaluations;
+  if (!std::isfinite(a.max_time) || (a.max_time < 0 && a.max_time != -1.0))
+    throw InputError(fmt::format("--max-time {}: must be a finite number of seconds >= 0 (0: no limit)", a.max_time));
+  over.max_time_s = a.max_time;
+  if (!a.problem.empty() && !fs::is_regular_file(a.problem))
+    throw InputError(fmt::format("--problem {}: cannot open the problem file", a.problem));
+  TuneJob job = load_tune_job(a.job, over);
   if (a.seed >= 0) job.seed = job.search.seed = static_cast<std::uint64_t>(a.seed);
   if (!a.shard.empty()) {
     std::tie(info.shard_index, info.shard_count) = parse_shard(a.shard);
@@ -282,6 +299,12 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   CLI::App* t = app.add_subcommand("tune", "Gain search with NLopt over the scenarios of a tuning job (problems/tune/)");
   t->add_option("job", a->job, "Tuning job YAML");
   t->add_option("--resume", a->resume, "Continue the interrupted run in this directory");
+  t->add_option("--problem", a->problem, "Tune on this problem file instead of the job's problem:");
+  add_set_option(t, a->sets, "the job's base problem (before its scenarios and variables)");
+  t->add_option("--max-evaluations", a->max_evaluations, "Evaluations per start (replaces search.max_evaluations)")
+      ->check(CLI::PositiveNumber);
+  t->add_option("--max-time", a->max_time, "Wall-time budget per start [s] (replaces search.max_time_s; 0: none)")
+      ->check(CLI::NonNegativeNumber);
   t->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
   t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)");
   t->add_option("--seed", a->seed, "Override the job's seed")->check(CLI::NonNegativeNumber);

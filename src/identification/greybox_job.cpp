@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include <fmt/format.h>
@@ -45,8 +46,8 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("option split must be in (0, 1), got {}", job.split));
   if (job.u.cols() != 2) throw InputError(fmt::format("option inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
   if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
-  const GreyBoxModel model(job.problem, job.keys);
-  (void)model.output_matrix(job.outputs);  // unknown outputs are refused here
+  auto model_ptr = std::make_unique<GreyBoxModel>(job.problem, job.keys);
+  (void)model_ptr->output_matrix(job.outputs);  // unknown outputs are refused here
   const auto N = job.y.rows();
   const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
   if (ne < 2 * job.segment_samples || N - ne < job.segment_samples)
@@ -65,11 +66,61 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   // The best start: the lowest cost among the converged ones (any if none converged).
   auto rank = [](const GreyBoxFit& f) { return std::make_pair(!f.converged, f.cost); };
   for (int s = 0; s < job.starts; ++s) {
-    const Vec start = s == 0 ? model.nominal_values() : random_start(model, job.seed, s);
-    GreyBoxFit f = fit_greybox(model, est, start, opt);
+    const Vec start = s == 0 ? model_ptr->nominal_values() : random_start(*model_ptr, job.seed, s);
+    GreyBoxFit f = fit_greybox(*model_ptr, est, start, opt);
     rep.starts.push_back({start, f.values, f.cost, f.converged, f.iterations});
     if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = std::move(f);
   }
+  // A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
+  // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
+  // payload, and the difference is traded against the other parameters (biased EI and damping, #15).
+  // So the basis payload b is solved for: g(b) = the payload the fit estimates with the modes of b, and
+  // b = g(b) (to 1e-6 relative or 1e-3 σ) is the consistent estimate (the model that would simulate it). g is a contraction with slope
+  // about 0.5 here (plain iteration gains one bit per refit), so the fixed point is found by the secant
+  // method on r(b) = g(b) - b, per payload parameter, from b0 = the problem's value, b1 = g(b0).
+  std::vector<int> payload_index;
+  for (int i = 0; i < model_ptr->np(); ++i)
+    if (job.keys[static_cast<size_t>(i)].rfind("plant.payload.", 0) == 0) payload_index.push_back(i);
+  if (!payload_index.empty()) {
+    Vec b_prev = model_ptr->nominal_values(), r_prev = rep.fit.values - b_prev;
+    Vec b = rep.fit.values;
+    std::string path = fmt::format("{:.6g} -> {:.6g}", b_prev(payload_index[0]), b(payload_index[0]));
+    int refits = 0;
+    bool settled = false;
+    while (refits < 8 && !settled) {
+      Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
+      for (const int i : payload_index) at(i) = b(i);
+      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys);
+      GreyBoxFit f = fit_greybox(*model_ptr, est, at, opt);
+      ++refits;
+      settled = f.converged;
+      Vec b_next = b;
+      for (const int i : payload_index) {
+        const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
+        const double r = f.values(i) - b(i);
+        // Settled when the basis is off by 1e-6 relative, or by a thousandth of the estimate's own σ
+        // (beyond that the refit's convergence tolerance, not the basis, moves the estimate).
+        const double sigma = f.sigma.size() > i && std::isfinite(f.sigma(i)) ? f.sigma(i) : 0.0;
+        settled = settled && std::abs(r) <= std::max(1e-6 * std::max(std::abs(b(i)), g.scale), 1e-3 * sigma);
+        const double slope = (r - r_prev(i)) / (b(i) - b_prev(i));
+        // Secant step where the slope is that of a contraction's residual (g' < 1), else a plain step.
+        const double step = std::isfinite(slope) && slope < -0.05 ? -r / slope : r;
+        b_next(i) = std::clamp(b(i) + step, g.lower, g.upper);
+        r_prev(i) = r;
+      }
+      path += fmt::format(" | basis {:.6g}: {:.6g}", b(payload_index[0]), f.values(payload_index[0]));
+      b_prev = b;
+      b = b_next;
+      rep.fit = std::move(f);
+    }
+    rep.notes.push_back(fmt::format("mode basis solved for the estimated {} ({} refit(s){}): {}", job.keys[static_cast<size_t>(payload_index[0])],
+                                    refits, settled ? "" : ", NOT settled", path));
+    if (!settled) {
+      rep.fit.converged = false;
+      rep.fit.message = "the mode basis did not settle at the estimated payload in 8 refits";
+    }
+  }
+  const GreyBoxModel& model = *model_ptr;
   rep.protocol = fmt::format(
       "estimation on samples 1-{} ({} s), validation on {}-{}; multiple shooting over segments of {} samples with "
       "their initial states estimated; RK4 with {} substeps per {} s sample (torques held); outputs scaled by their "

@@ -133,8 +133,18 @@ double GreyBoxModel::max_rate() const {
 
 Problem GreyBoxModel::problem_with(const Vec& values) const {
   std::vector<std::pair<std::string, double>> set;
-  for (int i = 0; i < np(); ++i) set.emplace_back(params_[static_cast<size_t>(i)].key, values(i));
-  return with_problem_values(problem_, set);
+  bool payload = false;
+  for (int i = 0; i < np(); ++i) {
+    set.emplace_back(params_[static_cast<size_t>(i)].key, values(i));
+    payload = payload || set.back().first.rfind("plant.payload.", 0) == 0;
+  }
+  // The fit's payload is plant.payload (the log's, held over the record). A schedule step at t = 0 can
+  // only restate it (the reader refuses one that differs): drop it, so the identified payload takes
+  // effect from t = 0; later steps are the scenario's pick-ups and stay.
+  Problem base = problem_;
+  if (payload && !base.payload_schedule.empty() && base.payload_schedule.front().t == 0.0)
+    base.payload_schedule.erase(base.payload_schedule.begin());
+  return with_problem_values(base, set);
 }
 
 }  // namespace flexarm

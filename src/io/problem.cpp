@@ -189,6 +189,12 @@ void read_schedule(const YamlReader& r, Problem& p) {
     // Default inertia: the nominal payload's, scaled with the mass (a body of the same shape).
     const double nominal_ratio = p.plant.payload.mass > 0 ? p.plant.payload.inertia / p.plant.payload.mass : 0.0;
     step.payload.inertia = non_negative(s, "inertia", nominal_ratio * step.payload.mass);
+    // plant.payload is the payload until the first step (and the mode-shape basis): a step at t = 0
+    // that differs gives the initial payload twice, and one of the two would be silently ignored.
+    if (step.t == 0.0 && (step.payload.mass != p.plant.payload.mass || step.payload.inertia != p.plant.payload.inertia))
+      s.fail(fmt::format("the payload is given twice: this step at t = 0 carries {} kg ({} kg m^2) while plant.payload "
+                         "is {} kg ({} kg m^2), the payload until the first step; drop the t = 0 step or make the two equal",
+                         step.payload.mass, step.payload.inertia, p.plant.payload.mass, p.plant.payload.inertia));
     p.payload_schedule.push_back(step);
   }
 }

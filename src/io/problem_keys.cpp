@@ -49,8 +49,18 @@ std::vector<Step> parse_key(const std::string& key) {
   return steps;
 }
 
-/// The node at the key, which must exist and be a scalar number.
-YAML::Node leaf(const YAML::Node& root, const std::string& key) {
+bool is_number(const YAML::Node& n) {
+  if (!n.IsScalar()) return false;
+  try {
+    (void)n.as<double>();
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
+/// The node at the key, which must exist.
+YAML::Node node_at(const YAML::Node& root, const std::string& key) {
   // Walk with reset(): assigning one yaml-cpp node to another writes through to the document.
   YAML::Node n;
   n.reset(root);
@@ -67,16 +77,21 @@ YAML::Node leaf(const YAML::Node& root, const std::string& key) {
       where += fmt::format("[{}]", i);
     }
   }
-  bool numeric = n.IsScalar();
-  if (numeric) {
-    try {
-      (void)n.as<double>();
-    } catch (const YAML::Exception&) {
-      numeric = false;
-    }
-  }
-  if (!numeric) throw InputError(fmt::format("key '{}' is not a number in the problem", key));
   return n;
+}
+
+/// The node at the key, which must exist and be a scalar number.
+YAML::Node leaf(const YAML::Node& root, const std::string& key) {
+  YAML::Node n = node_at(root, key);
+  if (!is_number(n)) throw InputError(fmt::format("key '{}' is not a number in the problem", key));
+  return n;
+}
+
+Problem reload(const YAML::Node& root, const Problem& p, const std::string& what) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << root;
+  return load_problem_text(out.c_str(), fmt::format("{} with {}", p.source, what));
 }
 
 }  // namespace
@@ -94,10 +109,46 @@ Problem with_problem_values(const Problem& p, const std::vector<std::pair<std::s
     n = v;
     what += fmt::format("{}{} = {}", what.empty() ? "" : ", ", key, v);
   }
-  YAML::Emitter out;
-  out.SetDoublePrecision(17);
-  out << root;
-  return load_problem_text(out.c_str(), fmt::format("{} with {}", p.source, what));
+  return reload(root, p, what);
+}
+
+ProblemSetting parse_problem_setting(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
+    throw InputError(fmt::format("--set '{}': expected KEY=VALUE, e.g. plant.payload.mass=0.5", text));
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+Problem with_problem_settings(const Problem& p, const std::vector<ProblemSetting>& settings) {
+  if (settings.empty()) return p;
+  YAML::Node root = YAML::Load(to_yaml(p));
+  std::string what;
+  for (const auto& s : settings) {
+    const std::string named = fmt::format("--set {}={}", s.key, s.value);
+    YAML::Node value;
+    try {
+      value = YAML::Load(s.value);
+    } catch (const YAML::Exception& e) {
+      throw InputError(fmt::format("{}: the value is not YAML ({})", named, e.msg));
+    }
+    YAML::Node n;
+    try {
+      n = node_at(root, s.key);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: {}", named, e.what()));
+    }
+    if (is_number(n)) {
+      if (!is_number(value) || !std::isfinite(value.as<double>()))
+        throw InputError(fmt::format("{}: '{}' holds a number; '{}' is not a finite number", named, s.key, s.value));
+    } else if (n.IsScalar() != value.IsScalar() || n.IsSequence() != value.IsSequence()) {
+      throw InputError(fmt::format("{}: '{}' holds a {}; the value is a {}", named, s.key,
+                                   n.IsSequence() ? "list" : n.IsMap() ? "map" : "scalar",
+                                   value.IsSequence() ? "list" : value.IsMap() ? "map" : "scalar"));
+    }
+    n = value;
+    what += fmt::format("{}{} = {}", what.empty() ? "" : ", ", s.key, s.value);
+  }
+  return reload(root, p, what);
 }
 
 }  // namespace flexarm

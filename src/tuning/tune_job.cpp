@@ -207,7 +207,8 @@ void read_search(const YamlReader& s, TuneJob& job) {
   });
 }
 
-TuneJob load_from(const YamlReader& root, const std::string& source, const std::string& base_dir) {
+TuneJob load_from(const YamlReader& root, const std::string& source, const std::string& base_dir,
+                  const TuneJobOverrides& over) {
   root.expect_map({"name", "seed", "problem", "controller", "variables", "scenarios", "grid", "objective",
                    "constraints", "search", "compare"});
   TuneJob job;
@@ -218,7 +219,9 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
   job.seed = static_cast<std::uint64_t>(seed);
 
   const YamlReader pr = root.child("problem");
-  if (pr.node().IsScalar()) {
+  if (!over.problem.empty()) {
+    job.base = load_problem(over.problem);  // tune --problem: the job's own problem is not read
+  } else if (pr.node().IsScalar()) {
     const auto path = std::filesystem::path(base_dir) / pr.as_string();
     if (!std::filesystem::is_regular_file(path)) pr.fail(fmt::format("cannot open the problem file '{}'", path.string()));
     job.base = load_problem(path.string());
@@ -227,6 +230,7 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
   } else {
     pr.fail("must be a problem file name (relative to the job) or a problem map");
   }
+  job.base = with_problem_settings(job.base, over.set);
 
   job.controller = root.get_string("controller");
   const auto& c = job.base.controllers;
@@ -260,6 +264,8 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
     job.search.xtol_rel = 1e-4;
     job.search.max_evaluations = 100;
   }
+  if (over.max_evaluations > 0) job.search.max_evaluations = over.max_evaluations;
+  if (over.max_time_s >= 0) job.search.max_time_s = over.max_time_s;
   job.search.seed = job.seed;
   job.compare = root.get_bool("compare", true);
   return job;
@@ -299,12 +305,13 @@ std::vector<std::pair<std::string, double>> TuneJob::assignment(const Vec& x) co
   return a;
 }
 
-TuneJob load_tune_job(const std::string& path) {
-  return load_from(YamlReader::load_file(path), path, std::filesystem::path(path).parent_path().string());
+TuneJob load_tune_job(const std::string& path, const TuneJobOverrides& overrides) {
+  return load_from(YamlReader::load_file(path), path, std::filesystem::path(path).parent_path().string(), overrides);
 }
 
-TuneJob load_tune_job_text(const std::string& text, const std::string& source, const std::string& base_dir) {
-  return load_from(YamlReader::load_text(text, source), source, base_dir);
+TuneJob load_tune_job_text(const std::string& text, const std::string& source, const std::string& base_dir,
+                           const TuneJobOverrides& overrides) {
+  return load_from(YamlReader::load_text(text, source), source, base_dir, overrides);
 }
 
 std::string to_yaml(const TuneJob& job) {

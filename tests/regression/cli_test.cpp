@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "flexarm/io/problem.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -101,6 +102,46 @@ TEST(Cli, ShortPaperRunWritesTheRunDirectory) {
   EXPECT_TRUE(vj.contains("ipopt") && vj.contains("ceres") && vj.contains("nlopt") && vj.contains("cli11"));
   // Tracking within a loose bound of the joint PD (about 5 rad/s bandwidth, slow 10 deg sine).
   EXPECT_LT(j["controllers"]["pd"]["metrics"]["e1"]["max_abs"].get<double>(), 2e-3);
+}
+
+// --set KEY=VALUE on every command that reads a problem: the value takes effect, is written into the
+// resolved problem beside the results, and a bad one is the file's error naming the key and the value.
+TEST(Cli, SetOverridesAProblemValueEverywhereAndIsRecorded) {
+  const fs::path d = scratch("set");
+  const std::string paper = kSource + "/problems/paper.yaml";
+  const CmdResult s = run("simulate " + paper + " --controller pd --t-end 0.2 --no-plots --set plant.payload.mass=0.5 "
+                          "--set controllers.pd.kp=[9,0.6] --out " + (d / "sim").string());
+  ASSERT_EQ(s.code, 0) << s.out;
+  const flexarm::Problem p = flexarm::load_problem((d / "sim" / "problem.resolved.yaml").string());
+  EXPECT_EQ(p.plant.payload.mass, 0.5);
+  EXPECT_EQ(p.controllers.pd.kp[0], 9.0);
+  EXPECT_EQ(p.controllers.pd.kp[1], 0.6);
+  // model: four times link 2's EI doubles its clamped-mass frequencies.
+  auto freq = [&](const std::string& extra) {
+    const CmdResult m = run("model " + paper + " --json" + extra);
+    EXPECT_EQ(m.code, 0) << m.out;
+    return nlohmann::json::parse(m.out)["modes"][1]["frequencies_hz"][0].get<double>();
+  };
+  EXPECT_NEAR(freq(" --set plant.links[1].EI=1.8456252917742921") / freq(""), 2.0, 1e-9);
+  // riccati --plant: the payload reaches the linearisation.
+  const CmdResult r0 = run("riccati --plant " + paper + " --json"), r1 = run("riccati --plant " + paper + " --json --set plant.payload.mass=0.5");
+  ASSERT_EQ(r0.code, 0) << r0.out;
+  ASSERT_EQ(r1.code, 0) << r1.out;
+  EXPECT_NE(nlohmann::json::parse(r0.out)["X"], nlohmann::json::parse(r1.out)["X"]);
+  // Refused: the payload given twice (both named), an unknown key, a word for a number, no '='.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> bad = {
+      {"payload_schedule=[{t: 0, mass: 0.3}]", {"given twice", "payload_schedule[0]", "plant.payload", "0.3", "0.157"}},
+      {"plant.payload.weight=1", {"--set plant.payload.weight=1", "not in the problem"}},
+      {"plant.payload.mass=heavy", {"--set plant.payload.mass=heavy", "holds a number"}},
+      {"plant.payload.mass", {"expected KEY=VALUE"}},
+  };
+  for (const auto& [set, expect] : bad) {
+    const CmdResult r = run("simulate " + paper + " --controller pd --t-end 0.2 --no-plots --set '" + set + "' --out " +
+                            (d / "bad").string());
+    EXPECT_EQ(r.code, 2) << set << "\n" << r.out;
+    for (const auto& e : expect) EXPECT_NE(r.out.find(e), std::string::npos) << set << ": " << e << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(d / "bad")) << set;
+  }
 }
 
 TEST(Cli, BadProblemExitsNonZeroAndWritesNothing) {
@@ -538,6 +579,45 @@ TEST(Cli, TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete) {
   EXPECT_EQ(s.code, 0) << s.out;
 }
 
+// tune --set / --problem / --max-evaluations / --max-time: the job file is not edited, and the run
+// directory's job.yaml (from which --resume rebuilds the job) holds what was run.
+TEST(Cli, TuneOverridesTheProblemAndTheBudgetFromTheCommandLine) {
+  const fs::path d = scratch("tune_over");
+  const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 12}");
+  const CmdResult a = run("tune " + job.string() + " --set plant.payload.mass=0.4 --max-evaluations 3 --max-time 600"
+                          " --json --progress none --no-plots --out " + (d / "a").string());
+  ASSERT_EQ(a.code, 0) << a.out;
+  const auto ja = nlohmann::json::parse(a.out);
+  EXPECT_LE(ja["evaluations"].get<int>(), 1 + 3) << a.out;  // the start point + 3 per start (one start)
+  const flexarm::Problem pa = flexarm::load_problem((d / "a" / "problem.resolved.yaml").string());
+  EXPECT_EQ(pa.plant.payload.mass, 0.4);
+  const std::string job_a = slurp(d / "a" / "job.yaml");
+  EXPECT_NE(job_a.find("max_evaluations: 3"), std::string::npos) << job_a;
+  EXPECT_NE(job_a.find("max_time_s: 600"), std::string::npos) << job_a;
+  // --problem swaps the base problem: the job's own (inline, 0.157 kg) is not used.
+  const CmdResult b = run("tune " + job.string() + " --problem " + (d / "a" / "problem.resolved.yaml").string() +
+                          " --max-evaluations 2 --json --progress none --no-plots --out " + (d / "b").string());
+  ASSERT_EQ(b.code, 0) << b.out;
+  EXPECT_EQ(flexarm::load_problem((d / "b" / "problem.resolved.yaml").string()).plant.payload.mass, 0.4);
+  EXPECT_LE(nlohmann::json::parse(b.out)["evaluations"].get<int>(), 3);
+  // Bad overrides: exit 2, the option and the value named, nothing written.
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {" --set plant.payload.weight=1", "'plant.payload.weight' is not in the problem"},
+      {" --set plant.payload.mass=-1", "plant.payload.mass = -1"},
+      {" --problem " + (d / "none.yaml").string(), "none.yaml"},
+      {" --max-evaluations 0", "--max-evaluations"},
+      {" --max-time -1", "--max-time"},
+  };
+  for (const auto& [args, expect] : bad) {
+    const CmdResult r = run("tune " + job.string() + args + " --progress none --no-plots --out " + (d / "bad").string());
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(expect), std::string::npos) << args << "\n" << r.out;
+    EXPECT_FALSE(fs::exists(d / "bad")) << args;
+  }
+  const CmdResult resumed = run("tune --resume " + (d / "a").string() + " --max-evaluations 5");
+  EXPECT_EQ(resumed.code, 2) << resumed.out;
+}
+
 TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAndRefusesTheFilterWithTheStabilityCheck) {
   const fs::path d = scratch("tune_lqr");
   std::ifstream in(kSource + "/problems/tune/paper_lqr.yaml");
@@ -708,7 +788,8 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   };
   replace("E: 2.0684e11, density: 7850.0, section: {width: 0.0762", "E: 2.27524e11, density: 7850.0, section: {width: 0.0762");
   replace("modal_zeta: 0.0", "modal_zeta: 0.02");
-  replace("  - {t: 0.0,  mass: 0.157}\n  - {t: 15.0, mass: 0.357}\n  - {t: 35.0, mass: 0.157}\n", "  - {t: 0.0, mass: 0.357}\n");
+  replace("payload: {mass: 0.157, inertia: 0.0}", "payload: {mass: 0.357, inertia: 0.0}");
+  replace("payload_schedule:\n  - {t: 15.0, mass: 0.357}\n  - {t: 35.0, mass: 0.157}\n", "payload_schedule: []\n");
   replace("simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, output_period: 0.01,",
           "simulation: {t_end: 4.0, control_period: 0.001, rtol: 1.0e-10, atol: 1.0e-12, output_period: 0.005, saturate: false,");
   std::ofstream(d / "truth.yaml") << truth;
@@ -779,6 +860,13 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   for (const char* o : {"theta1", "theta2", "tip_defl1", "tip_defl2"}) EXPECT_GT(j["fit_percent"][o].get<double>(), 80.0) << o;
   for (const char* f : {"summary.json", "validation.csv", "identified.problem.yaml", "job.yaml", "versions.json"})
     EXPECT_TRUE(fs::exists(d / "id" / f)) << f;
+  // The fit's modes are those of the estimated payload (the truth's are those of 0.357 kg, the start's of
+  // 0.157 kg: a fixed basis biased the damping by 7 sigma), and the identified problem carries it.
+  EXPECT_NE(r.out.find("mode basis solved for the estimated plant.payload.mass"), std::string::npos);
+  EXPECT_EQ(r.out.find("NOT settled"), std::string::npos);
+  const flexarm::Problem identified = flexarm::load_problem((d / "id" / "identified.problem.yaml").string());
+  EXPECT_DOUBLE_EQ(identified.plant.payload.mass, j["parameters"]["plant.payload.mass"]["value"].get<double>());
+  EXPECT_DOUBLE_EQ(identified.schedule().at(0.0).mass, identified.plant.payload.mass);
   // The identified problem is a problem.
   EXPECT_EQ(run("model " + (d / "id" / "identified.problem.yaml").string()).code, 0);
 }
@@ -950,7 +1038,7 @@ TEST(Cli, CommandLineErrorsExitTwoAndBadValuesAreNeverIgnored) {
   const CmdResult q = run("simulate " + kSource + "/problems/deluca_siciliano.yaml --q0 0,nan,0,0,0,0 --no-plots --out " +
                           (d / "out").string());
   EXPECT_EQ(q.code, 2) << q.out;
-  EXPECT_NE(q.out.find("--q0"), std::string::npos) << q.out;
+  EXPECT_NE(q.out.find("--q: value 2 is nan"), std::string::npos) << q.out;
   EXPECT_FALSE(fs::exists(d / "out"));
 }
 

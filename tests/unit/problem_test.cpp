@@ -31,7 +31,7 @@ TEST(Problem, PaperProblemDerivesSectionPropertiesAndKeepsTheDocumentedValues) {
               1.578, 1e-3);
   EXPECT_NEAR(p.plant.hubs[0].inertia, 100.0 * 100.0 * 6.28e-6 + 7.361e-4, 1e-6);
   EXPECT_NEAR(p.plant.hubs[1].inertia, 50.0 * 50.0 * 1.03e-6 + 444.55e-6, 1e-6);
-  ASSERT_EQ(p.payload_schedule.size(), 3u);
+  ASSERT_EQ(p.payload_schedule.size(), 2u);  // picked up at 15 s, released at 35 s
   EXPECT_EQ(p.simulation.t_end, 50.0);
   EXPECT_EQ(p.trajectory.sine.amplitude_deg[0], 10.0);
   EXPECT_NEAR(p.plant.actuators.torque_limit(0), 8.925, 1e-12);
@@ -204,6 +204,65 @@ TEST(ProblemKeys, BadKeysAndValuesNameTheKey) {
   const std::string neg = message("plant.links[0].EI", -2);
   EXPECT_NE(neg.find("plant.links[0].EI = -2"), std::string::npos) << neg;
   EXPECT_NE(neg.find("EI"), std::string::npos) << neg;
+}
+
+// --set KEY=VALUE: any value of the resolved problem, YAML text, re-validated; a number stays a number.
+TEST(ProblemKeys, SettingsReplaceAnyValueAndAreRevalidated) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  const Problem q = with_problem_settings(p, {parse_problem_setting("plant.payload.mass=0.5"),
+                                              parse_problem_setting("controllers.ct_pid.kp=[200, 300]"),
+                                              parse_problem_setting("simulation.method=bdf"),
+                                              parse_problem_setting("payload_schedule=[]")});
+  EXPECT_EQ(q.plant.payload.mass, 0.5);
+  EXPECT_EQ(q.controllers.ct_pid.kp[0], 200.0);
+  EXPECT_EQ(q.controllers.ct_pid.kp[1], 300.0);
+  EXPECT_NE(q.simulation.method, p.simulation.method);
+  EXPECT_TRUE(q.payload_schedule.empty());
+  // The payload set takes effect: the schedule's payload before its first step and the mode basis.
+  const Problem r = with_problem_settings(p, {parse_problem_setting("plant.payload.mass=0.5")});
+  EXPECT_EQ(r.schedule().at(0.0).mass, 0.5);
+  EXPECT_EQ(ArmModel(r.plant).modes(1).spec.tip_mass, 0.5);
+  EXPECT_EQ(r.schedule().at(20.0).mass, 0.357);  // the file's pick-up step still applies from 15 s
+
+  auto message = [&](const std::string& text) {
+    try {
+      (void)with_problem_settings(p, {parse_problem_setting(text)});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("plant.payload.mass").find("expected KEY=VALUE"), std::string::npos);
+  EXPECT_NE(message("=3").find("expected KEY=VALUE"), std::string::npos);
+  EXPECT_NE(message("plant.payload.mass=heavy").find("holds a number"), std::string::npos);
+  EXPECT_NE(message("plant.payload.mass=.nan").find("not a finite number"), std::string::npos);
+  EXPECT_NE(message("plant.payload.weight=1").find("'plant.payload.weight' is not in the problem"), std::string::npos);
+  EXPECT_NE(message("controllers.ct_pid.kp=5").find("holds a list"), std::string::npos);
+  const std::string bad = message("simulation.method=rk99");
+  EXPECT_NE(bad.find("simulation.method = rk99"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("rk99"), std::string::npos) << bad;
+}
+
+// plant.payload is the payload until the first step: a t = 0 step that differs gives it twice.
+TEST(ProblemKeys, APayloadGivenTwiceIsRefusedNamingBoth) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  auto message = [&](const std::vector<ProblemSetting>& s) {
+    try {
+      (void)with_problem_settings(p, s);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string twice = message({{"payload_schedule", "[{t: 0, mass: 0.3}, {t: 15, mass: 0.5}]"}});
+  EXPECT_NE(twice.find("given twice"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("payload_schedule[0]"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("plant.payload"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("0.3"), std::string::npos) << twice;
+  EXPECT_NE(twice.find("0.157"), std::string::npos) << twice;
+  // Equal values are one payload said twice, not two.
+  EXPECT_EQ(message({{"payload_schedule", "[{t: 0, mass: 0.157}, {t: 15, mass: 0.5}]"}}), "no error");
+  EXPECT_EQ(message({{"payload_schedule", "[{t: 0, mass: 0.3}]"}, {"plant.payload.mass", "0.3"}}), "no error");
 }
 
 }  // namespace

@@ -150,8 +150,8 @@ TEST(TuneJob, ResolvedYamlReadsBackToTheSameJob) {
   const TuneJob paper = load_tune_job(kTuneDir + "/paper_ct_pid.yaml");
   ASSERT_EQ(paper.scenarios.size(), 3u);
   EXPECT_TRUE(paper.scenarios[0].problem.payload_schedule.empty());        // no pick-up
-  EXPECT_EQ(paper.scenarios[1].problem.payload_schedule.size(), 3u);       // the paper's
-  EXPECT_DOUBLE_EQ(paper.scenarios[2].problem.payload_schedule[1].payload.mass, 0.657);
+  EXPECT_EQ(paper.scenarios[1].problem.payload_schedule.size(), 2u);       // the paper's
+  EXPECT_DOUBLE_EQ(paper.scenarios[2].problem.payload_schedule[0].payload.mass, 0.657);
   EXPECT_DOUBLE_EQ(paper.variables[0].initial, 100.0);  // Table II, from the problem
   EXPECT_DOUBLE_EQ(paper.variables[4].initial, 0.0);
 }

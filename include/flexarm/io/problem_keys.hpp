@@ -16,6 +16,20 @@ namespace flexarm {
 /// @throws InputError naming the key when it does not lead to a number.
 double problem_value(const Problem& problem, const std::string& key);
 
+/// One `KEY=VALUE` override (`--set`): KEY a key path as above, VALUE YAML text — a number, a word
+/// (`dopri5`), a flow sequence (`[200, 200]`) or map — that replaces the value at KEY.
+struct ProblemSetting {
+  std::string key, value;
+};
+
+/// "KEY=VALUE" split at the first '='. @throws InputError naming the text when either side is empty.
+ProblemSetting parse_problem_setting(const std::string& text);
+
+/// The problem with these settings applied (in order), re-validated as a file with those values would
+/// be. KEY must exist in the resolved problem (every default is there); where it holds a number, VALUE
+/// must be a finite number. @throws InputError naming the KEY=VALUE and the reason.
+Problem with_problem_settings(const Problem& problem, const std::vector<ProblemSetting>& settings);
+
 /// The problem with these values set (in order), re-validated.
 /// @throws InputError naming the key (unknown, not a number) or the value (refused by the validation).
 Problem with_problem_values(const Problem& problem, const std::vector<std::pair<std::string, double>>& values);

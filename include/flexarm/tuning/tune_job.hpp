@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "flexarm/io/problem.hpp"
+#include "flexarm/io/problem_keys.hpp"
 #include "flexarm/tuning/optimizer.hpp"
 
 namespace flexarm {
@@ -63,10 +64,20 @@ struct TuneJob {
   std::vector<std::pair<std::string, double>> assignment(const Vec& x) const;
 };
 
+/// What the command line changes in a job before it is resolved (tune --problem, --set, budgets).
+struct TuneJobOverrides {
+  std::string problem;                ///< replaces the job's `problem:` (a file; empty: the job's)
+  std::vector<ProblemSetting> set;    ///< applied to the base problem before variables and scenarios
+  int max_evaluations{0};             ///< > 0: replaces search.max_evaluations
+  double max_time_s{-1.0};            ///< >= 0: replaces search.max_time_s (0: no limit)
+  bool any() const { return !problem.empty() || !set.empty() || max_evaluations > 0 || max_time_s >= 0; }
+};
+
 /// @throws InputError naming the file, line, key and value of the first problem found.
-TuneJob load_tune_job(const std::string& path);
+TuneJob load_tune_job(const std::string& path, const TuneJobOverrides& overrides = {});
 /// The same from YAML text; a `problem:` given as a file name is read relative to `base_dir`.
-TuneJob load_tune_job_text(const std::string& text, const std::string& source, const std::string& base_dir);
+TuneJob load_tune_job_text(const std::string& text, const std::string& source, const std::string& base_dir,
+                           const TuneJobOverrides& overrides = {});
 
 /// The job with its problem inlined and every default filled in; load_tune_job reads it back to the
 /// same job (the run directory's job.yaml, from which --resume and merge rebuild the job).

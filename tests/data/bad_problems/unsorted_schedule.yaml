@@ -3,6 +3,6 @@ plant:
     - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
     - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
 payload_schedule:
-  - {t: 0.0, mass: 0.1}
+  - {t: 1.0, mass: 0.1}
   - {t: 20.0, mass: 0.2}
   - {t: 10.0, mass: 0.0}
