@@ -25,6 +25,10 @@ flexarm_area(model
   SOURCES model/beam_modes.cpp model/arm_model.cpp model/arm_dynamics.cpp model/payload_schedule.cpp
   PUBLIC flexarm_core)
 
+flexarm_area(analysis  # linear systems: poles, zeros, PBH, frequency response, loop margins
+  SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp
+  PUBLIC flexarm_core)
+
 flexarm_area(riccati
   SOURCES riccati/riccati.cpp riccati/direct_solvers.cpp riccati/certification.cpp riccati/stabilizing_gain.cpp
           riccati/diagnostics.cpp riccati/matrix_equations.cpp solvers/ipopt_lqr.cpp
@@ -45,7 +49,7 @@ flexarm_area(control
   PUBLIC flexarm_model flexarm_learning)
 
 flexarm_area(simulation
-  SOURCES simulation/simulator.cpp simulation/metrics.cpp simulation/error_dynamics.cpp
+  SOURCES simulation/simulator.cpp simulation/metrics.cpp simulation/error_dynamics.cpp simulation/sampled_loop.cpp
   PUBLIC flexarm_control
   PRIVATE flexarm_ode)
 
@@ -83,7 +87,7 @@ flexarm_area(tuning
 add_library(flexarm_flexarm INTERFACE)
 add_library(flexarm::flexarm ALIAS flexarm_flexarm)
 set_target_properties(flexarm_flexarm PROPERTIES EXPORT_NAME flexarm)
-target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification flexarm_tuning)
+target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification flexarm_tuning flexarm_analysis)
 
 add_executable(flexarm
   cli/main.cpp
@@ -93,6 +97,7 @@ add_executable(flexarm
   cli/cmd_learn.cpp
   cli/cmd_identify.cpp
   cli/cmd_tune.cpp
+  cli/cmd_linearize.cpp
   cli/problem_options.cpp
 )
 target_link_libraries(flexarm PRIVATE flexarm::flexarm CLI11::CLI11 flexarm_options)

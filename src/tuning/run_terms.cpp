@@ -1,5 +1,7 @@
 #include "flexarm/tuning/run_terms.hpp"
 
+#include "flexarm/simulation/sampled_loop.hpp"
+
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -123,33 +125,7 @@ std::map<std::string, double> run_constraints(const SimulationResult& run, const
 }
 
 double closed_loop_spectral_radius(const ArmModel& model, const SimulationSetup& setup, Controller& controller) {
-  const int n = model.nq();
-  JointReference ref;
-  ref.pos = setup.trajectory->at(0.0).pos;
-  Vec x = Vec::Zero(2 * n);
-  x.head<2>() = ref.pos;
-  const double T = setup.options.control_period;
-  // The controller's torque map, linearised by central differences from its reset state.
-  Mat Kc(2, 2 * n);
-  for (int j = 0; j < 2 * n; ++j) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x(j)));
-    Vec xp = x, xm = x;
-    xp(j) += h;
-    xm(j) -= h;
-    controller.reset();
-    const Vec2 tp = controller.torque(0.0, xp, ref, T);
-    controller.reset();
-    const Vec2 tm = controller.torque(0.0, xm, ref, T);
-    Kc.col(j) = (tp - tm) / (2 * h);
-  }
-  controller.reset();
-  const Vec2 tau0 = controller.torque(0.0, x, ref, T);
-  controller.reset();
-  const InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
-  const Linearization lin = linearize(model, terms, x.head(n), x.tail(n), tau0);
-  Mat Ad, Bd;
-  zoh_discretize(lin.A, lin.Bu, T, Ad, Bd);
-  const Mat closed = Ad + Bd * Kc;
+  const Mat closed = sampled_loop(model, setup, controller).closed();
   if (!closed.allFinite()) return std::numeric_limits<double>::infinity();
   return closed.eigenvalues().cwiseAbs().maxCoeff();
 }

@@ -553,6 +553,70 @@ size_t count_lines(const fs::path& p) {
   return n;
 }
 
+// flexarm linearize: the linear model in JSON and Octave text, poles, zeros, PBH, Bode, and with a
+// controller the loop margins. The collocated zeros are checked against `model`'s locked-joint
+// frequencies (another command, another eigenproblem); the margins' numbers against known loops are
+// analysis_test's.
+TEST(Cli, LinearizeWritesTheModelZerosBodeAndTheLoopsMargins) {
+  const fs::path d = scratch("linearize");
+  const std::string paper = kSource + "/problems/paper.yaml";
+  const CmdResult r = run("linearize " + paper + " --controller lqr --json --out " + (d / "lqr").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  for (const char* k : {"poles", "poles_sampled", "pbh", "zeros_per_pair", "controller", "warnings"}) EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["poles"].size(), 12u);
+  EXPECT_TRUE(j["warnings"].empty()) << j["warnings"];
+  ASSERT_EQ(j["controller"]["loops"].size(), 2u);
+  for (const auto& l : j["controller"]["loops"]) {
+    EXPECT_TRUE(l["closed_loop_stable"].get<bool>());
+    EXPECT_GT(l["disk_margin"]["alpha"].get<double>(), 0.1) << l;
+    EXPECT_GT(l["phase_margin_deg"].get<double>(), 30.0) << l;
+    EXPECT_GT(l["gain_margin_db"].get<double>(), 3.0) << l;
+  }
+  EXPECT_LT(j["controller"]["spectral_radius"].get<double>(), 1.0);
+  for (const char* f : {"summary.json", "linear_model.json", "linear_model.m", "bode.csv", "loops.csv",
+                        "problem.resolved.yaml", "versions.json", "plots/bode.png", "plots/loops.png"})
+    EXPECT_TRUE(fs::exists(d / "lqr" / f)) << f;
+  const auto lm = read_json(d / "lqr" / "linear_model.json");
+  EXPECT_EQ(lm["continuous"]["A"].size(), 12u);
+  EXPECT_EQ(lm["sampled"]["B"][0].size(), 2u);
+  const std::string m = slurp(d / "lqr" / "linear_model.m");
+  for (const char* k : {"A = [", "Bd = [", "T = 0.001", "output_names = {'theta1'"}) EXPECT_NE(m.find(k), std::string::npos) << k;
+  EXPECT_EQ(count_lines(d / "lqr" / "bode.csv"), 401u);
+
+  // The square torque -> joint angle system: zeros at the locked-joint frequencies.
+  const CmdResult z = run("linearize " + paper + " --outputs theta1,theta2 --json --no-plots --out " + (d / "z").string());
+  ASSERT_EQ(z.code, 0) << z.out;
+  const auto jz = nlohmann::json::parse(z.out)["transmission_zeros"];
+  const auto locked = nlohmann::json::parse(run("model " + paper + " --json").out)["locked_joint_frequencies_hz"];
+  ASSERT_EQ(jz.size(), 2 * locked.size());
+  for (size_t k = 0; k < locked.size(); ++k)
+    EXPECT_NEAR(jz[2 * k]["freq_hz"].get<double>(), locked[k].get<double>(), 1e-8 * locked[k].get<double>()) << k;
+
+  // A loop that the hold destabilises (joint 2's PD rate gain far above its 1 ms limit): exit 3, status named.
+  const CmdResult u = run("linearize " + paper + " --controller pd --set controllers.pd.kd=[3,2] --json --no-plots --out " +
+                          (d / "unstable").string());
+  EXPECT_EQ(u.code, 3) << u.out;
+  EXPECT_EQ(nlohmann::json::parse(u.out)["status"], "closed_loop_unstable");
+
+  // Bad input: exit 2, named, nothing written.
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {" --outputs theta1,speed", "'speed' is not an output"},
+      {" --bode tau3:theta1", "--bode 'tau3:theta1'"},
+      {" --controller lqr --q 0.1,0,0,0,0,0", "--q and --controller"},
+      {" --q 0,0,0.001,0,0,0", "deflections must be zero"},
+      {" --controller nonesuch", "--controller 'nonesuch'"},
+      {" --points 3", "--points 3"},
+  };
+  for (const auto& [args, expect] : bad) {
+    const CmdResult b = run("linearize " + paper + args + " --out " + (d / "bad").string());
+    EXPECT_EQ(b.code, 2) << args << "\n" << b.out;
+    EXPECT_NE(b.out.find(expect), std::string::npos) << args << "\n" << b.out;
+    EXPECT_FALSE(fs::exists(d / "bad")) << args;
+  }
+}
+
 TEST(Cli, TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete) {
   const fs::path d = scratch("tune_json");
   const fs::path job = small_tune_job(d, "{algorithm: LN_BOBYQA, max_evaluations: 12}");

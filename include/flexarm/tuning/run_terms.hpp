@@ -27,7 +27,7 @@ std::map<std::string, double> objective_terms(const SimulationResult& run, const
 /// peak_torque = max_i max_t |τ_cmd,i| / limit_i − 1 and joint_range = max_i max_t |θ_i| / limit_i − 1.
 std::map<std::string, double> run_constraints(const SimulationResult& run, const ArmModel& model);
 
-/// Spectral radius of the sampled closed loop linearised at rest at the reference's start
+/// Spectral radius of the sampled closed loop of simulation/sampled_loop.hpp, linearised at rest at the reference's start
 /// (q = [θd(0); 0], q̇ = 0, the reference held there): the arm linearised and sampled with a zero-order
 /// hold at the control period, the controller's torque map linearised by central differences from its
 /// reset state (its integral, adaptation and learning states frozen). < 1: asymptotically stable.
