@@ -76,7 +76,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
     runs[i].name = names[i];
     runs[i].result = simulate(model, setup, *controllers[i]);
     runs[i].metrics = compute_metrics(runs[i].result.log, setup.payload, p.settling_band_rad,
-                                      runs[i].result.saturated_samples, p.simulation.control_period);
+                                      runs[i].result.saturated_samples, p.simulation.control_period,
+                                      setup.trajectory->move());
     collect_controller_outputs(*controllers[i], runs[i]);
     for (const auto& st : p.payload_schedule)
       if (st.t > 0) runs[i].payload_steps.push_back(st.t);

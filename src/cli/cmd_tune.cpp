@@ -116,7 +116,7 @@ void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, 
   fmt::print("tune {}: {} on {} scenario(s), {} variable(s), {}\n\n{}", job.name, job.controller, job.scenarios.size(),
              job.variables.size(), job.search.algorithm, tune_report(job, r));
   if (!w.comparison_table.empty())
-    fmt::print("\nthe base problem ({}) with the start and the best values:\n{}\n", job.base.source, w.comparison_table);
+    fmt::print("\nevery scenario with the start and the best values (comparison/):\n{}\n", w.comparison_table);
   if (!w.figures_note.empty()) fmt::print("figures: {}\n", w.figures_note);
   fmt::print("results: {}\n", dir.string());
 }

@@ -59,7 +59,7 @@ ActorCriticRL::ActorCriticRL(const ArmModel& model, ActorCriticOptions options, 
   for (int i = 0; i < 4; ++i)
     for (int j = i; j < 4; ++j) updates_.columns.push_back(fmt::format("P{}{}", i + 1, j + 1));
   for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 4; ++j) updates_.columns.push_back(fmt::format("K{}{}", i + 1, j + 1));
+    for (int j = 0; j < 4; ++j) updates_.columns.push_back(fmt::format("K{}_{}", i + 1, j + 1));
   samples_.columns = {"t", "x1", "x2", "x3", "x4", "u1", "u2"};
   reset();
 }

@@ -43,12 +43,13 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
   }
   write_file_atomic(d / "validation.csv", csv);
   if (!plots) return {};
+  std::filesystem::create_directories(d / "plots");
   const int p = static_cast<int>(outputs.size());
   std::string s = fmt::format(
       "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
       "set grid\nset key top right\nset multiplot layout {},2 title 'Validation ({}): measured vs simulated, and "
       "the residual'\n",
-      300 * p, (d / "validation.png").string(), p, title);
+      300 * p, (d / "plots" / "validation.png").string(), p, title);
   const std::string f = (d / "validation.csv").string();
   for (int i = 0; i < p; ++i) {
     const int c = 2 + 2 * i;
@@ -60,7 +61,7 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
         outputs[static_cast<size_t>(i)], fit(i), vaf(i), seconds ? "t [s]" : "sample", f, c, c + 1);
   }
   s += "unset multiplot\n";
-  return run_gnuplot(d, "validation", s);
+  return run_gnuplot(d / "plots", "validation", s);
 }
 
 nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const std::string& log_path) {

@@ -102,13 +102,18 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
 }
 
 std::string learn_trace_csv(const LearnJob& job) {
-  size_t kcols = 0;
+  // K's entries as K<row>_<col> (1-based), as rl_updates.csv and rl_modal_updates.csv name them.
+  Eigen::Index krows = 0, kcols = 0;
   for (const auto& r : job.reports)
-    if (!r.trace.iterates.empty()) kcols = std::max(kcols, static_cast<size_t>(r.trace.iterates[0].K.size()));
+    if (!r.trace.iterates.empty() && r.trace.iterates[0].K.size() > krows * kcols) {
+      krows = r.trace.iterates[0].K.rows();
+      kcols = r.trace.iterates[0].K.cols();
+    }
   std::string out =
       "algorithm,iteration,samples,seconds,rank,unknowns,condition,rel_err_P,rel_err_K,rel_dev_P_newton,"
       "rel_dev_K_newton,stabilizing,rel_dev_P_newton_identified,rel_dev_K_newton_identified";
-  for (size_t k = 0; k < kcols; ++k) out += fmt::format(",K{}", k);
+  for (Eigen::Index i = 0; i < krows; ++i)
+    for (Eigen::Index k = 0; k < kcols; ++k) out += fmt::format(",K{}_{}", i + 1, k + 1);
   out += "\n";
   for (const auto& r : job.reports) {
     for (size_t l = 0; l < r.trace.iterates.size(); ++l) {
@@ -130,7 +135,8 @@ namespace {
 
 std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
   const fs::path d = dir.path();
-  const fs::path png = d / "convergence.png";
+  fs::create_directories(d / "plots");
+  const fs::path png = d / "plots" / "convergence.png";
   std::string s = fmt::format(
       "set terminal pngcairo noenhanced size 1200,500 font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
       "set logscale y\nset format y '%.0e'\nset grid\nset key top right\nset ylabel 'relative error'\n"
@@ -157,7 +163,7 @@ std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
   s += "set title 'against policy iteration'\nset xlabel 'iteration l'\n" + by_it + "\n";
   s += "set title 'against samples used'\nset xlabel 'samples (transitions or intervals)'\nset logscale x\n" +
        by_samples + "\nunset multiplot\n";
-  return run_gnuplot(d, "convergence", s);
+  return run_gnuplot(d / "plots", "convergence", s);
 }
 
 }  // namespace

@@ -262,8 +262,31 @@ void read_trajectory(const YamlReader& r, Problem& p) {
     const std::string elbow = r.get_string("elbow", "down");
     if (elbow != "up" && elbow != "down") r.child("elbow").fail(fmt::format("must be 'up' or 'down', got '{}'", elbow));
     t.elbow_up = elbow == "up";
+  } else if (T.type == "joint_move") {
+    r.expect_map({"type", "from_deg", "to_deg", "t_start", "duration"});
+    auto& t = T.joint_move;
+    t.from_deg = r.get_pair("from_deg", t.from_deg);
+    t.to_deg = r.get_pair("to_deg", t.to_deg);
+    t.t_start = non_negative(r, "t_start", t.t_start);
+    t.duration = non_negative(r, "duration", t.duration);
+    for (const char* key : {"from_deg", "to_deg"}) {
+      const auto& v = key[0] == 'f' ? t.from_deg : t.to_deg;
+      for (size_t i = 0; i < 2; ++i)
+        if (std::abs(v[i]) > p.plant.joint_limits_deg[i])
+          r.child(key).fail(fmt::format("joint {} at {} deg is beyond its limit of {} deg", i + 1, v[i], p.plant.joint_limits_deg[i]));
+    }
+  } else if (T.type == "tip_move") {
+    r.expect_map({"type", "from", "to", "t_start", "duration", "elbow"});
+    auto& t = T.tip_move;
+    t.from = r.get_pair("from");
+    t.to = r.get_pair("to");
+    t.t_start = non_negative(r, "t_start", t.t_start);
+    t.duration = non_negative(r, "duration", t.duration);
+    const std::string elbow = r.get_string("elbow", "down");
+    if (elbow != "up" && elbow != "down") r.child("elbow").fail(fmt::format("must be 'up' or 'down', got '{}'", elbow));
+    t.elbow_up = elbow == "up";
   } else {
-    r.child("type").fail(fmt::format("must be 'sine' or 'tip_sine', got '{}'", T.type));
+    r.child("type").fail(fmt::format("must be sine, tip_sine, joint_move or tip_move, got '{}'", T.type));
   }
 }
 
@@ -388,8 +411,8 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
   read_plant(root.child("plant"), p);
   if (root.has("payload_schedule")) read_schedule(root.child("payload_schedule"), p);
   if (root.has("simulation")) read_simulation(root.child("simulation"), p);
-  p.trajectory.tip.l1 = p.plant.links[0].length;
-  p.trajectory.tip.l2 = p.plant.links[1].length;
+  p.trajectory.tip.l1 = p.trajectory.tip_move.l1 = p.plant.links[0].length;
+  p.trajectory.tip.l2 = p.trajectory.tip_move.l2 = p.plant.links[1].length;
   if (root.has("trajectory")) read_trajectory(root.child("trajectory"), p);
   if (root.has("controllers")) read_controllers(root.child("controllers"), p);
   if (root.has("sensors")) read_sensors(root.child("sensors"), p);
@@ -410,6 +433,14 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
         p.trajectory.tip.check(p.simulation.t_end, p.simulation.control_period, p.plant.joint_limits_deg);
     if (!why.empty()) root.child("trajectory").fail(why);
   }
+  if (p.trajectory.type == "tip_move") {
+    const std::string why = p.trajectory.tip_move.check(p.simulation.control_period, p.plant.joint_limits_deg);
+    if (!why.empty()) root.child("trajectory").fail(why);
+  }
+  if (const auto move = p.reference()->move(); move && move->t_start + move->duration >= p.simulation.t_end)
+    root.child("trajectory").fail(fmt::format("the move ends at t_start + duration = {} s, at or after simulation.t_end = {} s: "
+                                              "nothing would show how it settles",
+                                              move->t_start + move->duration, p.simulation.t_end));
   if (root.has("initial_state")) read_initial(root.child("initial_state"), p);
   if (root.has("lqr")) read_lqr(root.child("lqr"), p);
   return p;
@@ -475,11 +506,22 @@ std::string to_yaml(const Problem& p) {
     root["trajectory"]["amplitude_deg"] = seq(T.sine.amplitude_deg);
     root["trajectory"]["omega"] = seq(T.sine.omega);
     root["trajectory"]["offset_deg"] = seq(T.sine.offset_deg);
-  } else {
+  } else if (T.type == "tip_sine") {
     root["trajectory"]["center"] = seq(T.tip.center);
     root["trajectory"]["amplitude"] = seq(T.tip.amplitude);
     root["trajectory"]["omega"] = T.tip.omega;
     root["trajectory"]["elbow"] = T.tip.elbow_up ? "up" : "down";
+  } else if (T.type == "joint_move") {
+    root["trajectory"]["from_deg"] = seq(T.joint_move.from_deg);
+    root["trajectory"]["to_deg"] = seq(T.joint_move.to_deg);
+    root["trajectory"]["t_start"] = T.joint_move.t_start;
+    root["trajectory"]["duration"] = T.joint_move.duration;
+  } else {
+    root["trajectory"]["from"] = seq(T.tip_move.from);
+    root["trajectory"]["to"] = seq(T.tip_move.to);
+    root["trajectory"]["t_start"] = T.tip_move.t_start;
+    root["trajectory"]["duration"] = T.tip_move.duration;
+    root["trajectory"]["elbow"] = T.tip_move.elbow_up ? "up" : "down";
   }
   YAML::Node ctrl(YAML::NodeType::Map);
   for (const auto& k : controller_kinds())
@@ -519,6 +561,8 @@ std::string to_yaml(const Problem& p) {
 
 std::shared_ptr<const ReferenceTrajectory> Problem::reference() const {
   if (trajectory.type == "tip_sine") return std::make_shared<TipSineTrajectory>(trajectory.tip);
+  if (trajectory.type == "joint_move") return std::make_shared<JointMoveTrajectory>(trajectory.joint_move);
+  if (trajectory.type == "tip_move") return std::make_shared<TipMoveTrajectory>(trajectory.tip_move);
   return std::make_shared<SineTrajectory>(trajectory.sine);
 }
 

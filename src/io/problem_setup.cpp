@@ -104,6 +104,8 @@ SimulationSetup simulation_setup(const Problem& p, const ArmModel& model) {
   setup.payload = p.schedule();
   setup.trajectory = p.reference();
   setup.x0 = Vec::Zero(2 * n);
+  // A move starts from rest at its start point unless the file says where the arm starts.
+  if (const auto move = setup.trajectory->move(); move && p.q0.empty()) setup.x0.head<2>() = move->from;
   if (!p.q0.empty()) setup.x0.head(n) = Eigen::Map<const Vec>(p.q0.data(), n);
   if (!p.qdot0.empty()) setup.x0.tail(n) = Eigen::Map<const Vec>(p.qdot0.data(), n);
   return setup;

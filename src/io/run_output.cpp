@@ -33,6 +33,18 @@ nlohmann::json to_json(const RunMetrics& m) {
     g["settling_time_s"] = s.settling_time ? nlohmann::json(*s.settling_time) : nlohmann::json(nullptr);
     j["segments"].push_back(g);
   }
+  if (m.move) {
+    auto opt = [](const std::array<std::optional<double>, 2>& v) {
+      nlohmann::json a = nlohmann::json::array();
+      for (const auto& x : v) a.push_back(x ? nlohmann::json(*x) : nlohmann::json(nullptr));
+      return a;
+    };
+    j["move"] = {{"overshoot_pct", opt(m.move->overshoot_pct)},
+                 {"rise_time_s", opt(m.move->rise_time)},
+                 {"settling_time_s", opt(m.move->settling_time)},
+                 {"settling_band", "2 % of the move"},
+                 {"residual_vibration_m", json_number(m.move->residual_vibration)}};
+  }
   return j;
 }
 
@@ -182,6 +194,23 @@ std::string comparison_table(const std::vector<ControllerRun>& runs) {
                        r.name, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
                        m.e2.max_abs, m.tip_defl1.rms, m.tip_defl2.rms, m.tau1.max_abs, m.tau2.max_abs,
                        r.result.wall_time_s);
+  }
+  if (!runs.empty() && runs.front().metrics.move) {
+    auto f = [](const std::optional<double>& v, const char* fmt_) {
+      return v ? fmt::format(fmt::runtime(fmt_), *v) : std::string("-");
+    };
+    out += fmt::format("\nstep response of the move (times from its start; settled: within 2 % of the move):\n"
+                       "{:<10} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14}\n",
+                       "controller", "overshoot1", "overshoot2", "rise1 s", "rise2 s", "settle1 s", "settle2 s",
+                       "residual w [m]");
+    for (const auto& r : runs) {
+      if (!r.metrics.move) continue;
+      const auto& m = *r.metrics.move;
+      out += fmt::format("{:<10} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14.3e}\n", r.name,
+                         f(m.overshoot_pct[0], "{:.2f} %"), f(m.overshoot_pct[1], "{:.2f} %"), f(m.rise_time[0], "{:.3f}"),
+                         f(m.rise_time[1], "{:.3f}"), f(m.settling_time[0], "{:.3f}"), f(m.settling_time[1], "{:.3f}"),
+                         m.residual_vibration);
+    }
   }
   return out;
 }

@@ -1,7 +1,5 @@
 #include "flexarm/tuning/run_terms.hpp"
 
-#include "flexarm/simulation/sampled_loop.hpp"
-
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -11,6 +9,7 @@
 #include "flexarm/core/zoh.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/metrics.hpp"
+#include "flexarm/simulation/sampled_loop.hpp"
 
 namespace flexarm {
 namespace {
@@ -38,8 +37,13 @@ double trapezoid(const std::vector<double>& t, F&& f) {
 const std::vector<std::string>& objective_term_names() {
   static const std::vector<std::string> names = {"ise_joint", "ise_joint_rate", "ise_joint_accel",
                                                  "itae_joint", "ise_tip", "itae_tip",
-                                                 "rms_tip_deflection", "effort", "settling"};
+                                                 "rms_tip_deflection", "effort", "settling",
+                                                 "overshoot", "rise_time", "settling_move", "residual_vibration"};
   return names;
+}
+
+bool is_move_term(const std::string& name) {
+  return name == "overshoot" || name == "rise_time" || name == "settling_move" || name == "residual_vibration";
 }
 
 const std::vector<std::string>& constraint_names() {
@@ -101,13 +105,31 @@ std::map<std::string, double> objective_terms(const SimulationResult& run, const
       span > 0 ? std::sqrt(trapezoid(t, [&](size_t k) { return w1[k] * w1[k] + w2[k] * w2[k]; }) / span) : 0.0;
   m["effort"] = trapezoid(t, [&](size_t k) { return std::pow(tau1[k] / limit(0), 2) + std::pow(tau2[k] / limit(1), 2); });
   // Settling after each payload step inside the run (the whole segment if it never settles).
-  const RunMetrics metrics = compute_metrics(log, pay, settling_band, run.saturated_samples, setup.options.control_period);
+  const auto move = setup.trajectory->move();
+  const RunMetrics metrics =
+      compute_metrics(log, pay, settling_band, run.saturated_samples, setup.options.control_period, move);
   double settling = 0.0;
   for (size_t s = 1; s < metrics.segments.size(); ++s) {
     const auto& seg = metrics.segments[s];
     settling += seg.settling_time ? *seg.settling_time : seg.t_end - seg.t_begin;
   }
   m["settling"] = settling;
+  // A move's step response (docs/TUNING.md): the worse joint; a joint that never rises or settles counts
+  // the whole time after the move's start.
+  if (move) {
+    const auto& mm = *metrics.move;
+    const double rest = t.back() - move->t_start;
+    double over = 0.0, rise = 0.0, settle = 0.0;
+    for (size_t i = 0; i < 2; ++i) {
+      over = std::max(over, mm.overshoot_pct[i].value_or(0.0));
+      if ((move->to - move->from)(static_cast<Eigen::Index>(i)) != 0.0) rise = std::max(rise, mm.rise_time[i].value_or(rest));
+      settle = std::max(settle, mm.settling_time[i].value_or(rest));
+    }
+    m["overshoot"] = over;
+    m["rise_time"] = rise;
+    m["settling_move"] = settle;
+    m["residual_vibration"] = mm.residual_vibration;
+  }
   return m;
 }
 

@@ -28,11 +28,15 @@ std::string emit(const YAML::Node& n, bool flow) {
   return out.c_str();
 }
 
-/// Merges `src` over `dst`: maps key by key, anything else replaces.
+/// Merges `src` over `dst`: maps key by key, anything else replaces — and a map whose `type` differs
+/// (a trajectory of another kind) replaces too, as its keys are another object's.
 void merge_into(YAML::Node dst, const YAML::Node& src) {
+  auto same_type = [](const YAML::Node& a, const YAML::Node& b) {
+    return !b["type"] || !a["type"] || a["type"].as<std::string>() == b["type"].as<std::string>();
+  };
   for (auto it = src.begin(); it != src.end(); ++it) {
     const std::string k = it->first.as<std::string>();
-    if (it->second.IsMap() && dst[k] && dst[k].IsMap()) {
+    if (it->second.IsMap() && dst[k] && dst[k].IsMap() && same_type(dst[k], it->second)) {
       merge_into(dst[k], it->second);
     } else {
       dst[k] = YAML::Clone(it->second);
@@ -173,6 +177,12 @@ void read_objective(const YamlReader& o, TuneJob& job) {
       for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
       t.child(name).fail(fmt::format("unknown objective term '{}' (known: {})", name, list));
     }
+    if (is_move_term(name))
+      for (const auto& sc : job.scenarios)
+        if (!sc.problem.reference()->move())
+          t.child(name).fail(fmt::format("'{}' is a step-response term: scenario '{}' tracks a {} reference, not a move "
+                                         "(trajectory.type joint_move or tip_move)",
+                                         name, sc.name, sc.problem.trajectory.type));
     const double w = t.child(name).as_double();
     if (!(w > 0)) t.child(name).fail(fmt::format("a weight must be > 0, got {}", w));
     job.objective.weights.emplace_back(name, w);

@@ -165,17 +165,23 @@ TuneRunInfo read_tune_run_json(const std::filesystem::path& path) {
 }
 
 std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const TuneResult& r, unsigned threads) {
-  std::vector<ControllerRun> runs(2);
+  // Every scenario the search weighed, with the start and the best values: what was tuned is what is shown.
+  const size_t S = job.scenarios.size();
+  std::vector<ControllerRun> runs(2 * S);
   const Vec* xs[2] = {&r.start_point.x, &r.best.x};
-  parallel_for(2, threads, [&](size_t i) {
-    const Problem p = with_problem_values(job.base, job.assignment(*xs[i]));
+  parallel_for(2 * S, threads, [&](size_t k) {
+    const size_t s = k / 2, i = k % 2;
+    const Problem p = with_problem_values(job.scenarios[s].problem, job.assignment(*xs[i]));
     const ArmModel model(p.plant);
     auto controller = make_controller(job.controller, p, model);
     const SimulationSetup setup = simulation_setup(p, model);
-    runs[i].name = i == 0 ? "start" : "tuned";
-    runs[i].result = simulate(model, setup, *controller);
-    runs[i].metrics = compute_metrics(runs[i].result.log, setup.payload, p.settling_band_rad,
-                                      runs[i].result.saturated_samples, p.simulation.control_period);
+    runs[k].name = fmt::format("{}_{}", i == 0 ? "start" : "tuned", job.scenarios[s].name);
+    runs[k].result = simulate(model, setup, *controller);
+    runs[k].metrics = compute_metrics(runs[k].result.log, setup.payload, p.settling_band_rad,
+                                      runs[k].result.saturated_samples, p.simulation.control_period,
+                                      setup.trajectory->move());
+    for (const auto& st : p.payload_schedule)
+      if (st.t > 0) runs[k].payload_steps.push_back(st.t);
   });
   return runs;
 }
@@ -195,14 +201,15 @@ TuneWritten write_tune_results(const std::filesystem::path& dir, const TuneJob& 
   write_file_atomic(dir / "scenarios.csv", tune_scenarios_csv(job, r));
   write_file_atomic(dir / "best.problem.yaml", tuned_problem_yaml(job, r.best.x));
   if (plots) {
+    std::filesystem::create_directories(dir / "plots");
     const std::string gp = fmt::format(
         "set terminal pngcairo noenhanced size 1000,600 font 'Sans,9'\nset output '{}'\n"
         "set datafile separator ','\nset datafile columnheaders\nset grid\nset logscale y\n"
         "set xlabel 'evaluation'\nset ylabel 'value (lower is better)'\n"
         "set title 'flexarm tune {}: convergence ({} starts)'\n"
-        "plot '{}' using 1:6 with steps lw 2 title 'best overall', '' using 1:4 with points pt 7 ps 0.4 title 'each evaluation'\n",
-        (dir / "convergence.png").string(), job.name, r.starts.size(), (dir / "history.csv").string());
-    const std::string why = run_gnuplot(dir, "convergence", gp);
+        "plot '{}' using 1:7 with steps lw 2 title 'best overall', '' using 1:4 with points pt 7 ps 0.4 title 'each evaluation'\n",
+        (dir / "plots" / "convergence.png").string(), job.name, r.starts.size(), (dir / "history.csv").string());
+    const std::string why = run_gnuplot(dir / "plots", "convergence", gp);
     if (!why.empty()) note += (note.empty() ? "" : "; ") + why;
   }
   write_file_atomic(dir / "summary.json", tune_summary_json(job, r, info, comparison));

@@ -11,6 +11,7 @@
 #include "flexarm/control/slotine_li.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
+#include "flexarm/simulation/metrics.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
 #include "test_support.hpp"
@@ -202,6 +203,98 @@ TEST(TipTrajectory, UnreachablePointNamesItsTime) {
   // 0.9 + 0.2 sin(0.5 t) > 1 = l1 + l2 from sin(0.5 t) > 1/2, t > pi/3 = 1.0472 s: the first 1 ms grid
   // point beyond is 1.048 s
   EXPECT_NE(why.find("t = 1.0480 s"), std::string::npos) << why;
+}
+
+// The quintic blend: s(0) = 0, s(1) = 1, zero rate and acceleration at both ends, symmetric about 1/2,
+// its derivatives those of s (central differences), and the peaks 15/8 and 10/sqrt(3).
+TEST(MoveTrajectory, QuinticBlendHasItsBoundaryConditionsAndPeaks) {
+  const auto a = quintic_blend(0.0), b = quintic_blend(1.0), m = quintic_blend(0.5);
+  EXPECT_EQ(a[0], 0.0);
+  EXPECT_DOUBLE_EQ(b[0], 1.0);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(a[static_cast<size_t>(k)], 0.0);
+    EXPECT_NEAR(b[static_cast<size_t>(k)], 0.0, 1e-12);
+  }
+  EXPECT_DOUBLE_EQ(m[0], 0.5);
+  EXPECT_DOUBLE_EQ(m[1], 15.0 / 8.0);
+  const double tau_peak = 0.5 - std::sqrt(3.0) / 6.0;  // where the third derivative vanishes
+  EXPECT_NEAR(quintic_blend(tau_peak)[2], 10.0 / std::sqrt(3.0), 1e-12);
+  for (double tau : {0.1, 0.37, 0.8}) {
+    const double h = 1e-6;
+    EXPECT_NEAR((quintic_blend(tau + h)[0] - quintic_blend(tau - h)[0]) / (2 * h), quintic_blend(tau)[1], 1e-8);
+    EXPECT_NEAR((quintic_blend(tau + h)[1] - quintic_blend(tau - h)[1]) / (2 * h), quintic_blend(tau)[2], 1e-7);
+  }
+}
+
+// Joint and tip moves: held before the start, at the target after the end, velocities and accelerations
+// the derivatives of the positions, and the tip move's path the straight line between its end points.
+TEST(MoveTrajectory, JointAndTipMovesAreSmoothAndStraight) {
+  JointMoveTrajectory j;
+  j.from_deg = {5, -5};
+  j.to_deg = {25, 10};
+  j.t_start = 1.0;
+  j.duration = 2.0;
+  FLEXARM_EXPECT_MATRIX_NEAR(j.at(0.5).pos, Vec2(5, -5) * M_PI / 180, 1e-15);
+  FLEXARM_EXPECT_MATRIX_NEAR(j.at(3.5).pos, Vec2(25, 10) * M_PI / 180, 1e-15);
+  FLEXARM_EXPECT_MATRIX_NEAR(j.at(2.0).pos, Vec2(15, 2.5) * M_PI / 180, 1e-15);  // halfway at mid-time
+  TipMoveTrajectory t;
+  t.l1 = 0.3493;
+  t.l2 = 0.2975;
+  t.from = {0.55, 0.10};
+  t.to = {0.40, 0.30};
+  EXPECT_EQ(t.check(1e-3, {90, 90}), "");
+  for (double time : {1.2, 2.0, 2.9}) {
+    for (const ReferenceTrajectory* r : {static_cast<const ReferenceTrajectory*>(&j), static_cast<const ReferenceTrajectory*>(&t)}) {
+      const double h = 1e-5;
+      const auto x = r->at(time), xp = r->at(time + h), xm = r->at(time - h);
+      FLEXARM_EXPECT_MATRIX_NEAR((xp.pos - xm.pos) / (2 * h), x.vel, 1e-7);
+      FLEXARM_EXPECT_MATRIX_NEAR((xp.vel - xm.vel) / (2 * h), x.acc, 1e-5);
+    }
+    const auto r = t.at(time);
+    const Vec2 p(t.l1 * std::cos(r.pos(0)) + t.l2 * std::cos(r.pos(0) + r.pos(1)),
+                 t.l1 * std::sin(r.pos(0)) + t.l2 * std::sin(r.pos(0) + r.pos(1)));
+    const Vec2 d = Vec2(0.40, 0.30) - Vec2(0.55, 0.10);
+    const double along = (p - Vec2(0.55, 0.10)).dot(d) / d.squaredNorm();
+    EXPECT_NEAR((p - Vec2(0.55, 0.10) - along * d).norm(), 0.0, 1e-12);  // on the line
+    EXPECT_NEAR(along, quintic_blend((time - 1.0) / 2.0)[0], 1e-12);    // where the blend says
+  }
+  // A step: the target from t_start on.
+  j.duration = 0.0;
+  FLEXARM_EXPECT_MATRIX_NEAR(j.at(0.999).pos, Vec2(5, -5) * M_PI / 180, 1e-15);
+  FLEXARM_EXPECT_MATRIX_NEAR(j.at(1.0).pos, Vec2(25, 10) * M_PI / 180, 1e-15);
+  t.to = {0.9, 0.0};  // beyond l1 + l2 = 0.6468 m
+  EXPECT_NE(t.check(1e-3, {90, 90}).find("out of reach"), std::string::npos);
+}
+
+// The step-response metrics on responses with closed forms: a first-order lag 1 - exp(-t/tau) rises
+// (10 -> 90 %) in tau ln 9, settles (2 %) at tau ln 50, never overshoots; an underdamped second order
+// overshoots by exp(-zeta pi / sqrt(1 - zeta^2)).
+TEST(MoveMetrics, StepResponseMetricsOfKnownResponses) {
+  const double tau = 0.3, zeta = 0.3, wn = 6.0, wd = wn * std::sqrt(1 - zeta * zeta), t0 = 1.0;
+  Table log;
+  log.columns = {"t", "theta1", "theta2", "tip_defl1", "tip_defl2"};
+  for (int k = 0; k <= 800000; ++k) {
+    const double t = 1e-5 * k, s = std::max(0.0, t - t0);
+    const double first = t < t0 ? 0.0 : 1 - std::exp(-s / tau);
+    const double second =
+        t < t0 ? 0.0 : 1 - std::exp(-zeta * wn * s) * (std::cos(wd * s) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * s));
+    log.rows.push_back({t, 2.0 * first, -0.5 * second, t < 3 ? 1e-3 : 0.0, 0.0});
+  }
+  const MoveMetrics m = compute_move_metrics(log, JointMove{Vec2::Zero(), Vec2(2.0, -0.5), t0, 0.0});
+  ASSERT_TRUE(m.overshoot_pct[0] && m.rise_time[0] && m.settling_time[0]);
+  EXPECT_NEAR(*m.overshoot_pct[0], 0.0, 1e-12);
+  EXPECT_NEAR(*m.rise_time[0], tau * std::log(9.0), 2e-5);
+  EXPECT_NEAR(*m.settling_time[0], tau * std::log(50.0), 2e-5);
+  ASSERT_TRUE(m.overshoot_pct[1]);
+  EXPECT_NEAR(*m.overshoot_pct[1], 100 * std::exp(-zeta * M_PI / std::sqrt(1 - zeta * zeta)), 1e-6);
+  // Residual vibration after the move's end (t0): 1e-3 m until t = 3 s of the 7 s after.
+  EXPECT_NEAR(m.residual_vibration, 1e-3 * std::sqrt(2.0 / 7.0), 1e-6);
+  // A joint told not to move has no overshoot or rise time; this one ends at -0.5 rad, outside the
+  // largest move's band (2 % of 2 rad) around its target 0: it never settles.
+  const MoveMetrics still = compute_move_metrics(log, JointMove{Vec2::Zero(), Vec2(2.0, 0.0), t0, 0.0});
+  EXPECT_FALSE(still.overshoot_pct[1]);
+  EXPECT_FALSE(still.rise_time[1]);
+  EXPECT_FALSE(still.settling_time[1]);
 }
 
 }  // namespace

@@ -85,11 +85,14 @@ struct ControllersSpec {
   std::vector<std::string> defined() const;
 };
 
-/// The reference: joint sines, or a tip trajectory through inverse kinematics.
+/// The reference: joint sines, a tip trajectory through inverse kinematics, or a point-to-point move
+/// (joint or tip; quintic or step) with step-response metrics.
 struct TrajectorySpec {
-  std::string type{"sine"};  ///< sine | tip_sine
+  std::string type{"sine"};  ///< sine | tip_sine | joint_move | tip_move
   SineTrajectory sine;
   TipSineTrajectory tip;     ///< l1, l2 are set from the plant
+  JointMoveTrajectory joint_move;
+  TipMoveTrajectory tip_move;  ///< l1, l2 are set from the plant
 };
 
 /// A link given by material and section instead of EI and mass per length (kept to report them).

@@ -14,8 +14,11 @@
 namespace flexarm {
 
 /// ise_joint, ise_joint_rate, ise_joint_accel, itae_joint, ise_tip, itae_tip, rms_tip_deflection,
-/// effort, settling (docs/TUNING.md).
+/// effort, settling, and for a move reference overshoot, rise_time, settling_move, residual_vibration
+/// (docs/TUNING.md).
 const std::vector<std::string>& objective_term_names();
+/// The terms that only a move reference (joint_move, tip_move) has.
+bool is_move_term(const std::string& name);
 /// peak_torque, joint_range, stability.
 const std::vector<std::string>& constraint_names();
 

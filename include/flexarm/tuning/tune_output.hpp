@@ -3,8 +3,8 @@
 /// values, objective, evaluations, per-scenario terms and constraints before and after, per start),
 /// history.csv (convergence: value and best-so-far per evaluation and start), scenarios.csv,
 /// best.problem.yaml (the base problem with the best values, ready for simulate/run), the
-/// convergence figure, and comparison/ (the base problem simulated with the start and the best values:
-/// a run directory of `flexarm simulate`'s format with the overlay plots).
+/// convergence figure (plots/), and comparison/ (every scenario simulated with the start and the best
+/// values: a run directory of `flexarm simulate`'s format with the overlay plots).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -30,7 +30,7 @@ std::string tuned_problem_yaml(const TuneJob& job, const Vec& x);
 std::string tune_run_json(const TuneRunInfo& info);
 TuneRunInfo read_tune_run_json(const std::filesystem::path& path);
 
-/// The base problem simulated with the start values ("start") and the best values ("tuned").
+/// Every scenario simulated with the start values ("start_<scenario>") and the best ("tuned_<scenario>").
 std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const TuneResult& result, unsigned threads);
 
 struct TuneWritten {
