@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <regex>
 #include <csignal>
 #include <tuple>
 #include <fcntl.h>
@@ -680,6 +681,48 @@ TEST(Cli, TuneOverridesTheProblemAndTheBudgetFromTheCommandLine) {
   }
   const CmdResult resumed = run("tune --resume " + (d / "a").string() + " --max-evaluations 5");
   EXPECT_EQ(resumed.code, 2) << resumed.out;
+}
+
+// A move reference end to end: simulate reports the step response; the shipped move-tuning job improves
+// its own objective, its comparison shows every scenario it tuned; a step-response term on a sine
+// reference and a move that ends after t_end are refused before any work.
+TEST(Cli, MovesAreSimulatedWithStepResponseMetricsAndTuned) {
+  const fs::path d = scratch("move");
+  const std::string paper = kSource + "/problems/paper.yaml";
+  const std::string move = " --set 'trajectory={type: joint_move, from_deg: [0, 0], to_deg: [30, -20], t_start: 0.5, duration: 1.5}'"
+                           " --set simulation.t_end=4 --set payload_schedule=[]";
+  const CmdResult s = run("simulate " + paper + " --controller pd --no-plots" + move + " --out " + (d / "sim").string());
+  ASSERT_EQ(s.code, 0) << s.out;
+  EXPECT_NE(s.out.find("step response of the move"), std::string::npos) << s.out;
+  const auto sj = read_json(d / "sim" / "summary.json")["controllers"]["pd"]["metrics"]["move"];
+  for (const char* k : {"overshoot_pct", "rise_time_s", "settling_time_s", "residual_vibration_m"}) EXPECT_TRUE(sj.contains(k)) << k;
+  EXPECT_GT(sj["rise_time_s"][0].get<double>(), 0.0);
+  // The arm starts at the move's start (no initial_state given): no error before t_start.
+  EXPECT_LT(read_json(d / "sim" / "summary.json")["controllers"]["pd"]["metrics"]["segments"][0]["e1"]["max_abs"].get<double>(), 0.6);
+
+  const CmdResult t = run("tune " + kSource + "/problems/tune/paper_move_pd.yaml --max-evaluations 6 --json --progress none "
+                          "--no-plots --out " + (d / "tune").string());
+  ASSERT_EQ(t.code, 0) << t.out;
+  const auto tj = nlohmann::json::parse(t.out);
+  EXPECT_LE(tj["objective"].get<double>(), tj["start_objective"].get<double>());
+  for (const char* run_name : {"start_nominal", "tuned_nominal", "start_heavy", "tuned_heavy"})
+    EXPECT_TRUE(fs::exists(d / "tune" / "comparison" / (std::string(run_name) + ".csv"))) << run_name;
+
+  std::string job = slurp(kSource + "/problems/tune/paper_move_pd.yaml");
+  const std::string from = "terms: {overshoot: 1, settling_move: 1, residual_vibration: 1}";
+  ASSERT_NE(job.find(from), std::string::npos);
+  job.replace(job.find(from), from.size(), "terms: {overshoot: 1}");
+  job.replace(job.find("scenarios:"), std::string("scenarios:").size(), "scenarios:\n  - {name: sine}");
+  fs::create_directories(d / "jobs");
+  std::ofstream(d / "jobs" / "sine.yaml") << std::regex_replace(job, std::regex("problem: \\.\\./paper.yaml"), "problem: " + paper);
+  const CmdResult bad = run("tune " + (d / "jobs" / "sine.yaml").string() + " --progress none --out " + (d / "bad").string());
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("'overshoot' is a step-response term: scenario 'sine' tracks a sine reference"), std::string::npos) << bad.out;
+  EXPECT_FALSE(fs::exists(d / "bad"));
+  const CmdResult late = run("simulate " + paper + " --controller pd --no-plots" + move + " --set simulation.t_end=1.5 --out " +
+                             (d / "late").string());
+  EXPECT_EQ(late.code, 2) << late.out;
+  EXPECT_NE(late.out.find("the move ends at t_start + duration = 2 s"), std::string::npos) << late.out;
 }
 
 TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAndRefusesTheFilterWithTheStabilityCheck) {
