@@ -82,7 +82,8 @@ LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
   p.controllers.rl_modal.state = src.state;
   p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (io/learn_problem)
   p.seed = lp.seed;
-  auto c = make_controller("rl_modal", p, model);
+  std::optional<ArmModel> design_storage;
+  auto c = make_controller("rl_modal", p, design_model(p, model, design_storage));
   auto& rl = dynamic_cast<ModalRL&>(*c);
   rl.set_recording(true);
   const SimulationResult sim = simulate(model, setup, rl);

@@ -1,6 +1,7 @@
 // flexarm linearize PROBLEM [--q q] [--outputs ...] [--controller NAME]: the arm's linear model and its
 // linear analysis (poles, zeros, PBH, Bode; with a controller, the sampled loop's margins).
 #include <cmath>
+#include <optional>
 #include <iostream>
 #include <set>
 #include <sstream>
@@ -198,6 +199,8 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
   if (a.points < 10 || a.points > 100000) throw InputError(fmt::format("--points {}: must be in [10, 100000]", a.points));
   const Problem p = load_problem_with(a.problem, a.sets);
   const ArmModel model(p.plant);
+  std::optional<ArmModel> design_storage;
+  const ArmModel& design = design_model(p, model, design_storage);
   const int n = model.nq();
   Vec q = configuration_arg(a.q, n);
   if (q.tail(n - 2).norm() > 0)
@@ -217,7 +220,7 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
                                    "is dynamic (--set sensors.estimator=ideal analyses the state-feedback loop)",
                                    a.controller));
     if (!a.q.empty()) throw InputError("--q and --controller: the loop is linearised at the reference's start; give one");
-    controller = make_controller(a.controller, p, model);
+    controller = make_controller(a.controller, p, design);
     loop = sampled_loop(model, setup, *controller);
     q = loop->x0.head(n);
   }

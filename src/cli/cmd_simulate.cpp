@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -42,6 +43,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
       throw InputError(fmt::format("--t-end {}: simulation.{}", a.t_end, why));
   }
   const ArmModel model(p.plant);
+  std::optional<ArmModel> design_storage;
+  const ArmModel& design = design_model(p, model, design_storage);  // what the controllers know
   const int n = model.nq();
   if (!a.q0.empty()) {
     const Vec q = configuration_arg(a.q0, n);
@@ -63,7 +66,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
     if (name == "open_loop") {
       controllers.push_back(std::make_unique<TorqueProfile>(read_torque_profile(a.torque)));
     } else {
-      controllers.push_back(make_controller(name, p, model));
+      controllers.push_back(make_controller(name, p, design));
     }
   }
 

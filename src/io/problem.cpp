@@ -124,9 +124,10 @@ void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
   }
 }
 
-void read_plant(const YamlReader& r, Problem& p) {
+/// The plant's keys into `a` (its values are the defaults). `links_required`: false for an overlay
+/// (controller_model), which keeps the links it does not give.
+void read_plant_into(const YamlReader& r, ArmParams& a, std::array<LinkSectionSpec, 2>& sections, bool links_required) {
   r.expect_map({"links", "hubs", "payload", "damping", "actuators", "joint_limits_deg", "inertia_expansion"});
-  auto& a = p.plant;
   const std::string expansion = r.get_string("inertia_expansion", to_string(a.inertia_expansion));
   if (expansion == "consistent")
     a.inertia_expansion = InertiaExpansion::kConsistent;
@@ -134,9 +135,11 @@ void read_plant(const YamlReader& r, Problem& p) {
     a.inertia_expansion = InertiaExpansion::kDeLucaSiciliano;
   else
     r.child("inertia_expansion").fail(fmt::format("must be 'consistent' or 'de_luca_siciliano', got '{}'", expansion));
-  const YamlReader links = r.child("links");
-  links.expect_sequence(2);
-  for (size_t i = 0; i < 2; ++i) read_link(links.item(i), a.links[i], p.sections[i]);
+  if (links_required || r.has("links")) {
+    const YamlReader links = r.child("links");
+    links.expect_sequence(2);
+    for (size_t i = 0; i < 2; ++i) read_link(links.item(i), a.links[i], sections[i]);
+  }
   if (r.has("hubs")) {
     const YamlReader hubs = r.child("hubs");
     hubs.expect_sequence(2);
@@ -173,6 +176,21 @@ void read_plant(const YamlReader& r, Problem& p) {
       act.child("efficiency").fail(fmt::format("must be in (0, 1], got {}", a.actuators.efficiency));
   }
   a.joint_limits_deg = pair_with(r, "joint_limits_deg", a.joint_limits_deg, true);
+}
+
+void read_plant(const YamlReader& r, Problem& p) { read_plant_into(r, p.plant, p.sections, true); }
+
+/// controller_model: a partial plant over the plant, the model the controllers are designed on.
+void read_controller_model(const YamlReader& r, Problem& p) {
+  ArmParams a = p.plant;
+  std::array<LinkSectionSpec, 2> sections{};
+  read_plant_into(r, a, sections, false);
+  for (size_t i = 0; i < 2; ++i)
+    if (a.links[i].modes != p.plant.links[i].modes)
+      r.fail(fmt::format("links[{}] has {} modes in the controller model and {} in the plant: the controllers' state "
+                         "must be the plant's (give the same modes)",
+                         i, a.links[i].modes, p.plant.links[i].modes));
+  p.controller_model = a;
 }
 
 void read_schedule(const YamlReader& r, Problem& p) {
@@ -400,7 +418,7 @@ Problem load_problem_text(const std::string& text, const std::string& source) {
 
 namespace {
 Problem load_problem_from(const YamlReader& root, const std::string& path) {
-  root.expect_map({"name", "seed", "plant", "payload_schedule", "simulation", "trajectory", "controllers", "run",
+  root.expect_map({"name", "seed", "plant", "controller_model", "payload_schedule", "simulation", "trajectory", "controllers", "run",
                    "initial_state", "metrics", "lqr", "sensors"});
   Problem p;
   p.source = path;
@@ -409,6 +427,7 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
   if (seed < 0) root.child("seed").fail(fmt::format("must be >= 0, got {}", seed));
   p.seed = static_cast<std::uint64_t>(seed);
   read_plant(root.child("plant"), p);
+  if (root.has("controller_model")) read_controller_model(root.child("controller_model"), p);
   if (root.has("payload_schedule")) read_schedule(root.child("payload_schedule"), p);
   if (root.has("simulation")) read_simulation(root.child("simulation"), p);
   p.trajectory.tip.l1 = p.trajectory.tip_move.l1 = p.plant.links[0].length;
@@ -445,15 +464,11 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
   if (root.has("lqr")) read_lqr(root.child("lqr"), p);
   return p;
 }
-}  // namespace
 
-std::string to_yaml(const Problem& p) {
-  YAML::Node root;
-  root["name"] = p.name;
-  root["seed"] = p.seed;
+YAML::Node plant_node(const ArmParams& a) {
   YAML::Node plant;
   for (size_t i = 0; i < 2; ++i) {
-    const auto& l = p.plant.links[i];
+    const auto& l = a.links[i];
     YAML::Node ln;
     ln["length"] = l.length;
     ln["mass_per_length"] = l.mass_per_length;
@@ -461,22 +476,32 @@ std::string to_yaml(const Problem& p) {
     ln["modes"] = l.modes;
     plant["links"].push_back(ln);
     YAML::Node h;
-    h["mass"] = p.plant.hubs[i].mass;
-    h["inertia"] = p.plant.hubs[i].inertia;
-    h["stator_inertia"] = p.plant.hubs[i].stator_inertia;
+    h["mass"] = a.hubs[i].mass;
+    h["inertia"] = a.hubs[i].inertia;
+    h["stator_inertia"] = a.hubs[i].stator_inertia;
     plant["hubs"].push_back(h);
   }
-  plant["payload"]["mass"] = p.plant.payload.mass;
-  plant["payload"]["inertia"] = p.plant.payload.inertia;
-  plant["damping"]["modal_zeta"] = p.plant.damping.modal_zeta;
-  plant["damping"]["joint_viscous"] = seq(p.plant.damping.joint_viscous);
-  plant["actuators"]["gear_ratio"] = seq(p.plant.actuators.gear_ratio);
-  plant["actuators"]["torque_constant"] = seq(p.plant.actuators.torque_constant);
-  plant["actuators"]["max_current"] = seq(p.plant.actuators.max_current);
-  plant["actuators"]["efficiency"] = p.plant.actuators.efficiency;
-  plant["joint_limits_deg"] = seq(p.plant.joint_limits_deg);
-  plant["inertia_expansion"] = to_string(p.plant.inertia_expansion);
-  root["plant"] = plant;
+  plant["payload"]["mass"] = a.payload.mass;
+  plant["payload"]["inertia"] = a.payload.inertia;
+  plant["damping"]["modal_zeta"] = a.damping.modal_zeta;
+  plant["damping"]["joint_viscous"] = seq(a.damping.joint_viscous);
+  plant["actuators"]["gear_ratio"] = seq(a.actuators.gear_ratio);
+  plant["actuators"]["torque_constant"] = seq(a.actuators.torque_constant);
+  plant["actuators"]["max_current"] = seq(a.actuators.max_current);
+  plant["actuators"]["efficiency"] = a.actuators.efficiency;
+  plant["joint_limits_deg"] = seq(a.joint_limits_deg);
+  plant["inertia_expansion"] = to_string(a.inertia_expansion);
+  return plant;
+}
+
+}  // namespace
+
+std::string to_yaml(const Problem& p) {
+  YAML::Node root;
+  root["name"] = p.name;
+  root["seed"] = p.seed;
+  root["plant"] = plant_node(p.plant);
+  if (p.controller_model) root["controller_model"] = plant_node(*p.controller_model);
   YAML::Node sched(YAML::NodeType::Sequence);
   for (const auto& s : p.payload_schedule) {
     YAML::Node n;

@@ -131,6 +131,9 @@ Problem with_problem_settings(const Problem& p, const std::vector<ProblemSetting
     } catch (const YAML::Exception& e) {
       throw InputError(fmt::format("{}: the value is not YAML ({})", named, e.msg));
     }
+    // controller_model is optional: a setting under it starts from a copy of the plant (what the
+    // controllers would know without it).
+    if (s.key.rfind("controller_model", 0) == 0 && !root["controller_model"]) root["controller_model"] = YAML::Clone(root["plant"]);
     YAML::Node n;
     try {
       n = node_at(root, s.key);

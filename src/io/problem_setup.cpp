@@ -96,6 +96,11 @@ std::unique_ptr<Controller> make_controller(const std::string& name, const Probl
                                name, defined));
 }
 
+const ArmModel& design_model(const Problem& p, const ArmModel& plant, std::optional<ArmModel>& storage) {
+  if (!p.controller_model) return plant;
+  return storage.emplace(*p.controller_model);
+}
+
 SimulationSetup simulation_setup(const Problem& p, const ArmModel& model) {
   const int n = model.nq();
   SimulationSetup setup;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <limits>
 
 #include <fmt/format.h>
@@ -52,7 +53,8 @@ ScenarioOutcome TuneEvaluator::run_scenario(size_t s, const Vec& x) const {
   try {
     const Problem p = with_problem_values(job_.scenarios[s].problem, job_.assignment(x));
     const ArmModel model(p.plant);
-    auto controller = make_controller(job_.controller, p, model);
+    std::optional<ArmModel> design_storage;
+    auto controller = make_controller(job_.controller, p, design_model(p, model, design_storage));
     const SimulationSetup setup = simulation_setup(p, model);
     if (job_.constraints.stability) {
       const double rho = closed_loop_spectral_radius(model, setup, *controller);
@@ -85,7 +87,7 @@ ScenarioOutcome TuneEvaluator::run_scenario(size_t s, const Vec& x) const {
 void TuneEvaluator::score(TuneEvaluation& e) const {
   FLEXARM_CHECK(calibrated_, "TuneEvaluator::score before the reference is set");
   FLEXARM_CHECK(e.scenarios.size() == job_.scenarios.size(), "evaluation with the wrong number of scenarios");
-  double sum = 0.0, worst = -std::numeric_limits<double>::infinity(), violation = 0.0;
+  double violation = 0.0;
   bool all_simulated = true, failed = false, infeasible = false;
   e.reason.clear();
   for (size_t s = 0; s < e.scenarios.size(); ++s) {
@@ -112,10 +114,10 @@ void TuneEvaluator::score(TuneEvaluation& e) const {
       den += w;
     }
     o.objective = job_.objective.normalise ? (den > 0 ? num / den : 0.0) : num;
-    sum += o.objective;
-    worst = std::max(worst, o.objective);
   }
-  e.objective = all_simulated ? (job_.objective.worst_case ? worst : sum / static_cast<double>(e.scenarios.size())) : kNaN;
+  std::vector<double> objectives;
+  for (const auto& o : e.scenarios) objectives.push_back(o.objective);
+  e.objective = all_simulated ? job_.objective.combine(objectives) : kNaN;
   const double scale = ref_objective_ != 0.0 ? std::abs(ref_objective_) : 1.0;
   if (failed) {
     e.status = EvalStatus::kFailed;

@@ -1,8 +1,12 @@
 #include "flexarm/tuning/tune_job.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -89,6 +93,77 @@ void read_variables(const YamlReader& vr, TuneJob& job) {
   }
 }
 
+/// uncertainty: {samples, seed, design, parameters: [{key, distribution, ...}]} read into job.uncertainty,
+/// and the draws (samples x parameters; empty without the section).
+std::vector<std::vector<double>> read_uncertainty(const YamlReader& root, TuneJob& job) {
+  if (!root.has("uncertainty")) return {};
+  TuneUncertainty& u = job.uncertainty;
+  const YamlReader ur = root.child("uncertainty");
+  ur.expect_map({"samples", "seed", "design", "parameters"});
+  const long n = ur.get_integer("samples");
+  if (n < 1 || n > 10000) ur.child("samples").fail(fmt::format("must be in [1, 10000], got {}", n));
+  u.samples = static_cast<int>(n);
+  const long seed = ur.get_integer("seed", static_cast<long>(job.seed));
+  if (seed < 0) ur.child("seed").fail(fmt::format("must be >= 0, got {}", seed));
+  u.seed = static_cast<std::uint64_t>(seed);
+  const std::string design = ur.get_string("design", "nominal");
+  if (design != "nominal" && design != "sampled")
+    ur.child("design").fail(fmt::format("must be nominal (designed on the unperturbed plant) or sampled, got '{}'", design));
+  u.design_nominal = design == "nominal";
+  const YamlReader pr = ur.child("parameters");
+  pr.expect_sequence();
+  if (pr.size() == 0) pr.fail("needs at least one parameter");
+  std::set<std::string> seen;
+  for (size_t i = 0; i < pr.size(); ++i) {
+    const YamlReader q = pr.item(i);
+    q.expect_map({"key", "distribution", "lower", "upper", "mean", "std"});
+    TuneUncertainty::Parameter par;
+    par.key = q.get_string("key");
+    if (!seen.insert(par.key).second) q.child("key").fail(fmt::format("'{}' is given twice", par.key));
+    const double base = located(q.child("key"), "", [&] { return problem_value(job.base, par.key); });
+    const std::string dist = q.get_string("distribution");
+    if (dist == "uniform") {
+      par.kind = TuneUncertainty::Parameter::Kind::kUniform;
+      par.lower = q.get_double("lower");
+      par.upper = q.get_double("upper");
+      if (q.has("mean") || q.has("std")) q.fail("a uniform distribution has lower and upper only");
+    } else if (dist == "normal") {
+      par.kind = TuneUncertainty::Parameter::Kind::kNormal;
+      par.mean = q.get_double("mean", base);
+      par.std = q.get_double("std");
+      if (!(par.std > 0) || !std::isfinite(par.std)) q.child("std").fail(fmt::format("must be > 0, got {}", par.std));
+      par.lower = q.get_double("lower", -std::numeric_limits<double>::infinity());
+      par.upper = q.get_double("upper", std::numeric_limits<double>::infinity());
+    } else {
+      q.child("distribution").fail(fmt::format("must be uniform or normal, got '{}'", dist));
+    }
+    if (!(par.lower < par.upper)) q.fail(fmt::format("empty range: lower {} is not below upper {}", par.lower, par.upper));
+    u.parameters.push_back(par);
+  }
+  // Draws in a fixed order (sample by sample, parameter by parameter) from one seeded generator.
+  std::seed_seq sq{static_cast<std::uint32_t>(u.seed), static_cast<std::uint32_t>(u.seed >> 32), 0x75u};
+  std::mt19937_64 gen(sq);
+  std::vector<std::vector<double>> draws(static_cast<size_t>(u.samples));
+  for (auto& d : draws)
+    for (size_t j = 0; j < u.parameters.size(); ++j) {
+      const auto& par = u.parameters[j];
+      double x = 0.0;
+      if (par.kind == TuneUncertainty::Parameter::Kind::kUniform) {
+        x = std::uniform_real_distribution<double>(par.lower, par.upper)(gen);
+      } else {
+        std::normal_distribution<double> N(par.mean, par.std);
+        int tries = 0;
+        do x = N(gen);
+        while ((x < par.lower || x > par.upper) && ++tries < 1000);
+        if (x < par.lower || x > par.upper)
+          pr.item(j).fail(fmt::format("the truncation [{}, {}] holds almost none of N({}, {}^2)", par.lower, par.upper,
+                                      par.mean, par.std));
+      }
+      d.push_back(x);
+    }
+  return draws;
+}
+
 void read_scenarios(const YamlReader& root, TuneJob& job) {
   struct Given {
     std::string name;
@@ -130,17 +205,20 @@ void read_scenarios(const YamlReader& root, TuneJob& job) {
       grid.emplace_back(key, v);
     }
   }
+  const std::vector<std::vector<double>> draws = read_uncertainty(root, job);
+  const size_t samples = std::max<size_t>(1, draws.size());
   std::set<std::string> names;
   const std::string base_text = to_yaml(job.base);
   for (const auto& g : given) {
     size_t combos = 1;
     for (const auto& [k, v] : grid) combos *= v.size();
-    for (size_t c = 0; c < combos; ++c) {
+    for (size_t c = 0; c < combos * samples; ++c) {
+      const size_t sample = c % samples;
       TuneScenario sc;
       sc.name = g.name;
-      sc.overlay_yaml = emit(g.overlay, true);
+      YAML::Node overlay = YAML::Clone(g.overlay);
       sc.set = g.set;
-      size_t rest = c;
+      size_t rest = c / samples;
       std::string suffix;
       for (const auto& [k, v] : grid) {
         const double value = v[rest % v.size()];
@@ -149,15 +227,27 @@ void read_scenarios(const YamlReader& root, TuneJob& job) {
         suffix += fmt::format("{}{}={}", suffix.empty() ? "" : ",", k, value);
       }
       if (!suffix.empty()) sc.name += "/" + suffix;
+      if (!draws.empty()) sc.name += fmt::format("/sample{}", sample + 1);
       if (!names.insert(sc.name).second) g.where.fail(fmt::format("scenario name '{}' is used twice", sc.name));
-      YAML::Node merged = YAML::Load(base_text);
-      merge_into(merged, g.overlay);
       const std::string src = fmt::format("{} scenario '{}'", job.source, sc.name);
-      sc.problem = located(g.where, fmt::format("scenario '{}'", sc.name),
-                           [&] { return load_problem_text(emit(merged, false), src); });
-      if (!sc.set.empty())
-        sc.problem = located(g.where, fmt::format("scenario '{}'", sc.name),
-                             [&] { return with_problem_values(sc.problem, sc.set); });
+      auto resolve = [&](const YAML::Node& over) {
+        YAML::Node merged = YAML::Load(base_text);
+        merge_into(merged, over);
+        Problem pr = located(g.where, fmt::format("scenario '{}'", sc.name),
+                             [&] { return load_problem_text(emit(merged, false), src); });
+        if (!sc.set.empty())
+          pr = located(g.where, fmt::format("scenario '{}'", sc.name), [&] { return with_problem_values(pr, sc.set); });
+        return pr;
+      };
+      if (!draws.empty()) {
+        // The controller is designed on the scenario's plant before the draw (unless the scenario says).
+        if (job.uncertainty.design_nominal && !overlay["controller_model"] && !job.base.controller_model)
+          overlay["controller_model"] = YAML::Load(to_yaml(resolve(overlay)))["plant"];
+        for (size_t j = 0; j < job.uncertainty.parameters.size(); ++j)
+          sc.set.emplace_back(job.uncertainty.parameters[j].key, draws[sample][j]);
+      }
+      sc.overlay_yaml = emit(overlay, true);
+      sc.problem = resolve(overlay);
       for (const auto& var : job.variables)
         located(g.where, fmt::format("scenario '{}'", sc.name), [&] { return problem_value(sc.problem, var.key); });
       job.scenarios.push_back(std::move(sc));
@@ -166,7 +256,6 @@ void read_scenarios(const YamlReader& root, TuneJob& job) {
 }
 
 void read_objective(const YamlReader& o, TuneJob& job) {
-  o.expect_map({"terms", "aggregate", "normalise"});
   const YamlReader t = o.child("terms");
   if (!t.is_map() || t.size() == 0) t.fail("must be a map of term names to weights");
   const auto& known = objective_term_names();
@@ -187,9 +276,23 @@ void read_objective(const YamlReader& o, TuneJob& job) {
     if (!(w > 0)) t.child(name).fail(fmt::format("a weight must be > 0, got {}", w));
     job.objective.weights.emplace_back(name, w);
   }
+  o.expect_map({"terms", "aggregate", "normalise", "cvar_alpha"});
   const std::string agg = o.get_string("aggregate", "mean");
-  if (agg != "mean" && agg != "worst") o.child("aggregate").fail(fmt::format("must be mean or worst, got '{}'", agg));
-  job.objective.worst_case = agg == "worst";
+  using A = TuneObjective::Aggregate;
+  if (agg == "mean") {
+    job.objective.aggregate = A::kMean;
+  } else if (agg == "worst") {
+    job.objective.aggregate = A::kWorst;
+  } else if (agg == "cvar") {
+    job.objective.aggregate = A::kCvar;
+  } else {
+    o.child("aggregate").fail(fmt::format("must be mean, worst or cvar, got '{}'", agg));
+  }
+  job.objective.cvar_alpha = o.get_double("cvar_alpha", 0.2);
+  if (!(job.objective.cvar_alpha > 0 && job.objective.cvar_alpha <= 1))
+    o.child("cvar_alpha").fail(fmt::format("must be in (0, 1], got {}", job.objective.cvar_alpha));
+  if (o.has("cvar_alpha") && job.objective.aggregate != A::kCvar)
+    o.child("cvar_alpha").fail("belongs to aggregate: cvar");
   const std::string norm = o.get_string("normalise", "start");
   if (norm != "start" && norm != "none") o.child("normalise").fail(fmt::format("must be start or none, got '{}'", norm));
   job.objective.normalise = norm == "start";
@@ -219,8 +322,8 @@ void read_search(const YamlReader& s, TuneJob& job) {
 
 TuneJob load_from(const YamlReader& root, const std::string& source, const std::string& base_dir,
                   const TuneJobOverrides& over) {
-  root.expect_map({"name", "seed", "problem", "controller", "variables", "scenarios", "grid", "objective",
-                   "constraints", "search", "compare"});
+  root.expect_map({"name", "seed", "problem", "controller", "variables", "scenarios", "grid", "uncertainty",
+                   "objective", "constraints", "search", "compare"});
   TuneJob job;
   job.source = source;
   job.name = root.get_string("name", std::filesystem::path(source).stem().string());
@@ -282,6 +385,22 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
 }
 
 }  // namespace
+
+double TuneObjective::combine(std::vector<double> v) const {
+  FLEXARM_CHECK(!v.empty(), "combine: no scenario");
+  std::sort(v.begin(), v.end(), std::greater<>());
+  if (aggregate == Aggregate::kWorst) return v.front();
+  const size_t n = aggregate == Aggregate::kCvar
+                       ? std::max<size_t>(1, static_cast<size_t>(std::ceil(cvar_alpha * static_cast<double>(v.size()) - 1e-12)))
+                       : v.size();
+  double s = 0.0;
+  for (size_t i = 0; i < n; ++i) s += v[i];
+  return s / static_cast<double>(n);
+}
+
+std::string TuneObjective::aggregate_name() const {
+  return aggregate == Aggregate::kWorst ? "worst" : aggregate == Aggregate::kCvar ? fmt::format("cvar({})", cvar_alpha) : "mean";
+}
 
 std::vector<std::string> TuneJob::variable_names() const {
   std::vector<std::string> n;
@@ -348,7 +467,9 @@ std::string to_yaml(const TuneJob& job) {
     root["scenarios"].push_back(n);
   }
   for (const auto& [k, w] : job.objective.weights) root["objective"]["terms"][k] = w;
-  root["objective"]["aggregate"] = job.objective.worst_case ? "worst" : "mean";
+  using A = TuneObjective::Aggregate;
+  root["objective"]["aggregate"] = job.objective.aggregate == A::kWorst ? "worst" : job.objective.aggregate == A::kCvar ? "cvar" : "mean";
+  if (job.objective.aggregate == TuneObjective::Aggregate::kCvar) root["objective"]["cvar_alpha"] = job.objective.cvar_alpha;
   root["objective"]["normalise"] = job.objective.normalise ? "start" : "none";
   root["constraints"]["peak_torque"] = job.constraints.peak_torque;
   root["constraints"]["joint_range"] = job.constraints.joint_range;

@@ -1,6 +1,8 @@
 #include "flexarm/tuning/tune_output.hpp"
 
 #include <cmath>
+#include <cctype>
+#include <optional>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -50,7 +52,7 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
   json weights = json::object();
   for (const auto& [k, w] : job.objective.weights) weights[k] = w;
   j["objective_definition"] = {{"terms", weights},
-                               {"aggregate", job.objective.worst_case ? "worst" : "mean"},
+                               {"aggregate", job.objective.aggregate_name()},
                                {"normalise", job.objective.normalise ? "start" : "none"}};
   j["evaluations"] = r.evaluations;
   j["simulated"] = r.simulated;
@@ -173,9 +175,14 @@ std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const Tune
     const size_t s = k / 2, i = k % 2;
     const Problem p = with_problem_values(job.scenarios[s].problem, job.assignment(*xs[i]));
     const ArmModel model(p.plant);
-    auto controller = make_controller(job.controller, p, model);
+    std::optional<ArmModel> design_storage;
+    auto controller = make_controller(job.controller, p, design_model(p, model, design_storage));
     const SimulationSetup setup = simulation_setup(p, model);
-    runs[k].name = fmt::format("{}_{}", i == 0 ? "start" : "tuned", job.scenarios[s].name);
+    // The run's files are named after it: one path component of letters, digits, '.', '-' and '_'.
+    std::string name = fmt::format("{}_{}", i == 0 ? "start" : "tuned", job.scenarios[s].name);
+    for (char& ch : name)
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-' && ch != '_') ch = '_';
+    runs[k].name = name;
     runs[k].result = simulate(model, setup, *controller);
     runs[k].metrics = compute_metrics(runs[k].result.log, setup.payload, p.settling_band_rad,
                                       runs[k].result.saturated_samples, p.simulation.control_period,
@@ -225,7 +232,7 @@ std::string tune_report(const TuneJob& job, const TuneResult& r) {
   for (size_t s = 0; s < job.scenarios.size(); ++s)
     out += fmt::format("{:<32} {:>14.6g} {:>14.6g}\n", job.scenarios[s].name, r.start_point.scenarios[s].objective,
                        r.best.scenarios[s].objective);
-  out += fmt::format("{:<32} {:>14.6g} {:>14.6g}\n", job.objective.worst_case ? "worst" : "mean",
+  out += fmt::format("{:<32} {:>14.6g} {:>14.6g}\n", job.objective.aggregate_name(),
                      r.start_point.objective, r.best.objective);
   out += fmt::format("\nstarts:");
   if (r.starts.empty()) out += " none in this shard (only the start point was evaluated)";

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -18,6 +19,7 @@
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/io/problem_setup.hpp"
 #include "flexarm/riccati/riccati.hpp"
+#include "flexarm/simulation/simulator.hpp"
 #include "flexarm/tuning/run_terms.hpp"
 #include "flexarm/tuning/tune_search.hpp"
 
@@ -166,6 +168,97 @@ TEST(TuneJob, AGridCrossesEveryScenarioWithEveryCombination) {
   EXPECT_DOUBLE_EQ(job.scenarios[5].problem.plant.payload.mass, 0.3);
   EXPECT_DOUBLE_EQ(job.scenarios[5].problem.plant.hubs[1].mass, 2.0);
   EXPECT_DOUBLE_EQ(job.scenarios[6].problem.qdot0[0], 0.1);  // the second scenario's own overlay is kept
+}
+
+// Sampled uncertainty: every scenario at the same seeded draws, each inside its distribution's range,
+// the controller designed on the unperturbed plant (controller_model), and the job as written reads back
+// to the same scenarios (the draws are frozen in their set values, so --resume reproduces them).
+TEST(TuneJob, UncertaintySamplesEveryScenarioAtTheSameSeededDraws) {
+  const std::string u =
+      "uncertainty: {samples: 5, seed: 11, parameters: [{key: plant.payload.mass, distribution: uniform, lower: 0.1, upper: 0.7},"
+      " {key: \"plant.hubs[1].mass\", distribution: normal, std: 0.2, lower: 1.0, upper: 1.6}]}\nobjective:";
+  const TuneJob job = lqr_job({{"objective:", u}});
+  ASSERT_EQ(job.scenarios.size(), 2u * 5u);
+  EXPECT_EQ(job.scenarios[0].name, "offset/sample1");
+  EXPECT_EQ(job.scenarios[9].name, job.scenarios[5].name.substr(0, job.scenarios[5].name.find('/')) + "/sample5");
+  std::set<double> masses;
+  for (size_t k = 0; k < 5; ++k) {
+    const Problem& a = job.scenarios[k].problem;
+    const Problem& b = job.scenarios[5 + k].problem;
+    EXPECT_EQ(a.plant.payload.mass, b.plant.payload.mass);  // common random numbers
+    EXPECT_GE(a.plant.payload.mass, 0.1);
+    EXPECT_LE(a.plant.payload.mass, 0.7);
+    EXPECT_GE(a.plant.hubs[1].mass, 1.0);
+    EXPECT_LE(a.plant.hubs[1].mass, 1.6);
+    masses.insert(a.plant.payload.mass);
+    ASSERT_TRUE(a.controller_model);
+    EXPECT_EQ(a.controller_model->payload.mass, job.base.plant.payload.mass);  // designed on the nominal arm
+    EXPECT_EQ(a.controller_model->hubs[1].mass, job.base.plant.hubs[1].mass);
+  }
+  EXPECT_EQ(masses.size(), 5u);
+  const TuneJob again = load_tune_job_text(to_yaml(job), "resolved", kTuneDir);
+  ASSERT_EQ(again.scenarios.size(), job.scenarios.size());
+  for (size_t s = 0; s < job.scenarios.size(); ++s) {
+    EXPECT_EQ(again.scenarios[s].name, job.scenarios[s].name);
+    const std::string a = to_yaml(again.scenarios[s].problem), b = to_yaml(job.scenarios[s].problem);
+    EXPECT_TRUE(a.substr(a.find('\n')) == b.substr(b.find('\n'))) << job.scenarios[s].name;  // past the "read from" line
+  }
+  // Another seed, other draws; the same seed, the same.
+  EXPECT_NE(lqr_job({{"objective:", replaced(u, "seed: 11", "seed: 12")}}).scenarios[0].problem.plant.payload.mass,
+            job.scenarios[0].problem.plant.payload.mass);
+  EXPECT_EQ(lqr_job({{"objective:", u}}).scenarios[3].problem.plant.payload.mass, job.scenarios[3].problem.plant.payload.mass);
+  // design: sampled designs on the sampled plant.
+  const TuneJob sampled = lqr_job({{"objective:", replaced(u, "seed: 11,", "seed: 11, design: sampled,")}});
+  EXPECT_FALSE(sampled.scenarios[0].problem.controller_model);
+}
+
+// The aggregates of scenario objectives: mean, worst, and CVaR at level alpha = the mean of the worst
+// ceil(alpha S) of S.
+TEST(TuneObjective, MeanWorstAndCvarOfKnownValues) {
+  TuneObjective o;
+  const std::vector<double> v = {3, 1, 5, 2, 4};
+  EXPECT_DOUBLE_EQ(o.combine(v), 3.0);
+  o.aggregate = TuneObjective::Aggregate::kWorst;
+  EXPECT_DOUBLE_EQ(o.combine(v), 5.0);
+  o.aggregate = TuneObjective::Aggregate::kCvar;
+  o.cvar_alpha = 0.4;
+  EXPECT_DOUBLE_EQ(o.combine(v), 4.5);
+  o.cvar_alpha = 0.1;
+  EXPECT_DOUBLE_EQ(o.combine(v), 5.0);
+  o.cvar_alpha = 1.0;
+  EXPECT_DOUBLE_EQ(o.combine(v), 3.0);
+  o.cvar_alpha = 0.5;  // ceil(2.5) = 3 of 5
+  EXPECT_DOUBLE_EQ(o.combine(v), 4.0);
+}
+
+// controller_model: a computed-torque law with the exact rigid model keeps the error at the hold's
+// artefact; designed on a model without the payload the arm carries, it cannot.
+TEST(ControllerModel, AComputedTorqueLawDesignedOnAnotherPayloadTracksWorse) {
+  const std::string job_text = read(kTuneDir + "/rigid_ct_lqr.yaml");
+  const TuneJob job = load_tune_job_text(job_text, "rigid", kTuneDir);
+  Problem p = with_problem_settings(job.base, {{"trajectory", "{type: joint_move, from_deg: [0, 0], to_deg: [20, 20], t_start: 0.2, duration: 1}"},
+                                               {"simulation.t_end", "3"}});
+  auto rms_error = [](const Problem& pr) {
+    const ArmModel model(pr.plant);
+    std::optional<ArmModel> storage;
+    auto c = make_controller("ct_pid", pr, design_model(pr, model, storage));
+    const SimulationSetup setup = simulation_setup(pr, model);
+    const SimulationResult r = simulate(model, setup, *c);
+    EXPECT_TRUE(r.ok()) << r.message;
+    double s = 0;
+    for (const double e : r.log.values("e1")) s += e * e;
+    return std::sqrt(s / static_cast<double>(r.log.rows.size()));
+  };
+  const double exact = rms_error(p);
+  const Problem wrong = with_problem_settings(p, {{"controller_model", "{payload: {mass: 0.0}}"}});
+  ASSERT_TRUE(wrong.controller_model);
+  EXPECT_EQ(wrong.controller_model->payload.mass, 0.0);
+  EXPECT_EQ(wrong.plant.payload.mass, p.plant.payload.mass);
+  EXPECT_GT(rms_error(wrong), 10 * exact);
+  // The design model must have the plant's modes (the controllers' state is the plant's).
+  EXPECT_THROW(with_problem_settings(p, {{"controller_model", "{links: [{length: 0.3493, mass_per_length: 0.7597, EI: 2.69, modes: 1}, "
+                                                               "{length: 0.2975, mass_per_length: 0.2659, EI: 0.4614, modes: 0}]}"}}),
+               InputError);
 }
 
 TEST(TuneJob, BadJobsAreRefusedWithFileLineKeyAndValue) {

@@ -3,6 +3,7 @@
 /// The format is documented in problems/README.md; every key there is read here and nowhere else.
 #include <cstdint>
 #include <set>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -107,6 +108,9 @@ struct Problem {
   std::uint64_t seed{1};
   ArmParams plant;
   std::array<LinkSectionSpec, 2> sections;
+  /// controller_model: the arm the controllers are designed on (a partial plant merged over `plant`,
+  /// same modes per link), when it is not the plant they run on — robustness to model error.
+  std::optional<ArmParams> controller_model;
   std::vector<PayloadStep> payload_schedule;
   SimulationOptions simulation;
   TrajectorySpec trajectory;
@@ -119,6 +123,8 @@ struct Problem {
   Mat lqr_Q, lqr_R;
 
   PayloadSchedule schedule() const { return PayloadSchedule(plant.payload, payload_schedule); }
+  /// What the controllers know: controller_model if given, else the plant.
+  const ArmParams& design_plant() const { return controller_model ? *controller_model : plant; }
   std::shared_ptr<const ReferenceTrajectory> reference() const;
 };
 

@@ -26,8 +26,9 @@ struct ProblemSetting {
 ProblemSetting parse_problem_setting(const std::string& text);
 
 /// The problem with these settings applied (in order), re-validated as a file with those values would
-/// be. KEY must exist in the resolved problem (every default is there); where it holds a number, VALUE
-/// must be a finite number. @throws InputError naming the KEY=VALUE and the reason.
+/// be. KEY must exist in the resolved problem (every default is there; a key under controller_model,
+/// when the problem has none, starts from a copy of the plant); where it holds a number, VALUE must be a
+/// finite number. @throws InputError naming the KEY=VALUE and the reason.
 Problem with_problem_settings(const Problem& problem, const std::vector<ProblemSetting>& settings);
 
 /// The problem with these values set (in order), re-validated.

@@ -3,6 +3,7 @@
 /// (model-dependent checks included), and the simulation setup (options, payload schedule, reference,
 /// initial state). Shared by `flexarm simulate`/`run` and every job that simulates a problem (tuning).
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "flexarm/control/controller.hpp"
@@ -12,9 +13,14 @@
 
 namespace flexarm {
 
-/// The controller `name` (pd, ct_pid, adaptive, rl, lqr, rl_modal, none) of the problem.
+/// The controller `name` (pd, ct_pid, adaptive, rl, lqr, rl_modal, none) of the problem, designed on
+/// `model` — the design model (design_model()), which must outlive the controller.
 /// @throws InputError when it is not defined in the problem or its spec does not fit the model.
 std::unique_ptr<Controller> make_controller(const std::string& name, const Problem& problem, const ArmModel& model);
+
+/// The model the controllers are designed on: `plant` itself, or the model of problem.controller_model
+/// (built into `storage`, which must outlive the controllers).
+const ArmModel& design_model(const Problem& problem, const ArmModel& plant, std::optional<ArmModel>& storage);
 
 /// Where the modal controllers linearise the arm: at rest at the reference's start, zero deflections.
 Vec linearization_point(const Problem& problem, const ArmModel& model);

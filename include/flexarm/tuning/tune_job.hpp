@@ -21,8 +21,24 @@ struct TuneVariable {
   bool log{false};                              ///< searched in log(x) (needs lower > 0)
 };
 
+/// Sampled parameter uncertainty: every scenario is simulated at `samples` draws of the parameters
+/// (the same draws in every scenario: common random numbers), seeded. `design_nominal`: the controller is
+/// designed on the scenario's unperturbed plant (controller_model) and runs on the sampled one.
+struct TuneUncertainty {
+  struct Parameter {
+    std::string key;
+    enum class Kind { kUniform, kNormal } kind{Kind::kUniform};
+    double lower{0.0}, upper{0.0};  ///< uniform: the range; normal: truncation (redrawn outside)
+    double mean{0.0}, std{0.0};
+  };
+  std::vector<Parameter> parameters;
+  int samples{0};  ///< 0: no uncertainty section
+  std::uint64_t seed{1};
+  bool design_nominal{true};
+};
+
 /// One scenario: the base problem with a partial problem merged over it (maps merge key by key, any
-/// other value replaces) and then numeric values set by key path (a grid point's values).
+/// other value replaces) and then numeric values set by key path (a grid point's or a sample's values).
 struct TuneScenario {
   std::string name;
   std::string overlay_yaml;  ///< the partial problem as given (flow YAML; "{}" if none)
@@ -32,7 +48,13 @@ struct TuneScenario {
 
 struct TuneObjective {
   std::vector<std::pair<std::string, double>> weights;  ///< term name → weight > 0 (run_terms.hpp)
-  bool worst_case{false};  ///< aggregate over scenarios by the maximum instead of the mean
+  /// How the scenarios' objectives combine: mean | worst (the maximum) | cvar (the mean of the worst
+  /// ⌈α S⌉ of the S scenarios: the conditional value at risk at level α; α = 1 is the mean, α → 0 the worst).
+  enum class Aggregate { kMean, kWorst, kCvar } aggregate{Aggregate::kMean};
+  double cvar_alpha{0.2};
+  /// The aggregate of per-scenario objectives (all finite).
+  double combine(std::vector<double> values) const;
+  std::string aggregate_name() const;
   bool normalise{true};    ///< divide each term by its value at the start point in the same scenario
 };
 
@@ -50,7 +72,8 @@ struct TuneJob {
   Problem base;          ///< the problem the variables are applied to
   std::string controller;  ///< ct_pid | adaptive | rl | pd
   std::vector<TuneVariable> variables;
-  std::vector<TuneScenario> scenarios;
+  std::vector<TuneScenario> scenarios;  ///< grid points and uncertainty samples expanded
+  TuneUncertainty uncertainty;          ///< as given (its draws are in the scenarios' set values)
   TuneObjective objective;
   TuneConstraints constraints;
   OptimizerSettings search;  ///< max_evaluations is per start; the seed of start s is seed + s
