@@ -45,6 +45,7 @@ flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
 flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
 flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
+                  Cli.TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm
                   Cli.TuneShardsRunWithXargsAndMergedEqualTheSingleRun Cli.AnInterruptedRunLeavesNothingAndStopsItsGnuplots
                   Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete)
 add_dependencies(cli_test flexarm)

@@ -75,7 +75,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
   // payload, and the difference is traded against the other parameters (biased EI and damping, #15).
   // So the basis payload b is solved for: g(b) = the payload the fit estimates with the modes of b, and
-  // b = g(b) (to 1e-6 relative or 1e-3 σ) is the consistent estimate (the model that would simulate it). g is a contraction with slope
+  // b = g(b) (to 1e-6 relative or σ/100) is the consistent estimate (the model that would simulate it). g is a contraction with slope
   // about 0.5 here (plain iteration gains one bit per refit), so the fixed point is found by the secant
   // method on r(b) = g(b) - b, per payload parameter, from b0 = the problem's value, b1 = g(b0).
   std::vector<int> payload_index;
@@ -98,10 +98,10 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       for (const int i : payload_index) {
         const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
         const double r = f.values(i) - b(i);
-        // Settled when the basis is off by 1e-6 relative, or by a thousandth of the estimate's own σ
+        // Settled when the basis is off by 1e-6 relative, or by a hundredth of the estimate's own σ
         // (beyond that the refit's convergence tolerance, not the basis, moves the estimate).
         const double sigma = f.sigma.size() > i && std::isfinite(f.sigma(i)) ? f.sigma(i) : 0.0;
-        settled = settled && std::abs(r) <= std::max(1e-6 * std::max(std::abs(b(i)), g.scale), 1e-3 * sigma);
+        settled = settled && std::abs(r) <= std::max(1e-6 * std::max(std::abs(b(i)), g.scale), 1e-2 * sigma);
         const double slope = (r - r_prev(i)) / (b(i) - b_prev(i));
         // Secant step where the slope is that of a contraction's residual (g' < 1), else a plain step.
         const double step = std::isfinite(slope) && slope < -0.05 ? -r / slope : r;

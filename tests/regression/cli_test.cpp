@@ -883,6 +883,45 @@ TEST(Cli, TuneBadJobsExitTwoBeforeAnyWorkAndWriteNothing) {
 
 namespace {
 
+/// A recorded log as a user would have it: the simulator's log cut to t, tau1, tau2, theta1, theta2,
+/// tip_defl1, tip_defl2, with Gaussian noise of `fraction` x each output's standard deviation.
+void write_noisy_log(const fs::path& sim_csv, const fs::path& out_csv, double fraction, std::mt19937_64& rng) {
+  std::ifstream log(sim_csv);
+  std::string header, line;
+  std::getline(log, header);
+  std::vector<std::string> names;
+  std::stringstream hs(header);
+  for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(log, line)) {
+    std::vector<double> r;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) r.push_back(std::stod(c));
+    rows.push_back(r);
+  }
+  const std::vector<std::string> keep = {"t", "tau1", "tau2", "theta1", "theta2", "tip_defl1", "tip_defl2"};
+  std::vector<size_t> idx;
+  for (const auto& k : keep) idx.push_back(static_cast<size_t>(std::find(names.begin(), names.end(), k) - names.begin()));
+  std::normal_distribution<double> G(0.0, 1.0);
+  std::vector<double> sd(keep.size(), 0.0);
+  for (size_t c = 3; c < keep.size(); ++c) {
+    double m = 0, m2 = 0;
+    for (const auto& r : rows) {
+      m += r[idx[c]];
+      m2 += r[idx[c]] * r[idx[c]];
+    }
+    m /= static_cast<double>(rows.size());
+    sd[c] = std::sqrt(m2 / static_cast<double>(rows.size()) - m * m);
+  }
+  std::ofstream out(out_csv);
+  out << "t,tau1,tau2,theta1,theta2,tip_defl1,tip_defl2\n";
+  for (const auto& r : rows) {
+    for (size_t c = 0; c < keep.size(); ++c)
+      out << (c ? "," : "") << fmt::format("{:.12g}", r[idx[c]] + (c >= 3 ? fraction * sd[c] * G(rng) : 0.0));
+    out << "\n";
+  }
+}
+
 TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   const fs::path d = scratch("greybox");
   fs::create_directories(d);
@@ -912,42 +951,7 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
                 .code,
             0);
   // 2 % measurement noise on the four outputs, the log cut to the columns a user would have.
-  {
-    std::ifstream log(d / "sim" / "open_loop.csv");
-    std::string header, line;
-    std::getline(log, header);
-    std::vector<std::string> names;
-    std::stringstream hs(header);
-    for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
-    std::vector<std::vector<double>> rows;
-    while (std::getline(log, line)) {
-      std::vector<double> r;
-      std::stringstream ls(line);
-      for (std::string c; std::getline(ls, c, ',');) r.push_back(std::stod(c));
-      rows.push_back(r);
-    }
-    const std::vector<std::string> keep = {"t", "tau1", "tau2", "theta1", "theta2", "tip_defl1", "tip_defl2"};
-    std::vector<size_t> idx;
-    for (const auto& k : keep) idx.push_back(static_cast<size_t>(std::find(names.begin(), names.end(), k) - names.begin()));
-    std::normal_distribution<double> G(0.0, 1.0);
-    std::vector<double> sd(keep.size(), 0.0);
-    for (size_t c = 3; c < keep.size(); ++c) {
-      double m = 0, m2 = 0;
-      for (const auto& r : rows) {
-        m += r[idx[c]];
-        m2 += r[idx[c]] * r[idx[c]];
-      }
-      m /= static_cast<double>(rows.size());
-      sd[c] = std::sqrt(m2 / static_cast<double>(rows.size()) - m * m);
-    }
-    std::ofstream out(d / "log.csv");
-    out << "t,tau1,tau2,theta1,theta2,tip_defl1,tip_defl2\n";
-    for (const auto& r : rows) {
-      for (size_t c = 0; c < keep.size(); ++c)
-        out << (c ? "," : "") << fmt::format("{:.12g}", r[idx[c]] + (c >= 3 ? 0.02 * sd[c] * G(rng) : 0.0));
-      out << "\n";
-    }
-  }
+  write_noisy_log(d / "sim" / "open_loop.csv", d / "log.csv", 0.02, rng);
   const std::string keys = "plant.links[0].EI,plant.links[1].EI,plant.damping.modal_zeta,plant.payload.mass";
   const CmdResult r = run("identify " + (d / "log.csv").string() + " --problem " + kSource +
                           "/problems/paper.yaml --estimate " + keys + " --json --no-plots --out " + (d / "id").string());
@@ -976,6 +980,69 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   EXPECT_DOUBLE_EQ(identified.schedule().at(0.0).mass, identified.plant.payload.mass);
   // The identified problem is a problem.
   EXPECT_EQ(run("model " + (d / "id" / "identified.problem.yaml").string()).code, 0);
+}
+
+// The engineer's loop of the README, end to end: a noisy log of the "true" arm (the paper's arm carrying
+// 0.3 kg with link 1 10 % stiffer), identify its payload and stiffness, retune the PD for a move on the
+// identified problem (tune --problem), and verify the tuned gains on the true arm: better than the
+// start gains there too, by the job's own measure.
+TEST(Cli, TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm) {
+  const fs::path d = scratch("loop");
+  fs::create_directories(d);
+  const std::string paper = kSource + "/problems/paper.yaml";
+  const double truth_mass = 0.3, truth_ei = 1.1 * 2.6904158772220002;
+  const std::string truth = fmt::format(" --set plant.payload.mass={} --set payload_schedule=[] --set plant.links[0].EI={:.17g}",
+                                        truth_mass, truth_ei);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  {
+    std::ofstream tq(d / "torque.csv");
+    tq << "t,tau1,tau2\n";
+    for (int k = 0; k < 100; ++k) tq << fmt::format("{:.2f},{:.6f},{:.6f}\n", 0.02 * k, 0.5 * U(rng), 0.05 * U(rng));
+  }
+  const CmdResult sim = run("simulate " + paper + truth + " --torque " + (d / "torque.csv").string() +
+                            " --set simulation.t_end=2 --set simulation.output_period=0.005 --set simulation.rtol=1e-10"
+                            " --set simulation.atol=1e-12 --set simulation.saturate=false --no-plots --out " + (d / "lab").string());
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  write_noisy_log(d / "lab" / "open_loop.csv", d / "log.csv", 0.01, rng);
+
+  // 1. identify
+  const CmdResult id = run("identify " + (d / "log.csv").string() + " --problem " + paper +
+                           " --set payload_schedule=[] --estimate plant.payload.mass,plant.links[0].EI --json --no-plots --out " +
+                           (d / "id").string());
+  ASSERT_EQ(id.code, 0) << id.out;
+  const auto ij = nlohmann::json::parse(id.out);
+  const double mass = ij["parameters"]["plant.payload.mass"]["value"], mass_sigma = ij["parameters"]["plant.payload.mass"]["sigma"];
+  const double ei = ij["parameters"]["plant.links[0].EI"]["value"], ei_sigma = ij["parameters"]["plant.links[0].EI"]["sigma"];
+  EXPECT_LE(std::abs(mass - truth_mass), std::max(3 * mass_sigma, 0.0)) << mass << " +- " << mass_sigma;
+  EXPECT_LE(std::abs(ei - truth_ei), 3 * ei_sigma) << ei << " +- " << ei_sigma;
+  EXPECT_LT(std::abs(ei - truth_ei) / truth_ei, 0.03);
+  const fs::path identified = d / "id" / "identified.problem.yaml";
+  EXPECT_DOUBLE_EQ(flexarm::load_problem(identified.string()).plant.payload.mass, mass);  // it takes effect
+
+  // 2. retune on the identified arm
+  const CmdResult tune = run("tune " + kSource + "/problems/tune/paper_move_pd.yaml --problem " + identified.string() +
+                             " --max-evaluations 12 --json --progress none --no-plots --out " + (d / "tune").string());
+  ASSERT_EQ(tune.code, 0) << tune.out;
+  const auto tj = nlohmann::json::parse(tune.out);
+  EXPECT_LT(tj["objective"].get<double>(), tj["start_objective"].get<double>());
+  EXPECT_EQ(flexarm::load_problem((d / "tune" / "problem.resolved.yaml").string()).plant.payload.mass, mass);
+
+  // 3. verify on the true arm: the tuned and the start gains on the job's move, the truth's plant.
+  const std::string move = " --set 'trajectory={type: joint_move, from_deg: [0, 0], to_deg: [30, -20], t_start: 0.5, duration: 1.5}'"
+                           " --set simulation.t_end=5 --controller pd --no-plots";
+  auto step_response = [&](const fs::path& problem, const std::string& name) {
+    const CmdResult v = run("simulate " + problem.string() + move + truth + " --out " + (d / name).string());
+    EXPECT_EQ(v.code, 0) << v.out;
+    return read_json(d / name / "summary.json")["controllers"]["pd"]["metrics"]["move"];
+  };
+  const auto tuned = step_response(d / "tune" / "best.problem.yaml", "verify_tuned");
+  const auto start = step_response(identified, "verify_start");
+  auto worst = [](const nlohmann::json& a) { return std::max(a[0].get<double>(), a[1].get<double>()); };
+  const double ratio = (worst(tuned["overshoot_pct"]) / worst(start["overshoot_pct"]) +
+                        worst(tuned["settling_time_s"]) / worst(start["settling_time_s"]) +
+                        tuned["residual_vibration_m"].get<double>() / start["residual_vibration_m"].get<double>()) / 3;
+  EXPECT_LT(ratio, 1.0) << "tuned " << tuned << "\nstart " << start;
 }
 
 TEST(Cli, IdentifyGreyBoxBadInputIsAClearErrorAndWritesNothing) {
