@@ -117,6 +117,11 @@ TEST(Cli, SetOverridesAProblemValueEverywhereAndIsRecorded) {
   EXPECT_EQ(p.plant.payload.mass, 0.5);
   EXPECT_EQ(p.controllers.pd.kp[0], 9.0);
   EXPECT_EQ(p.controllers.pd.kp[1], 0.6);
+  // run: the run list itself is a value.
+  const CmdResult rr = run("run " + paper + " --set run.controllers=[pd] --t-end 0.2 --no-plots --out " + (d / "run").string());
+  ASSERT_EQ(rr.code, 0) << rr.out;
+  EXPECT_TRUE(fs::exists(d / "run" / "pd.csv"));
+  EXPECT_FALSE(fs::exists(d / "run" / "ct_pid.csv"));
   // model: four times link 2's EI doubles its clamped-mass frequencies.
   auto freq = [&](const std::string& extra) {
     const CmdResult m = run("model " + paper + " --json" + extra);
@@ -719,6 +724,37 @@ TEST(Cli, MovesAreSimulatedWithStepResponseMetricsAndTuned) {
   EXPECT_EQ(bad.code, 2) << bad.out;
   EXPECT_NE(bad.out.find("'overshoot' is a step-response term: scenario 'sine' tracks a sine reference"), std::string::npos) << bad.out;
   EXPECT_FALSE(fs::exists(d / "bad"));
+  // A tip move: the tip ends where it was told (rigid kinematics of the final joint angles).
+  const CmdResult tip = run("simulate " + paper + " --controller lqr --no-plots --set simulation.t_end=4 --set payload_schedule=[]"
+                            " --set 'trajectory={type: tip_move, from: [0.55, 0.10], to: [0.45, 0.30], t_start: 0.5, duration: 1.5}'"
+                            " --out " + (d / "tip").string());
+  ASSERT_EQ(tip.code, 0) << tip.out;
+  {
+    std::ifstream log(d / "tip" / "lqr.csv");
+    std::string header, line, last, move_end;
+    std::getline(log, header);
+    while (std::getline(log, line)) {
+      if (line.rfind("2,", 0) == 0) move_end = line;  // t = 2 s: the move's end
+      last = line;
+    }
+    ASSERT_FALSE(move_end.empty());
+    std::vector<std::string> names;
+    std::stringstream hs(header);
+    for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+    auto at = [&](const std::string& row, const std::string& n) {
+      std::vector<std::string> cells;
+      std::stringstream ls(row);
+      for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+      return std::stod(cells[static_cast<size_t>(std::find(names.begin(), names.end(), n) - names.begin())]);
+    };
+    const double l1 = 0.3493, l2 = 0.2975, t1 = at(last, "theta1_ref"), t2 = at(last, "theta2_ref");
+    EXPECT_NEAR(l1 * std::cos(t1) + l2 * std::cos(t1 + t2), 0.45, 1e-9);
+    EXPECT_NEAR(l1 * std::sin(t1) + l2 * std::sin(t1 + t2), 0.30, 1e-9);
+    // After the move the tip keeps closing in on its target (the modal LQR's vibration weights make it
+    // a slow tracker: 6.5 mm off at the move's end, 2.2 mm 2 s later).
+    auto miss = [&](const std::string& row) { return std::hypot(at(row, "tip_x") - 0.45, at(row, "tip_y") - 0.30); };
+    EXPECT_LT(miss(last), 0.5 * miss(move_end));
+  }
   const CmdResult late = run("simulate " + paper + " --controller pd --no-plots" + move + " --set simulation.t_end=1.5 --out " +
                              (d / "late").string());
   EXPECT_EQ(late.code, 2) << late.out;
