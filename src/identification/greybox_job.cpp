@@ -48,6 +48,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
   auto model_ptr = std::make_unique<GreyBoxModel>(job.problem, job.keys);
   (void)model_ptr->output_matrix(job.outputs);  // unknown outputs are refused here
+  const std::vector<GreyParameter> user_params = model_ptr->parameters();  // the bounds the user's problem sets
   const auto N = job.y.rows();
   const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
   if (ne < 2 * job.segment_samples || N - ne < job.segment_samples)
@@ -160,15 +161,71 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       rep.clamped_hz[static_cast<size_t>(i)].push_back(idm.modes(i).omega[static_cast<size_t>(j)] / (2 * M_PI));
   rep.locked_hz = locked_joint_frequencies_hz(idm, idm.nominal_inertia(), Vec::Zero(idm.nq()));
 
-  rep.status = !rep.fit.converged          ? IdentifyStatus::kNotConverged
-               : !sim                      ? IdentifyStatus::kValidationFailed
-               : !rep.fit.sigma.allFinite() ? IdentifyStatus::kNoCovariance
-                                            : IdentifyStatus::kOk;
-  rep.message = rep.status == IdentifyStatus::kNotConverged   ? rep.fit.message
-                : rep.status == IdentifyStatus::kNoCovariance ? rep.fit.covariance_note
-                                                              : std::string();
+  rep.reasons = greybox_reasons(rep, job.keys, user_params, job.acceptance);
+  rep.status = rep.reasons.empty() ? IdentifyStatus::kOk : rep.reasons.front().status;
+  rep.message = rep.reasons.empty() ? std::string() : rep.reasons.front().message;
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
+}
+
+std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& r, const std::vector<std::string>& keys,
+                                            const std::vector<GreyParameter>& params, const IdentifyAcceptance& a) {
+  std::vector<IdentifyReason> out;
+  const auto np = static_cast<Eigen::Index>(params.size());
+  if (!r.fit.converged) out.push_back({IdentifyStatus::kNotConverged, r.fit.message});
+  if (r.fit_validation.size() == 0 || !r.fit_validation.allFinite())
+    out.push_back({IdentifyStatus::kValidationFailed, "the validation free run left the model's range"});
+  if (r.fit.sigma.size() != np || !r.fit.sigma.allFinite()) out.push_back({IdentifyStatus::kNoCovariance, r.fit.covariance_note});
+  if (r.fit.values.size() != np) return out;
+  for (Eigen::Index i = 0; i < np; ++i) {
+    const auto& g = params[static_cast<size_t>(i)];
+    const double v = r.fit.values(i), tol = a.bound_rel * g.scale;
+    if (v <= g.lower + tol || v >= g.upper - tol)
+      out.push_back({IdentifyStatus::kAtBound, fmt::format("{} = {:.6g} is at its {} bound {:.6g} (the data want it beyond; "
+                                                           "its sigma is not an uncertainty)",
+                                                           keys[static_cast<size_t>(i)], v, v <= g.lower + tol ? "lower" : "upper",
+                                                           v <= g.lower + tol ? g.lower : g.upper)});
+  }
+  if (r.halves.size() == 2 && r.halves[0].values.size() == np && r.halves[1].values.size() == np) {
+    for (Eigen::Index i = 0; i < np; ++i) {
+      const double d = std::abs(r.halves[0].values(i) - r.halves[1].values(i));
+      const double s0 = r.halves[0].sigma.size() == np ? r.halves[0].sigma(i) : NAN;
+      const double s1 = r.halves[1].sigma.size() == np ? r.halves[1].sigma(i) : NAN;
+      const double z = d / std::hypot(s0, s1);
+      if (!(z <= a.split_sigmas))  // NaN (a half without covariance) counts as disagreeing
+        out.push_back({IdentifyStatus::kSplitInconsistent,
+                       fmt::format("{}: the record's halves give {:.6g} and {:.6g}, {} sigma apart (their own sigma; above {})",
+                                   keys[static_cast<size_t>(i)], r.halves[0].values(i), r.halves[1].values(i),
+                                   std::isfinite(z) ? fmt::format("{:.3g}", z) : std::string("an unknown number of"),
+                                   a.split_sigmas)});
+    }
+  }
+  // The starts (fitted at the first mode basis, so compared with each other): any of about the best
+  // start's cost that ends elsewhere means the record does not pin the parameters down.
+  size_t best = r.starts.size();
+  for (size_t k = 0; k < r.starts.size(); ++k)
+    if (r.starts[k].converged && r.starts[k].values.size() == np && (best == r.starts.size() || r.starts[k].cost < r.starts[best].cost))
+      best = k;
+  if (best < r.starts.size() && r.fit.sigma.size() == np && r.fit.sigma.allFinite())
+    for (size_t k = 0; k < r.starts.size(); ++k) {
+      const auto& st = r.starts[k];
+      if (k == best || !st.converged || st.values.size() != np || st.cost > r.starts[best].cost * (1 + a.start_cost_rel)) continue;
+      for (Eigen::Index i = 0; i < np; ++i) {
+        const double z = std::abs(st.values(i) - r.starts[best].values(i)) / r.fit.sigma(i);
+        if (z > a.start_sigmas) {
+          out.push_back({IdentifyStatus::kStartsDisagree,
+                         fmt::format("start {} ends at {} = {:.6g}, {:.3g} sigma from start {}'s {:.6g} at a cost within {} % of it",
+                                     k, keys[static_cast<size_t>(i)], st.values(i), z, best, r.starts[best].values(i),
+                                     100 * a.start_cost_rel)});
+          break;
+        }
+      }
+    }
+  for (Eigen::Index i = 0; i < r.fit_validation.size(); ++i)
+    if (std::isfinite(r.fit_validation(i)) && r.fit_validation(i) < a.min_fit_percent)
+      out.push_back({IdentifyStatus::kPoorValidation,
+                     fmt::format("output {}: held-out FIT {:.3g} % is below {} %", i + 1, r.fit_validation(i), a.min_fit_percent)});
+  return out;
 }
 
 }  // namespace flexarm

@@ -14,6 +14,19 @@ namespace {
 std::string status_line(IdentifyStatus s, const std::string& message) {
   return message.empty() ? std::string(to_string(s)) : std::string(to_string(s)) + ": " + message;
 }
+
+nlohmann::json reasons_json(const std::vector<IdentifyReason>& reasons) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : reasons) a.push_back({{"status", to_string(r.status)}, {"message", r.message}});
+  return a;
+}
+
+/// Every reason after the first (the status line names the first).
+std::string more_reasons(const std::vector<IdentifyReason>& reasons) {
+  std::string s;
+  for (size_t i = 1; i < reasons.size(); ++i) s += fmt::format("  also {}: {}\n", to_string(reasons[i].status), reasons[i].message);
+  return s;
+}
 }  // namespace
 namespace {
 
@@ -68,6 +81,7 @@ nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const st
   nlohmann::json j;
   j["status"] = to_string(r.status);
   if (!r.message.empty()) j["status_message"] = r.message;
+  j["reasons"] = reasons_json(r.reasons);
   j["log"] = log_path;
   j["inputs"] = job.inputs;
   j["outputs"] = job.outputs;
@@ -189,6 +203,7 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
 std::string modal_table(const ModalJob& job, const ModalReport& r) {
   std::string s = fmt::format("{} modes, {} inputs, {} outputs: {}\n  {}\n", job.modes, job.inputs.size(),
                               job.outputs.size(), status_line(r.status, r.message), r.protocol);
+  s += more_reasons(r.reasons);
   s += "  singular values:";
   for (Eigen::Index i = 0; i < std::min<Eigen::Index>(r.singular_values.size(), 2 * job.modes + 4); ++i)
     s += fmt::format(" {:.4g}{}", r.singular_values(i), i + 1 == 2 * job.modes ? " |" : "");
@@ -219,6 +234,11 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   nlohmann::json j;
   j["status"] = to_string(r.status);
   if (!r.message.empty()) j["status_message"] = r.message;
+  j["reasons"] = reasons_json(r.reasons);
+  const auto& a = job.acceptance;
+  j["acceptance"] = {{"bound_rel", a.bound_rel},           {"split_sigmas", a.split_sigmas},
+                     {"start_sigmas", a.start_sigmas},     {"start_cost_rel", a.start_cost_rel},
+                     {"min_fit_percent", a.min_fit_percent}};
   j["log"] = log_path;
   j["problem"] = job.problem.source;
   j["model"] = "grey-box TLFM: the problem's assumed-mode arm with the estimated parameters free";
@@ -310,8 +330,8 @@ std::string write_greybox_files(const StagedDirectory& dir, const GreyBoxJob& jo
 }
 
 std::string greybox_table(const GreyBoxJob& job, const GreyBoxReport& r) {
-  std::string s = fmt::format("grey-box fit of {} parameter(s) of {}: {}\n  {}\n\n", job.keys.size(), job.problem.source,
-                              status_line(r.status, r.message), r.protocol);
+  std::string s = fmt::format("grey-box fit of {} parameter(s) of {}: {}\n{}  {}\n\n", job.keys.size(), job.problem.source,
+                              status_line(r.status, r.message), more_reasons(r.reasons), r.protocol);
   s += fmt::format("  {:<34} {:>14} {:>11} {:>14}   split halves\n", "parameter", "value", "sigma", "start");
   for (size_t i = 0; i < job.keys.size(); ++i) {
     const auto k = static_cast<Eigen::Index>(i);

@@ -12,7 +12,8 @@
 namespace flexarm {
 
 const char* to_string(IdentifyStatus s) {
-  static constexpr const char* kNames[] = {"ok", "not_converged", "validation_failed", "no_covariance"};
+  static constexpr const char* kNames[] = {"ok",       "not_converged",      "validation_failed", "no_covariance",
+                                           "at_bound", "split_inconsistent", "starts_disagree",   "poor_validation"};
   return kNames[static_cast<int>(s)];
 }
 namespace {
@@ -206,10 +207,31 @@ ModalReport run_modal_identification(const ModalJob& job) {
       "on samples {} initialises the output-error fit",
       ranges(est), job.split, total, ranges(val), job.detrend ? "; estimation means removed from u and y" : "", s,
       ranges({est[longest]}));
-  rep.status = !rep.fit.converged               ? IdentifyStatus::kNotConverged
-               : !rep.fit_validation.allFinite() ? IdentifyStatus::kValidationFailed
-                                                 : IdentifyStatus::kOk;
-  if (!rep.fit.converged) rep.message = rep.fit.message;
+  if (!rep.fit.converged) rep.reasons.push_back({IdentifyStatus::kNotConverged, rep.fit.message});
+  if (!rep.fit_validation.allFinite()) rep.reasons.push_back({IdentifyStatus::kValidationFailed, "the held-out FIT is not finite"});
+  for (const auto& m : rep.modes)
+    if (!std::isfinite(m.frequency_sigma) || !std::isfinite(m.damping_sigma)) {
+      rep.reasons.push_back({IdentifyStatus::kNoCovariance,
+                             rep.fit.covariance_note.empty() ? "a mode's frequency or damping has no uncertainty" : rep.fit.covariance_note});
+      break;
+    }
+  // The output-error fit starts from the subspace model: ending worse on the held-out part than where
+  // it started, or with a negative FIT (worse than the outputs' mean), is not a model to trust.
+  if (rep.fit_validation.allFinite() && rep.fit_validation.size() > 0) {
+    for (Eigen::Index i = 0; i < rep.fit_validation.size(); ++i)
+      if (rep.fit_validation(i) < 0.0)
+        rep.reasons.push_back({IdentifyStatus::kPoorValidation,
+                               fmt::format("output {} ({}): held-out FIT {:.3g} % is negative (worse than its mean)", i + 1,
+                                           i < static_cast<Eigen::Index>(job.outputs.size()) ? job.outputs[static_cast<size_t>(i)] : "?",
+                                           rep.fit_validation(i))});
+    if (rep.subspace_fit_validation.size() == rep.fit_validation.size() && rep.subspace_fit_validation.allFinite() &&
+        rep.fit_validation.mean() < rep.subspace_fit_validation.mean() - 1e-9)
+      rep.reasons.push_back({IdentifyStatus::kPoorValidation,
+                             fmt::format("the fit's mean held-out FIT {:.4g} % is below its own subspace start's {:.4g} %",
+                                         rep.fit_validation.mean(), rep.subspace_fit_validation.mean())});
+  }
+  rep.status = rep.reasons.empty() ? IdentifyStatus::kOk : rep.reasons.front().status;
+  rep.message = rep.reasons.empty() ? std::string() : rep.reasons.front().message;
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

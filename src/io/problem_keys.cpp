@@ -1,5 +1,6 @@
 #include "flexarm/io/problem_keys.hpp"
 
+#include <cctype>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -91,7 +92,25 @@ Problem reload(const YAML::Node& root, const Problem& p, const std::string& what
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << root;
-  return load_problem_text(out.c_str(), fmt::format("{} with {}", p.source, what));
+  const std::string source = fmt::format("{} with {}", p.source, what);
+  try {
+    return load_problem_text(out.c_str(), source);
+  } catch (const InputError& e) {
+    // The line and column are those of the re-emitted text, not of any file the user has: drop them
+    // (the key path and the values set name the place).
+    std::string m = e.what();
+    if (m.rfind(source + ":", 0) == 0) {
+      size_t i = source.size();
+      for (int field = 0; field < 2 && i < m.size() && m[i] == ':'; ++field) {
+        size_t j = i + 1;
+        while (j < m.size() && std::isdigit(static_cast<unsigned char>(m[j]))) ++j;
+        if (j == i + 1) break;
+        i = j;
+      }
+      m = source + m.substr(i);
+    }
+    throw InputError(m);
+  }
 }
 
 }  // namespace

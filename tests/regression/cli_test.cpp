@@ -495,6 +495,40 @@ TEST(Cli, IdentifyModalMimoCdPlayerArmReportsPerOutputFit) {
   }
 }
 
+// "ok" is earned by the modal fit too: a constant input (nothing identifiable: no covariance) and an
+// output unrelated to the input (held-out FIT negative, and worse than the subspace start) each end
+// with a named status, exit 3, every reason in summary.json — the results still written.
+TEST(Cli, IdentifyModalSaysWhyAFitIsNotToBeTrusted) {
+  const fs::path d = scratch("identify_trust");
+  fs::create_directories(d);
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> G(0.0, 1.0);
+  {
+    std::ofstream c(d / "constant.csv"), u(d / "unrelated.csv");
+    c << "t,u,y\n";
+    u << "t,u,y\n";
+    double x = 0.0;
+    for (int k = 0; k < 2000; ++k) {
+      const double t = 0.01 * k;
+      x = 0.99 * x + 0.01;
+      c << fmt::format("{:.2f},1,{:.6f}\n", t, x + 0.05 * G(rng) + 0.2 * std::sin(0.7 * t));
+      u << fmt::format("{:.2f},{},{:.6f}\n", t, (rng() & 1) ? 1 : -1, std::sin(0.9 * t) + (t > 10 ? 0.8 : 0.0) + 0.05 * G(rng));
+    }
+  }
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"constant", {"no_covariance"}}, {"unrelated", {"poor_validation", "poor_validation"}}};
+  for (const auto& [name, statuses] : cases) {
+    const CmdResult r = run("identify " + (d / (name + ".csv")).string() + " --modal 1 --inputs u --outputs y --json --no-plots --out " +
+                            (d / name).string());
+    EXPECT_EQ(r.code, 3) << name << "\n" << r.out;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["status"], statuses.front()) << name;
+    ASSERT_GE(j["reasons"].size(), statuses.size()) << name << j["reasons"];
+    for (size_t k = 0; k < statuses.size(); ++k) EXPECT_EQ(j["reasons"][k]["status"], statuses[k]) << name;
+    EXPECT_TRUE(fs::exists(d / name / "summary.json")) << name;
+  }
+}
+
 TEST(Cli, IdentifyBadLogsGiveAClearErrorAndNoOutput) {
   const fs::path dir = scratch("identify_bad");
   fs::create_directories(dir);

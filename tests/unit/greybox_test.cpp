@@ -7,6 +7,7 @@
 #include <random>
 
 #include "flexarm/identification/greybox_fit.hpp"
+#include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
@@ -111,6 +112,55 @@ TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
   ASSERT_FALSE(f.weak_directions.empty());
   EXPECT_NE(f.weak_directions[0].find("plant.links[0].EI (scaled singular value"), std::string::npos) << f.weak_directions[0];
   EXPECT_NE(f.weak_directions[0].find("not identifiable"), std::string::npos) << f.weak_directions[0];
+}
+
+// The acceptance checks of a grey-box report, each provoked alone on a report built by hand (the fit
+// itself is tested above): an ok report has no reason; a value at a bound, halves apart by more than
+// 3 of their own sigma, a start of equal cost elsewhere, a held-out FIT below 50 % each name their
+// parameter or output; the status is the first reason.
+TEST(GreyBoxAcceptance, EachCheckIsProvokedAloneAndNamesWhatFailed) {
+  const Problem p = load_problem(kPaper);
+  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.payload.mass"});
+  const std::vector<std::string> keys = {"plant.links[0].EI", "plant.payload.mass"};
+  GreyBoxReport ok;
+  ok.fit.converged = true;
+  ok.fit.values = Eigen::Vector2d(2.9, 0.3);
+  ok.fit.sigma = Eigen::Vector2d(0.01, 0.01);
+  ok.fit.cost = 1.0;
+  GreyBoxFit half = ok.fit;
+  half.sigma = Eigen::Vector2d(0.02, 0.02);
+  ok.halves = {half, half};
+  ok.halves[1].values(0) += 0.05;  // 0.05 / (0.02 sqrt 2) = 1.8 sigma: consistent
+  ok.starts = {{gm.nominal_values(), ok.fit.values, 1.0, true, 10}, {gm.nominal_values(), Eigen::Vector2d(2.9, 0.5), 5.0, true, 10}};
+  ok.fit_validation = Eigen::Vector2d(95, 80);
+  const IdentifyAcceptance a;
+  EXPECT_TRUE(greybox_reasons(ok, keys, gm.parameters(), a).empty());
+
+  auto only = [&](const GreyBoxReport& r, IdentifyStatus s, const std::string& words) {
+    const auto why = greybox_reasons(r, keys, gm.parameters(), a);
+    ASSERT_EQ(why.size(), 1u) << (why.empty() ? "none" : why[0].message);
+    EXPECT_EQ(why[0].status, s) << why[0].message;
+    EXPECT_NE(why[0].message.find(words), std::string::npos) << why[0].message;
+  };
+  GreyBoxReport bound = ok;
+  bound.fit.values(1) = gm.parameters()[1].upper;  // the payload at max(10 x 0.157, 1) = 1.57 kg
+  only(bound, IdentifyStatus::kAtBound, "plant.payload.mass = 1.57 is at its upper bound");
+  GreyBoxReport split = ok;
+  split.halves[1].values(0) = split.halves[0].values(0) + 0.2;  // 7 sigma
+  only(split, IdentifyStatus::kSplitInconsistent, "plant.links[0].EI: the record's halves give 2.9 and 3.1");
+  GreyBoxReport starts = ok;
+  starts.starts[1].cost = 1.005;  // within 1 % of the best, 20 sigma away in the payload
+  only(starts, IdentifyStatus::kStartsDisagree, "start 1 ends at plant.payload.mass = 0.5");
+  GreyBoxReport poor = ok;
+  poor.fit_validation(1) = 30.0;
+  only(poor, IdentifyStatus::kPoorValidation, "output 2: held-out FIT 30 % is below 50 %");
+  // Several at once: all listed, in the status order.
+  GreyBoxReport both = poor;
+  both.fit.values(0) = gm.parameters()[0].lower;
+  const auto why = greybox_reasons(both, keys, gm.parameters(), a);
+  ASSERT_EQ(why.size(), 2u);
+  EXPECT_EQ(why[0].status, IdentifyStatus::kAtBound);
+  EXPECT_EQ(why[1].status, IdentifyStatus::kPoorValidation);
 }
 
 }  // namespace

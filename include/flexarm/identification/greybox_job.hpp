@@ -25,6 +25,7 @@ struct GreyBoxJob {
   int starts{1};
   std::uint64_t seed{1};
   unsigned threads{1};
+  IdentifyAcceptance acceptance;  ///< the levels of the checks that make the status not ok
 };
 
 struct GreyBoxStart {
@@ -37,6 +38,7 @@ struct GreyBoxStart {
 struct GreyBoxReport {
   IdentifyStatus status{IdentifyStatus::kNotConverged};
   std::string message;  ///< why, when not ok
+  std::vector<IdentifyReason> reasons;  ///< every check that failed (status and message: the first)
   bool ok() const { return status == IdentifyStatus::kOk; }
   std::vector<std::string> notes;
   std::string protocol;
@@ -55,5 +57,13 @@ struct GreyBoxReport {
 
 /// @throws InputError for a job that cannot run (keys, outputs, split, too few samples).
 GreyBoxReport run_greybox_identification(const GreyBoxJob& job);
+
+/// Every reason the report is not ok, in IdentifyStatus order: not converged, validation failed, no
+/// covariance, a parameter at one of its bounds (`params`: the user's bounds), split halves that
+/// disagree (|a − b| / √(σa² + σb²) > split_sigmas, each half's own σ), a start of about the best cost
+/// (within start_cost_rel) ending more than start_sigmas σ from the best, a held-out FIT below
+/// min_fit_percent. Empty: ok.
+std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& report, const std::vector<std::string>& keys,
+                                            const std::vector<GreyParameter>& params, const IdentifyAcceptance& acceptance);
 
 }  // namespace flexarm

@@ -34,6 +34,7 @@ struct ModeEstimate {
 struct ModalReport {
   IdentifyStatus status{IdentifyStatus::kNotConverged};
   std::string message;  ///< why, when not ok
+  std::vector<IdentifyReason> reasons;  ///< every check that failed (status and message: the first)
   bool ok() const { return status == IdentifyStatus::kOk; }
   std::vector<std::string> notes;
   std::string protocol;  ///< estimation / validation split and initial-state handling, in words
