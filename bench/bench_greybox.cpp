@@ -27,17 +27,25 @@ GreyBoxData record() {
   return testing::simulated_record(truth, 0.02, 11);
 }
 
+const char* kSolvers[] = {"dense_qr", "dense_schur", "sparse_schur"};
+
+/// Args: threads, linear solver (index into kSolvers). Counters: Ceres iterations, EI1's error, and the
+/// largest difference of the four estimates from the dense_qr fit's (the same optimum, or not).
 void BM_GreyBoxFit(benchmark::State& st) {
   const GreyBoxModel gm(paper(), kKeys);
-  const GreyBoxData d = record();
+  static const GreyBoxData d = record();
   GreyBoxFitOptions opt;
   opt.threads = static_cast<unsigned>(st.range(0));
+  static const Vec reference = fit_greybox(gm, d, gm.nominal_values(), opt).values;
+  opt.linear_solver = kSolvers[st.range(1)];
   GreyBoxFit f;
   for (auto _ : st) f = fit_greybox(gm, d, gm.nominal_values(), opt);
+  st.SetLabel(opt.linear_solver);
   st.counters["iterations"] = f.iterations;
   st.counters["EI1_rel_err"] = f.values(0) / (1.1 * gm.nominal_values()(0)) - 1;
+  st.counters["max_rel_diff_vs_dense_qr"] = (f.values - reference).cwiseQuotient(reference).cwiseAbs().maxCoeff();
 }
-BENCHMARK(BM_GreyBoxFit)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_GreyBoxFit)->ArgsProduct({{1, 2}, {0, 1, 2}})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 template <class T>
 void BM_Derivative(benchmark::State& st) {

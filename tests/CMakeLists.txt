@@ -41,7 +41,7 @@ flexarm_test(tuning_test LABEL unit SOURCES unit/tuning_test.cpp
              SLOW TuneSearch.GlobalSearchFindsTheRiccatiGain TuneSearch.LocalSearchFindsTheRiccatiGain
                   TuneSearch.ReplayingPartOfTheJournalRetracesTheSameSearch)
 flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
-             SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord)
+             SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord GreyBoxFit.SchurSolversReachTheDenseOptimum)
 flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
 flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog

@@ -241,7 +241,18 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     problem.SetParameterUpperBound(z.data(), i, g.upper / param_scale(i));
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  if (opt.linear_solver == "dense_qr") {
+    so.linear_solver_type = ceres::DENSE_QR;
+  } else if (opt.linear_solver == "dense_schur") {
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+  } else if (opt.linear_solver == "sparse_schur") {
+    so.linear_solver_type = ceres::SPARSE_SCHUR;
+  } else {
+    // (ITERATIVE_SCHUR with SCHUR_JACOBI was measured too: 200 iterations without converging, 5 % off.)
+    throw InputError(fmt::format("option linear_solver: '{}' is not dense_qr, dense_schur or sparse_schur", opt.linear_solver));
+  }
+  // Schur solvers: Ceres picks the eliminated blocks (an independent set of segment states: every other
+  // segment, as neighbours share a continuity residual); the parameters and the rest form the reduced system.
   so.max_num_iterations = opt.max_iterations;
   so.function_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;

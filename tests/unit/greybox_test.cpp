@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/io/problem_keys.hpp"
@@ -112,6 +113,28 @@ TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
   ASSERT_FALSE(f.weak_directions.empty());
   EXPECT_NE(f.weak_directions[0].find("plant.links[0].EI (scaled singular value"), std::string::npos) << f.weak_directions[0];
   EXPECT_NE(f.weak_directions[0].find("not identifiable"), std::string::npos) << f.weak_directions[0];
+}
+
+// The Schur solvers reach the dense QR fit's optimum (the same normal equations, the segment states
+// eliminated), and an unknown solver name is refused.
+TEST(GreyBoxFit, SchurSolversReachTheDenseOptimum) {
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 0}, {"plant.damping.modal_zeta", 0.01}});
+  const GreyBoxModel gm(p, {"plant.links[1].EI"});
+  GreyBoxData d = testing::simulated_record(with_problem_values(p, {{"plant.links[1].EI", 0.5}}), 0.01, 4);
+  d.y = d.y(Eigen::all, std::vector<int>{0, 1, 3}).eval();
+  d.outputs = {"theta1", "theta2", "tip_defl2"};
+  GreyBoxFitOptions opt;
+  opt.threads = 2;
+  const GreyBoxFit qr = fit_greybox(gm, d, gm.nominal_values(), opt);
+  ASSERT_TRUE(qr.converged) << qr.message;
+  for (const char* solver : {"dense_schur", "sparse_schur"}) {
+    opt.linear_solver = solver;
+    const GreyBoxFit f = fit_greybox(gm, d, gm.nominal_values(), opt);
+    EXPECT_TRUE(f.converged) << solver << ": " << f.message;
+    EXPECT_NEAR(f.values(0), qr.values(0), 1e-8 * qr.values(0)) << solver;
+  }
+  opt.linear_solver = "cholesky_please";
+  EXPECT_THROW(fit_greybox(gm, d, gm.nominal_values(), opt), InputError);
 }
 
 // The acceptance checks of a grey-box report, each provoked alone on a report built by hand (the fit

@@ -31,6 +31,10 @@ struct GreyBoxFitOptions {
   int max_iterations{200};
   unsigned threads{1};
   bool covariance{true};
+  /// Ceres's linear solver: dense_qr | dense_schur | sparse_schur (the segment states are eliminable
+  /// blocks). Measured side by side by bench_greybox on the 4 s / 5 ms record: 20.6 / 19.4 / 19.7 s on
+  /// one thread, the same estimates to 1e-10 — the cost is the Jacobian's Jet evaluation, not the solve.
+  std::string linear_solver{"dense_qr"};
 };
 
 struct GreyBoxFit {
