@@ -2,6 +2,7 @@
 
 #include "flexarm/io/json.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -183,15 +184,17 @@ void write_run_files(const StagedDirectory& dir, const Problem& problem, const s
 }
 
 std::string comparison_table(const std::vector<ControllerRun>& runs) {
-  std::string out = fmt::format("{:<10} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "controller",
+  size_t w = 10;  // the name column fits the longest name (tune's comparison: tuned_<scenario>)
+  for (const auto& r : runs) w = std::max(w, r.name.size());
+  std::string out = fmt::format("{:<{}} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "controller", w,
                                 "status", "rms e1", "rms e2", "max |e1|", "max |e2|", "rms w1e", "rms w2e", "peak t1",
                                 "peak t2", "wall s");
-  out += fmt::format("{:<10} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "", "", "[rad]",
+  out += fmt::format("{:<{}} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "", w, "", "[rad]",
                      "[rad]", "[rad]", "[rad]", "[m]", "[m]", "[N m]", "[N m]", "");
   for (const auto& r : runs) {
     const auto& m = r.metrics;
-    out += fmt::format("{:<10} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.4f} {:>9.4f} {:>8.3f}\n",
-                       r.name, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
+    out += fmt::format("{:<{}} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.4f} {:>9.4f} {:>8.3f}\n",
+                       r.name, w, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
                        m.e2.max_abs, m.tip_defl1.rms, m.tip_defl2.rms, m.tau1.max_abs, m.tau2.max_abs,
                        r.result.wall_time_s);
   }
@@ -200,13 +203,13 @@ std::string comparison_table(const std::vector<ControllerRun>& runs) {
       return v ? fmt::format(fmt::runtime(fmt_), *v) : std::string("-");
     };
     out += fmt::format("\nstep response of the move (times from its start; settled: within 2 % of the move):\n"
-                       "{:<10} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14}\n",
-                       "controller", "overshoot1", "overshoot2", "rise1 s", "rise2 s", "settle1 s", "settle2 s",
+                       "{:<{}} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14}\n",
+                       "controller", w, "overshoot1", "overshoot2", "rise1 s", "rise2 s", "settle1 s", "settle2 s",
                        "residual w [m]");
     for (const auto& r : runs) {
       if (!r.metrics.move) continue;
       const auto& m = *r.metrics.move;
-      out += fmt::format("{:<10} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14.3e}\n", r.name,
+      out += fmt::format("{:<{}} {:>11} {:>11} {:>10} {:>10} {:>10} {:>10} {:>14.3e}\n", r.name, w,
                          f(m.overshoot_pct[0], "{:.2f} %"), f(m.overshoot_pct[1], "{:.2f} %"), f(m.rise_time[0], "{:.3f}"),
                          f(m.rise_time[1], "{:.3f}"), f(m.settling_time[0], "{:.3f}"), f(m.settling_time[1], "{:.3f}"),
                          m.residual_vibration);
