@@ -91,7 +91,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
     while (refits < 8 && !settled) {
       Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
       for (const int i : payload_index) at(i) = b(i);
-      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys);
+      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys, user_params);  // the user's box
       GreyBoxFit f = fit_greybox(*model_ptr, est, at, opt);
       ++refits;
       settled = f.converged;

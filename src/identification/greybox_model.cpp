@@ -86,6 +86,18 @@ GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string
     }
 }
 
+GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys,
+                           const std::vector<GreyParameter>& box)
+    : GreyBoxModel(problem, keys) {
+  FLEXARM_CHECK(box.size() == params_.size(), "GreyBoxModel: the box has another parameter list");
+  for (size_t i = 0; i < params_.size(); ++i) {
+    FLEXARM_CHECK(box[i].key == params_[i].key, "GreyBoxModel: the box has another parameter list");
+    params_[i].lower = box[i].lower;
+    params_[i].upper = box[i].upper;
+    params_[i].scale = box[i].scale;
+  }
+}
+
 Vec GreyBoxModel::nominal_values() const {
   Vec v(np());
   for (int i = 0; i < np(); ++i) v(i) = params_[static_cast<size_t>(i)].nominal;

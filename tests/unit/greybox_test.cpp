@@ -65,6 +65,25 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
 }
 
 
+// A model rebuilt at an estimate (the mode-basis refits) keeps the user's box: the bounds and scales of
+// the model it is given, not the ones around its own (new) nominal values; another key list is a bug.
+TEST(GreyBoxModel, ARebuiltModelKeepsTheUsersBox) {
+  const Problem p = load_problem(kPaper);
+  const std::vector<std::string> keys = {"plant.links[0].EI", "plant.payload.mass"};
+  const GreyBoxModel user(p, keys);
+  const Problem moved = with_problem_values(p, {{"plant.links[0].EI", 5.0}, {"plant.payload.mass", 0.4}});
+  const GreyBoxModel own(moved, keys), boxed(moved, keys, user.parameters());
+  EXPECT_DOUBLE_EQ(own.parameters()[0].upper, 50.0);  // 10 x its nominal
+  EXPECT_DOUBLE_EQ(own.parameters()[1].upper, 4.0);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(boxed.parameters()[i].lower, user.parameters()[i].lower);
+    EXPECT_EQ(boxed.parameters()[i].upper, user.parameters()[i].upper);
+    EXPECT_EQ(boxed.parameters()[i].scale, user.parameters()[i].scale);
+    EXPECT_EQ(boxed.parameters()[i].nominal, own.parameters()[i].nominal);  // the start is the estimate
+  }
+  EXPECT_THROW(GreyBoxModel(moved, {"plant.payload.mass", "plant.links[0].EI"}, user.parameters()), InternalError);
+}
+
 TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
   const Problem nominal = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.01}});
   Problem truth = with_problem_values(nominal, {{"plant.links[0].EI", 1.1 * nominal.plant.links[0].EI},

@@ -36,6 +36,9 @@ class GreyBoxModel {
   /// @throws InputError for a key that is not estimable (the message lists the ones that are) or a
   /// key given twice.
   GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys);
+  /// The same with the bounds and scales of `box` (the same keys, in order): a model rebuilt at an
+  /// estimate (the mode-basis refits) keeps the box of the user's problem, not one around the estimate.
+  GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys, const std::vector<GreyParameter>& box);
 
   int nq() const { return model_.nq(); }
   int nx() const { return 2 * model_.nq(); }
