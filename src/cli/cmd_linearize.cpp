@@ -254,14 +254,20 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
   const std::vector<double> w = log_frequencies(lo, hi, a.points);
   std::vector<std::string> pair_names;
   std::vector<std::vector<Complex>> curves;
+  // One solve per frequency for every pair: G(jω) and G(e^{jωT}) whole, then the pairs' entries (the
+  // sampled response is defined up to the Nyquist frequency).
+  std::vector<CMat> Gc, Gd;
+  for (const double x : w) {
+    Gc.push_back(frequency_response(sys, x));
+    Gd.push_back(x <= M_PI / T ? frequency_response(sampled, x) : CMat::Constant(sys.ny(), sys.nu(), Complex(NAN, NAN)));
+  }
   for (const auto& [j, i] : pairs) {
     pair_names.push_back(sys.inputs[static_cast<size_t>(j)] + "_" + sys.outputs[static_cast<size_t>(i)]);
     pair_names.push_back(pair_names.back() + "_zoh");
     std::vector<Complex> c, d;
-    for (const double x : w) {
-      c.push_back(frequency_response(sys.subsystem({j}, {i}), x)(0, 0));
-      // The sampled response is defined up to the Nyquist frequency.
-      d.push_back(x <= M_PI / T ? frequency_response(sampled.subsystem({j}, {i}), x)(0, 0) : Complex(NAN, NAN));
+    for (size_t k = 0; k < w.size(); ++k) {
+      c.push_back(Gc[k](i, j));
+      d.push_back(Gd[k](i, j));
     }
     curves.push_back(c);
     curves.push_back(d);
