@@ -49,6 +49,11 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   if (!a.q0.empty()) {
     const Vec q = configuration_arg(a.q0, n);
     p.q0.assign(q.data(), q.data() + n);
+    try {
+      check_initial_configuration(p);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("--q: {}", e.what()));
+    }
   }
   const SimulationSetup setup = simulation_setup(p, model);
 

@@ -32,6 +32,7 @@ std::vector<std::string> split(const std::string& line) {
 /// a column name given twice is an error (which one would be read?).
 std::vector<std::string> header_cells(const std::string& path, std::string line) {
   if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+  require_utf8(line, path);
   const auto cells = split(line);
   std::set<std::string> seen;
   for (const auto& c : cells)
@@ -59,6 +60,13 @@ std::string to_csv(const SimulationLog& log) {
 }
 
 namespace {
+/// Every row has the header's number of cells: a row with more is a shifted or merged line, never
+/// silently cut; one with fewer is missing values.
+void check_row_width(const std::string& path, long row, size_t cells, size_t header) {
+  if (cells != header)
+    throw InputError(fmt::format("{}:{}: {} cells in this row, the header has {} columns", path, row, cells, header));
+}
+
 double parse_cell(const std::string& path, long row, const std::string& name, const std::string& s) {
   // Decimal numbers only: std::stod also reads hexadecimal (0x10, 0x1p3), which has an x or a p, and a
   // decimal number, inf or nan has neither. (A character test: this runs for every cell of a log.)
@@ -98,6 +106,7 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
     ++row;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split(line);
+    check_row_width(path, row, cells.size(), header.size());
     std::vector<double> r;
     for (size_t k = 0; k < idx.size(); ++k) {
       if (idx[k] >= cells.size())
@@ -132,12 +141,16 @@ TorqueProfile read_torque_profile(const std::string& path) {
     ++row;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split(line);
+    check_row_width(path, row, cells.size(), header.size());
     auto cell = [&](int idx, const char* name) {
       if (idx >= static_cast<int>(cells.size()))
         throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, name));
       return parse_cell(path, row, name, cells[static_cast<size_t>(idx)]);
     };
     const double t = cell(it, "t");
+    if (times.empty() && t < 0)
+      throw InputError(fmt::format("{}:{}: column 't': the profile starts at t = {}, before the simulation (t >= 0)",
+                                   path, row, t));
     if (!times.empty() && !(t > times.back()))
       throw InputError(fmt::format("{}:{}: column 't': times must increase strictly, got {} after {}", path, row, t,
                                    times.back()));

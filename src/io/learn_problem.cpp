@@ -1,3 +1,4 @@
+#include "flexarm/riccati/riccati.hpp"
 #include "flexarm/io/learn_problem.hpp"
 
 #include "flexarm/control/arm_lqr.hpp"
@@ -247,6 +248,8 @@ LearnProblem load_learn_problem(const std::string& path) {
   shape(p.B, n, m, "B");
   shape(p.Q, n, n, "Q");
   shape(p.R, m, m, "R");
+  // The Riccati solver's own checks (symmetry of Q and R, magnitudes), named at the file.
+  if (const std::string why = invalid_riccati_problem(p); !why.empty()) root.fail(why);
   if (root.has("initial_gain_K0") && !root.node()["initial_gain_K0"].IsNull()) {
     lp.K0 = root.get_matrix("initial_gain_K0");
     shape(lp.K0, m, n, "initial_gain_K0");

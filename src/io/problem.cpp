@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <numbers>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -96,9 +97,53 @@ namespace {
 using io::YamlReader;
 using namespace io::detail;
 
+/// The physical ranges a plant value must lie in (SI units; problems/README.md "Physical ranges").
+/// Wide enough for any arm from a 1 mm MEMS cantilever to a 100 m boom, narrow enough that a typo
+/// (EI 1e-300, an inertia of 1e308) is refused before it becomes a 1e148 Hz mode or a NaN.
+struct PhysicalRange {
+  double lo, hi;
+  bool lo_open;  ///< lo itself refused (a length of 0), else allowed (a massless hub)
+  const char* unit;
+};
+constexpr PhysicalRange kLength{1e-3, 100.0, false, "m"};
+constexpr PhysicalRange kBendingStiffness{1e-6, 1e9, false, "N m^2"};
+constexpr PhysicalRange kMassPerLength{1e-6, 1e4, false, "kg/m"};
+constexpr PhysicalRange kYoungsModulus{1e5, 1e13, false, "Pa"};
+constexpr PhysicalRange kDensity{1.0, 1e5, false, "kg/m^3"};
+constexpr PhysicalRange kSectionSize{1e-6, 1.0, false, "m"};
+constexpr PhysicalRange kMass{0.0, 1e4, false, "kg"};
+constexpr PhysicalRange kInertia{0.0, 1e4, false, "kg m^2"};
+constexpr PhysicalRange kViscous{0.0, 1e6, false, "N m s/rad"};
+constexpr PhysicalRange kGearRatio{1e-3, 1e5, false, ""};
+constexpr PhysicalRange kTorqueConstant{1e-6, 1e3, false, "N m/A"};
+constexpr PhysicalRange kCurrent{1e-6, 1e4, false, "A"};
+constexpr PhysicalRange kJointLimit{0.0, 180.0, true, "deg"};
+
+std::string range_text(const PhysicalRange& g) {
+  return fmt::format("{}{:g}, {:g}]{}{}", g.lo_open ? "(" : "[", g.lo, g.hi, g.unit[0] ? " " : "", g.unit);
+}
+void check_range(const YamlReader& at, double v, const PhysicalRange& g) {
+  const bool above_lo = g.lo_open ? v > g.lo : v >= g.lo;
+  if (!above_lo || !(v <= g.hi))
+    at.fail(fmt::format("must be in {} (the physical range flexarm accepts), got {}", range_text(g), v));
+}
+double ranged(const YamlReader& r, const std::string& key, const PhysicalRange& g,
+              std::optional<double> fallback = std::nullopt) {
+  const double v = r.get_double(key, fallback);
+  if (r.has(key)) check_range(r.child(key), v, g);
+  return v;
+}
+std::array<double, 2> ranged_pair(const YamlReader& r, const std::string& key, const PhysicalRange& g,
+                                  std::array<double, 2> fallback) {
+  const auto v = r.get_pair(key, fallback);
+  if (r.has(key))
+    for (size_t i = 0; i < 2; ++i) check_range(r.child(key).item(i), v[i], g);
+  return v;
+}
+
 void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
   r.expect_map({"length", "mass_per_length", "EI", "modes", "E", "density", "section"});
-  link.length = positive(r, "length");
+  link.length = ranged(r, "length", kLength);
   const long modes = r.get_integer("modes", 2);
   if (modes < 0 || modes > 4)
     r.child("modes").fail(fmt::format("must be an integer from 0 (rigid link) to 4, got {}", modes));
@@ -109,18 +154,18 @@ void read_link(const YamlReader& r, LinkParams& link, LinkSectionSpec& sec) {
     r.fail("give either EI and mass_per_length, or E, density and section, not both");
   if (material) {
     sec.given = true;
-    sec.E = positive(r, "E");
-    sec.density = positive(r, "density");
+    sec.E = ranged(r, "E", kYoungsModulus);
+    sec.density = ranged(r, "density", kDensity);
     const YamlReader s = r.child("section");
     s.expect_map({"width", "thickness"});
-    sec.width = positive(s, "width");
-    sec.thickness = positive(s, "thickness");
+    sec.width = ranged(s, "width", kSectionSize);
+    sec.thickness = ranged(s, "thickness", kSectionSize);
     // Bending in the plane of motion: the thin dimension (thickness) lies in that plane.
     link.EI = sec.E * sec.width * std::pow(sec.thickness, 3) / 12.0;
     link.mass_per_length = sec.density * sec.width * sec.thickness;
   } else {
-    link.EI = positive(r, "EI");
-    link.mass_per_length = positive(r, "mass_per_length");
+    link.EI = ranged(r, "EI", kBendingStiffness);
+    link.mass_per_length = ranged(r, "mass_per_length", kMassPerLength);
   }
 }
 
@@ -146,16 +191,16 @@ void read_plant_into(const YamlReader& r, ArmParams& a, std::array<LinkSectionSp
     for (size_t i = 0; i < 2; ++i) {
       const YamlReader h = hubs.item(i);
       h.expect_map({"mass", "inertia", "stator_inertia"});
-      a.hubs[i].mass = non_negative(h, "mass", a.hubs[i].mass);
-      a.hubs[i].inertia = non_negative(h, "inertia", a.hubs[i].inertia);
-      a.hubs[i].stator_inertia = non_negative(h, "stator_inertia", a.hubs[i].stator_inertia);
+      a.hubs[i].mass = ranged(h, "mass", kMass, a.hubs[i].mass);
+      a.hubs[i].inertia = ranged(h, "inertia", kInertia, a.hubs[i].inertia);
+      a.hubs[i].stator_inertia = ranged(h, "stator_inertia", kInertia, a.hubs[i].stator_inertia);
     }
   }
   if (r.has("payload")) {
     const YamlReader pl = r.child("payload");
     pl.expect_map({"mass", "inertia"});
-    a.payload.mass = non_negative(pl, "mass", a.payload.mass);
-    a.payload.inertia = non_negative(pl, "inertia", a.payload.inertia);
+    a.payload.mass = ranged(pl, "mass", kMass, a.payload.mass);
+    a.payload.inertia = ranged(pl, "inertia", kInertia, a.payload.inertia);
   }
   if (r.has("damping")) {
     const YamlReader d = r.child("damping");
@@ -163,19 +208,19 @@ void read_plant_into(const YamlReader& r, ArmParams& a, std::array<LinkSectionSp
     a.damping.modal_zeta = non_negative(d, "modal_zeta", a.damping.modal_zeta);
     if (a.damping.modal_zeta >= 1.0)
       d.child("modal_zeta").fail(fmt::format("must be < 1 (an underdamped structure), got {}", a.damping.modal_zeta));
-    a.damping.joint_viscous = pair_with(d, "joint_viscous", a.damping.joint_viscous, false);
+    a.damping.joint_viscous = ranged_pair(d, "joint_viscous", kViscous, a.damping.joint_viscous);
   }
   if (r.has("actuators")) {
     const YamlReader act = r.child("actuators");
     act.expect_map({"gear_ratio", "torque_constant", "max_current", "efficiency"});
-    a.actuators.gear_ratio = pair_with(act, "gear_ratio", a.actuators.gear_ratio, true);
-    a.actuators.torque_constant = pair_with(act, "torque_constant", a.actuators.torque_constant, true);
-    a.actuators.max_current = pair_with(act, "max_current", a.actuators.max_current, true);
+    a.actuators.gear_ratio = ranged_pair(act, "gear_ratio", kGearRatio, a.actuators.gear_ratio);
+    a.actuators.torque_constant = ranged_pair(act, "torque_constant", kTorqueConstant, a.actuators.torque_constant);
+    a.actuators.max_current = ranged_pair(act, "max_current", kCurrent, a.actuators.max_current);
     a.actuators.efficiency = positive(act, "efficiency", a.actuators.efficiency);
     if (a.actuators.efficiency > 1.0)
       act.child("efficiency").fail(fmt::format("must be in (0, 1], got {}", a.actuators.efficiency));
   }
-  a.joint_limits_deg = pair_with(r, "joint_limits_deg", a.joint_limits_deg, true);
+  a.joint_limits_deg = ranged_pair(r, "joint_limits_deg", kJointLimit, a.joint_limits_deg);
 }
 
 void read_plant(const YamlReader& r, Problem& p) { read_plant_into(r, p.plant, p.sections, true); }
@@ -203,10 +248,10 @@ void read_schedule(const YamlReader& r, Problem& p) {
     step.t = non_negative(s, "t");
     if (step.t <= last_t) s.child("t").fail(fmt::format("step times must increase strictly, got {} after {}", step.t, last_t));
     last_t = step.t;
-    step.payload.mass = non_negative(s, "mass");
+    step.payload.mass = ranged(s, "mass", kMass);
     // Default inertia: the nominal payload's, scaled with the mass (a body of the same shape).
     const double nominal_ratio = p.plant.payload.mass > 0 ? p.plant.payload.inertia / p.plant.payload.mass : 0.0;
-    step.payload.inertia = non_negative(s, "inertia", nominal_ratio * step.payload.mass);
+    step.payload.inertia = ranged(s, "inertia", kInertia, nominal_ratio * step.payload.mass);
     // plant.payload is the payload until the first step (and the mode-shape basis): a step at t = 0
     // that differs gives the initial payload twice, and one of the two would be silently ignored.
     if (step.t == 0.0 && (step.payload.mass != p.plant.payload.mass || step.payload.inertia != p.plant.payload.inertia))
@@ -363,6 +408,11 @@ void read_initial(const YamlReader& r, Problem& p) {
   const long nq = 2 + p.plant.links[0].modes + p.plant.links[1].modes;
   if (r.has("q")) p.q0 = r.get_doubles("q", nq);
   if (r.has("qdot")) p.qdot0 = r.get_doubles("qdot", nq);
+  try {
+    check_initial_configuration(p);
+  } catch (const InputError& e) {
+    r.child("q").fail(e.what());
+  }
 }
 
 void read_lqr(const YamlReader& r, Problem& p) {
@@ -395,6 +445,16 @@ ActorCriticOptions rl_options(const RlSpec& l, std::uint64_t seed) {
   o.max_iterations = static_cast<int>(l.max_iterations);
   o.seed = seed;
   return o;
+}
+
+void check_initial_configuration(const Problem& p) {
+  for (size_t i = 0; i < 2 && i < p.q0.size(); ++i) {
+    const double limit = p.plant.joint_limits_deg[i] * std::numbers::pi / 180.0;
+    if (!(std::abs(p.q0[i]) <= limit))
+      throw InputError(fmt::format("the initial angle of joint {} is {} rad ({:.4g} deg), outside its limit of +-{} deg "
+                                   "(plant.joint_limits_deg; angles are in radians)",
+                                   i + 1, p.q0[i], p.q0[i] * 180.0 / std::numbers::pi, p.plant.joint_limits_deg[i]));
+  }
 }
 
 bool ControllersSpec::defines(const std::string& name) const { return name == "none" || given.count(name) > 0; }

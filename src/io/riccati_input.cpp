@@ -1,7 +1,9 @@
 #include "flexarm/io/riccati_input.hpp"
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -9,6 +11,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/input_file.hpp"
+#include "flexarm/riccati/riccati.hpp"
 
 namespace flexarm {
 namespace {
@@ -58,9 +61,29 @@ RiccatiInput load_riccati_input(const std::string& path) {
     throw InputError(fmt::format("{}:{}: syntax error: {}", path, e.mark.line + 1, e.msg));
   }
   if (!root.IsMap()) throw InputError(fmt::format("{}: must be an object with keys A, B, Q, R", path));
+  // The keys of the CAREX/DAREX collection files (ours read A, B, Q, R, S and X_known; the rest describe
+  // the example), of the shared learning runs, and flexarm's own. Any other key is a typo that would be silently ignored.
+  static const std::set<std::string> known{
+      "name", "collection", "example", "description", "reference", "equation", "n", "m", "p", "params",
+      "A", "B", "C", "Q", "R", "S", "G", "W", "Q0", "X_known", "X_known_source", "X_known_note", "X_partial",
+      "X_stated_BB02AD", "storage",
+      // the learning runs of ../shared/data/rl (their data and printed results are not read here)
+      "id", "computed_here", "paper", "problem", "source", "where_found", "algorithm", "x0", "data",
+      "exploration_noise", "stopping", "printed_output",
+      // flexarm's own
+      "kind", "time_domain", "discount", "discount_rate", "initial_gain_K0"};
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    const std::string key = it->first.IsScalar() ? it->first.Scalar() : "?";
+    if (!it->first.IsScalar() || !known.count(key))
+      throw InputError(fmt::format("{}:{}: unknown key '{}' (flexarm reads A, B, Q, R, S, X_known, kind, "
+                                   "time_domain, discount, discount_rate, initial_gain_K0, and the collection's "
+                                   "descriptive keys)",
+                                   path, it->first.Mark().line + 1, key));
+  }
   RiccatiInput out;
-  out.name = root["name"] && root["name"].IsScalar() ? root["name"].Scalar()
-                                                      : std::filesystem::path(path).stem().string();
+  if (root["name"] && !root["name"].IsScalar())
+    throw InputError(fmt::format("{}:{}: key 'name': must be a string", path, root["name"].Mark().line + 1));
+  out.name = root["name"] ? root["name"].Scalar() : std::filesystem::path(path).stem().string();
   auto& p = out.problem;
   p.A = matrix(root, path, "A", true);
   p.B = matrix(root, path, "B", true);
@@ -86,7 +109,15 @@ RiccatiInput load_riccati_input(const std::string& path) {
     if (!(p.discount > 0 && p.discount <= 1))
       throw InputError(fmt::format("{}: key 'discount': must be in (0, 1], got {}", path, p.discount));
   }
-  if (root["discount_rate"] && !root["discount_rate"].IsNull()) p.discount_rate = root["discount_rate"].as<double>();
+  if (root["discount_rate"] && !root["discount_rate"].IsNull()) {
+    try {
+      p.discount_rate = root["discount_rate"].as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(fmt::format("{}: key 'discount_rate': not a number", path));
+    }
+    if (!(std::isfinite(p.discount_rate) && p.discount_rate >= 0))
+      throw InputError(fmt::format("{}: key 'discount_rate': must be finite and >= 0, got {}", path, p.discount_rate));
+  }
   const Mat X = matrix(root, path, "X_known", false);
   if (X.size()) out.X_known = X;
   out.K0 = matrix(root, path, "initial_gain_K0", false);
@@ -102,6 +133,8 @@ RiccatiInput load_riccati_input(const std::string& path) {
   check(p.R, m, m, "R");
   check(p.S, n, m, "S");
   check(out.K0, m, n, "initial_gain_K0");
+  if (out.X_known) check(*out.X_known, n, n, "X_known");
+  if (const std::string why = invalid_riccati_problem(p); !why.empty()) throw InputError(fmt::format("{}: {}", path, why));
   return out;
 }
 

@@ -95,7 +95,8 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
       for (const auto& u : run.updates.rows) accepted += u[col] > 0.5 ? 1 : 0;
       c["policy_updates"] = {{"file", run.updates_file},
                              {"evaluations", run.updates.rows.size()},
-                             {"accepted", accepted}};
+                             {"accepted", accepted},
+                             {"verdict", accepted > 0 ? "learned" : "not_learned"}};
       if (run.gain.size() == 0) {
         const auto& last = run.updates.rows.back();
         std::vector<double> K(last.end() - 8, last.end());

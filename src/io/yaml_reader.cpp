@@ -50,6 +50,7 @@ void check_keys(const YAML::Node& n, const std::string& file, const std::string&
 }  // namespace
 
 YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
+  require_utf8(text, file);
   std::vector<YAML::Node> docs;
   try {
     docs = YAML::LoadAll(text);

@@ -7,11 +7,13 @@
 #include <limits>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
 #include "riccati/riccati_internal.hpp"
+#include "solvers/lapack.hpp"
 
 namespace flexarm {
 namespace riccati_detail {
@@ -32,37 +34,77 @@ std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status
   }
   d.push_back(pd ? fmt::format("R positive definite, condition {:.3g}", rmax / rmin)
                  : std::string("R singular (positive semi-definite): only the extended-pencil (qz) method applies"));
+  // An indefinite Q - S R^-1 S^T (an H-infinity-like problem) still has a stabilising solution in
+  // many cases, but it is no LQR cost: X need not be >= 0 and u = -K x minimises nothing. Say so.
+  const Mat Qt = pd && p.S.size() ? Mat(p.Q - p.S * Eigen::LDLT<Mat>(p.R).solve(p.S.transpose())) : p.Q;
+  const Eigen::LDLT<Mat> lq(0.5 * (Qt + Qt.transpose()));
+  const double dmax = std::max(lq.vectorD().cwiseAbs().maxCoeff(), 1e-300);
+  if (lq.info() == Eigen::Success && lq.vectorD().minCoeff() < -1e-12 * dmax)
+    d.push_back("warning: Q - S R^-1 S^T is indefinite: a stabilising solution may exist, but it is not the "
+                "optimum of an LQR cost (X need not be positive semi-definite)");
   return d;
 }
 
-/// The PBH test of every non-decaying mode of A (costly: one SVD per mode). A stabilising solution
-/// proves stabilisability, so this only runs to explain a failure.
+/// Is every non-decaying mode of A reachable from B? In O(n^3): one ordered real Schur form
+/// A = U [T11 T12; 0 T22] U^T with the clearly decaying eigenvalues in T11, then the controllability
+/// staircase of the non-decaying part (T22, U2^T B) by column-pivoted Householder QR (AB01OD's
+/// algorithm). Left eigenvectors of T22's eigenvalues are [0, w2], so (A, B) is stabilisable exactly when
+/// (T22, U2^T B) is controllable; a block whose rank falls to 0 (pivots <= 1e-12 (||A|| + ||B||), the old
+/// per-eigenvalue PBH test's threshold) leaves the modes of the trailing block unreachable. The PBH test
+/// it replaces made one complex SVD per mode: 1293 s at n = 400 (issue #14).
 std::vector<std::string> stabilizability(const RiccatiProblem& p, RiccatiStatus& status, std::string& message) {
   std::vector<std::string> d;
   status = RiccatiStatus::kOk;
   const int n = static_cast<int>(p.A.rows());
   const double scale = std::max({p.A.norm(), p.B.norm(), 1e-300});
-  Eigen::EigenSolver<Mat> ea(p.A, false);
-  int unstable = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const std::complex<double> l = ea.eigenvalues()(i);
-    const bool bad = is_continuous(p) ? l.real() >= -1e-10 * (1.0 + std::abs(l)) : std::abs(l) >= 1.0 - 1e-10;
-    if (!bad) continue;
-    ++unstable;
-    Eigen::MatrixXcd PBH(n, n + p.B.cols());
-    PBH << p.A.cast<std::complex<double>>() - l * Eigen::MatrixXcd::Identity(n, n), p.B.cast<std::complex<double>>();
-    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(PBH);
-    const double smin = svd.singularValues()(n - 1);
-    if (smin <= 1e-12 * scale) {
-      status = RiccatiStatus::kNotStabilizable;
-      message = fmt::format("(A, B) is not stabilisable: the mode at lambda = {:.6g}{:+.6g}i is not reachable from B "
-                            "(PBH smallest singular value {:.3g})",
-                            l.real(), l.imag(), smin);
-      d.push_back(message);
-      return d;
-    }
+  Mat T = p.A, U;
+  Vec wr, wi;
+  int decaying = 0;
+  const int info = solvers::real_schur(
+      T, U, wr, wi,
+      is_continuous(p) ? solvers::Select::kClearlyDecayingContinuous : solvers::Select::kClearlyDecayingDiscrete,
+      decaying);
+  if (info != 0) {
+    status = RiccatiStatus::kNumericalFailure;
+    const std::string why = solvers::take_lapack_error();
+    message = fmt::format("the stabilisability test failed: the ordered Schur form of A did not converge (LAPACK "
+                          "dgees INFO = {}{}{})",
+                          info, why.empty() ? "" : ": ", why);
+    d.push_back(message);
+    return d;
   }
-  d.push_back(fmt::format("(A, B) stabilisable ({} {} eigenvalue(s) of A, all reachable)", unstable,
+  const int u = n - decaying;  // the non-decaying modes
+  Mat Au = T.bottomRightCorner(u, u);
+  Mat Bj = U.rightCols(u).transpose() * p.B;  // the current input block of the staircase
+  const double tol = 1e-12 * scale;
+  int reached = 0;
+  while (reached < u) {
+    const int rem = u - reached;
+    const Eigen::ColPivHouseholderQR<Mat> qr(Bj);
+    const Mat R = qr.matrixR().topLeftCorner(std::min<Eigen::Index>(rem, Bj.cols()), Bj.cols());
+    int r = 0;
+    while (r < R.rows() && r < R.cols() && std::abs(R(r, r)) > tol) ++r;
+    if (r == 0) break;
+    // Similarity on the unreached block: rows and columns reached.. of Au.
+    Au.bottomRows(rem).applyOnTheLeft(qr.householderQ().adjoint());
+    Au.rightCols(rem).applyOnTheRight(qr.householderQ());
+    Bj = Au.block(reached + r, reached, rem - r, r);
+    reached += r;
+  }
+  if (reached < u) {
+    const Mat Auc = Au.bottomRightCorner(u - reached, u - reached);
+    Vec ur, ui;
+    const bool got = solvers::eigenvalues(Auc, ur, ui) == 0;
+    const std::complex<double> l = got ? std::complex<double>(ur(0), ui(0)) : std::complex<double>(NAN, NAN);
+    status = RiccatiStatus::kNotStabilizable;
+    message = fmt::format("(A, B) is not stabilisable: {} of the {} {} mode(s) of A are not reachable from B, e.g. "
+                          "lambda = {:.6g}{:+.6g}i (controllability staircase, rank threshold {:.3g})",
+                          u - reached, u, is_continuous(p) ? "non-negative-real-part" : "outside-or-on-the-unit-circle",
+                          l.real(), l.imag(), tol);
+    d.push_back(message);
+    return d;
+  }
+  d.push_back(fmt::format("(A, B) stabilisable ({} {} eigenvalue(s) of A, all reachable)", u,
                           is_continuous(p) ? "non-negative-real-part" : "outside-or-on-the-unit-circle"));
   return d;
 }

@@ -34,7 +34,8 @@ void basis_solution(const Mat& V, int n, DirectSolution& d) {
 bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int selected, int n, RiccatiResult& r) {
   if (info != 0) {
     r.status = RiccatiStatus::kNumericalFailure;
-    r.message = fmt::format("LAPACK {} INFO = {}", routine, info);
+    const std::string why = solvers::take_lapack_error();
+    r.message = fmt::format("LAPACK {} INFO = {}{}{}", routine, info, why.empty() ? "" : ": ", why);
     return false;
   }
   if (selected != n) {

@@ -2,6 +2,7 @@
 // as the fallback), the choice among candidates and the diagnostics; the names of methods and statuses.
 #include "flexarm/riccati/riccati.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -71,6 +72,35 @@ RiccatiProblem normalized(const RiccatiProblem& in) {
   return p;
 }
 
+std::string invalid_riccati_problem(const RiccatiProblem& in) {
+  const auto n = in.A.rows(), m = in.B.cols();
+  if (n == 0 || m == 0) return "empty problem";
+  auto shape = [&](const Mat& M, Eigen::Index r, Eigen::Index c, const char* name) {
+    if (M.rows() != r || M.cols() != c)
+      return fmt::format("{} is {}x{}, expected {}x{}", name, M.rows(), M.cols(), r, c);
+    if (!M.allFinite()) return fmt::format("{} has non-finite entries", name);
+    // Beyond 1e100 the products of the Hamiltonian / symplectic pencil (B R^-1 B^T, A^T X A) and LAPACK's
+    // balancing overflow: say so instead of reporting whatever the NaNs turn into.
+    if (M.size() && M.cwiseAbs().maxCoeff() > 1e100)
+      return fmt::format("{} has an entry of magnitude {:.3g}, beyond the 1e100 flexarm accepts (scale the problem)",
+                         name, M.cwiseAbs().maxCoeff());
+    return std::string();
+  };
+  auto symmetric = [](const Mat& M, const char* name) {
+    if (M.rows() == M.cols() && (M - M.transpose()).cwiseAbs().maxCoeff() > 1e-10 * std::max(1.0, M.cwiseAbs().maxCoeff()))
+      return fmt::format("{} is not symmetric (largest |{}(i,j) - {}(j,i)| = {:.3g})", name, name, name,
+                         (M - M.transpose()).cwiseAbs().maxCoeff());
+    return std::string();
+  };
+  for (const auto& why : {shape(in.A, n, n, "A"), shape(in.B, n, m, "B"), shape(in.Q, n, n, "Q"),
+                          shape(in.R, m, m, "R"), in.S.size() ? shape(in.S, n, m, "S") : std::string(),
+                          symmetric(in.Q, "Q"), symmetric(in.R, "R")})
+    if (!why.empty()) return why;
+  if (!(in.discount > 0 && in.discount <= 1) || !(std::isfinite(in.discount_rate) && in.discount_rate >= 0))
+    return "discount must be in (0, 1] and discount_rate finite and >= 0";
+  return {};
+}
+
 RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   RiccatiResult best;
@@ -78,24 +108,9 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   };
-  const auto n = in.A.rows(), m = in.B.cols();
-  auto shape = [&](const Mat& M, Eigen::Index r, Eigen::Index c, const char* name) {
-    if (M.rows() != r || M.cols() != c)
-      return fmt::format("{} is {}x{}, expected {}x{}", name, M.rows(), M.cols(), r, c);
-    if (!M.allFinite()) return fmt::format("{} has non-finite entries", name);
-    return std::string();
-  };
-  for (const auto& why : {shape(in.A, n, n, "A"), shape(in.B, n, m, "B"), shape(in.Q, n, n, "Q"),
-                          shape(in.R, m, m, "R"), in.S.size() ? shape(in.S, n, m, "S") : std::string()}) {
-    if (!why.empty() || n == 0 || m == 0) {
-      best.status = RiccatiStatus::kInvalidInput;
-      best.message = why.empty() ? "empty problem" : why;
-      return finish(best);
-    }
-  }
-  if (!(in.discount > 0 && in.discount <= 1) || !(in.discount_rate >= 0)) {
+  if (const std::string why = invalid_riccati_problem(in); !why.empty()) {
     best.status = RiccatiStatus::kInvalidInput;
-    best.message = "discount must be in (0, 1] and discount_rate >= 0";
+    best.message = why;
     return finish(best);
   }
   const RiccatiProblem p = normalized(in);
@@ -120,6 +135,17 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       // Stabilisable, yet no stabilising solution found: say which sufficient condition fails
       // (an indefinite Q, or a mode on the boundary that Q does not see).
       r.diagnostics.push_back("the sufficient conditions for a stabilising solution fail: " + *why_not);
+    } else if (r.status == RiccatiStatus::kNoStabilizingSolution || r.status == RiccatiStatus::kBoundaryEigenvalues) {
+      // Theory guarantees a stabilising solution: not finding it is a numerical failure, never
+      // "no stabilising solution" (a random CARE of n = 400 said so; issue #14).
+      r.status = RiccatiStatus::kNumericalFailure;
+      r.message = fmt::format("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
+                              "unobservable mode on the boundary) but {} did not compute it ({}){}",
+                              method_label(r), r.message.empty() ? to_string(r.status) : r.message,
+                              r.condition > 0 ? fmt::format("; the subspace basis U11 has condition {:.3g}: too "
+                                                            "ill-conditioned for this method in double precision",
+                                                            r.condition)
+                                              : std::string());
     }
   };
   const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;

@@ -91,6 +91,10 @@ ModalFit fit_modal_output_error(const ModalLayout& L, const std::vector<Experime
   out.theta = theta0;
   out.extra_x0 = extra_x0;
   const int n = 2 * L.modes;
+  if (experiments.empty()) {  // nothing to fit (size() - 1 below would wrap around)
+    out.message = "no experiment to fit";
+    return out;
+  }
   out.extra_x0.resize(experiments.size() - 1, Vec::Zero(n));
   const int P = L.size();
   int R = 0;

@@ -1,8 +1,13 @@
 #include "solvers/lapack.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <mutex>
+#include <string>
 #include <vector>
+
+#include <fmt/format.h>
 
 extern "C" {
 void openblas_set_num_threads(int);
@@ -25,6 +30,32 @@ void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m
 
 namespace flexarm::solvers {
 namespace {
+thread_local std::string lapack_error;  // XERBLA's last complaint on this thread (take_lapack_error)
+}  // namespace
+}  // namespace flexarm::solvers
+
+// LAPACK's error handler, replacing OpenBLAS's (which prints to stdout) for the whole program: every
+// LAPACK routine, ours, Ceres's or Ipopt's, calls XERBLA through the dynamic symbol the executable
+// exports. The routine then returns INFO < 0 and its caller reports a failure with this message.
+// `len`: Fortran's hidden length, declared int (gfortran passes size_t, OpenBLAS int; the low 32 bits
+// are the length either way).
+extern "C" void xerbla_(const char* name, const int* info, int len) {
+  std::string routine(name, static_cast<size_t>(std::clamp(len, 0, 32)));
+  while (!routine.empty() && routine.back() == ' ') routine.pop_back();
+  flexarm::solvers::lapack_error =
+      fmt::format("LAPACK {}: parameter {} had an illegal value (a NaN, an infinity or an overflow in its input)",
+                  routine, info ? *info : 0);
+}
+
+namespace flexarm::solvers {
+
+std::string take_lapack_error() {
+  std::string e;
+  e.swap(lapack_error);
+  return e;
+}
+
+namespace {
 
 /// OpenBLAS single-threaded unless the user says otherwise (OPENBLAS_NUM_THREADS / OMP_NUM_THREADS):
 /// measured on the 2-core machine (bench_riccati), every CARE of n <= 200 solves 1.4-1.7x faster with
@@ -40,6 +71,10 @@ void single_threaded_blas() {
 int lhp2(const double* wr, const double* /*wi*/) { return *wr < 0.0 ? 1 : 0; }
 int disk2(const double* wr, const double* wi) { return (*wr) * (*wr) + (*wi) * (*wi) < 1.0 ? 1 : 0; }
 int none2(const double*, const double*) { return 0; }
+int decaying_c2(const double* wr, const double* wi) {
+  return *wr < -1e-10 * (1.0 + std::hypot(*wr, *wi)) ? 1 : 0;
+}
+int decaying_d2(const double* wr, const double* wi) { return std::hypot(*wr, *wi) < 1.0 - 1e-10 ? 1 : 0; }
 // Generalized: lambda = (ar + i ai) / b. An infinite eigenvalue (b = 0) is never selected.
 int lhp3(const double* ar, const double* /*ai*/, const double* b) { return *b != 0.0 && (*ar) * (*b) < 0.0 ? 1 : 0; }
 int disk3(const double* ar, const double* ai, const double* b) {
@@ -56,7 +91,14 @@ int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected) {
   wr.resize(n);
   wi.resize(n);
   const char jobvs = 'V', sort = sel == Select::kNone ? 'N' : 'S';
-  lapack_select2 f = sel == Select::kOpenLeftHalfPlane ? lhp2 : sel == Select::kOpenUnitDisk ? disk2 : none2;
+  lapack_select2 f = none2;
+  switch (sel) {
+    case Select::kOpenLeftHalfPlane: f = lhp2; break;
+    case Select::kOpenUnitDisk: f = disk2; break;
+    case Select::kClearlyDecayingContinuous: f = decaying_c2; break;
+    case Select::kClearlyDecayingDiscrete: f = decaying_d2; break;
+    case Select::kNone: break;
+  }
   std::vector<int> bwork(static_cast<size_t>(n));
   int info = 0, lwork = -1;
   double wq = 0.0;

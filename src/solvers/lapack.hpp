@@ -1,15 +1,25 @@
 #pragma once
 // Private adapter: LAPACK (OpenBLAS's build) for what Eigen lacks — the *ordered* real Schur and
 // generalized Schur (QZ) decompositions, and the triangular Sylvester solver.
+#include <string>
+
 #include "flexarm/core/types.hpp"
 
 namespace flexarm::solvers {
+
+/// LAPACK's complaint about an argument (its XERBLA, e.g. "DGEBAL: parameter 3 had an illegal value",
+/// typically a NaN or an overflow reaching a routine), recorded on this thread since the last call and
+/// cleared; empty when none. flexarm defines XERBLA itself (src/solvers/lapack.cpp), so the message is
+/// never printed on stdout (where OpenBLAS's would break --json) but reported in a result's message.
+std::string take_lapack_error();
 
 /// Which eigenvalues an ordered decomposition moves to the top-left block.
 enum class Select {
   kNone,               ///< no ordering
   kOpenLeftHalfPlane,  ///< Re(lambda) < 0
   kOpenUnitDisk,       ///< |lambda| < 1
+  kClearlyDecayingContinuous,  ///< Re(lambda) < -1e-10 (1 + |lambda|): the stabilisability test's margin
+  kClearlyDecayingDiscrete,    ///< |lambda| < 1 - 1e-10
 };
 
 /// A = U T U^T, T quasi-triangular, the selected eigenvalues first (dgees). On return A holds T.

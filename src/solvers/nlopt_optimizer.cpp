@@ -45,8 +45,7 @@ double to_unit(const SearchSpace& sp, Eigen::Index i, double x) {
                        : (x - sp.lower(i)) / (sp.upper(i) - sp.lower(i));
 }
 
-double callback(unsigned n, const double* z, double* grad, void* data) {
-  auto* c = static_cast<Context*>(data);
+double evaluate(unsigned n, const double* z, double* grad, Context* c) {
   if (grad)
     for (unsigned i = 0; i < n; ++i) grad[i] = 0.0;  // derivative-free algorithms only (checked)
   EvaluationRecord e;
@@ -84,6 +83,19 @@ double callback(unsigned n, const double* z, double* grad, void* data) {
   const double v = e.value;
   c->out->history.push_back(std::move(e));
   return v;
+}
+
+/// NLopt's objective: no exception may cross its C frames. One that escapes evaluate() (from the
+/// bookkeeping around the objective, e.g. an allocation) stops the search and reaches the caller.
+double callback(unsigned n, const double* z, double* grad, void* data) noexcept {
+  auto* c = static_cast<Context*>(data);
+  try {
+    return evaluate(n, z, grad, c);
+  } catch (...) {
+    if (!c->abort) c->abort = std::current_exception();
+    nlopt_force_stop(c->opt);
+    return HUGE_VAL;
+  }
 }
 
 const char* result_name(nlopt_result r) {

@@ -547,7 +547,10 @@ TEST(Cli, IdentifyBadLogsGiveAClearErrorAndNoOutput) {
   check("empty.csv", "", "--inputs u --outputs y", "empty file");
   check("missing.csv", good, "--inputs u --outputs z", "'z': no such column");
   std::string nan = good;
-  nan.replace(nan.find("\n0.05,"), 6, "\n0.05,nan,");
+  {  // the u cell of the row at t = 0.05 (row 7) becomes nan
+    const size_t u0 = nan.find("\n0.05,") + 6, u1 = nan.find(',', u0);
+    nan.replace(u0, u1 - u0, "nan");
+  }
   check("nan.csv", nan, "--inputs u --outputs y", ":7: column 'u': not finite");
   std::string zero = good;
   zero.replace(zero.find("\n0.05,"), 6, "\n0.04,");

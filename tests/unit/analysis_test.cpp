@@ -167,7 +167,9 @@ TEST(LinearSystem, CollocatedZerosOfTheArmAreItsLockedJointFrequencies) {
   ASSERT_EQ(fz.size(), fp.size());
   for (size_t k = 0; k < fp.size(); ++k) {
     EXPECT_LT(fz[k], fp[k]) << k;  // zero below its pole
-    if (k > 0) EXPECT_GT(fz[k], fp[k - 1]) << k;
+    if (k > 0) {
+      EXPECT_GT(fz[k], fp[k - 1]) << k;
+    }
   }
   // Every mode is controllable from the torques and observable from the joint angles.
   for (const auto& t : pbh_tests(sys)) {

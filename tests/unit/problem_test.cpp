@@ -113,7 +113,7 @@ TEST_P(BadProblem, GivesAClearMessage) {
 INSTANTIATE_TEST_SUITE_P(
     Files, BadProblem,
     ::testing::Values(
-        BadCase{"negative_EI.yaml", {":4:", "plant.links[1].EI", "must be positive", "-1"}},
+        BadCase{"negative_EI.yaml", {":4:", "plant.links[1].EI", "must be in [1e-06, 1e+09] N m^2", "-1"}},
         BadCase{"unknown_key.yaml", {":5:", "plant.payload.inertai", "unknown key 'inertai'", "inertia"}},
         BadCase{"wrong_type.yaml", {":3:", "plant.links[0].length", "must be a number", "half a metre"}},
         BadCase{"missing_links.yaml", {":2:", "key 'plant'", "missing required key 'links'"}},
@@ -124,9 +124,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"fractional_modes.yaml", {":4:", "plant.links[1].modes", "integer", "1.5"}},
         BadCase{"ei_and_material.yaml", {":3:", "plant.links[0]", "not both"}},
         BadCase{"material_without_section.yaml", {":3:", "plant.links[0]", "missing required key 'section'"}},
-        BadCase{"negative_hub_inertia.yaml", {":7:", "plant.hubs[1].inertia", ">= 0", "-0.1"}},
+        BadCase{"negative_hub_inertia.yaml", {":7:", "plant.hubs[1].inertia", "[0, 10000] kg m^2", "-0.1"}},
         BadCase{"unsorted_schedule.yaml", {":8:", "payload_schedule[2].t", "increase strictly", "10"}},
-        BadCase{"negative_payload.yaml", {":7:", "payload_schedule[1].mass", ">= 0", "-0.2"}},
+        BadCase{"negative_payload.yaml", {":7:", "payload_schedule[1].mass", "[0, 10000] kg", "-0.2"}},
         BadCase{"zero_control_period.yaml", {":5:", "simulation.control_period", "must be positive", "0"}},
         BadCase{"rtol_too_big.yaml", {":5:", "simulation.rtol", "< 1", "2"}},
         BadCase{"syntax_error.yaml", {":4:", "YAML syntax error"}},
@@ -149,6 +149,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"hex_number.yaml", {":3:", "plant.links[0].EI", "decimal", "0x10"}},
         BadCase{"octal_seed.yaml", {":1:", "seed", "leading zeros", "010"}},
         BadCase{"map_as_key.yaml", {":5:", "plant", "plain name"}},
+        // Physical ranges (problems/README.md): absurd values are refused before they become a 1e148 Hz mode.
+        BadCase{"tiny_EI.yaml", {":3:", "plant.links[0].EI", "[1e-06, 1e+09] N m^2", "1e-300"}},
+        BadCase{"huge_length.yaml", {":3:", "plant.links[0].length", "[0.001, 100] m", "1e+308"}},
+        BadCase{"huge_hub_inertia.yaml", {":6:", "plant.hubs[0].inertia", "[0, 10000] kg m^2", "1e+308"}},
+        BadCase{"huge_payload.yaml", {":5:", "plant.payload.mass", "[0, 10000] kg", "1e+30"}},
+        BadCase{"zero_joint_limit.yaml", {":5:", "plant.joint_limits_deg[1]", "(0, 180] deg", "got 0"}},
+        BadCase{"tiny_section.yaml", {":3:", "plant.links[0].section.thickness", "[1e-06, 1] m", "1e-300"}},
+        BadCase{"huge_current.yaml", {":5:", "plant.actuators.max_current[0]", "[1e-06, 10000] A", "1e+300"}},
+        BadCase{"initial_angle_beyond_limit.yaml", {":6:", "initial_state.q", "joint 1 is 100 rad", "+-90 deg"}},
+        BadCase{"non_utf8_name.yaml", {":1:12:", "not valid UTF-8", "0xFF"}},
         BadCase{"unknown_inertia_expansion.yaml",
                 {":4:", "plant.inertia_expansion", "'consistent' or 'de_luca_siciliano'", "literal"}}),
     [](const ::testing::TestParamInfo<BadCase>& param_info) {

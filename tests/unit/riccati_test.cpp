@@ -3,10 +3,12 @@
 #include "flexarm/riccati/riccati.hpp"
 
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include "test_support.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 #include <cmath>
 #include <cstdlib>
@@ -161,6 +163,55 @@ TEST(Riccati, RandomProblemsAgreeAcrossMethods) {
     }
     EXPECT_LE(a.residual_rel, 1e-12) << trial;
   }
+}
+
+// The stabilisability test (ordered Schur + controllability staircase, O(n^3)) on a plant with one
+// hidden unreachable unstable mode, in both time domains: A = V diag(A0, lambda) V^T, B = V [B0; 0] with
+// a random orthogonal V, so no entry of A or B shows the mode. Not stabilisable, the mode named; the
+// same plant with the last row of B non-zero is stabilisable and solved.
+TEST(Riccati, AHiddenUnreachableUnstableModeIsFoundAndNamed) {
+  std::mt19937 g(11);
+  const int n = 80, m = 3;
+  for (const bool discrete : {false, true}) {
+    const double lambda = discrete ? 1.7 : 0.7;
+    Mat A = Mat::Zero(n, n);
+    A.topLeftCorner(n - 1, n - 1) = random_matrix(g, n - 1, n - 1) * (discrete ? 0.1 : 1.0);
+    A(n - 1, n - 1) = lambda;
+    Mat B = random_matrix(g, n, m);
+    B.row(n - 1).setZero();
+    const Eigen::HouseholderQR<Mat> qr(random_matrix(g, n, n));
+    const Mat V = qr.householderQ();
+    RiccatiProblem p;
+    p.domain = discrete ? TimeDomain::kDiscrete : TimeDomain::kContinuous;
+    p.A = V * A * V.transpose();
+    p.B = V * B;
+    p.Q = Mat::Identity(n, n);
+    p.R = Mat::Identity(m, m);
+    const auto r = solve_riccati(p);
+    EXPECT_EQ(r.status, RiccatiStatus::kNotStabilizable) << r.message;
+    EXPECT_NE(r.message.find(fmt::format("lambda = {:.6g}", lambda)), std::string::npos) << r.message;
+    EXPECT_NE(r.message.find("1 of the"), std::string::npos) << r.message;
+    B.row(n - 1).setConstant(0.3);
+    p.B = V * B;
+    const auto s2 = solve_riccati(p);
+    EXPECT_TRUE(s2.ok()) << s2.message;
+  }
+}
+
+// LAPACK's argument errors go to flexarm's XERBLA (src/solvers/lapack.cpp), never to stdout, where
+// OpenBLAS's own handler printed "** On entry to DGEEV parameter number 3 ..." into --json output.
+extern "C" void dgeev_(const char*, const char*, const int*, double*, const int*, double*, double*, double*,
+                       const int*, double*, const int*, double*, const int*, int*, size_t, size_t);
+TEST(Riccati, LapackArgumentErrorsAreNotPrintedOnStdout) {
+  const char no = 'N';
+  const int n = -1, one = 1, lwork = 1;
+  double a = 0, wr = 0, wi = 0, v = 0, work = 0;
+  int info = 0;
+  ::testing::internal::CaptureStdout();
+  dgeev_(&no, &no, &n, &a, &one, &wr, &wi, &v, &one, &v, &one, &work, &lwork, &info, 1, 1);
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(info, -3);  // N < 0: the routine refused, through XERBLA
+  EXPECT_EQ(out, "");
 }
 
 // Discrete time with an unstable A and no K0 given: the discount-continuation gain must stabilise, and
@@ -387,14 +438,20 @@ TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
       ++refused;
       return;
     }
-    const double agree = (ip.X - direct.X).norm() / direct.X.norm();
+    // NaN when Ipopt returned no X (a failed run): the comparison below then counts it as not agreed.
+    const double agree = ip.X.rows() == direct.X.rows() && ip.X.cols() == direct.X.cols()
+                             ? (ip.X - direct.X).norm() / direct.X.norm()
+                             : NAN;
+    if (ip.ok()) {
+      EXPECT_EQ(ip.X.rows(), direct.X.rows()) << name << ": ok without a solution";
+    }
     std::printf("%-28s ipopt %-22s iterations %3d agreement %.2e residual %.2e\n", name.c_str(), to_string(ip.status),
                 ip.iterations, agree, ip.residual_rel);
     if (ip.ok() && agree <= 1e-9) {
       ++agreed;
     } else {
       // the only acceptable other outcome is a status that says why (never a wrong "ok")
-      EXPECT_FALSE(ip.ok() && agree > 1e-9) << "ok but disagrees by " << agree;
+      EXPECT_FALSE(ip.ok() && !(agree <= 1e-9)) << "ok but disagrees by " << agree;
     }
   });
   std::printf("ipopt-p agreed on %d problems, refused %d (no stabilising K0)\n", agreed, refused);

@@ -14,7 +14,12 @@ constexpr std::uintmax_t kMaxDataInputBytes = 4ull << 30;   ///< logs and profil
 /// @throws InputError naming `path` and `what` when it is missing, not a regular file, or too large.
 std::ifstream open_input(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
 
-/// The whole file as text (through open_input).
+/// The whole file as text (through open_input), which must be valid UTF-8 (require_utf8).
 std::string read_input_text(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
+
+/// @throws InputError "where:line:column: not valid UTF-8 (byte 0x..)" unless `text` is well-formed UTF-8
+/// (no overlong forms, no surrogates, nothing above U+10FFFF). Every name read from a file ends up in
+/// JSON results, whose writer refuses anything else.
+void require_utf8(const std::string& text, const std::string& where);
 
 }  // namespace flexarm

@@ -137,6 +137,11 @@ Problem load_problem(const std::string& path);
 /// The same from YAML text; `source` names it in errors (and becomes Problem::source).
 Problem load_problem_text(const std::string& text, const std::string& source);
 
+/// The initial configuration q0 (if given) within the joint limits, |theta_i| <= joint_limits_deg[i]:
+/// the limits bound the reference too, and an arm started outside them is a typo (radians for degrees).
+/// @throws InputError naming the joint, its value and the limit.
+void check_initial_configuration(const Problem& problem);
+
 /// The fully resolved problem (every default filled in) as YAML that load_problem() reads back.
 std::string to_yaml(const Problem& problem);
 

@@ -86,6 +86,11 @@ struct RiccatiResult {
   bool ok() const { return status == RiccatiStatus::kOk; }
 };
 
+/// Why `problem` cannot be solved as given, or empty: shapes, non-finite entries, entries beyond 1e100
+/// (the pencils would overflow), Q or R not symmetric (to 1e-10 relative), a discount out of range.
+/// solve_riccati returns status invalid_input with this message; readers refuse the file with it.
+std::string invalid_riccati_problem(const RiccatiProblem& problem);
+
 /// Solves the problem with the chosen method (auto: refined Schur, refined QZ as the fallback;
 /// ipopt-p: riccati/ipopt_lqr.hpp after the same up-front checks).
 RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions& options = {});

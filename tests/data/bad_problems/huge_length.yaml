@@ -1,0 +1,4 @@
+plant:
+  links:
+    - {length: 1.0e308, mass_per_length: 0.2, EI: 1.0, modes: 2}
+    - {length: 0.5, mass_per_length: 0.2, EI: 1.0, modes: 2}
