@@ -48,7 +48,8 @@ flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
                   Cli.TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm
                   Cli.TuneShardsRunWithXargsAndMergedEqualTheSingleRun Cli.AnInterruptedRunLeavesNothingAndStopsItsGnuplots
-                  Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete)
+                  Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete
+                  Cli.AFullDiskIsAnErrorThatLeavesNothingOrAResumableJournal)
 add_dependencies(cli_test flexarm)
 
 

@@ -18,6 +18,7 @@
 #include "cli/problem_options.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
+#include "flexarm/io/output_lock.hpp"
 #include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/io/run_output.hpp"
@@ -142,17 +143,32 @@ int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vecto
   auto printer = progress_printer(a.progress);
   opt.on_evaluation = [&](const TuneProgress& p) {
     if (!journal) {  // the first evaluation is the (feasible) start point: create the run directory now
-      fs::create_directories(dir);
-      write_file_atomic(dir / "job.yaml", to_yaml(job));
-      write_file_atomic(dir / "run.json", tune_run_json(info));
-      write_file_atomic(dir / "versions.json", versions_json());
-      write_file_atomic(dir / "problem.resolved.yaml", to_yaml(job.base));
-      journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), std::vector<JournalEntry>{});
+      try {
+        fs::create_directories(dir);
+        write_file_atomic(dir / "job.yaml", to_yaml(job));
+        write_file_atomic(dir / "run.json", tune_run_json(info));
+        write_file_atomic(dir / "versions.json", versions_json());
+        write_file_atomic(dir / "problem.resolved.yaml", to_yaml(job.base));
+        journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), std::vector<JournalEntry>{});
+      } catch (...) {  // a run directory without its journal cannot be resumed: leave nothing
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+        throw;
+      }
     }
     if (!p.entry->eval.replayed) journal->append(*p.entry);
     printer(p);
   };
-  const TuneResult r = run_tune(job, opt);
+  const TuneResult r = [&] {
+    try {
+      return run_tune(job, opt);
+    } catch (const OutputError& e) {
+      if (!journal) throw;
+      throw OutputError(fmt::format("{}; the journal keeps every evaluation before it: free space, then flexarm tune "
+                                    "--resume {}",
+                                    e.what(), dir.string()));
+    }
+  }();
   const TuneWritten w = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
   print_result(job, r, dir, w, a.json, a.progress);
   return r.status == TuneStatus::kOk ? kExitOk : kExitNotOk;
@@ -172,6 +188,7 @@ int execute_tune(const TuneArgs& a) {
     if (!fs::is_regular_file(dir / "job.yaml") || !fs::is_regular_file(dir / "journal.jsonl"))
       throw InputError(fmt::format("--resume {}: not a flexarm tune run directory (no job.yaml and journal.jsonl)",
                                    dir.string()));
+    const OutputLock lock(dir);  // a second --resume of this folder would redo the same evaluations
     const TuneJob job = load_tune_job_text(read_text(dir / "job.yaml"), (dir / "job.yaml").string(), dir.string());
     const TuneRunInfo stored = read_tune_run_json(dir / "run.json");
     info.shard_index = stored.shard_index;
@@ -218,6 +235,7 @@ int execute_tune(const TuneArgs& a) {
     throw InputError(fmt::format("--out {}: exists and is not empty (continue a run with --resume {})", dir.string(),
                                  dir.string()));
   }
+  const OutputLock lock(dir);  // held until the run ends: one writer per run directory
   return run_in(job, dir, info, {}, a);
 }
 

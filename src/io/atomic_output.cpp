@@ -1,6 +1,10 @@
 #include "flexarm/io/atomic_output.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <chrono>
 #include <ctime>
@@ -10,6 +14,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/interrupt_cleanup.hpp"
+#include "flexarm/io/output_lock.hpp"
 
 namespace flexarm {
 namespace fs = std::filesystem;
@@ -27,12 +32,20 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
       throw OutputError(fmt::format("{}: write failed (disk full?)", tmp.string()));
     }
   }
+  try {
+    sync_path(tmp);  // the data on disk before the name points at it (a crash leaves old or new, never empty)
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
-    throw InputError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
+    throw OutputError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
   }
+  sync_path(path.parent_path().empty() ? fs::path(".") : path.parent_path());
 }
 
 ExistingOutputError::ExistingOutputError(fs::path p, bool not_folder)
@@ -66,6 +79,7 @@ std::string path_component(const std::string& name) {
 StagedDirectory::StagedDirectory(fs::path final_path, ExistingOutput existing)
     : final_(std::move(final_path)), existing_(existing) {
   check_output_folder(final_, existing_);
+  lock_ = std::make_unique<OutputLock>(final_);
   staging_ = final_.string() + fmt::format(".tmp-{}", ::getpid());
   std::error_code ec;
   fs::remove_all(staging_, ec);
@@ -93,6 +107,18 @@ void StagedDirectory::commit() {
     throw InputError(fmt::format("{}: appeared and is not empty while this run worked; its results are in {}",
                                  final_.string(), staging_.string()));
   }
+  // Every file of the run on disk before the folder gets its final name: one syncfs for the whole
+  // file system (batched: a run writes dozens of files; gnuplot's figures included), then the rename
+  // and an fsync of the parent folder for the new name.
+  {
+    const int fd = ::open(staging_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    const int rc = fd >= 0 ? ::syncfs(fd) : -1;
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    if (rc != 0)
+      throw OutputError(fmt::format("{}: cannot write the results to disk (syncfs): {}", staging_.string(),
+                                    std::strerror(err)));
+  }
   if (fs::exists(final_)) {
     old = final_.string() + fmt::format(".old-{}", ::getpid());
     fs::remove_all(old, ec);
@@ -107,6 +133,9 @@ void StagedDirectory::commit() {
   }
   committed_ = true;
   if (!old.empty()) fs::remove_all(old, ec);
+  const fs::path parent = fs::absolute(final_, ec).parent_path();
+  sync_path(parent);
+  lock_.reset();
 }
 
 fs::path new_run_path(const fs::path& root, const std::string& name) {

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/process.hpp"
 
@@ -39,6 +42,55 @@ std::string header(const std::string& png, int w, int h) {
 }
 
 bool has(const ControllerRun& r, const std::string& c) { return r.result.log.column(c) >= 0; }
+
+/// The figures a script draws: every `set output '<path>'`, relative to `dir` (gnuplot's working folder).
+std::vector<fs::path> outputs_of(const std::string& script, const fs::path& dir) {
+  std::vector<fs::path> out;
+  const std::string key = "set output '";
+  for (size_t pos = script.find(key); pos != std::string::npos; pos = script.find(key, pos + 1)) {
+    const size_t b = pos + key.size(), e = script.find('\'', b);
+    if (e != std::string::npos) out.push_back(dir / script.substr(b, e - b));
+  }
+  return out;
+}
+
+/// A PNG is complete when it ends with the IEND chunk (its last 12 bytes: length 0, "IEND", the CRC
+/// AE 42 60 82): a full disk leaves a 0-byte or cut file, which gnuplot does not always report.
+bool complete_png(const fs::path& png) {
+  std::error_code ec;
+  const auto size = fs::file_size(png, ec);
+  if (ec || size < 12) return false;
+  std::ifstream in(png, std::ios::binary);
+  in.seekg(-8, std::ios::end);
+  char tail[8] = {};
+  in.read(tail, 8);
+  return in && std::string(tail, 8) == std::string("IEND\xAE\x42\x60\x82", 8);
+}
+
+/// The last lines of gnuplot's log (the staged folder holding it is removed with a failed run).
+std::string gnuplot_messages(const fs::path& log) {
+  std::ifstream in(log);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  if (text.empty()) return "none";
+  if (text.size() > 300) text = "..." + text.substr(text.size() - 300);
+  for (auto& c : text)
+    if (c == '\n') c = ' ';
+  return text;
+}
+
+/// Every figure drawn and complete, or OutputError naming those that are not: a result folder never
+/// holds a half-written figure beside an "ok" (the staged run is then removed, nothing is left).
+void require_figures(const std::vector<fs::path>& pngs, const fs::path& log) {
+  std::vector<std::string> bad;
+  for (const auto& p : pngs)
+    if (!complete_png(p)) bad.push_back(p.filename().string());
+  if (!bad.empty())
+    throw OutputError(fmt::format("{} figure(s) missing or incomplete ({}{}): disk full, or gnuplot failed (its "
+                                  "messages: {}); --no-plots skips the figures",
+                                  bad.size(), fmt::join(bad.begin(), bad.begin() + std::min<size_t>(bad.size(), 4), ", "),
+                                  bad.size() > 4 ? ", ..." : "", gnuplot_messages(log)));
+}
 
 }  // namespace
 
@@ -103,9 +155,12 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   std::vector<std::string> scripts;
   // Paths in the scripts are relative to the run directory and gnuplot runs there, so that the scripts
   // still work after the staged directory is renamed into place.
+  std::vector<fs::path> pngs;
   auto add = [&](const std::string& name, const std::string& text) {
-    write_file_atomic(pd / (name + ".gp"), relative_to(dir.path(), text));
+    const std::string script = relative_to(dir.path(), text);
+    write_file_atomic(pd / (name + ".gp"), script);
     scripts.push_back("plots/" + name + ".gp");
+    for (auto& png : outputs_of(script, dir.path())) pngs.push_back(std::move(png));
   };
   // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
   // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
@@ -184,15 +239,18 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   const fs::path log = dir.path() / "plots" / "gnuplot.log";
   const ChildProcess a = start_program(half[0], dir.path(), log), b = start_program(half[1], dir.path(), log);
   const int sa = wait_program(a), sb = wait_program(b);
+  require_figures(pngs, log);
   if (sa != 0 || sb != 0) return "gnuplot failed (see plots/gnuplot.log)";
   return {};
 }
 
 std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
   if (!program_on_path("gnuplot")) return "gnuplot not found: no figure";
-  write_file_atomic(dir / (name + ".gp"), relative_to(dir, script));
-  if (wait_program(start_program({"gnuplot", name + ".gp"}, dir, dir / "gnuplot.log")) != 0)
-    return "gnuplot failed (see gnuplot.log)";
+  const std::string text = relative_to(dir, script);
+  write_file_atomic(dir / (name + ".gp"), text);
+  const int status = wait_program(start_program({"gnuplot", name + ".gp"}, dir, dir / "gnuplot.log"));
+  require_figures(outputs_of(text, dir), dir / "gnuplot.log");
+  if (status != 0) return "gnuplot failed (see gnuplot.log)";
   return {};
 }
 

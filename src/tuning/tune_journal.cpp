@@ -1,6 +1,9 @@
 #include "flexarm/tuning/tune_journal.hpp"
 
+#include <unistd.h>
+
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -123,13 +126,25 @@ JournalWriter::JournalWriter(const std::string& path, const std::vector<JournalE
 }
 
 JournalWriter::~JournalWriter() {
-  if (file_) std::fclose(file_);
+  if (file_) {
+    ::fdatasync(::fileno(file_));  // the last lines (a destructor cannot report; append() did for the others)
+    std::fclose(file_);
+  }
 }
 
 void JournalWriter::append(const JournalEntry& e) {
   const std::string line = journal_line(e) + "\n";
   if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
     throw OutputError(fmt::format("{}: cannot write the journal: {}", path_, std::strerror(errno)));
+  // Durable in batches: fdatasync at most once per second (an evaluation of the paper's jobs takes
+  // ~0.1-1 s; a sync per line would cost more than a fast job's evaluations). A crash of the machine
+  // loses at most the last second of evaluations, which --resume recomputes; a killed process loses none.
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_sync_ >= std::chrono::seconds(1)) {
+    if (::fdatasync(::fileno(file_)) != 0)
+      throw OutputError(fmt::format("{}: cannot write the journal to disk: {}", path_, std::strerror(errno)));
+    last_sync_ = now;
+  }
 }
 
 }  // namespace flexarm

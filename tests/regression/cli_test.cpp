@@ -1415,3 +1415,100 @@ TEST(Cli, InputFilesMustBeRegularAndCsvCellsStrict) {
 
 }  // namespace
 }  // namespace flexarm
+
+// ---- full disks and concurrent writers (issue #14) ----
+
+#include "flexarm/io/output_lock.hpp"
+
+namespace flexarm {
+namespace {
+
+/// A tmpfs of `size` mounted at `dir` for the life of the object (root only: the test skips otherwise).
+struct SmallDisk {
+  fs::path dir;
+  bool mounted{false};
+  SmallDisk(fs::path d, const std::string& size) : dir(std::move(d)) {
+    fs::create_directories(dir);
+    mounted = ::geteuid() == 0 &&
+              std::system(fmt::format("mount -t tmpfs -o size={} tmpfs '{}' 2>/dev/null", size, dir.string()).c_str()) == 0;
+  }
+  void resize(const std::string& size) const {
+    ASSERT_EQ(std::system(fmt::format("mount -o remount,size={} '{}'", size, dir.string()).c_str()), 0);
+  }
+  std::vector<std::string> entries() const {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+    return out;
+  }
+  ~SmallDisk() {
+    if (mounted) std::system(fmt::format("umount '{}'", dir.string()).c_str());
+  }
+};
+
+// A disk that fills while the log is written, or while the figures are drawn: exit 2 with the cause,
+// and nothing left (no results folder, no staging folder, no lock, no 0-byte PNG). A tuning run whose
+// journal append fails stops with exit 2 and says how to continue; after space is freed, --resume ends
+// where the uninterrupted run ends (the torn last line dropped).
+TEST(Cli, AFullDiskIsAnErrorThatLeavesNothingOrAResumableJournal) {
+  const fs::path root = scratch("full_disk");
+  for (const auto& [size, cause] : {std::pair{"16k", "disk full"}, std::pair{"600k", "figure(s) missing or incomplete"}}) {
+    SmallDisk disk(root / size, size);
+    if (!disk.mounted) GTEST_SKIP() << "needs root to mount a small tmpfs (mount -t tmpfs -o size=16k)";
+    const CmdResult r = run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 5 --out " +
+                            (disk.dir / "run").string());
+    EXPECT_EQ(r.code, 2) << size << ": " << r.out;
+    EXPECT_NE(r.out.find(cause), std::string::npos) << size << ": " << r.out;
+    EXPECT_TRUE(disk.entries().empty()) << size << ": left " << fmt::format("{}", fmt::join(disk.entries(), " "));
+  }
+  const std::string job = kSource + "/problems/tune/rigid_ct_lqr.yaml --max-evaluations 30 --no-plots --json";
+  const CmdResult ref = run("tune " + job + " --out " + (root / "ref").string());
+  ASSERT_EQ(ref.code, 0) << ref.out;
+  SmallDisk disk(root / "tune", "40k");
+  ASSERT_TRUE(disk.mounted);
+  const CmdResult r = run("tune " + job + " --out " + (disk.dir / "t").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("cannot write the journal"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--resume"), std::string::npos) << r.out;
+  disk.resize("4M");
+  const CmdResult resumed = run("tune --resume " + (disk.dir / "t").string() + " --no-plots --json");
+  ASSERT_EQ(resumed.code, 0) << resumed.out;
+  const auto a = nlohmann::json::parse(ref.out.substr(ref.out.find('{')));
+  const auto b = nlohmann::json::parse(resumed.out.substr(resumed.out.find('{')));
+  EXPECT_EQ(a["best"], b["best"]);
+  EXPECT_EQ(a["value"], b["value"]);
+}
+
+// One writer per output: while another process holds the lock of an --out folder (here this test,
+// through the same OutputLock the CLI takes), a run into it and a --resume of it are refused at once
+// (exit 2, naming the lock) and write nothing.
+TEST(Cli, ASecondWriterOfTheSameOutputIsRefused) {
+  const fs::path root = scratch("locks");
+  fs::create_directories(root);
+  {
+    const OutputLock held(root / "run");
+    const CmdResult r = run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 0.1 --no-plots --out " +
+                            (root / "run").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("another flexarm process is writing there now"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(root / "run"));
+  }
+  const std::string job = kSource + "/problems/tune/rigid_ct_lqr.yaml --max-evaluations 3 --no-plots";
+  ASSERT_EQ(run("tune " + job + " --out " + (root / "t").string()).code, 0);
+  const auto before = slurp(root / "t" / "journal.jsonl");
+  {
+    const OutputLock held(root / "t");
+    const CmdResult r = run("tune --resume " + (root / "t").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("t.lock"), std::string::npos) << r.out;
+  }
+  EXPECT_EQ(slurp(root / "t" / "journal.jsonl"), before);
+  EXPECT_FALSE(fs::exists(root / "t.lock"));  // released and removed with its holder
+  // Without a holder the lock is free again: a run into a fresh folder works and leaves no lock file.
+  const CmdResult ok = run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 0.1 --no-plots --out " +
+                           (root / "run").string());
+  EXPECT_EQ(ok.code, 0) << ok.out;
+  EXPECT_FALSE(fs::exists(root / "run.lock"));
+}
+
+}  // namespace
+}  // namespace flexarm

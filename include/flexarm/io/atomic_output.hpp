@@ -2,13 +2,17 @@
 /// @file Output that never leaves partial results: files are written to a temporary name and renamed;
 /// a run directory is filled under a temporary name and renamed into place on commit().
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/output_lock.hpp"
 
 namespace flexarm {
 
-/// Writes `content` to `path` via a temporary file in the same folder and a rename.
+/// Writes `content` to `path` via a temporary file in the same folder, fsync and a rename (then an
+/// fsync of the folder): after a crash the file has its old or its new content, never a torn one.
+/// @throws OutputError naming the path when it cannot be written (disk full, read-only).
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
 
 /// What to do with an existing, non-empty output folder.
@@ -26,7 +30,9 @@ class ExistingOutputError : public InputError {
   bool not_a_folder;
 };
 
-/// A run directory staged under `<final>.tmp-<pid>`; removed unless commit() is called.
+/// A run directory staged under `<final>.tmp-<pid>`; removed unless commit() is called. Holds the
+/// output's lock (io/output_lock.hpp) from construction to commit; commit() makes every file durable
+/// (syncfs) before the rename.
 class StagedDirectory {
  public:
   /// @throws ExistingOutputError when `final_path` exists and is not a folder, or is a non-empty folder
@@ -50,6 +56,7 @@ class StagedDirectory {
   ExistingOutput existing_;
   bool committed_{false};
   int cleanup_slot_{-1};  ///< registered for removal on SIGINT/SIGTERM/SIGHUP (io/interrupt_cleanup)
+  std::unique_ptr<OutputLock> lock_;  ///< `<final>.lock`: one writer per output folder
 };
 
 /// Checks an output folder before any work: @throws ExistingOutputError when `path` exists and is not a folder,

@@ -2,7 +2,9 @@
 /// @file The journal of a tuning run (`journal.jsonl` in its run directory): one JSON line per
 /// evaluation — start, index, parameters, objective terms and constraints per scenario, status, value —
 /// written and flushed before the search sees the value, so a kill (Ctrl-C, kill -9) loses at most the
-/// evaluation in flight. `--resume` and `merge` read it back and replay it (tuning/tune_search.hpp).
+/// evaluation in flight; fdatasync'ed at most once per second, so a machine crash loses at most the
+/// last second. `--resume` and `merge` read it back and replay it (tuning/tune_search.hpp).
+#include <chrono>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -40,6 +42,7 @@ class JournalWriter {
  private:
   std::string path_;
   std::FILE* file_{nullptr};
+  std::chrono::steady_clock::time_point last_sync_{};  ///< appends are fdatasync'ed at most once per second
 };
 
 }  // namespace flexarm
