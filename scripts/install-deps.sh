@@ -18,6 +18,7 @@ packages=(
   libbenchmark-dev
   libopenblas-dev liblapack-dev liblapacke-dev
   gnuplot-nox
+  clang libclang-rt-14-dev
   libslicot-dev
   slurm-wlm munge
 )

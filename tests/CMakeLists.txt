@@ -64,6 +64,15 @@ add_test(NAME install_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_consumer PROPERTIES LABELS cli-slow TIMEOUT 600)
 
+# libFuzzer on the readers (tests/fuzz/README.md): the harnesses built with clang, ASan and UBSan against
+# the installed package, the regression corpus replayed, then FLEXARM_FUZZ_SECONDS per harness from the
+# committed seeds (skipped, 77, without clang's libFuzzer). `ctest -L fuzz` runs it alone.
+set(FLEXARM_FUZZ_SECONDS 20 CACHE STRING "Seconds of fuzzing per harness in the test suite (tests/fuzz)")
+add_test(NAME fuzz_readers
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${FLEXARM_FUZZ_SECONDS})
+set_tests_properties(fuzz_readers PROPERTIES LABELS "cli-slow;fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1200)
+
 # The dependency graph is enforced: with the include directories the model target really has, a header
 # of its own area compiles and one of an area it does not link (tuning) is not found.
 set(_model_includes "$<TARGET_PROPERTY:flexarm_model,INCLUDE_DIRECTORIES>")

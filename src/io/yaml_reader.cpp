@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/input_file.hpp"
@@ -49,17 +51,54 @@ void check_keys(const YAML::Node& n, const std::string& file, const std::string&
 
 }  // namespace
 
-YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
-  require_utf8(text, file);
-  std::vector<YAML::Node> docs;
+namespace {
+
+/// Where each document of the stream starts, by yaml-cpp's event parser (no nodes built).
+struct DocumentStarts : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& m) override { starts.push_back(m); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+/// One document, or InputError. Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, allocating, on a
+/// token no rule consumes (a line starting with ',': each round yields a null document at the same place;
+/// found by fuzzing, fixed upstream after 0.8 by jbeder/yaml-cpp#1319). The event parser is asked for at
+/// most three documents: a second one is refused, and a document starting where the previous one did is
+/// that stuck token, a syntax error at its place.
+YAML::Node load_one_document(const std::string& text, const std::string& file) {
   try {
-    docs = YAML::LoadAll(text);
+    std::stringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts docs;
+    while (docs.starts.size() < 3 && parser.HandleNextDocument(docs)) {
+      const auto& s = docs.starts;
+      if (s.size() >= 2 && s[s.size() - 1].pos == s[s.size() - 2].pos) {
+        const YAML::Mark m = s.back();
+        const char c = m.pos >= 0 && static_cast<size_t>(m.pos) < text.size() ? text[static_cast<size_t>(m.pos)] : '?';
+        throw InputError(fmt::format("{}:{}:{}: YAML syntax error: unexpected '{}'", file, m.line + 1, m.column + 1, c));
+      }
+      if (s.size() == 2)
+        throw InputError(fmt::format("{}:{}:{}: a second YAML document starts here; a file holds one", file,
+                                     s[1].line + 1, s[1].column + 1));
+    }
+    return YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}", file, e.mark.line + 1, e.mark.column + 1, e.msg));
   }
-  if (docs.size() > 1)
-    throw InputError(fmt::format("{}: a second YAML document starts here; a file holds one", where(file, docs[1])));
-  const YAML::Node root = docs.empty() ? YAML::Node() : docs.front();
+}
+
+}  // namespace
+
+YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
+  require_utf8(text, file);
+  const YAML::Node root = load_one_document(text, file);
   if (!root || root.IsNull()) throw InputError(fmt::format("{}: the problem file is empty", file));
   check_keys(root, file, "");
   YamlReader r(root, file, "");
