@@ -198,6 +198,30 @@ TEST(Riccati, AHiddenUnreachableUnstableModeIsFoundAndNamed) {
   }
 }
 
+// A random CARE of n = 400 (A, B Gaussian, m = 10, Q = R = I): a stabilising solution exists (R > 0, Q > 0,
+// (A, B) controllable), but its stable subspace basis is too ill-conditioned (cond U11 ~ 1e17) for the
+// Schur and QZ methods in double precision, as for scipy's solve_continuous_are ("Failed to find a
+// finite solution"). The status must say that (numerical_failure, naming the guarantee), never "no
+// stabilising solution"; and the stabilisability test must take O(n^3) (it took 1293 s with one complex
+// SVD per mode; here it is one Schur form and a staircase).
+TEST(Riccati, ALargeCareTheMethodsCannotSolveIsANumericalFailureNotANonExistence) {
+  std::mt19937 g(1);
+  const int n = 400, m = 10;
+  RiccatiProblem p;
+  p.A = random_matrix(g, n, n);
+  p.B = random_matrix(g, n, m);
+  p.Q = Mat::Identity(n, n);
+  p.R = Mat::Identity(m, m);
+  const auto r = solve_riccati(p);
+  std::printf("n = 400: %s, residual %.3g, cond U11 %.3g, %.1f s\n", to_string(r.status), r.residual_rel, r.condition,
+              r.time_s);
+  EXPECT_NE(r.status, RiccatiStatus::kNoStabilizingSolution) << r.message;
+  EXPECT_NE(r.status, RiccatiStatus::kNotStabilizable) << r.message;
+  if (r.status == RiccatiStatus::kNumericalFailure) {
+    EXPECT_NE(r.message.find("a stabilising solution exists"), std::string::npos) << r.message;
+  }
+}
+
 // LAPACK's argument errors go to flexarm's XERBLA (src/solvers/lapack.cpp), never to stdout, where
 // OpenBLAS's own handler printed "** On entry to DGEEV parameter number 3 ..." into --json output.
 extern "C" void dgeev_(const char*, const char*, const int*, double*, const int*, double*, double*, double*,
