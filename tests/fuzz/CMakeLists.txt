@@ -34,3 +34,15 @@ foreach(h problem setting tune_job riccati_input learn_problem csv)
   # the reader objects first: the linker takes their symbols before looking into libflexarm_io.a
   target_link_libraries(fuzz_${h} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,flexarm_fuzz_readers>")
 endforeach()
+
+# The suite's sanitizer subset: the reader tests (problem files, the other readers' malformed inputs)
+# under ASan and UBSan, on the same instrumented reader objects (the full debug-asan preset does not fit
+# CI's budget; tests/fuzz/README.md).
+find_package(GTest REQUIRED)
+add_executable(asan_reader_tests ${FLEXARM_SOURCE_DIR}/tests/unit/problem_test.cpp
+                                 ${FLEXARM_SOURCE_DIR}/tests/unit/bad_input_test.cpp)
+target_include_directories(asan_reader_tests PRIVATE ${FLEXARM_SOURCE_DIR}/tests)
+target_compile_definitions(asan_reader_tests PRIVATE FLEXARM_SOURCE_DIR="${FLEXARM_SOURCE_DIR}" FLEXARM_BINARY=""
+                                                     FLEXARM_SHARED_DATA_DEFAULT="${FLEXARM_SOURCE_DIR}/../shared/data")
+target_link_libraries(asan_reader_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,flexarm_fuzz_readers>"
+                                                GTest::gtest GTest::gtest_main)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer harnesses of tests/fuzz against the installed build tree, replays the regression
+# Builds the libFuzzer harnesses of tests/fuzz against the installed build tree, runs the reader tests
+# under ASan and UBSan (asan_reader_tests), replays the regression
 # corpus (every input that ever found a defect: tests/fuzz/regressions/<harness>/), then fuzzes each
 # harness for SECONDS from the committed seeds, with a fixed seed. Exit 0: no finding; 1: a finding
 # (its input is printed and kept under $FLEXARM_FUZZ_ARTIFACTS or the scratch folder); 77: skipped
@@ -35,6 +36,12 @@ seeds() {
 }
 status=0
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# The reader tests under the sanitizers first (the suite's ASan/UBSan subset).
+if "$scratch/build/asan_reader_tests" --gtest_brief=1 > "$scratch/asan_reader_tests.log" 2>&1; then
+  echo "run_fuzz: asan_reader_tests: $(grep -o '[0-9]* tests\? from [0-9]* test suites\? ran' "$scratch/asan_reader_tests.log"), passed under ASan + UBSan"
+else
+  echo "run_fuzz: asan_reader_tests FAILED under ASan + UBSan:"; tail -40 "$scratch/asan_reader_tests.log"; status=1
+fi
 for h in problem setting tune_job riccati_input learn_problem csv; do
   bin="$scratch/build/fuzz_$h"
   reg="$src/tests/fuzz/regressions/$h"

@@ -1,4 +1,4 @@
-name: stray_comma
-# a line starting with a comma: yaml-cpp 0.7 LoadAll looped for ever on it (found by fuzz_learn_problem)
+# a line starting with a comma before any content: yaml-cpp 0.7 LoadAll looped for ever on it
+# (found by fuzz_learn_problem; tests/fuzz/README.md)
 , checked against the CARE
-plant: {}
+name: stray_comma
