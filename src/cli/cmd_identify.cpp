@@ -2,6 +2,8 @@
 //                  [--detrend] [--block-rows S] [--json] [--out DIR] [--no-plots]
 // flexarm identify LOG --problem P --estimate KEYS [--inputs ...] [--outputs ...] [--split F]
 //                  [--segment-samples L] [--starts N] [--seed S] [--threads N] [--json] [--out DIR] [--no-plots]
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -10,6 +12,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/problem_options.hpp"
@@ -23,7 +26,7 @@ namespace flexarm::cli {
 namespace {
 
 struct IdentifyArgs {
-  std::string log, problem, out;
+  std::string log, problem, out, progress{"auto"};
   std::vector<std::string> columns, inputs, outputs, segments, estimate, sets;
   int modal{0}, block_rows{0}, segment_samples{50}, starts{1};
   long seed{1};
@@ -144,7 +147,24 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   job.seed = static_cast<std::uint64_t>(a.seed);
   job.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (job.segment_samples < 2) throw InputError(fmt::format("--segment-samples must be >= 2, got {}", job.segment_samples));
+  if (a.progress != "auto" && a.progress != "json" && a.progress != "none")
+    throw InputError(fmt::format("--progress '{}': expected auto, json or none", a.progress));
+  // A fit takes seconds to minutes: a line on a terminal (auto), or one JSON object per iteration on
+  // stdout before the result (json), as tune has.
+  const bool line = a.progress == "auto" && isatty(STDERR_FILENO), js = a.progress == "json";
+  if (line || js)
+    job.on_progress = [line, js](const GreyBoxProgress& p) {
+      if (js) {
+        std::cout << nlohmann::json{{"fit", p.fit}, {"iteration", p.iteration}, {"cost", p.cost}, {"elapsed_s", p.elapsed_s}}.dump()
+                  << "\n" << std::flush;
+      } else if (line) {
+        std::cerr << fmt::format("\r  grey-box {}: iteration {}, cost {:.6g}, {:.1f} s   ", p.fit, p.iteration, p.cost,
+                                 p.elapsed_s)
+                  << std::flush;
+      }
+    };
   const GreyBoxReport rep = run_greybox_identification(job);
+  if (line) std::cerr << "\n";
   exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_greybox_files(d, job, rep, a.log, !a.no_plots); },
                       [&] { return greybox_summary(job, rep, a.log); }, [&] { return greybox_table(job, rep); });
 }
@@ -197,6 +217,9 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");
   sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
+  sub->add_option("--progress", a->progress,
+                  "Grey-box: auto (a line on a terminal), json (one object per iteration on stdout: fit, iteration, "
+                  "cost, elapsed_s) or none");
   sub->add_flag("--no-plots", a->no_plots, "Skip the validation figure");
   sub->callback([a, &exit_code] { run_identify(*a, exit_code); });
 }

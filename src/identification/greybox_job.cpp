@@ -62,12 +62,20 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   GreyBoxFitOptions opt;
   opt.segment_samples = job.segment_samples;
   opt.threads = job.threads;
+  // Progress: every fit says which it is before it runs.
+  auto fitting = [&](std::string which) {
+    if (job.on_progress)
+      opt.on_iteration = [&job, t0, which = std::move(which)](int it, double cost) {
+        job.on_progress({which, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+      };
+  };
 
   // Multi-start: start 0 at the problem's values.
   // The best start: the lowest cost among the converged ones (any if none converged).
   auto rank = [](const GreyBoxFit& f) { return std::make_pair(!f.converged, f.cost); };
   for (int s = 0; s < job.starts; ++s) {
     const Vec start = s == 0 ? model_ptr->nominal_values() : random_start(*model_ptr, job.seed, s);
+    fitting(fmt::format("start {}/{}", s + 1, job.starts));
     GreyBoxFit f = fit_greybox(*model_ptr, est, start, opt);
     rep.starts.push_back({start, f.values, f.cost, f.converged, f.iterations});
     if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = std::move(f);
@@ -92,6 +100,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
       for (const int i : payload_index) at(i) = b(i);
       model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys, user_params);  // the user's box
+      fitting(fmt::format("mode basis refit {}", refits + 1));
       GreyBoxFit f = fit_greybox(*model_ptr, est, at, opt);
       ++refits;
       settled = f.converged;
@@ -133,6 +142,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   const Eigen::Index h = ne / 2;
   if (h >= 2 * job.segment_samples) {
     for (int k = 0; k < 2; ++k) {
+      fitting(fmt::format("half {}/2", k + 1));
       rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, opt));
     }
   } else {

@@ -258,6 +258,15 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-10;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
+  struct Progress : ceres::IterationCallback {
+    const std::function<void(int, double)>* report;
+    ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+      (*report)(it.iteration, it.cost);
+      return ceres::SOLVER_CONTINUE;
+    }
+  } progress;
+  progress.report = &opt.on_iteration;
+  if (opt.on_iteration) so.callbacks.push_back(&progress);
   solvers::solve_silently(so, problem, out);
   out.values = z.cwiseProduct(param_scale);
   out.sigma = Vec::Constant(np, std::nan(""));

@@ -16,6 +16,7 @@
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -1026,10 +1027,30 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   // 2 % measurement noise on the four outputs, the log cut to the columns a user would have.
   write_noisy_log(d / "sim" / "open_loop.csv", d / "log.csv", 0.02, rng);
   const std::string keys = "plant.links[0].EI,plant.links[1].EI,plant.damping.modal_zeta,plant.payload.mass";
-  const CmdResult r = run("identify " + (d / "log.csv").string() + " --problem " + kSource +
-                          "/problems/paper.yaml --estimate " + keys + " --json --no-plots --out " + (d / "id").string());
+  const CmdResult r = run("identify " + (d / "log.csv").string() + " --problem " + kSource + "/problems/paper.yaml --estimate " +
+                          keys + " --json --progress json --no-plots --out " + (d / "id").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  // --progress json: one object per Levenberg-Marquardt iteration of every fit, in order, before the result.
+  const size_t result_at = r.out.find("\n{\n") + 1;
+  ASSERT_GT(result_at, 0u) << r.out;
+  std::stringstream lines(r.out.substr(0, result_at));
+  std::vector<nlohmann::json> progress;
+  for (std::string l; std::getline(lines, l);)
+    if (!l.empty() && l.front() == '{') progress.push_back(nlohmann::json::parse(l));
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.front()["fit"], "start 1/1");
+  EXPECT_EQ(progress.front()["iteration"], 0);
+  std::set<std::string> fits;
+  for (size_t k = 1; k < progress.size(); ++k) {
+    fits.insert(progress[k]["fit"].get<std::string>());
+    EXPECT_GE(progress[k]["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
+    if (progress[k]["fit"] == progress[k - 1]["fit"]) {  // the accepted cost never rises within a fit
+      EXPECT_EQ(progress[k]["iteration"].get<int>(), progress[k - 1]["iteration"].get<int>() + 1);
+      EXPECT_LE(progress[k]["cost"].get<double>(), progress[k - 1]["cost"].get<double>() * (1 + 1e-12));
+    }
+  }
+  for (const char* f : {"mode basis refit 1", "half 1/2", "half 2/2"}) EXPECT_TRUE(fits.count(f)) << f;
+  const auto j = nlohmann::json::parse(r.out.substr(result_at));
   for (const char* k : {"status", "parameters", "fit_percent", "vaf_percent", "frequencies_hz", "damping", "identifiability",
                         "split_record", "correlation", "protocol"})
     EXPECT_TRUE(j.contains(k)) << k;

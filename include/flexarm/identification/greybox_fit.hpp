@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 /// @file Grey-box output-error fit of the arm's physical parameters (identification/greybox_model.hpp)
 /// with Ceres, by multiple shooting: the record is cut into segments of `segment_samples` samples, each
 /// with its own initial state estimated; the residuals are the output errors of every sample (each
@@ -35,6 +36,9 @@ struct GreyBoxFitOptions {
   /// blocks). Measured side by side by bench_greybox on the 4 s / 5 ms record: 20.6 / 19.4 / 19.7 s on
   /// one thread, the same estimates to 1e-10 — the cost is the Jacobian's Jet evaluation, not the solve.
   std::string linear_solver{"dense_qr"};
+  /// Called after every Levenberg–Marquardt iteration with its number (0: the start) and cost (a
+  /// progress line; never changes the fit).
+  std::function<void(int iteration, double cost)> on_iteration;
 };
 
 struct GreyBoxFit {

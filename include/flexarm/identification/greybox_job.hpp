@@ -1,4 +1,5 @@
 #pragma once
+#include <functional>
 /// @file The grey-box identification job (`flexarm identify LOG --problem P --estimate KEYS`): the
 /// record split into estimation and validation parts, a multi-start multiple-shooting fit on the
 /// estimation part (identification/greybox_fit.hpp), a split-record consistency check (each half of
@@ -14,6 +15,13 @@
 
 namespace flexarm {
 
+struct GreyBoxProgress {
+  std::string fit;  ///< "start 2/4", "mode basis refit 1", "half 1/2"
+  int iteration{0};
+  double cost{0.0};
+  double elapsed_s{0.0};
+};
+
 struct GreyBoxJob {
   Problem problem;
   std::vector<std::string> keys;
@@ -26,6 +34,9 @@ struct GreyBoxJob {
   std::uint64_t seed{1};
   unsigned threads{1};
   IdentifyAcceptance acceptance;  ///< the levels of the checks that make the status not ok
+  /// Progress of the fits: which one ("start 2/4", "mode basis refit 1", "half 1/2"), its iteration and
+  /// cost, the time since the job started (`identify --progress`).
+  std::function<void(const GreyBoxProgress&)> on_progress;
 };
 
 struct GreyBoxStart {
