@@ -72,7 +72,8 @@ set(FLEXARM_FUZZ_SECONDS 10 CACHE STRING "Seconds of fuzzing per harness in the 
 add_test(NAME fuzz_readers
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${FLEXARM_FUZZ_SECONDS})
-set_tests_properties(fuzz_readers PROPERTIES LABELS "cli-slow;fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1200)
+# COST: started first, so that its build overlaps the other tests (ctest runs the costliest first).
+set_tests_properties(fuzz_readers PROPERTIES LABELS "cli-slow;fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1200 COST 10000)
 
 # The dependency graph is enforced: with the include directories the model target really has, a header
 # of its own area compiles and one of an area it does not link (tuning) is not found.
