@@ -140,9 +140,16 @@ namespace {
 
 /// The script with every path inside `dir` made relative to it.
 std::string relative_to(const fs::path& dir, std::string script) {
-  const std::string prefix = dir.string() + "/";
-  for (size_t at = script.find(prefix); at != std::string::npos; at = script.find(prefix, at))
-    script.erase(at, prefix.size());
+  // Paths inside `dir` lose its prefix; paths beside it (the run directory's files, when gnuplot runs in
+  // its plots/ folder) become ../. Both relative to gnuplot's working folder, whether `dir` is absolute
+  // or relative to ours (the default results/<name>-<time>: a relative path kept as it was named the file
+  // from the wrong folder, and the figure had no data).
+  auto replace = [&](const std::string& prefix, const std::string& by) {
+    for (size_t at = script.find(prefix); at != std::string::npos; at = script.find(prefix, at + by.size()))
+      script.replace(at, prefix.size(), by);
+  };
+  replace(dir.string() + "/", "");
+  if (const fs::path parent = dir.parent_path(); !parent.empty()) replace(parent.string() + "/", "../");
   return script;
 }
 

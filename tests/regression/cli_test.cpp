@@ -1176,6 +1176,33 @@ CmdResult run_in(const fs::path& dir, const std::string& args) {
   return run_shell("cd '" + dir.string() + "' && " + kBinary + " " + args);
 }
 
+// The default run directory is relative (results/<name>-<time>) and gnuplot runs in its plots/ folder:
+// the figures of tune (convergence) and identify (validation) read the run's CSV from there. With the
+// path kept relative to the caller's folder they had no data (found when the figures began to be
+// checked complete: the Slurm test's tune tasks failed); every figure is complete now.
+TEST(Cli, FiguresInTheDefaultRelativeRunDirectoryHaveTheirData) {
+  const fs::path d = scratch("relative_runs");
+  fs::create_directories(d);
+  const CmdResult t = run_in(d, "tune " + kSource + "/problems/tune/rigid_ct_lqr.yaml --max-evaluations 3");
+  ASSERT_EQ(t.code, 0) << t.out;
+  {
+    std::ofstream log(d / "log.csv");
+    log << "t,u,y\n";
+    for (int k = 0; k < 200; ++k) log << fmt::format("{},{},{}\n", 0.01 * k, std::sin(0.37 * k) > 0 ? 1 : -1, std::sin(0.05 * k));
+  }
+  const CmdResult i = run_in(d, "identify log.csv --modal 1 --inputs u --outputs y");
+  EXPECT_NE(i.code, 2) << i.out;
+  int figures = 0;
+  for (const auto& run : fs::directory_iterator(d / "results"))
+    for (const char* f : {"plots/convergence.png", "plots/validation.png"})
+      if (fs::exists(run.path() / f)) {
+        ++figures;
+        EXPECT_EQ(slurp(run.path() / "plots" / "gnuplot.log").find("Cannot find or open file"), std::string::npos)
+            << run.path() << "\n" << slurp(run.path() / "plots" / "gnuplot.log");
+      }
+  EXPECT_EQ(figures, 2);
+}
+
 TEST(Cli, AnExistingOutputFolderIsNeverDeletedWithoutForce) {
   const fs::path d = scratch("out_safety");
   fs::create_directories(d / "keep");
