@@ -209,8 +209,8 @@ ModalReport run_modal_identification(const ModalJob& job) {
       ranges({est[longest]}));
   if (!rep.fit.converged) rep.reasons.push_back({IdentifyStatus::kNotConverged, rep.fit.message});
   if (!rep.fit_validation.allFinite()) rep.reasons.push_back({IdentifyStatus::kValidationFailed, "the held-out FIT is not finite"});
-  for (const auto& m : rep.modes)
-    if (!std::isfinite(m.frequency_sigma) || !std::isfinite(m.damping_sigma)) {
+  for (const auto& mode : rep.modes)
+    if (!std::isfinite(mode.frequency_sigma) || !std::isfinite(mode.damping_sigma)) {
       rep.reasons.push_back({IdentifyStatus::kNoCovariance,
                              rep.fit.covariance_note.empty() ? "a mode's frequency or damping has no uncertainty" : rep.fit.covariance_note});
       break;
