@@ -147,8 +147,6 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   job.seed = static_cast<std::uint64_t>(a.seed);
   job.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   if (job.segment_samples < 2) throw InputError(fmt::format("--segment-samples must be >= 2, got {}", job.segment_samples));
-  if (a.progress != "auto" && a.progress != "json" && a.progress != "none")
-    throw InputError(fmt::format("--progress '{}': expected auto, json or none", a.progress));
   // A fit takes seconds to minutes: a line on a terminal (auto), or one JSON object per iteration on
   // stdout before the result (json), as tune has.
   const bool line = a.progress == "auto" && isatty(STDERR_FILENO), js = a.progress == "json";
@@ -170,6 +168,8 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
 }
 
 void run_identify(const IdentifyArgs& a, int& exit_code) {
+  if (a.progress != "auto" && a.progress != "json" && a.progress != "none")  // before any work, for either fit
+    throw InputError(fmt::format("--progress '{}': expected auto, json or none", a.progress));
   if (!a.out.empty()) check_output_folder(a.out, (a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse));  // before any work
   if (!a.problem.empty() || !a.estimate.empty() || !a.sets.empty()) {
     if (a.problem.empty() && !a.sets.empty()) throw InputError("identify --set needs --problem PROBLEM (the values it sets)");
