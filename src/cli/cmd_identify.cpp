@@ -153,11 +153,12 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   if (line || js)
     job.on_progress = [line, js](const GreyBoxProgress& p) {
       if (js) {
-        std::cout << nlohmann::json{{"fit", p.fit}, {"iteration", p.iteration}, {"cost", p.cost}, {"elapsed_s", p.elapsed_s}}.dump()
+        std::cout << nlohmann::json{{"fit", p.fit}, {"stage", p.stage}, {"iteration", p.iteration}, {"cost", p.cost},
+                                    {"elapsed_s", p.elapsed_s}}.dump()
                   << "\n" << std::flush;
       } else if (line) {
-        std::cerr << fmt::format("\r  grey-box {}: iteration {}, cost {:.6g}, {:.1f} s   ", p.fit, p.iteration, p.cost,
-                                 p.elapsed_s)
+        std::cerr << fmt::format("\r  grey-box {}: stage {}, iteration {}, cost {:.6g}, {:.1f} s   ", p.fit, p.stage + 1,
+                                 p.iteration, p.cost, p.elapsed_s)
                   << std::flush;
       }
     };

@@ -1,13 +1,16 @@
 #include "flexarm/identification/greybox_job.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <random>
 
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/core/parallel.hpp"
 #include "flexarm/identification/subspace.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
@@ -23,19 +26,30 @@ GreyBoxData slice(const GreyBoxJob& job, Eigen::Index a, Eigen::Index b) {
   return d;
 }
 
-/// Start s >= 1: each parameter drawn log-uniformly in [nominal / 3, 3 nominal] within its bounds, or
-/// uniformly in [0, 3 scale] when the nominal value is 0.
-Vec random_start(const GreyBoxModel& m, std::uint64_t seed, int s) {
-  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32), static_cast<std::uint32_t>(s)};
+/// Starts 1 … K−1 (start 0 is the problem's values): a seeded Latin hypercube in log space over
+/// [nominal / 3, 3 nominal] (each parameter's range cut into K − 1 strata, one start per stratum, the
+/// strata shuffled per parameter), clipped to the bounds; uniform over [0, 3 scale] when the nominal
+/// value is 0. Space-filling: every parameter is tried low, middle and high, whatever K.
+std::vector<Vec> start_design(const GreyBoxModel& m, std::uint64_t seed, int K) {
+  std::vector<Vec> out;
+  if (K <= 1) return out;
+  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)};
   std::mt19937_64 gen(seq);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  Vec v(m.np());
+  const int n = K - 1;
+  out.assign(static_cast<size_t>(n), Vec(m.np()));
+  std::vector<int> strata(static_cast<size_t>(n));
   for (int i = 0; i < m.np(); ++i) {
+    for (int k = 0; k < n; ++k) strata[static_cast<size_t>(k)] = k;
+    std::shuffle(strata.begin(), strata.end(), gen);
     const auto& g = m.parameters()[static_cast<size_t>(i)];
-    double x = g.nominal > 0 ? g.nominal * std::pow(9.0, U(gen) - 0.5) : 3 * g.scale * U(gen);
-    v(i) = std::clamp(x, g.lower, g.upper);
+    for (int k = 0; k < n; ++k) {
+      const double u = (strata[static_cast<size_t>(k)] + U(gen)) / n;
+      const double x = g.nominal > 0 ? g.nominal * std::pow(9.0, u - 0.5) : 3 * g.scale * u;
+      out[static_cast<size_t>(k)](i) = std::clamp(x, g.lower, g.upper);
+    }
   }
-  return v;
+  return out;
 }
 
 }  // namespace
@@ -63,22 +77,41 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   opt.segment_samples = job.segment_samples;
   opt.threads = job.threads;
   // Progress: every fit says which it is before it runs.
+  std::mutex progress_mutex;
   auto fitting = [&](std::string which) {
     if (job.on_progress)
-      opt.on_iteration = [&job, t0, which = std::move(which)](int it, double cost) {
-        job.on_progress({which, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+      opt.on_iteration = [&job, t0, which = std::move(which)](int stage, int it, double cost) {
+        job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
       };
   };
 
-  // Multi-start: start 0 at the problem's values.
-  // The best start: the lowest cost among the converged ones (any if none converged).
+  // Multi-start, the starts in parallel (each fit on its share of the threads): start 0 at the problem's
+  // values, the others a space-filling design. The best start: the lowest cost among the converged ones
+  // (any if none converged).
+  std::vector<Vec> start_values{model_ptr->nominal_values()};
+  for (auto& v : start_design(*model_ptr, job.seed, job.starts)) start_values.push_back(std::move(v));
+  std::vector<GreyBoxFit> start_fits(start_values.size());
+  {
+    const unsigned threads = std::max(1u, job.threads);
+    const unsigned workers = std::min<unsigned>(threads, static_cast<unsigned>(start_values.size()));
+    parallel_for(start_values.size(), workers, [&](std::size_t s) {
+      GreyBoxFitOptions o = opt;
+      o.threads = std::max(1u, threads / workers);
+      if (job.on_progress) {
+        const std::string which = fmt::format("start {}/{}", s + 1, job.starts);
+        o.on_iteration = [&, which](int stage, int it, double cost) {
+          const std::lock_guard<std::mutex> lock(progress_mutex);
+          job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+        };
+      }
+      start_fits[s] = fit_greybox(*model_ptr, est, start_values[s], o);
+    });
+  }
   auto rank = [](const GreyBoxFit& f) { return std::make_pair(!f.converged, f.cost); };
-  for (int s = 0; s < job.starts; ++s) {
-    const Vec start = s == 0 ? model_ptr->nominal_values() : random_start(*model_ptr, job.seed, s);
-    fitting(fmt::format("start {}/{}", s + 1, job.starts));
-    GreyBoxFit f = fit_greybox(*model_ptr, est, start, opt);
-    rep.starts.push_back({start, f.values, f.cost, f.converged, f.iterations});
-    if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = std::move(f);
+  for (size_t s = 0; s < start_fits.size(); ++s) {
+    const GreyBoxFit& f = start_fits[s];
+    rep.starts.push_back({start_values[s], f.values, f.cost, f.converged, f.iterations});
+    if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = f;
   }
   // A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
   // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
@@ -101,7 +134,11 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       for (const int i : payload_index) at(i) = b(i);
       model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys, user_params);  // the user's box
       fitting(fmt::format("mode basis refit {}", refits + 1));
-      GreyBoxFit f = fit_greybox(*model_ptr, est, at, opt);
+      GreyBoxFitOptions warm = opt;  // from the latest fit's segment states: the refit only moves them a little
+      warm.segment_states = rep.fit.segment_states;
+      warm.state_scale = rep.fit.state_scale;
+      warm.continuity_weights = {opt.continuity_weights.back()};  // the segments are joined already
+      GreyBoxFit f = fit_greybox(*model_ptr, est, at, warm);
       ++refits;
       settled = f.converged;
       Vec b_next = b;
@@ -138,12 +175,20 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       "by least squares on the validation part",
       ne, static_cast<double>(ne) * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts);
 
-  // Split-record check: each half of the estimation part alone, from the best estimate.
-  const Eigen::Index h = ne / 2;
-  if (h >= 2 * job.segment_samples) {
+  // Split-record check: each half of the estimation part alone, from the best estimate. The cut is on a
+  // segment boundary, so each half's segments are the full fit's and start from its states.
+  const Eigen::Index L = job.segment_samples, h = (ne / 2 / L) * L;
+  if (h >= 2 * L && ne - h >= 2 * L) {
+    const auto first_of_second = static_cast<std::ptrdiff_t>(h / L);
     for (int k = 0; k < 2; ++k) {
       fitting(fmt::format("half {}/2", k + 1));
-      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, opt));
+      GreyBoxFitOptions warm = opt;
+      const auto& all = rep.fit.segment_states;
+      warm.state_scale = rep.fit.state_scale;
+      warm.continuity_weights = {opt.continuity_weights.back()};
+      warm.segment_states = k == 0 ? std::vector<Vec>(all.begin(), all.begin() + first_of_second)
+                                   : std::vector<Vec>(all.begin() + first_of_second, all.end());
+      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, warm));
     }
   } else {
     rep.notes.push_back("estimation part too short for the split-record check (each half needs two segments)");

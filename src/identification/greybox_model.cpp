@@ -1,6 +1,7 @@
 #include "flexarm/identification/greybox_model.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
@@ -69,6 +70,8 @@ GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string
     for (const auto& g : params_)
       if (g.key == k) throw InputError(fmt::format("option estimate: '{}' is given twice", k));
     params_.push_back(parse(k, problem));
+    mass_free_ = mass_free_ || params_.back().kind == GreyParameter::Kind::kPayloadMass;
+    inertia_free_ = inertia_free_ || params_.back().kind == GreyParameter::Kind::kPayloadInertia;
   }
   const auto& pl = problem.plant.payload;
   base_ = model_.inertia_terms({0.0, pl.inertia});
@@ -134,6 +137,94 @@ Mat GreyBoxModel::output_matrix(const std::vector<std::string>& outputs) const {
     }
   }
   return C;
+}
+
+GreyBoxModel::Point GreyBoxModel::point(const double* p) const {
+  const int n = nq();
+  const auto& pr = problem_.plant;
+  double ei_ratio[2] = {1.0, 1.0}, zeta = pr.damping.modal_zeta;
+  double visc[2] = {pr.damping.joint_viscous[0], pr.damping.joint_viscous[1]};
+  PayloadParams body = pr.payload;
+  for (size_t i = 0; i < params_.size(); ++i) {
+    const auto& g = params_[i];
+    switch (g.kind) {
+      case GreyParameter::Kind::kEI: ei_ratio[g.index] = p[i] / g.nominal; break;
+      case GreyParameter::Kind::kModalZeta: zeta = p[i]; break;
+      case GreyParameter::Kind::kJointViscous: visc[g.index] = p[i]; break;
+      case GreyParameter::Kind::kPayloadMass: body.mass = p[i]; break;
+      case GreyParameter::Kind::kPayloadInertia: body.inertia = p[i]; break;
+    }
+  }
+  Point pt;
+  pt.terms = mass_free_ || inertia_free_ ? model_.inertia_terms({std::max(0.0, body.mass), std::max(0.0, body.inertia)})
+                                         : model_.nominal_inertia();
+  pt.k = Vec::Zero(n);
+  pt.d = Vec::Zero(n);
+  pt.d(0) = visc[0];
+  pt.d(1) = visc[1];
+  for (int k = 2; k < n; ++k) {
+    const double r = ei_ratio[link_of_[static_cast<size_t>(k)]];
+    pt.k(k) = k0_(k) * r;
+    pt.d(k) = 2.0 * zeta * m_omega0_(k) * std::sqrt(r);
+  }
+  pt.dk = Mat::Zero(n, np());
+  pt.dd = Mat::Zero(n, np());
+  for (int i = 0; i < np(); ++i) {
+    const auto& g = params_[static_cast<size_t>(i)];
+    for (int k = 2; k < n; ++k) {
+      const int link = link_of_[static_cast<size_t>(k)];
+      const double r = ei_ratio[link];
+      if (g.kind == GreyParameter::Kind::kEI && g.index == link) {
+        pt.dk(k, i) = k0_(k) / g.nominal;
+        pt.dd(k, i) = zeta * m_omega0_(k) / (std::sqrt(r) * g.nominal);
+      } else if (g.kind == GreyParameter::Kind::kModalZeta) {
+        pt.dd(k, i) = 2.0 * m_omega0_(k) * std::sqrt(r);
+      }
+    }
+    if (g.kind == GreyParameter::Kind::kJointViscous) pt.dd(g.index, i) = 1.0;
+  }
+  return pt;
+}
+
+GreyBoxModel::Workspace::Workspace(const GreyBoxModel& m)
+    : arm(m.nominal_model()), dr(m.nq()), h0(m.nq()), h1(m.nq()), qdd(m.nq()), B0(m.nq(), m.nq()), B1(m.nq(), m.nq()) {}
+
+bool GreyBoxModel::jacobians(const Point& pt, const Vec& x, const Vec2& tau, Workspace& w, Vec& xdot, Mat* A,
+                             Mat* F) const {
+  const int n = nq();
+  const auto q = x.head(n), qd = x.tail(n);
+  ArmWorkspace& ws = w.arm;
+  if (!forward_dynamics(pt.terms, pt.k, pt.d, q, qd, tau, ws)) return false;
+  xdot.resize(2 * n);
+  xdot.head(n) = qd;
+  xdot.tail(n) = ws.qdd;
+  if (A) {
+    A->resize(2 * n, 2 * n);
+    state_jacobian(pt.terms, pt.k, pt.d, q, qd, ws, *A);
+  }
+  if (F) {
+    F->setZero(2 * n, np());
+    w.qdd = ws.qdd;
+    Vec &dr = w.dr, &h0 = w.h0, &h1 = w.h1, &qdd = w.qdd;
+    Mat &B0 = w.B0, &B1 = w.B1;
+    for (int i = 0; i < np(); ++i) {
+      const auto kind = params_[static_cast<size_t>(i)].kind;
+      dr = -pt.dk.col(i).cwiseProduct(q) - pt.dd.col(i).cwiseProduct(qd);
+      if (kind == GreyParameter::Kind::kPayloadMass || kind == GreyParameter::Kind::kPayloadInertia) {
+        // B and h are affine in the tip body: their derivative is the unit set minus the base set.
+        const InertiaTerms& unit = kind == GreyParameter::Kind::kPayloadMass ? mass_one_ : inertia_one_;
+        mass_matrix(unit, q, B1);
+        mass_matrix(base_, q, B0);
+        bias_forces(unit, q, qd, ws, h1);  // (overwrites the workspace's term records: A is done)
+        bias_forces(base_, q, qd, ws, h0);
+        dr.noalias() -= B1 * qdd;
+        dr.noalias() += B0 * qdd;
+        dr -= h1 - h0;
+      }
+      F->col(i).tail(n) = ws.llt.solve(dr);
+    }
+  }
+  return true;
 }
 
 double GreyBoxModel::max_rate() const {

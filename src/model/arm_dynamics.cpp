@@ -71,13 +71,18 @@ void coriolis_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, 
 
 bool forward_dynamics(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
                       const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws) {
+  return forward_dynamics(terms, model.stiffness().diagonal(), model.damping().diagonal(), q, qd, tau, ws);
+}
+
+bool forward_dynamics(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, const Eigen::Ref<const Vec>& d,
+                      const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws) {
   mass_matrix(terms, q, ws.B);
   ws.llt.compute(ws.B);
   if (ws.llt.info() != Eigen::Success) return false;
   bias_forces(terms, q, qd, ws, ws.h);
   ws.rhs.noalias() = -ws.h;
-  ws.rhs.noalias() -= model.stiffness().diagonal().cwiseProduct(q);
-  ws.rhs.noalias() -= model.damping().diagonal().cwiseProduct(qd);
+  ws.rhs.noalias() -= k.cwiseProduct(q);
+  ws.rhs.noalias() -= d.cwiseProduct(qd);
   ws.rhs(0) += tau(0);
   ws.rhs(1) += tau(1);
   ws.qdd = ws.llt.solve(ws.rhs);
@@ -86,6 +91,11 @@ bool forward_dynamics(const ArmModel& model, const InertiaTerms& terms, const Ei
 
 void state_jacobian(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
                     const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws, Eigen::Ref<Mat> J) {
+  state_jacobian(terms, model.stiffness().diagonal(), model.damping().diagonal(), q, qd, ws, J);
+}
+
+void state_jacobian(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, const Eigen::Ref<const Vec>& d,
+                    const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws, Eigen::Ref<Mat> J) {
   const auto n = q.size();
   const double c = std::cos(q(kTheta2)), s = std::sin(q(kTheta2));
   J.setZero();
@@ -93,7 +103,7 @@ void state_jacobian(const ArmModel& model, const InertiaTerms& terms, const Eige
   Mat& G = ws.tmp_nn;
   Vec Sqdd(n), Sqd(n), w(n), Hqd(n);
   // Position block: d/dq of (B qdd + h + K q) at fixed qdd, negated and solved with B.
-  G = model.stiffness();
+  G = k.asDiagonal();
   for (size_t i = 0; i < terms.terms.size(); ++i) {
     const auto& m = terms.terms[i];
     const Vec& g = ws.grad[i];
@@ -113,7 +123,7 @@ void state_jacobian(const ArmModel& model, const InertiaTerms& terms, const Eige
   }
   J.block(n, 0, n, n) = -ws.llt.solve(G);
   // Velocity block: d/dqd of (h + D qd).
-  G = model.damping();
+  G = d.asDiagonal();
   for (size_t i = 0; i < terms.terms.size(); ++i) {
     const auto& m = terms.terms[i];
     const Vec& g = ws.grad[i];

@@ -11,6 +11,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
 #include "solvers/ceres_solve.hpp"
 #include "solvers/scaled_jacobian.hpp"
 
@@ -22,75 +23,183 @@ void quiet() {
   std::call_once(once, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
 }
 
-/// One shooting segment: samples [k0, k1) from its own initial state; the gap to the next segment's
-/// initial state when `continuity`.
-struct Segment {
-  const GreyBoxModel* model;
-  const GreyBoxData* data;
-  const Mat* C;
-  const Vec* out_scale;
-  const Vec* state_scale;
-  const Vec* param_scale;
-  int k0, k1, substeps;
-  bool continuity;
-  double weight;
+/// One shooting segment: samples [k0, k1) from its own initial state x0; the gap to the next
+/// segment's initial state x1 when `continuity`. Parameter blocks: z (the scaled parameters), x0, and x1
+/// when continuity. The derivatives are forward-mode, one pass of a fixed-size Jet whose directions are
+/// only those asked for (z's and x0's; none for a block Ceres holds constant); x1 enters the gap
+/// linearly, so its Jacobian is written directly. (Ceres's DynamicAutoDiffCostFunction with stride 4
+/// ran the segment ⌈(np + 2 nx) / 4⌉ times, x1's directions included: measured 3-4x slower, bench_greybox.)
+class SegmentCost final : public ceres::CostFunction {
+ public:
+  struct Data {
+    const GreyBoxModel* model;
+    const GreyBoxData* data;
+    const Mat* C;
+    const Vec* out_scale;
+    const Vec* state_scale;  ///< continuity only
+    const Vec* param_scale;
+    int k0, k1, substeps;
+    bool continuity;
+    const double* weight;  ///< of the continuity residuals (the fit raises it in stages)
+    bool jets{false};      ///< derivatives by Jets through the templated model (else analytic)
+  };
 
-  template <class T>
-  bool operator()(T const* const* p, T* r) const {
-    const int np = model->np(), nx = model->nx();
-    const auto ny = C->rows();
-    std::vector<T> values(static_cast<size_t>(np));
-    for (int i = 0; i < np; ++i) values[static_cast<size_t>(i)] = p[0][i] * (*param_scale)(i);
-    VecT<T> x(nx);
-    for (int i = 0; i < nx; ++i) x(i) = p[1][i];
-    int at = 0;
-    for (int k = k0; k < k1; ++k) {
-      for (Eigen::Index o = 0; o < ny; ++o) {
-        T yk = T(0.0);
-        for (int i = 0; i < nx; ++i)
-          if ((*C)(o, i) != 0.0) yk += (*C)(o, i) * x(i);
-        r[at++] = (yk - data->y(k, o)) / (*out_scale)(o);
-      }
-      if (k + 1 < k1 || continuity) {
-        const Vec2 tau(data->u(k, 0), data->u(k, 1));
-        if (!model->step(values.data(), x, tau, data->dt, substeps)) return false;
-      }
-    }
-    if (continuity)
-      for (int i = 0; i < nx; ++i) r[at++] = weight * (x(i) - p[2][i]) / (*state_scale)(i);
-    return true;
+  explicit SegmentCost(const Data& d) : d_(d) {
+    mutable_parameter_block_sizes()->push_back(d.model->np());
+    mutable_parameter_block_sizes()->push_back(d.model->nx());
+    if (d.continuity) mutable_parameter_block_sizes()->push_back(d.model->nx());
+    set_num_residuals((d.k1 - d.k0) * static_cast<int>(d.C->rows()) + (d.continuity ? d.model->nx() : 0));
   }
-};
 
-/// Output error of a free run from x0 with the parameters fixed.
-struct FreeRun {
-  const GreyBoxModel* model;
-  const GreyBoxData* data;
-  const Mat* C;
-  const Vec* out_scale;
-  const Vec* values;
-  int substeps;
-
-  template <class T>
-  bool operator()(T const* const* p, T* r) const {
-    const int nx = model->nx();
-    const auto ny = C->rows();
-    std::vector<T> v(static_cast<size_t>(values->size()));
-    for (Eigen::Index i = 0; i < values->size(); ++i) v[static_cast<size_t>(i)] = T((*values)(i));
-    VecT<T> x(nx);
-    for (int i = 0; i < nx; ++i) x(i) = p[0][i];
-    int at = 0;
-    for (Eigen::Index k = 0; k < data->y.rows(); ++k) {
-      for (Eigen::Index o = 0; o < ny; ++o) {
-        T yk = T(0.0);
-        for (int i = 0; i < nx; ++i)
-          if ((*C)(o, i) != 0.0) yk += (*C)(o, i) * x(i);
-        r[at++] = (yk - data->y(k, o)) / (*out_scale)(o);
-      }
-      if (!model->step(v.data(), x, Vec2(data->u(k, 0), data->u(k, 1)), data->dt, substeps)) return false;
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    const bool dz = J && J[0], dx = J && J[1];
+    const int np = d_.model->np(), nx = d_.model->nx();
+    const int dirs = (dz ? np : 0) + (dx ? nx : 0);
+    bool ok = false;
+    if (!d_.jets) {
+      ok = run_analytic(p, r, J, dz, dx);
+    } else if (dirs == 0) {
+      ok = run<double>(p, r, J, dz, dx);
+    } else if (dirs <= 8) {
+      ok = run<ceres::Jet<double, 8>>(p, r, J, dz, dx);
+    } else if (dirs <= 16) {
+      ok = run<ceres::Jet<double, 16>>(p, r, J, dz, dx);
+    } else {
+      static_assert(7 + 2 * 2 * kMaxCoordinates <= 48, "Jet capacity");
+      ok = dirs <= 32 ? run<ceres::Jet<double, 32>>(p, r, J, dz, dx) : run<ceres::Jet<double, 48>>(p, r, J, dz, dx);
+    }
+    if (!ok) return false;
+    if (d_.continuity && J && J[2]) {  // d gap / d x1 = -weight / state_scale (diagonal)
+      const int rows = num_residuals(), first = rows - nx;
+      std::fill(J[2], J[2] + static_cast<size_t>(rows) * static_cast<size_t>(nx), 0.0);
+      for (int i = 0; i < nx; ++i) J[2][(first + i) * nx + i] = -*d_.weight / (*d_.state_scale)(i);
     }
     return true;
   }
+
+ private:
+  template <class T>
+  static double value_of(const T& t) {
+    if constexpr (std::is_same_v<T, double>) return t; else return t.a;
+  }
+
+  /// The segment in scalar T: T = double for the residuals alone, a Jet for the Jacobians of z (when dz)
+  /// and x0 (when dx), in that order of its directions.
+  template <class T>
+  bool run(double const* const* p, double* r, double** J, bool dz, bool dx) const {
+    const int np = d_.model->np(), nx = d_.model->nx();
+    const auto ny = d_.C->rows();
+    const int ox = dz ? np : 0;  // first direction of x0
+    T values[8];
+    for (int i = 0; i < np; ++i) {
+      values[i] = T(p[0][i] * (*d_.param_scale)(i));
+      if constexpr (!std::is_same_v<T, double>)
+        if (dz) values[i].v[i] = (*d_.param_scale)(i);
+    }
+    StateVecT<T> x(nx);
+    for (int i = 0; i < nx; ++i) {
+      x(i) = T(p[1][i]);
+      if constexpr (!std::is_same_v<T, double>)
+        if (dx) x(i).v[ox + i] = 1.0;
+    }
+    // Residual `row` = t: its value and its derivative row in the blocks asked for.
+    auto put = [&](int row, const T& t) {
+      r[row] = value_of(t);
+      if constexpr (!std::is_same_v<T, double>) {
+        if (dz)
+          for (int i = 0; i < np; ++i) J[0][row * np + i] = t.v[i];
+        if (dx)
+          for (int i = 0; i < nx; ++i) J[1][row * nx + i] = t.v[ox + i];
+      }
+    };
+    int at = 0;
+    for (int k = d_.k0; k < d_.k1; ++k) {
+      for (Eigen::Index o = 0; o < ny; ++o) {
+        T yk = T(0.0);
+        for (int i = 0; i < nx; ++i)
+          if ((*d_.C)(o, i) != 0.0) yk += (*d_.C)(o, i) * x(i);
+        put(at++, (yk - d_.data->y(k, o)) / (*d_.out_scale)(o));
+      }
+      if (k + 1 < d_.k1 || d_.continuity) {
+        const Vec2 tau(d_.data->u(k, 0), d_.data->u(k, 1));
+        if (!d_.model->step(values, x, tau, d_.data->dt, d_.substeps)) return false;
+      }
+    }
+    if (d_.continuity)
+      for (int i = 0; i < nx; ++i) put(at++, *d_.weight * (x(i) - p[2][i]) / (*d_.state_scale)(i));
+    return true;
+  }
+
+  /// The segment in double with the sensitivities S = d x / d[z, x0] propagated through each RK4 stage
+  /// exactly (the derivative of the discrete map): K_i = A(x_i) S_i + F(x_i) dp/dz, with A = ∂f/∂x and
+  /// F = ∂f/∂p analytic (GreyBoxModel::jacobians). The same residuals and Jacobians as the Jets to
+  /// rounding, several times faster (bench_greybox).
+  bool run_analytic(double const* const* p, double* r, double** J, bool dz, bool dx) const {
+    const GreyBoxModel& m = *d_.model;
+    const int np = m.np(), nx = m.nx();
+    const auto ny = d_.C->rows();
+    double values[8];
+    for (int i = 0; i < np; ++i) values[i] = p[0][i] * (*d_.param_scale)(i);
+    const GreyBoxModel::Point pt = m.point(values);
+    GreyBoxModel::Workspace ws(m);
+    const int ox = dz ? np : 0, nc = ox + (dx ? nx : 0);
+    const bool sens = nc > 0;
+    Vec x = Eigen::Map<const Vec>(p[1], nx), xt(nx), k1, k2, k3, k4;
+    Mat S = Mat::Zero(nx, nc), St(nx, nc), K1(nx, nc), K2(nx, nc), K3(nx, nc), K4(nx, nc), A(nx, nx), F(nx, np);
+    if (dx) S.rightCols(nx).setIdentity();
+    const Vec& ps = *d_.param_scale;
+    auto f = [&](const Vec& xs, const Mat& Ss, const Vec2& tau, Vec& kk, Mat& KK) {
+      if (!m.jacobians(pt, xs, tau, ws, kk, sens ? &A : nullptr, dz ? &F : nullptr)) return false;
+      if (sens) {
+        KK.noalias() = A * Ss;
+        if (dz) KK.leftCols(np).noalias() += F * ps.asDiagonal();
+      }
+      return true;
+    };
+    auto put = [&](int row, double value, const Eigen::Ref<const Eigen::RowVectorXd>& grad) {
+      r[row] = value;
+      if (dz)
+        for (int i = 0; i < np; ++i) J[0][row * np + i] = grad(i);
+      if (dx)
+        for (int i = 0; i < nx; ++i) J[1][row * nx + i] = grad(ox + i);
+    };
+    Eigen::RowVectorXd g(nc);
+    const double h = d_.data->dt / d_.substeps;
+    int at = 0;
+    for (int k = d_.k0; k < d_.k1; ++k) {
+      for (Eigen::Index o = 0; o < ny; ++o) {
+        const double so = (*d_.out_scale)(o);
+        if (sens) g.noalias() = d_.C->row(o) * S / so;
+        put(at++, (d_.C->row(o).dot(x) - d_.data->y(k, o)) / so, g);
+      }
+      if (k + 1 < d_.k1 || d_.continuity) {
+        const Vec2 tau(d_.data->u(k, 0), d_.data->u(k, 1));
+        for (int sub = 0; sub < d_.substeps; ++sub) {
+          if (!f(x, S, tau, k1, K1)) return false;
+          xt = x + (0.5 * h) * k1;
+          if (sens) St = S + (0.5 * h) * K1;
+          if (!f(xt, St, tau, k2, K2)) return false;
+          xt = x + (0.5 * h) * k2;
+          if (sens) St = S + (0.5 * h) * K2;
+          if (!f(xt, St, tau, k3, K3)) return false;
+          xt = x + h * k3;
+          if (sens) St = S + h * K3;
+          if (!f(xt, St, tau, k4, K4)) return false;
+          x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+          if (sens) S += (h / 6.0) * (K1 + 2.0 * K2 + 2.0 * K3 + K4);
+        }
+      }
+    }
+    if (d_.continuity)
+      for (int i = 0; i < nx; ++i) {
+        const double w = *d_.weight / (*d_.state_scale)(i);
+        if (sens) g = w * S.row(i);
+        put(at++, w * (x(i) - p[2][i]), g);
+      }
+    return true;
+  }
+
+  Data d_;
 };
 
 Vec output_scales(const Mat& y) {
@@ -152,12 +261,13 @@ Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, cons
   quiet();
   const Mat C = model.output_matrix(data.outputs);
   const Vec scale = output_scales(data.y);
-  Vec x0 = guess_greybox_state(model, data, 0);
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<FreeRun, 4>(new FreeRun{&model, &data, &C, &scale, &values, substeps});
-  cost->AddParameterBlock(model.nx());
-  cost->SetNumResiduals(static_cast<int>(data.y.size()));
+  const Vec ones = Vec::Ones(model.np());
+  Vec z = values, x0 = guess_greybox_state(model, data, 0);
   ceres::Problem problem;
-  problem.AddResidualBlock(cost, nullptr, x0.data());
+  problem.AddResidualBlock(new SegmentCost({&model, &data, &C, &scale, nullptr, &ones, 0, static_cast<int>(data.y.rows()),
+                                            substeps, false, nullptr, false}),
+                           nullptr, z.data(), x0.data());
+  problem.SetParameterBlockConstant(z.data());
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = 50;
@@ -177,6 +287,8 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   FLEXARM_CHECK(data.u.rows() == N && data.u.cols() == 2, "fit_greybox: u must be N x 2");
   const int L = std::max(2, opt.segment_samples);
   if (N < L) throw InputError(fmt::format("the record has {} samples, fewer than one segment ({})", N, L));
+  if (opt.derivatives != "analytic" && opt.derivatives != "jets")
+    throw InputError(fmt::format("option derivatives: '{}' is not analytic or jets", opt.derivatives));
   GreyBoxFit out;
   out.substeps = opt.substeps > 0 ? opt.substeps : greybox_substeps(model, data.dt);
   const Mat C = model.output_matrix(data.outputs);
@@ -187,11 +299,47 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   for (int k = 0; k + L <= N; k += L) cuts.push_back(k);
   const int S = static_cast<int>(cuts.size());
   cuts.push_back(N);
-  out.segment_states.resize(static_cast<size_t>(S));
-  for (int s = 0; s < S; ++s) out.segment_states[static_cast<size_t>(s)] = guess_greybox_state(model, data, cuts[static_cast<size_t>(s)]);
-  // Spread of each state component over the guesses (joint and deflection groups floored).
-  Vec state_scale(nx);
-  for (int i = 0; i < nx; ++i) {
+  const bool warm = !opt.segment_states.empty();
+  if (warm) {
+    FLEXARM_CHECK(static_cast<int>(opt.segment_states.size()) == S, "fit_greybox: segment_states has the wrong size");
+    out.segment_states = opt.segment_states;
+  } else {
+    out.segment_states.resize(static_cast<size_t>(S));
+    for (int s = 0; s < S; ++s) out.segment_states[static_cast<size_t>(s)] = guess_greybox_state(model, data, cuts[static_cast<size_t>(s)]);
+  }
+  Vec state_scale = Vec::Ones(nx);  // set below, from the states the joint fit starts at
+  Vec param_scale(np), z(np);
+  for (int i = 0; i < np; ++i) {
+    param_scale(i) = model.parameters()[static_cast<size_t>(i)].scale;
+    z(i) = start(i) / param_scale(i);
+  }
+  FLEXARM_CHECK(!opt.continuity_weights.empty(), "fit_greybox: no continuity weights");
+  double weight = opt.continuity_weights.front();
+  auto segment = [&](int s, bool cont) {
+    return new SegmentCost({&model, &data, &C, &out.output_scale, &state_scale, &param_scale, cuts[static_cast<size_t>(s)],
+                            cuts[static_cast<size_t>(s) + 1], out.substeps, cont, &weight, opt.derivatives == "jets"});
+  };
+  if (!warm) {
+    // The guessed states (rates by differences of noisy samples) are far from any trajectory: each
+    // segment's initial state is first fitted to its own samples with the parameters held at the start
+    // (independent small problems, nearly linear), so that the joint fit begins where every segment
+    // follows its data and the continuity gaps are the start parameters' error alone.
+    ceres::Problem pre;
+    for (int s = 0; s < S; ++s)
+      pre.AddResidualBlock(segment(s, false), nullptr, z.data(), out.segment_states[static_cast<size_t>(s)].data());
+    pre.SetParameterBlockConstant(z.data());
+    ceres::Solver::Options po;
+    po.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    po.max_num_iterations = 20;
+    po.num_threads = static_cast<int>(std::max(1u, opt.threads));
+    po.logging_type = ceres::SILENT;
+    ceres::Solver::Summary ps;
+    ceres::Solve(po, &pre, &ps);
+  }
+  const int n = model.nq();
+  // Spread of each state component over the segments' states (joint and deflection groups floored),
+  // or the given one (the same objective as the fit the warm start comes from).
+  for (int i = 0; i < nx && opt.state_scale.size() == 0; ++i) {
     double m = 0.0, m2 = 0.0;
     for (const auto& x : out.segment_states) {
       m += x(i);
@@ -200,8 +348,7 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     m /= S;
     state_scale(i) = std::sqrt(std::max(0.0, m2 / S - m * m));
   }
-  const int n = model.nq();
-  for (int half = 0; half < 2; ++half) {  // positions, then rates: floor each at 1e-3 of its group's largest
+  for (int half = 0; half < 2 && opt.state_scale.size() == 0; ++half) {  // positions, then rates: floor each at 1e-3 of its group's largest
     const double joints = state_scale.segment(half * n, 2).maxCoeff();
     const double defl = n > 2 ? state_scale.segment(half * n + 2, n - 2).maxCoeff() : 0.0;
     for (int i = 0; i < n; ++i) {
@@ -210,30 +357,18 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
       state_scale(k) = std::max(state_scale(k), std::max(1e-3 * group, 1e-12));
     }
   }
-
-  Vec param_scale(np), z(np);
-  for (int i = 0; i < np; ++i) {
-    param_scale(i) = model.parameters()[static_cast<size_t>(i)].scale;
-    z(i) = start(i) / param_scale(i);
+  if (opt.state_scale.size() != 0) {
+    FLEXARM_CHECK(opt.state_scale.size() == nx, "fit_greybox: state_scale has the wrong size");
+    state_scale = opt.state_scale;
   }
+  out.state_scale = state_scale;
+
   ceres::Problem problem;
   for (int s = 0; s < S; ++s) {
     const bool cont = s + 1 < S;
-    auto* f = new Segment{&model, &data, &C, &out.output_scale, &state_scale, &param_scale,
-                          cuts[static_cast<size_t>(s)], cuts[static_cast<size_t>(s) + 1], out.substeps, cont,
-                          opt.continuity_weight};
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<Segment, 4>(f);
-    cost->AddParameterBlock(np);
-    cost->AddParameterBlock(nx);
     std::vector<double*> blocks{z.data(), out.segment_states[static_cast<size_t>(s)].data()};
-    if (cont) {
-      cost->AddParameterBlock(nx);
-      blocks.push_back(out.segment_states[static_cast<size_t>(s) + 1].data());
-    }
-    const int rows = (cuts[static_cast<size_t>(s) + 1] - cuts[static_cast<size_t>(s)]) * static_cast<int>(C.rows()) +
-                     (cont ? nx : 0);
-    cost->SetNumResiduals(rows);
-    problem.AddResidualBlock(cost, nullptr, blocks);
+    if (cont) blocks.push_back(out.segment_states[static_cast<size_t>(s) + 1].data());
+    problem.AddResidualBlock(segment(s, cont), nullptr, blocks);
   }
   for (int i = 0; i < np; ++i) {
     const auto& g = model.parameters()[static_cast<size_t>(i)];
@@ -259,15 +394,28 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   so.parameter_tolerance = 1e-10;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
   struct Progress : ceres::IterationCallback {
-    const std::function<void(int, double)>* report;
+    const std::function<void(int, int, double)>* report;
+    int stage{0};
     ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
-      (*report)(it.iteration, it.cost);
+      (*report)(stage, it.iteration, it.cost);
       return ceres::SOLVER_CONTINUE;
     }
   } progress;
   progress.report = &opt.on_iteration;
   if (opt.on_iteration) so.callbacks.push_back(&progress);
-  solvers::solve_silently(so, problem, out);
+  // Continuation in the continuity weight: a small weight first (the segments follow their data, the
+  // parameters move freely: wide convergence), then larger ones from there, until the segments join
+  // into one trajectory and the estimate is the output-error one (#15: at weight 1 the gaps could
+  // absorb the rigid-body inertia and the payload slid along the EI2-payload valley by 4 sigma).
+  int iterations = 0;
+  for (size_t stage = 0; stage < opt.continuity_weights.size(); ++stage) {
+    weight = opt.continuity_weights[stage];
+    progress.stage = static_cast<int>(stage);
+    solvers::solve_silently(so, problem, out);
+    iterations += out.iterations;
+  }
+  out.iterations = iterations;
+  out.continuity_weight = weight;
   out.values = z.cwiseProduct(param_scale);
   out.sigma = Vec::Constant(np, std::nan(""));
 
@@ -289,25 +437,51 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
       rows += m;
       at += m;
       if (s + 1 < S) {
-        for (int i = 0; i < nx; ++i) out.max_continuity_gap = std::max(out.max_continuity_gap, std::abs(res[static_cast<size_t>(at + i)]));
+        for (int i = 0; i < nx; ++i) out.max_continuity_gap = std::max(out.max_continuity_gap, std::abs(res[static_cast<size_t>(at + i)]) / weight);
         at += nx;
       }
     }
-    const int dof = rows - P;
+    // The estimate is that of one trajectory (the gaps are closed by the last weight): its covariance is
+    // that of the output error with the segments joined, the free quantities being z and the first
+    // state. The joined Jacobian follows from the multiple-shooting one by the chain rule through the
+    // continuity blocks, x_{s+1} = Φ(x_s, z) with dΦ = (scale / w) (J^c_x dx_s + J^c_z dz):
+    //   D_0 = [0 I],  D_{s+1} = Φ_x D_s + [Φ_z 0],  rows of segment s: J^o_z [I 0] + J^o_x D_s.
+    // (The penalty's own Jacobian would count the gaps as measurements: its σ shrank with the weight,
+    // 1.65e-3 at 1e3 and 1.27e-3 at 3e4 for EI2 of the De Luca arm; this is the limit.)
+    const int nf = np + nx;
+    const int dof = rows - nf;
     out.residual_sigma = dof > 0 ? std::sqrt(ssr / dof) : std::nan("");
     if (opt.covariance && dof > 0) {
       Mat J = Mat::Zero(R, P);
       for (int r = 0; r < R; ++r)
         for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k)
           J(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
-      // Ceres orders the columns by parameter block as added: z first (it is in every block).
-      const solvers::ScaledJacobian a = solvers::analyse_jacobian(J);
+      // Ceres orders the columns by parameter block as added: z, then x_0, x_1, … (the segments' order).
+      Mat Jo(rows, nf), D = Mat::Zero(nx, nf), next(nx, nf);
+      D.rightCols(nx).setIdentity();
+      int r0 = 0, o0 = 0;
+      for (int s = 0; s < S; ++s) {
+        const int m = (cuts[static_cast<size_t>(s) + 1] - cuts[static_cast<size_t>(s)]) * static_cast<int>(C.rows());
+        const int xc = np + s * nx;
+        Jo.middleRows(o0, m).noalias() = J.block(r0, xc, m, nx) * D;
+        Jo.block(o0, 0, m, np) += J.block(r0, 0, m, np);
+        o0 += m;
+        r0 += m;
+        if (s + 1 < S) {
+          const Vec back = state_scale / weight;
+          next.noalias() = back.asDiagonal() * J.block(r0, xc, nx, nx) * D;
+          next.leftCols(np) += back.asDiagonal() * J.block(r0, 0, nx, np);
+          D = next;
+          r0 += nx;
+        }
+      }
+      const solvers::ScaledJacobian a = solvers::analyse_jacobian(Jo);
       const Vec& sv = a.singular;
       const Mat& V = a.V;
       out.scaled_condition = a.condition;
       // The parameter combinations the data determine worst: the smallest singular directions whose
       // parameter part is not negligible.
-      for (int k = P - 1; k >= 0 && out.weak_directions.size() < 2; --k) {
+      for (int k = nf - 1; k >= 0 && out.weak_directions.size() < 2; --k) {
         const Vec v = V.col(k);
         const double pn = v.head(np).norm();
         if (pn < 0.3) continue;
@@ -326,7 +500,7 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
       } else {
         out.covariance_note = fmt::format(
             "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}): no "
-            "covariance", a.deficiency(1e-10), P, out.scaled_condition);
+            "covariance", a.deficiency(1e-10), nf, out.scaled_condition);
       }
     }
   }

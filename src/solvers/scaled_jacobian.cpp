@@ -5,6 +5,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
+
 namespace flexarm::solvers {
 
 ScaledJacobian analyse_jacobian(const Mat& J) {

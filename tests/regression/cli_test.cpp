@@ -1044,9 +1044,16 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   for (size_t k = 1; k < progress.size(); ++k) {
     fits.insert(progress[k]["fit"].get<std::string>());
     EXPECT_GE(progress[k]["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
-    if (progress[k]["fit"] == progress[k - 1]["fit"]) {  // the accepted cost never rises within a fit
+    if (progress[k]["fit"] != progress[k - 1]["fit"]) continue;
+    // Within a fit the continuity-weight stages come in order, each from iteration 0, and the accepted
+    // cost never rises within a stage (a stage raises the weight, and with it the cost of the gaps).
+    const int stage = progress[k]["stage"], before = progress[k - 1]["stage"];
+    if (stage == before) {
       EXPECT_EQ(progress[k]["iteration"].get<int>(), progress[k - 1]["iteration"].get<int>() + 1);
       EXPECT_LE(progress[k]["cost"].get<double>(), progress[k - 1]["cost"].get<double>() * (1 + 1e-12));
+    } else {
+      EXPECT_EQ(stage, before + 1);
+      EXPECT_EQ(progress[k]["iteration"].get<int>(), 0);
     }
   }
   for (const char* f : {"mode basis refit 1", "half 1/2", "half 2/2"}) EXPECT_TRUE(fits.count(f)) << f;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include <ceres/jet.h>
+
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/identification/greybox_job.hpp"
@@ -41,6 +43,53 @@ TEST(GreyBoxModel, TemplatedDynamicsAgreeWithTheSimulatorsAtAnyPayload) {
     ASSERT_TRUE(forward_dynamics(model, model.inertia_terms(pay), x.head(n), x.tail(n), tau, ws));
     FLEXARM_EXPECT_MATRIX_NEAR(xdot.tail(n), ws.qdd, 1e-10 * ws.qdd.norm()) << "trial " << trial;
     EXPECT_EQ(xdot.head(n), x.tail(n));
+  }
+}
+
+// The fit's analytic derivatives (the simulator's state Jacobian and ∂f/∂p from the unit tip-body
+// sets) against forward-mode Jets through the templated right-hand side: two independent routes to
+// ∂f/∂x and ∂f/∂p, for every kind of parameter at once.
+TEST(GreyBoxModel, AnalyticJacobiansEqualTheJetsOfTheTemplatedModel) {
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.02},
+                                                               {"plant.damping.joint_viscous[1]", 0.003}});
+  const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.damping.modal_zeta",
+                                         "plant.damping.joint_viscous[0]", "plant.payload.mass", "plant.payload.inertia"};
+  const GreyBoxModel gm(p, keys);
+  const int nx = gm.nx(), np = gm.np(), n = gm.nq();
+  using J = ceres::Jet<double, 32>;
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> N(0.0, 1.0);
+  GreyBoxModel::Workspace ws(gm);
+  for (int trial = 0; trial < 4; ++trial) {
+    Vec x(nx);
+    for (int i = 0; i < nx; ++i) x(i) = (i % n < 2 ? 1.0 : 1e-3) * N(rng);
+    const Vec2 tau(N(rng), 0.1 * N(rng));
+    Vec v = gm.nominal_values();
+    v(0) *= 1.2;
+    v(1) *= 0.8;
+    v(2) = 0.03;
+    v(3) = 0.01;
+    v(4) = 0.2 + 0.1 * trial;
+    v(5) = 1e-3 * trial;
+    std::vector<J> pj(static_cast<size_t>(np));
+    for (int i = 0; i < np; ++i) pj[static_cast<size_t>(i)] = J(v(i), i);
+    VecT<J> xj(nx), fj;
+    for (int i = 0; i < nx; ++i) xj(i) = J(x(i), np + i);
+    ASSERT_TRUE(gm.derivative(pj.data(), xj, tau, fj));
+    Mat A_jet(nx, nx), F_jet(nx, np);
+    Vec f_jet(nx);
+    for (int r = 0; r < nx; ++r) {
+      f_jet(r) = fj(r).a;
+      for (int i = 0; i < np; ++i) F_jet(r, i) = fj(r).v(i);
+      for (int i = 0; i < nx; ++i) A_jet(r, i) = fj(r).v(np + i);
+    }
+    Vec f;
+    Mat A, F;
+    ASSERT_TRUE(gm.jacobians(gm.point(v.data()), x, tau, ws, f, &A, &F));
+    FLEXARM_EXPECT_MATRIX_NEAR(f, f_jet, 1e-10 * f_jet.norm()) << "trial " << trial;
+    FLEXARM_EXPECT_MATRIX_NEAR(A, A_jet, 1e-9 * A_jet.norm()) << "trial " << trial;
+    for (int i = 0; i < np; ++i)
+      FLEXARM_EXPECT_MATRIX_NEAR(F.col(i), F_jet.col(i), 1e-9 * F_jet.col(i).norm() + 1e-300) << keys[static_cast<size_t>(i)];
   }
 }
 
@@ -144,6 +193,7 @@ TEST(GreyBoxFit, SchurSolversReachTheDenseOptimum) {
   d.outputs = {"theta1", "theta2", "tip_defl2"};
   GreyBoxFitOptions opt;
   opt.threads = 2;
+  opt.linear_solver = "dense_qr";
   const GreyBoxFit qr = fit_greybox(gm, d, gm.nominal_values(), opt);
   ASSERT_TRUE(qr.converged) << qr.message;
   for (const char* solver : {"dense_schur", "sparse_schur"}) {
@@ -153,6 +203,30 @@ TEST(GreyBoxFit, SchurSolversReachTheDenseOptimum) {
     EXPECT_NEAR(f.values(0), qr.values(0), 1e-8 * qr.values(0)) << solver;
   }
   opt.linear_solver = "cholesky_please";
+  EXPECT_THROW(fit_greybox(gm, d, gm.nominal_values(), opt), InputError);
+}
+
+// The analytic sensitivities through RK4 and Jets through the templated model are the same Jacobian:
+// the same fit, iteration for iteration, on a record with a payload, EI and damping estimated.
+TEST(GreyBoxFit, AnalyticAndJetDerivativesGiveTheSameFit) {
+  const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 1}, {"plant.links[1].modes", 1},
+                                                               {"plant.damping.modal_zeta", 0.01}});
+  const GreyBoxModel gm(p, {"plant.links[1].EI", "plant.damping.modal_zeta", "plant.payload.mass"});
+  Problem truth = with_problem_values(p, {{"plant.links[1].EI", 0.5}, {"plant.damping.modal_zeta", 0.02}});
+  truth.plant.payload.mass = 0.3;
+  GreyBoxData d = testing::simulated_record(truth, 0.01, 4);
+  d.u = d.u.topRows(300).eval();
+  d.y = d.y.topRows(300).eval();
+  GreyBoxFitOptions opt;
+  opt.threads = 2;
+  const GreyBoxFit analytic = fit_greybox(gm, d, gm.nominal_values(), opt);
+  opt.derivatives = "jets";
+  const GreyBoxFit jets = fit_greybox(gm, d, gm.nominal_values(), opt);
+  ASSERT_TRUE(analytic.converged) << analytic.message;
+  EXPECT_EQ(analytic.iterations, jets.iterations);
+  FLEXARM_EXPECT_MATRIX_NEAR(analytic.values, jets.values, 1e-9 * jets.values.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(analytic.sigma, jets.sigma, 1e-6 * jets.sigma.norm());
+  opt.derivatives = "finite_differences";
   EXPECT_THROW(fit_greybox(gm, d, gm.nominal_values(), opt), InputError);
 }
 

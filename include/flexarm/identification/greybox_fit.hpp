@@ -28,17 +28,30 @@ struct GreyBoxData {
 struct GreyBoxFitOptions {
   int segment_samples{50};
   int substeps{0};  ///< RK4 steps per sample; 0: the fewest with h·ω_max ≤ 0.5
-  double continuity_weight{1.0};
+  /// Weights of the continuity residuals, in stages: each stage starts where the previous one ended
+  /// (the last one is the fit's objective: large, so that the segments join and the estimate and its σ
+  /// are the output-error ones; docs/IDENTIFICATION.md has the measurements).
+  std::vector<double> continuity_weights{1.0, 30.0, 1000.0};
   int max_iterations{200};
   unsigned threads{1};
   bool covariance{true};
   /// Ceres's linear solver: dense_qr | dense_schur | sparse_schur (the segment states are eliminable
   /// blocks). Measured side by side by bench_greybox on the 4 s / 5 ms record: 20.6 / 19.4 / 19.7 s on
   /// one thread, the same estimates to 1e-10 — the cost is the Jacobian's Jet evaluation, not the solve.
-  std::string linear_solver{"dense_qr"};
-  /// Called after every Levenberg–Marquardt iteration with its number (0: the start) and cost (a
-  /// progress line; never changes the fit).
-  std::function<void(int iteration, double cost)> on_iteration;
+  std::string linear_solver{"sparse_schur"};
+  /// Called after every Levenberg–Marquardt iteration with the weight stage, the iteration's number in
+  /// that stage (0: the stage's start) and its cost (a progress line; never changes the fit).
+  std::function<void(int stage, int iteration, double cost)> on_iteration;
+  /// analytic (sensitivities through RK4 from the model's analytic ∂f/∂x, ∂f/∂p) | jets (forward-mode
+  /// Jets through the templated model: the reference the analytic ones are tested against).
+  std::string derivatives{"analytic"};
+  /// Warm start: the initial state of every segment (as GreyBoxFit::segment_states of a fit of the same
+  /// record cut the same way). Empty: guessed from the outputs, then fitted segment by segment to their
+  /// own samples with the parameters held at the start.
+  std::vector<Vec> segment_states;
+  /// The continuity residuals' state scale (GreyBoxFit::state_scale of the fit a warm start comes from,
+  /// so that the objective is the same). Empty: the spread of the segments' states.
+  Vec state_scale;
 };
 
 struct GreyBoxFit {
@@ -56,8 +69,10 @@ struct GreyBoxFit {
   double residual_sigma{0.0};                  ///< of the scaled output errors
   Vec output_scale;                            ///< standard deviation of each output over the record
   std::vector<Vec> segment_states;             ///< initial state of every segment
+  Vec state_scale;                             ///< each state component's scale in the continuity residuals
   int substeps{0};
   double max_continuity_gap{0.0};              ///< largest scaled continuity residual at the solution
+  double continuity_weight{0.0};               ///< of the last stage (max_continuity_gap includes it)
 };
 
 /// RK4 substeps for a sample period: the fewest with h·ω_max ≤ 0.5.

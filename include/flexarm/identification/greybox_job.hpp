@@ -17,7 +17,8 @@ namespace flexarm {
 
 struct GreyBoxProgress {
   std::string fit;  ///< "start 2/4", "mode basis refit 1", "half 1/2"
-  int iteration{0};
+  int stage{0};     ///< the continuity-weight stage of that fit (GreyBoxFitOptions::continuity_weights)
+  int iteration{0};  ///< within the stage
   double cost{0.0};
   double elapsed_s{0.0};
 };

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "flexarm/io/problem.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/model/arm_dynamics_t.hpp"
 
 namespace flexarm {
@@ -53,13 +54,36 @@ class GreyBoxModel {
   /// y = C x for the named outputs (all linear in the state). @throws InputError for an unknown name.
   Mat output_matrix(const std::vector<std::string>& outputs) const;
 
-  /// xdot = f(x, tau; p) with p the parameter values (not scaled). @return false if B is not positive
-  /// definite.
-  template <class T>
-  bool derivative(const T* p, const VecT<T>& x, const Vec2& tau, VecT<T>& xdot) const;
+  /// xdot = f(x, tau; p) with p the parameter values (not scaled); x and xdot any Eigen vectors of
+  /// scalar T (xdot is resized). Allocates nothing for T a fixed-size Jet (the fit's hot loop).
+  /// @return false if B is not positive definite.
+  template <class T, class X, class XD>
+  bool derivative(const T* p, const X& x, const Vec2& tau, XD& xdot) const;
   /// One sample of length dt with the torque held: RK4 in `substeps` steps.
-  template <class T>
-  bool step(const T* p, VecT<T>& x, const Vec2& tau, double dt, int substeps) const;
+  template <class T, class X>
+  bool step(const T* p, X& x, const Vec2& tau, double dt, int substeps) const;
+
+  /// The model at fixed parameter values, in double, for the fit's analytic derivatives: the inertia
+  /// terms of the tip body at the values (B and h are affine in it, so this one set is the weighted sum
+  /// derivative() evaluates), the diagonals of K and D, and their derivatives with respect to each value.
+  struct Point {
+    InertiaTerms terms;
+    Vec k, d;    ///< diagonals of K and D
+    Mat dk, dd;  ///< nq x np: d k / d p_i, d d / d p_i
+  };
+  Point point(const double* p) const;
+  /// Mutable buffers of jacobians() (one per thread): nothing is allocated per call.
+  struct Workspace {
+    explicit Workspace(const GreyBoxModel& m);
+    ArmWorkspace arm;
+    Vec dr, h0, h1, qdd;
+    Mat B0, B1;
+  };
+  /// xdot = f(x, tau) at a point with, when asked, A = ∂f/∂x (nx x nx) and F = ∂f/∂p (nx x np), exact:
+  /// the simulator's analytic state Jacobian, and ∂f/∂p = [0; B⁻¹(−∂K/∂p q − ∂D/∂p qd − ∂B/∂p qdd − ∂h/∂p)]
+  /// with ∂B/∂m, ∂h/∂m the differences of the unit tip-body term sets. Equal to derivative() and its Jets
+  /// to rounding (greybox_test). @return false if B is not positive definite.
+  bool jacobians(const Point& pt, const Vec& x, const Vec2& tau, Workspace& ws, Vec& xdot, Mat* A, Mat* F) const;
 
   /// Largest |eigenvalue| [rad/s] of the model linearised at rest at the nominal values (the
   /// substep choice: RK4 with h·ω_max ≤ 0.5).
@@ -73,17 +97,28 @@ class GreyBoxModel {
   ArmModel model_;
   std::vector<GreyParameter> params_;
   InertiaTerms base_, mass_one_, inertia_one_;  ///< tip body (0, J0), (1, J0), (0, J0 + 1) with the nominal mode shapes
+  bool mass_free_{false}, inertia_free_{false};  ///< payload mass / inertia estimated (else one term set: the problem's)
   Vec k0_, m_omega0_;        ///< K's diagonal at the nominal EI; modal mass × ω per deflection coordinate
   std::vector<int> link_of_; ///< link of each q coordinate (−1 for the joints)
 };
 
 // ---- implementation of the templates ----
 
+/// Capacity of the templated right-hand side's vectors and matrices: nq = 2 + at most 4 modes per link.
+/// Fixed-capacity storage keeps the Jet evaluation off the heap (measured: bench_greybox).
+inline constexpr int kMaxCoordinates = 10;
 template <class T>
-bool GreyBoxModel::derivative(const T* p, const VecT<T>& x, const Vec2& tau, VecT<T>& xdot) const {
+using CoordVecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxCoordinates, 1>;
+template <class T>
+using CoordMatT = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCoordinates, kMaxCoordinates>;
+template <class T>
+using StateVecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, 2 * kMaxCoordinates, 1>;
+
+template <class T, class X, class XD>
+bool GreyBoxModel::derivative(const T* p, const X& x, const Vec2& tau, XD& xdot) const {
   using std::sqrt;
   const int n = nq();
-  const VecT<T> q = x.head(n), qd = x.tail(n);
+  const CoordVecT<T> q = x.head(n), qd = x.tail(n);
   const auto& pr = problem_.plant;
   // Parameter values (the problem's unless estimated).
   T ei_ratio[2] = {T(1.0), T(1.0)};
@@ -100,18 +135,27 @@ bool GreyBoxModel::derivative(const T* p, const VecT<T>& x, const Vec2& tau, Vec
       case GreyParameter::Kind::kPayloadInertia: Jp = p[i]; break;
     }
   }
-  MatT<T> B = MatT<T>::Zero(n, n);
-  VecT<T> h = VecT<T>::Zero(n);
-  // B and h are affine in the tip body's (mass, inertia): weights of the three term sets.
-  const T w_mass = mp, w_inertia = Jp - T(pr.payload.inertia), w_base = T(1.0) - w_mass - w_inertia;
-  add_mass_matrix<T>(base_, q, w_base, B);
-  add_mass_matrix<T>(mass_one_, q, w_mass, B);
-  add_mass_matrix<T>(inertia_one_, q, w_inertia, B);
-  VecT<T> g(n);
-  add_bias_forces<T>(base_, q, qd, w_base, h, g);
-  add_bias_forces<T>(mass_one_, q, qd, w_mass, h, g);
-  add_bias_forces<T>(inertia_one_, q, qd, w_inertia, h, g);
-  VecT<T> rhs = -h;
+  CoordMatT<T> B = CoordMatT<T>::Zero(n, n);
+  CoordVecT<T> h = CoordVecT<T>::Zero(n), g(n);
+  if (!mass_free_ && !inertia_free_) {
+    // The payload is the problem's: its own term set (B is affine in the tip body, so this is the
+    // weighted sum below with constant weights, evaluated once).
+    add_mass_matrix<T>(model_.nominal_inertia(), q, 1.0, B);
+    add_bias_forces<T>(model_.nominal_inertia(), q, qd, 1.0, h, g);
+  } else {
+    // B and h are affine in the tip body's (mass, inertia): weights of the three term sets (a set of
+    // weight identically zero is skipped: the inertia set when the inertia is the problem's).
+    const T w_mass = mp, w_inertia = Jp - T(pr.payload.inertia), w_base = T(1.0) - w_mass - w_inertia;
+    add_mass_matrix<T>(base_, q, w_base, B);
+    add_bias_forces<T>(base_, q, qd, w_base, h, g);
+    add_mass_matrix<T>(mass_one_, q, w_mass, B);
+    add_bias_forces<T>(mass_one_, q, qd, w_mass, h, g);
+    if (inertia_free_) {
+      add_mass_matrix<T>(inertia_one_, q, w_inertia, B);
+      add_bias_forces<T>(inertia_one_, q, qd, w_inertia, h, g);
+    }
+  }
+  CoordVecT<T> rhs = -h;
   rhs(0) += tau(0) - visc[0] * qd(0);
   rhs(1) += tau(1) - visc[1] * qd(1);
   for (int k = 2; k < n; ++k) {
@@ -119,39 +163,37 @@ bool GreyBoxModel::derivative(const T* p, const VecT<T>& x, const Vec2& tau, Vec
     const T r = ei_ratio[link];
     rhs(k) -= k0_(k) * r * q(k) + T(2.0) * zeta * m_omega0_(k) * sqrt(r) * qd(k);
   }
-  // Cholesky solve B qdd = rhs (n ≤ 10: written out, so that any scalar type works).
-  MatT<T> L = MatT<T>::Zero(n, n);
+  // Cholesky solve B qdd = rhs (n ≤ 10: written out, so that any scalar type works), in place in B's
+  // lower triangle.
   for (int j = 0; j < n; ++j) {
     T d = B(j, j);
-    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    for (int k = 0; k < j; ++k) d -= B(j, k) * B(j, k);
     if (!(d > T(0.0))) return false;
-    L(j, j) = sqrt(d);
+    B(j, j) = sqrt(d);
     for (int i = j + 1; i < n; ++i) {
       T s = B(i, j);
-      for (int k = 0; k < j; ++k) s -= L(i, k) * L(j, k);
-      L(i, j) = s / L(j, j);
+      for (int k = 0; k < j; ++k) s -= B(i, k) * B(j, k);
+      B(i, j) = s / B(j, j);
     }
   }
-  VecT<T> z(n);
   for (int i = 0; i < n; ++i) {
-    T s = rhs(i);
-    for (int k = 0; k < i; ++k) s -= L(i, k) * z(k);
-    z(i) = s / L(i, i);
+    for (int k = 0; k < i; ++k) rhs(i) -= B(i, k) * rhs(k);
+    rhs(i) /= B(i, i);
   }
   xdot.resize(2 * n);
   for (int i = n - 1; i >= 0; --i) {
-    T s = z(i);
-    for (int k = i + 1; k < n; ++k) s -= L(k, i) * xdot(n + k);
-    xdot(n + i) = s / L(i, i);
+    T s = rhs(i);
+    for (int k = i + 1; k < n; ++k) s -= B(k, i) * xdot(n + k);
+    xdot(n + i) = s / B(i, i);
   }
   xdot.head(n) = qd;
   return true;
 }
 
-template <class T>
-bool GreyBoxModel::step(const T* p, VecT<T>& x, const Vec2& tau, double dt, int substeps) const {
+template <class T, class X>
+bool GreyBoxModel::step(const T* p, X& x, const Vec2& tau, double dt, int substeps) const {
   const double h = dt / substeps;
-  VecT<T> k1, k2, k3, k4, xt;
+  StateVecT<T> k1, k2, k3, k4, xt;
   for (int s = 0; s < substeps; ++s) {
     if (!derivative(p, x, tau, k1)) return false;
     xt = x + (0.5 * h) * k1;

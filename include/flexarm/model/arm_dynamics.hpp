@@ -41,10 +41,18 @@ void coriolis_matrix(const InertiaTerms& terms, const Eigen::Ref<const Vec>& q, 
 bool forward_dynamics(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
                       const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws);
 
+/// The same with the diagonals of K and D given (a model whose stiffness and damping are scaled: the
+/// grey-box fit's analytic derivatives).
+bool forward_dynamics(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, const Eigen::Ref<const Vec>& d,
+                      const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws);
+
 /// Exact Jacobian d[qd; qdd]/d[q; qd] (2nq x 2nq) at fixed torque, using the state left in ws by
 /// forward_dynamics() at the same (q, qd).
 void state_jacobian(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
                     const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws, Eigen::Ref<Mat> J);
+/// The same with the diagonals of K and D given, after forward_dynamics() with the same ones.
+void state_jacobian(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, const Eigen::Ref<const Vec>& d,
+                    const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws, Eigen::Ref<Mat> J);
 
 /// Linear state-space model x' = A dx + Bu du about (q, qd, tau), x = [q; qd], u = [tau1; tau2].
 struct Linearization {

@@ -29,7 +29,8 @@ T dot_const(const Vec& v, const Q& q) {
     return v.dot(q);
   } else {
     T r = T(0.0);
-    for (Eigen::Index k = 0; k < v.size(); ++k) r += v(k) * q(k);
+    for (Eigen::Index k = 0; k < v.size(); ++k)
+      if (v(k) != 0.0) r += v(k) * q(k);  // the terms' vectors are mostly structural zeros
     return r;
   }
 }
@@ -40,7 +41,8 @@ void add_scaled_vector(O& out, const T& a, const Vec& v) {
   if constexpr (std::is_arithmetic_v<T>) {
     out.noalias() += a * v;
   } else {
-    for (Eigen::Index k = 0; k < v.size(); ++k) out(k) += a * v(k);
+    for (Eigen::Index k = 0; k < v.size(); ++k)
+      if (v(k) != 0.0) out(k) += a * v(k);
   }
 }
 
@@ -53,7 +55,17 @@ T inertia_term_value(const InertiaTerm& m, const T& c, const T& s, const Q& q, G
     if constexpr (std::is_arithmetic_v<T>) {
       g->noalias() = c * m.b_c + s * m.b_s;
     } else {
-      for (Eigen::Index k = 0; k < q.size(); ++k) (*g)(k) = c * m.b_c(k) + s * m.b_s(k);
+      for (Eigen::Index k = 0; k < q.size(); ++k) {
+        if (m.b_c(k) != 0.0 && m.b_s(k) != 0.0) {
+          (*g)(k) = c * m.b_c(k) + s * m.b_s(k);
+        } else if (m.b_s(k) != 0.0) {
+          (*g)(k) = s * m.b_s(k);
+        } else if (m.b_c(k) != 0.0) {
+          (*g)(k) = c * m.b_c(k);
+        } else {
+          (*g)(k) = T(0.0);
+        }
+      }
     }
     (*g)(1) += -s * lin_c + c * lin_s;
   }
@@ -101,8 +113,8 @@ struct InertiaTermRecord {
 /// h(q, qd) += weight · Σ_m [(∇α_m·qd) S_m qd − ½ (qdᵀ S_m qd) ∇α_m] (the Christoffel form), with
 /// S_m = x yᵀ + y xᵀ: (∇α_m·qd)(y·qd) x + (∇α_m·qd)(x·qd) y − (x·qd)(y·qd) ∇α_m.
 /// `g` is scratch of size nq; `record` (double only) keeps α_m, ∇α_m, x·qd, y·qd, ∇α_m·qd.
-template <class T, class Q, class QD, class W, class H>
-void add_bias_forces(const InertiaTerms& terms, const Q& q, const QD& qd, const W& weight, H& h, VecT<T>& g,
+template <class T, class Q, class QD, class W, class H, class G>
+void add_bias_forces(const InertiaTerms& terms, const Q& q, const QD& qd, const W& weight, H& h, G& g,
                      const InertiaTermRecord& record = {}) {
   using std::cos;
   using std::sin;
