@@ -28,7 +28,7 @@ namespace {
 struct IdentifyArgs {
   std::string log, problem, out, progress{"auto"};
   std::vector<std::string> columns, inputs, outputs, segments, estimate, sets;
-  int modal{0}, block_rows{0}, segment_samples{50}, starts{1};
+  int modal{0}, block_rows{0}, segment_samples{50}, starts{4};
   long seed{1};
   unsigned threads{0};
   double dt{0.0}, split{0.5};
@@ -212,7 +212,7 @@ void add_identify_command(CLI::App& app, int& exit_code) {
                   "Grey-box: parameter key paths, e.g. plant.links[0].EI,plant.links[1].EI,plant.payload.mass")
       ->delimiter(',');
   sub->add_option("--segment-samples", a->segment_samples, "Grey-box: samples per multiple-shooting segment (default 50)");
-  sub->add_option("--starts", a->starts, "Grey-box: starts of the fit (0: the problem's values; the others random)");
+  sub->add_option("--starts", a->starts, "Grey-box: starts of the fit, in parallel (default 4: the problem's values, then a seeded Latin hypercube over [value/3, 3 value]); their agreement is checked");
   sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(CLI::NonNegativeNumber);
   sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)");
   sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");

@@ -8,6 +8,7 @@
 #include <random>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
@@ -113,6 +114,19 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
     rep.starts.push_back({start_values[s], f.values, f.cost, f.converged, f.iterations});
     if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = f;
   }
+  // The best starts and their spread (compared with sigma by greybox_reasons).
+  rep.start_spread = Vec::Zero(model_ptr->np());
+  if (rep.fit.converged) {
+    Vec lo = rep.fit.values, hi = rep.fit.values;
+    for (size_t s = 0; s < rep.starts.size(); ++s) {
+      const auto& st = rep.starts[s];
+      if (!st.converged || st.cost > rep.fit.cost * (1 + job.acceptance.start_cost_rel)) continue;
+      rep.best_starts.push_back(static_cast<int>(s));
+      lo = lo.cwiseMin(st.values);
+      hi = hi.cwiseMax(st.values);
+    }
+    rep.start_spread = hi - lo;
+  }
   // A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
   // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
   // payload, and the difference is traded against the other parameters (biased EI and damping, #15).
@@ -171,9 +185,11 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   rep.protocol = fmt::format(
       "estimation on samples 1-{} ({} s), validation on {}-{}; multiple shooting over segments of {} samples with "
       "their initial states estimated; RK4 with {} substeps per {} s sample (torques held); outputs scaled by their "
-      "standard deviation; {} start(s) (0: the problem's values); validation: free run from an initial state fitted "
-      "by least squares on the validation part",
-      ne, static_cast<double>(ne) * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts);
+      "standard deviation; {} start(s) (1: the problem's values; the others a Latin hypercube over [value / 3, "
+      "3 value]); continuity weight in stages {}; validation: free run from an initial state fitted by least "
+      "squares on the validation part",
+      ne, static_cast<double>(ne) * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts,
+      fmt::join(opt.continuity_weights, ", "));
 
   // Split-record check: each half of the estimation part alone, from the best estimate. The cut is on a
   // segment boundary, so each half's segments are the full fit's and start from its states.
@@ -195,7 +211,14 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   }
 
   // Validation: free run over the held-out part.
-  rep.x0_validation = fit_greybox_initial_state(model, rep.fit.values, val, rep.fit.substeps);
+  // From the estimation fit's trajectory continued to the first held-out sample (its last segment
+  // run to the end of the estimation part), refined by least squares on the held-out part.
+  Vec x_end = rep.fit.segment_states.back();
+  const Eigen::Index last_cut = (static_cast<Eigen::Index>(rep.fit.segment_states.size()) - 1) * job.segment_samples;
+  bool continued = true;
+  for (Eigen::Index k = last_cut; k < ne && continued; ++k)
+    continued = model.step(rep.fit.values.data(), x_end, Vec2(job.u(k, 0), job.u(k, 1)), job.dt, rep.fit.substeps);
+  rep.x0_validation = fit_greybox_initial_state(model, rep.fit.values, val, rep.fit.substeps, continued ? x_end : Vec());
   const Mat C = model.output_matrix(job.outputs);
   const auto sim = simulate_greybox(model, rep.fit.values, rep.x0_validation, val.u, job.dt, rep.fit.substeps, C);
   rep.y_validation = val.y;

@@ -257,9 +257,10 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   if (!r.fit.covariance_note.empty()) j["covariance_note"] = r.fit.covariance_note;
   j["sigma_residual"] = r.fit.residual_sigma;
   j["uncertainty"] =
-      "sigma = formal 1-sigma from the Jacobian at the solution (all segment states marginalised), scaled by the "
-      "residual variance of the outputs divided by their standard deviations: valid only for independent N(0, "
-      "sigma^2) scaled output errors; compare the split-record spread";
+      "sigma = formal 1-sigma of the output error of the joined trajectory (the segments' continuity as constraints: "
+      "the free quantities are the parameters and the first state), scaled by the residual variance of the outputs "
+      "divided by their standard deviations: valid only for independent N(0, sigma^2) scaled output errors; compare "
+      "the split-record and start spreads";
   nlohmann::json halves = nlohmann::json::array();
   for (const auto& h : r.halves) {
     nlohmann::json hj;
@@ -298,6 +299,18 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
                       {"converged", s.converged},
                       {"iterations", s.iterations}});
   j["starts"] = starts;
+  {
+    nlohmann::json spread;
+    for (size_t i = 0; i < job.keys.size() && r.start_spread.size() == static_cast<Eigen::Index>(job.keys.size()); ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      spread[job.keys[i]] = {{"spread", r.start_spread(k)}, {"over_sigma", json_number(r.start_spread(k) / r.fit.sigma(k))}};
+    }
+    j["starts_agreement"] = {{"best_starts", r.best_starts},
+                             {"protocol", fmt::format("the converged starts within {} % of the best cost; spread = max - min "
+                                                      "of each parameter over them (fitted at the problem's mode basis)",
+                                                      100 * job.acceptance.start_cost_rel)},
+                             {"spread", spread}};
+  }
   j["ceres"] = r.fit.message;
   j["iterations"] = r.fit.iterations;
   j["substeps"] = r.fit.substeps;
@@ -341,6 +354,13 @@ std::string greybox_table(const GreyBoxJob& job, const GreyBoxReport& r) {
     s += "\n";
   }
   for (const auto& w : r.fit.weak_directions) s += "  weakest: " + w + "\n";
+  if (r.starts.size() > 1 && r.start_spread.size() == static_cast<Eigen::Index>(job.keys.size())) {
+    s += fmt::format("  starts: {} of {} within {} % of the best cost; their spread / sigma:", r.best_starts.size(),
+                     r.starts.size(), 100 * job.acceptance.start_cost_rel);
+    for (size_t i = 0; i < job.keys.size(); ++i)
+      s += fmt::format(" {:.3g}", r.start_spread(static_cast<Eigen::Index>(i)) / r.fit.sigma(static_cast<Eigen::Index>(i)));
+    s += "\n";
+  }
   s += "  clamped-mass frequencies [Hz]:";
   for (int i = 0; i < 2; ++i)
     for (const double f : r.clamped_hz[static_cast<size_t>(i)]) s += fmt::format(" {:.5g} (link {})", f, i + 1);

@@ -257,23 +257,31 @@ std::optional<Mat> simulate_greybox(const GreyBoxModel& model, const Vec& values
   return y;
 }
 
-Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, const GreyBoxData& data, int substeps) {
+Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, const GreyBoxData& data, int substeps,
+                              const Vec& guess) {
   quiet();
   const Mat C = model.output_matrix(data.outputs);
   const Vec scale = output_scales(data.y);
   const Vec ones = Vec::Ones(model.np());
-  Vec z = values, x0 = guess_greybox_state(model, data, 0);
-  ceres::Problem problem;
-  problem.AddResidualBlock(new SegmentCost({&model, &data, &C, &scale, nullptr, &ones, 0, static_cast<int>(data.y.rows()),
-                                            substeps, false, nullptr, false}),
-                           nullptr, z.data(), x0.data());
-  problem.SetParameterBlockConstant(z.data());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 50;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  Vec z = values, x0 = guess.size() == model.nx() ? guess : guess_greybox_state(model, data, 0);
+  // On growing windows from the start (50, 200, 800, … samples, then all): the guess (rates by
+  // differences of noisy samples) is fitted where the free run cannot yet drift far, and every longer
+  // window starts near its optimum (from the guess directly, a 5 %-noise record's 1.5 s free run left
+  // the model's range).
+  const int N = static_cast<int>(data.y.rows());
+  for (int len = guess.size() == model.nx() ? N : std::min(N, 50);; len = std::min(N, 4 * len)) {
+    ceres::Problem problem;
+    problem.AddResidualBlock(new SegmentCost({&model, &data, &C, &scale, nullptr, &ones, 0, len, substeps, false, nullptr, false}),
+                             nullptr, z.data(), x0.data());
+    problem.SetParameterBlockConstant(z.data());
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = 50;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (len == N) break;
+  }
   return x0;
 }
 
@@ -411,6 +419,10 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   for (size_t stage = 0; stage < opt.continuity_weights.size(); ++stage) {
     weight = opt.continuity_weights[stage];
     progress.stage = static_cast<int>(stage);
+    // A stage before the last only has to bring the next one near its optimum: a looser tolerance.
+    const bool last = stage + 1 == opt.continuity_weights.size();
+    so.function_tolerance = last ? 1e-10 : 1e-6;
+    so.parameter_tolerance = last ? 1e-10 : 1e-6;
     solvers::solve_silently(so, problem, out);
     iterations += out.iterations;
   }

@@ -86,7 +86,10 @@ std::optional<Mat> simulate_greybox(const GreyBoxModel& model, const Vec& values
                                     double dt, int substeps, const Mat& C);
 
 /// The initial state that makes the free run fit the record best (output error, parameters fixed).
-Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, const GreyBoxData& data, int substeps);
+/// `guess`: where to start (e.g. the estimation fit's trajectory continued to the record's first sample);
+/// empty: guessed from the outputs, then fitted on growing windows from the start.
+Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, const GreyBoxData& data, int substeps,
+                              const Vec& guess = Vec());
 
 /// A state guessed from the measured outputs at sample k: angles measured, rates by central
 /// differences, each link's deflection put in its first mode.

@@ -31,7 +31,9 @@ struct GreyBoxJob {
   double dt{0.0};
   double split{0.5};
   int segment_samples{50};
-  int starts{1};
+  /// Starts of the fit: the problem's values, then a seeded Latin hypercube in log space over
+  /// [value / 3, 3 value] within the bounds (run in parallel; their agreement is a check).
+  int starts{4};
   std::uint64_t seed{1};
   unsigned threads{1};
   IdentifyAcceptance acceptance;  ///< the levels of the checks that make the status not ok
@@ -57,6 +59,8 @@ struct GreyBoxReport {
   int n_estimation{0}, n_validation{0};
   GreyBoxFit fit;                    ///< the best start's fit
   std::vector<GreyBoxStart> starts;
+  std::vector<int> best_starts;      ///< converged starts within acceptance.start_cost_rel of the best cost
+  Vec start_spread;                  ///< max − min of each parameter over them (0 with one)
   std::vector<GreyBoxFit> halves;    ///< split-record check
   Vec fit_validation, vaf_validation;  ///< per output [%]
   Mat y_validation, yhat_validation;
