@@ -43,10 +43,12 @@ flexarm_test(tuning_test LABEL unit SOURCES unit/tuning_test.cpp
              SLOW TuneSearch.GlobalSearchFindsTheRiccatiGain TuneSearch.LocalSearchFindsTheRiccatiGain
                   TuneSearch.ReplayingPartOfTheJournalRetracesTheSameSearch)
 flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
-             SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord GreyBoxFit.SchurSolversReachTheDenseOptimum)
+             SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord GreyBoxFit.SchurSolversReachTheDenseOptimum
+                  Issue15/GreyBoxAccuracy.*)
 flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
 flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
+                  Cli.IdentifyGreyBoxSaysWhyAFitIsNotToBeTrusted
                   Cli.TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm
                   Cli.TuneShardsRunWithXargsAndMergedEqualTheSingleRun Cli.AnInterruptedRunLeavesNothingAndStopsItsGnuplots
                   Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete

@@ -10,6 +10,12 @@
 
 namespace flexarm::testing {
 
+/// The arm of `truth` open loop under `profile` for t_end seconds, logged every dt as flexarm simulate
+/// logs it (CVODE at rtol 1e-10: an integrator independent of the fit's RK4), with Gaussian noise of
+/// `noise` times each output's standard deviation (seeded).
+inline GreyBoxData simulated_record(const Problem& truth, TorqueProfile profile, double t_end, double dt,
+                                    double noise, std::mt19937_64& rng);
+
 /// A 4 s open-loop record of the arm under random torque steps every 20 ms, logged at 5 ms, with
 /// Gaussian noise of `noise` times each output's standard deviation.
 inline GreyBoxData simulated_record(const Problem& truth, double noise, std::uint64_t seed) {
@@ -21,12 +27,16 @@ inline GreyBoxData simulated_record(const Problem& truth, double noise, std::uin
     times.push_back(0.02 * k);
     torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
   }
-  TorqueProfile profile(times, torques);
+  return simulated_record(truth, TorqueProfile(times, torques), 4.0, 0.005, noise, rng);
+}
+
+inline GreyBoxData simulated_record(const Problem& truth, TorqueProfile profile, double t_end, double dt,
+                                    double noise, std::mt19937_64& rng) {
   const ArmModel model(truth.plant);
   SimulationSetup setup;
   setup.options = truth.simulation;
-  setup.options.t_end = 4.0;
-  setup.options.output_period = 0.005;
+  setup.options.t_end = t_end;
+  setup.options.output_period = dt;
   setup.options.rtol = 1e-10;
   setup.options.atol = 1e-12;
   setup.options.saturate = false;
@@ -34,7 +44,7 @@ inline GreyBoxData simulated_record(const Problem& truth, double noise, std::uin
   const SimulationResult run = simulate(model, setup, profile);
   if (!run.ok()) throw std::runtime_error("simulated_record: " + run.message);
   GreyBoxData d;
-  d.dt = 0.005;
+  d.dt = dt;
   d.outputs = {"theta1", "theta2", "tip_defl1", "tip_defl2"};
   const auto N = static_cast<Eigen::Index>(run.log.rows.size()) - 1;  // the last row has no interval after it
   d.u.resize(N, 2);

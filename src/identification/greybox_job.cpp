@@ -77,6 +77,8 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   GreyBoxFitOptions opt;
   opt.segment_samples = job.segment_samples;
   opt.threads = job.threads;
+  opt.linear_solver = job.linear_solver;
+  opt.derivatives = job.derivatives;
   // Progress: every fit says which it is before it runs.
   std::mutex progress_mutex;
   auto fitting = [&](std::string which) {
@@ -155,6 +157,15 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       GreyBoxFit f = fit_greybox(*model_ptr, est, at, warm);
       ++refits;
       settled = f.converged;
+      // A payload pinned at a bound of the box with the basis at that bound is a fixed point too: the
+      // data want it beyond the box (at_bound says so); no further refit can move it.
+      bool pinned = true;
+      for (const int i : payload_index) {
+        const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
+        const double tol = job.acceptance.bound_rel * g.scale;
+        const bool low = f.values(i) <= g.lower + tol && b(i) <= g.lower + tol, high = f.values(i) >= g.upper - tol && b(i) >= g.upper - tol;
+        pinned = pinned && (low || high);
+      }
       Vec b_next = b;
       for (const int i : payload_index) {
         const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
@@ -173,6 +184,10 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       b_prev = b;
       b = b_next;
       rep.fit = std::move(f);
+      if (pinned) {
+        path += " (at its bound)";
+        settled = true;
+      }
     }
     rep.notes.push_back(fmt::format("mode basis solved for the estimated {} ({} refit(s){}): {}", job.keys[static_cast<size_t>(payload_index[0])],
                                     refits, settled ? "" : ", NOT settled", path));
@@ -253,12 +268,20 @@ std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& r, const std::v
   if (!r.fit.converged) out.push_back({IdentifyStatus::kNotConverged, r.fit.message});
   if (r.fit_validation.size() == 0 || !r.fit_validation.allFinite())
     out.push_back({IdentifyStatus::kValidationFailed, "the validation free run left the model's range"});
-  if (r.fit.sigma.size() != np || !r.fit.sigma.allFinite()) out.push_back({IdentifyStatus::kNoCovariance, r.fit.covariance_note});
+  auto at_bound = [&](Eigen::Index i) {
+    const auto& g = params[static_cast<size_t>(i)];
+    const double v = r.fit.values(i), tol = a.bound_rel * g.scale;
+    return v <= g.lower + tol || v >= g.upper - tol;
+  };
+  // No covariance: a parameter off its bounds without a sigma (one at a bound has none by design).
+  bool missing = r.fit.sigma.size() != np || r.fit.values.size() != np;
+  for (Eigen::Index i = 0; i < np && !missing; ++i) missing = !std::isfinite(r.fit.sigma(i)) && !at_bound(i);
+  if (missing) out.push_back({IdentifyStatus::kNoCovariance, r.fit.covariance_note});
   if (r.fit.values.size() != np) return out;
   for (Eigen::Index i = 0; i < np; ++i) {
     const auto& g = params[static_cast<size_t>(i)];
     const double v = r.fit.values(i), tol = a.bound_rel * g.scale;
-    if (v <= g.lower + tol || v >= g.upper - tol)
+    if (at_bound(i))
       out.push_back({IdentifyStatus::kAtBound, fmt::format("{} = {:.6g} is at its {} bound {:.6g} (the data want it beyond; "
                                                            "its sigma is not an uncertainty)",
                                                            keys[static_cast<size_t>(i)], v, v <= g.lower + tol ? "lower" : "upper",
@@ -266,6 +289,7 @@ std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& r, const std::v
   }
   if (r.halves.size() == 2 && r.halves[0].values.size() == np && r.halves[1].values.size() == np) {
     for (Eigen::Index i = 0; i < np; ++i) {
+      if (at_bound(i)) continue;  // held at the bound in the halves too: at_bound has said it
       const double d = std::abs(r.halves[0].values(i) - r.halves[1].values(i));
       const double s0 = r.halves[0].sigma.size() == np ? r.halves[0].sigma(i) : NAN;
       const double s1 = r.halves[1].sigma.size() == np ? r.halves[1].sigma(i) : NAN;

@@ -416,6 +416,27 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   // into one trajectory and the estimate is the output-error one (#15: at weight 1 the gaps could
   // absorb the rigid-body inertia and the payload slid along the EI2-payload valley by 4 sigma).
   int iterations = 0;
+  // Levenberg–Marquardt crawls along an active bound (a payload the data want beyond the box took 200
+  // iterations without converging, in every stage and refit): a parameter at its bound after a stage
+  // (or at the start of a warm fit) is held there for the rest of the fit; at_bound reports it and its
+  // sigma is not computed.
+  std::vector<int> pinned;
+  auto pin = [&] {
+    const std::vector<int> before = pinned;
+    for (int i = 0; i < np; ++i) {
+      const auto& g = model.parameters()[static_cast<size_t>(i)];
+      const double lo = g.lower / param_scale(i), hi = g.upper / param_scale(i), tol = 1e-6 * std::max(1.0, std::abs(z(i)));
+      if ((z(i) <= lo + tol || z(i) >= hi - tol) && std::find(pinned.begin(), pinned.end(), i) == pinned.end()) pinned.push_back(i);
+    }
+    if (pinned == before) return;
+    std::sort(pinned.begin(), pinned.end());
+    if (static_cast<int>(pinned.size()) == np) {
+      problem.SetParameterBlockConstant(z.data());
+    } else {
+      problem.SetManifold(z.data(), new ceres::SubsetManifold(np, pinned));
+    }
+  };
+  if (warm) pin();
   for (size_t stage = 0; stage < opt.continuity_weights.size(); ++stage) {
     weight = opt.continuity_weights[stage];
     progress.stage = static_cast<int>(stage);
@@ -423,11 +444,17 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     const bool last = stage + 1 == opt.continuity_weights.size();
     so.function_tolerance = last ? 1e-10 : 1e-6;
     so.parameter_tolerance = last ? 1e-10 : 1e-6;
+    so.max_num_iterations = std::max(1, opt.max_iterations - iterations);  // the budget is the whole fit's
     solvers::solve_silently(so, problem, out);
     iterations += out.iterations;
+    if (!last) pin();
   }
   out.iterations = iterations;
   out.continuity_weight = weight;
+  if (!pinned.empty()) {  // the Jacobian below is of every parameter (the held ones' columns dropped there)
+    problem.SetParameterBlockVariable(z.data());
+    problem.SetManifold(z.data(), nullptr);
+  }
   out.values = z.cwiseProduct(param_scale);
   out.sigma = Vec::Constant(np, std::nan(""));
 
@@ -487,32 +514,49 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
           r0 += nx;
         }
       }
-      const solvers::ScaledJacobian a = solvers::analyse_jacobian(Jo);
+      // The parameters held at a bound are not free: their columns are dropped (no sigma for them).
+      std::vector<int> free_p, cols;
+      for (int i = 0; i < np; ++i)
+        if (std::find(pinned.begin(), pinned.end(), i) == pinned.end()) free_p.push_back(i);
+      for (const int i : free_p) cols.push_back(i);
+      for (int i = 0; i < nx; ++i) cols.push_back(np + i);
+      const int nfree = static_cast<int>(free_p.size()), nc = static_cast<int>(cols.size());
+      const solvers::ScaledJacobian a = solvers::analyse_jacobian(Jo(Eigen::all, cols));
       const Vec& sv = a.singular;
       const Mat& V = a.V;
       out.scaled_condition = a.condition;
       // The parameter combinations the data determine worst: the smallest singular directions whose
       // parameter part is not negligible.
-      for (int k = nf - 1; k >= 0 && out.weak_directions.size() < 2; --k) {
+      for (int k = nc - 1; k >= 0 && out.weak_directions.size() < 2 && nfree > 0; --k) {
         const Vec v = V.col(k);
-        const double pn = v.head(np).norm();
+        const double pn = v.head(nfree).norm();
         if (pn < 0.3) continue;
         std::string combo;
-        for (int i = 0; i < np; ++i)
-          if (std::abs(v(i)) >= 0.1 * pn)
-            combo += fmt::format("{}{:+.2f} {}", combo.empty() ? "" : " ", v(i) / pn, model.parameters()[static_cast<size_t>(i)].key);
+        for (int j = 0; j < nfree; ++j)
+          if (std::abs(v(j)) >= 0.1 * pn)
+            combo += fmt::format("{}{:+.2f} {}", combo.empty() ? "" : " ", v(j) / pn,
+                                 model.parameters()[static_cast<size_t>(free_p[static_cast<size_t>(j)])].key);
         out.weak_directions.push_back(fmt::format("{} (scaled singular value {:.3g} of {:.3g}{})", combo, sv(k), sv(0),
                                                   sv(k) <= 1e-8 * sv(0) ? ": not identifiable from these data" : ""));
       }
       if (a.deficiency(1e-10) == 0) {
-        Mat cov = a.covariance(out.residual_sigma).topLeftCorner(np, np);
+        const Mat cf = a.covariance(out.residual_sigma).topLeftCorner(nfree, nfree);
+        Mat cov = Mat::Constant(np, np, std::nan(""));
+        for (int j = 0; j < nfree; ++j)
+          for (int k = 0; k < nfree; ++k)
+            cov(free_p[static_cast<size_t>(j)], free_p[static_cast<size_t>(k)]) = cf(j, k);
         cov = param_scale.asDiagonal() * cov * param_scale.asDiagonal();  // z -> values
         out.sigma = cov.diagonal().cwiseSqrt();
         out.correlation = cov.array() / (out.sigma * out.sigma.transpose()).array();
+        if (!pinned.empty()) {
+          std::string held;
+          for (const int i : pinned) held += (held.empty() ? "" : ", ") + model.parameters()[static_cast<size_t>(i)].key;
+          out.covariance_note = fmt::format("{} held at a bound: no sigma (the others' are conditional on it)", held);
+        }
       } else {
         out.covariance_note = fmt::format(
             "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}): no "
-            "covariance", a.deficiency(1e-10), nf, out.scaled_condition);
+            "covariance", a.deficiency(1e-10), nc, out.scaled_condition);
       }
     }
   }

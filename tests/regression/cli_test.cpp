@@ -1038,24 +1038,34 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   for (std::string l; std::getline(lines, l);)
     if (!l.empty() && l.front() == '{') progress.push_back(nlohmann::json::parse(l));
   ASSERT_FALSE(progress.empty());
-  EXPECT_EQ(progress.front()["fit"], "start 1/1");
-  EXPECT_EQ(progress.front()["iteration"], 0);
+  // The starts run in parallel, so their lines interleave: each fit's own lines are checked in order.
+  std::map<std::string, nlohmann::json> last;
   std::set<std::string> fits;
-  for (size_t k = 1; k < progress.size(); ++k) {
-    fits.insert(progress[k]["fit"].get<std::string>());
-    EXPECT_GE(progress[k]["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
-    if (progress[k]["fit"] != progress[k - 1]["fit"]) continue;
-    // Within a fit the continuity-weight stages come in order, each from iteration 0, and the accepted
-    // cost never rises within a stage (a stage raises the weight, and with it the cost of the gaps).
-    const int stage = progress[k]["stage"], before = progress[k - 1]["stage"];
-    if (stage == before) {
-      EXPECT_EQ(progress[k]["iteration"].get<int>(), progress[k - 1]["iteration"].get<int>() + 1);
-      EXPECT_LE(progress[k]["cost"].get<double>(), progress[k - 1]["cost"].get<double>() * (1 + 1e-12));
+  for (size_t k = 0; k < progress.size(); ++k) {
+    const nlohmann::json& p = progress[k];
+    const std::string fit = p["fit"];
+    fits.insert(fit);
+    if (k > 0) EXPECT_GE(p["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
+    const auto before = last.find(fit);
+    if (before == last.end()) {  // a fit's first line: stage 0, iteration 0
+      EXPECT_EQ(p["stage"], 0) << fit;
+      EXPECT_EQ(p["iteration"], 0) << fit;
     } else {
-      EXPECT_EQ(stage, before + 1);
-      EXPECT_EQ(progress[k]["iteration"].get<int>(), 0);
+      // Within a fit the continuity-weight stages come in order, each from iteration 0, and the accepted
+      // cost never rises within a stage (a stage raises the weight, and with it the cost of the gaps).
+      const nlohmann::json& q = before->second;
+      const int stage = p["stage"], was = q["stage"];
+      if (stage == was) {
+        EXPECT_EQ(p["iteration"].get<int>(), q["iteration"].get<int>() + 1) << fit;
+        EXPECT_LE(p["cost"].get<double>(), q["cost"].get<double>() * (1 + 1e-12)) << fit;
+      } else {
+        EXPECT_EQ(stage, was + 1) << fit;
+        EXPECT_EQ(p["iteration"].get<int>(), 0) << fit;
+      }
     }
+    last[fit] = p;
   }
+  for (const char* f : {"start 1/4", "start 2/4", "start 3/4", "start 4/4"}) EXPECT_TRUE(fits.count(f)) << f;
   for (const char* f : {"mode basis refit 1", "half 1/2", "half 2/2"}) EXPECT_TRUE(fits.count(f)) << f;
   const auto j = nlohmann::json::parse(r.out.substr(result_at));
   for (const char* k : {"status", "parameters", "fit_percent", "vaf_percent", "frequencies_hz", "damping", "identifiability",
@@ -1144,6 +1154,49 @@ TEST(Cli, TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm) {
                         worst(tuned["settling_time_s"]) / worst(start["settling_time_s"]) +
                         tuned["residual_vibration_m"].get<double>() / start["residual_vibration_m"].get<double>()) / 3;
   EXPECT_LT(ratio, 1.0) << "tuned " << tuned << "\nstart " << start;
+}
+
+// Every "ok" is earned (#15): real records that provoke each not-ok reason of the grey-box fit, each
+// with exit 3 and its reason in summary.json — a payload the box cannot hold (at_bound), a payload
+// picked up inside the estimation part (the halves disagree), and a validation part from another arm
+// (a much heavier payload from the split on: poor_validation).
+TEST(Cli, IdentifyGreyBoxSaysWhyAFitIsNotToBeTrusted) {
+  const fs::path d = scratch("greybox_not_ok");
+  fs::create_directories(d);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  {
+    std::ofstream tq(d / "torque.csv");
+    tq << "t,tau1,tau2\n";
+    for (int k = 0; k < 200; ++k) tq << fmt::format("{:.2f},{:.6f},{:.6f}\n", 0.02 * k, 0.5 * U(rng), 0.05 * U(rng));
+  }
+  const std::string base = kSource + "/problems/paper.yaml --set payload_schedule=[]";
+  const std::string sim_opts = " --set simulation.t_end=4 --set simulation.output_period=0.005 --set simulation.rtol=1e-10 "
+                               "--set simulation.atol=1e-12 --set simulation.saturate=false --no-plots";
+  struct Case {
+    std::string name, truth, start, reason;
+  };
+  const std::vector<Case> cases = {
+      {"bound", " --set plant.payload.mass=1.5", " --set plant.payload.mass=0.05", "at_bound"},
+      {"split", " --set plant.payload.mass=0.157 --set 'payload_schedule=[{t: 1.0, mass: 0.6}]'", "", "split_inconsistent"},
+      {"validation", " --set plant.payload.mass=0.157 --set 'payload_schedule=[{t: 2.0, mass: 5.0}]'", "", "poor_validation"}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    ASSERT_EQ(run("simulate " + base + c.truth + sim_opts + " --torque " + (d / "torque.csv").string() + " --out " +
+                  (d / ("sim_" + c.name)).string())
+                  .code,
+              0);
+    write_noisy_log(d / ("sim_" + c.name) / "open_loop.csv", d / (c.name + ".csv"), 0.01, rng);
+    const fs::path out = d / ("id_" + c.name);
+    const CmdResult r = run("identify " + (d / (c.name + ".csv")).string() + " --problem " + base + c.start +
+                            " --estimate plant.payload.mass --starts 2 --json --no-plots --out " + out.string());
+    EXPECT_EQ(r.code, 3) << r.out;
+    const auto j = read_json(out / "summary.json");
+    std::set<std::string> reasons;
+    for (const auto& why : j["reasons"]) reasons.insert(why["status"].get<std::string>());
+    EXPECT_TRUE(reasons.count(c.reason)) << j["reasons"].dump();
+    EXPECT_NE(j["status"], "ok");
+  }
 }
 
 TEST(Cli, IdentifyGreyBoxBadInputIsAClearErrorAndWritesNothing) {

@@ -7,10 +7,12 @@
 #include <random>
 
 #include <ceres/jet.h>
+#include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/identification/greybox_job.hpp"
+#include "flexarm/io/csv.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
@@ -229,6 +231,71 @@ TEST(GreyBoxFit, AnalyticAndJetDerivativesGiveTheSameFit) {
   opt.derivatives = "finite_differences";
   EXPECT_THROW(fit_greybox(gm, d, gm.nominal_values(), opt), InputError);
 }
+
+// Issue #15's acceptance: on 3 s records at 1 ms of the paper's arm (random torque steps) and of the
+// De Luca-Siciliano arm (the bang-bang torques of problems/torques), simulated by CVODE and logged as
+// flexarm simulate logs them, EI1, EI2 and the payload come back from a start 30 % off in each, with
+// the default options of the job: within 3 sigma always, and within 3 % at 1 % noise; the status ok.
+struct AccuracyCase {
+  const char* name;
+  const char* problem;
+  bool deluca;
+  double noise;
+  double payload;  ///< the truth's tip mass (EI as in the problem)
+  double off[3];   ///< start = truth x off
+};
+
+void PrintTo(const AccuracyCase& c, std::ostream* os) { *os << c.name; }
+
+class GreyBoxAccuracy : public ::testing::TestWithParam<AccuracyCase> {};
+
+TEST_P(GreyBoxAccuracy, RecoversBothStiffnessesAndThePayloadFromAStartThirtyPercentOff) {
+  const AccuracyCase& c = GetParam();
+  Problem truth = with_problem_values(load_problem(std::string(FLEXARM_SOURCE_DIR) + c.problem), {{"plant.payload.mass", c.payload}});
+  truth.payload_schedule.clear();
+  std::mt19937_64 rng(c.deluca ? 21 : 22);
+  TorqueProfile profile = [&] {
+    if (c.deluca) return read_torque_profile(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv");
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    std::vector<double> t;
+    std::vector<Vec2> tau;
+    for (int k = 0; k < 60; ++k) {
+      t.push_back(0.05 * k);
+      tau.emplace_back(0.5 * U(rng), 0.05 * U(rng));
+    }
+    return TorqueProfile(t, tau);
+  }();
+  const GreyBoxData d = testing::simulated_record(truth, profile, 3.0, 0.001, c.noise, rng);
+  const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.payload.mass"};
+  const Vec true_values = (Vec(3) << truth.plant.links[0].EI, truth.plant.links[1].EI, c.payload).finished();
+  GreyBoxJob job;
+  job.problem = with_problem_values(truth, {{keys[0], c.off[0] * true_values(0)}, {keys[1], c.off[1] * true_values(1)},
+                                            {keys[2], c.off[2] * true_values(2)}});
+  job.keys = keys;
+  job.u = d.u;
+  job.y = d.y;
+  job.outputs = d.outputs;
+  job.dt = d.dt;
+  job.threads = 2;
+  const GreyBoxReport r = run_greybox_identification(job);
+  EXPECT_EQ(r.status, IdentifyStatus::kOk) << r.message;
+  std::string line = fmt::format("{:<16} {:>5.1f} % noise:", c.name, 100 * c.noise);
+  for (int i = 0; i < 3; ++i) {
+    const double v = r.fit.values(i), s = r.fit.sigma(i), t = true_values(i);
+    line += fmt::format("  {} {:+.3f} % ({:+.2f} sigma)", i == 2 ? "payload" : i == 0 ? "EI1" : "EI2", 100 * (v / t - 1), (v - t) / s);
+    EXPECT_LE(std::abs(v - t), 3 * s) << keys[static_cast<size_t>(i)] << " = " << v << " +- " << s << ", truth " << t;
+    if (c.noise <= 0.01) EXPECT_LE(std::abs(v / t - 1), 0.03) << keys[static_cast<size_t>(i)];
+  }
+  std::cout << line << fmt::format("; {} of {} starts agree; {:.1f} s\n", r.best_starts.size(), r.starts.size(), r.time_s);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Issue15, GreyBoxAccuracy,
+    ::testing::Values(AccuracyCase{"paper_1pct", "/problems/paper.yaml", false, 0.01, 0.3, {1.3, 0.7, 1.3}},
+                      AccuracyCase{"paper_5pct", "/problems/paper.yaml", false, 0.05, 0.3, {0.7, 1.3, 0.7}},
+                      AccuracyCase{"deluca_1pct", "/problems/deluca_siciliano.yaml", true, 0.01, 0.1, {0.7, 1.3, 0.7}},
+                      AccuracyCase{"deluca_5pct", "/problems/deluca_siciliano.yaml", true, 0.05, 0.1, {1.3, 0.7, 1.3}}),
+    [](const ::testing::TestParamInfo<AccuracyCase>& i) { return std::string(i.param.name); });
 
 // The acceptance checks of a grey-box report, each provoked alone on a report built by hand (the fit
 // itself is tested above): an ok report has no reason; a value at a bound, halves apart by more than

@@ -32,7 +32,7 @@ struct GreyBoxFitOptions {
   /// (the last one is the fit's objective: large, so that the segments join and the estimate and its σ
   /// are the output-error ones; docs/IDENTIFICATION.md has the measurements).
   std::vector<double> continuity_weights{1.0, 30.0, 1000.0};
-  int max_iterations{200};
+  int max_iterations{200};  ///< Levenberg–Marquardt iterations of the whole fit, all weight stages together
   unsigned threads{1};
   bool covariance{true};
   /// Ceres's linear solver: dense_qr | dense_schur | sparse_schur (the segment states are eliminable

@@ -36,6 +36,8 @@ struct GreyBoxJob {
   int starts{4};
   std::uint64_t seed{1};
   unsigned threads{1};
+  std::string linear_solver{"sparse_schur"};  ///< GreyBoxFitOptions::linear_solver (dense_qr: the reference)
+  std::string derivatives{"analytic"};        ///< GreyBoxFitOptions::derivatives (jets: the reference)
   IdentifyAcceptance acceptance;  ///< the levels of the checks that make the status not ok
   /// Progress of the fits: which one ("start 2/4", "mode basis refit 1", "half 1/2"), its iteration and
   /// cost, the time since the job started (`identify --progress`).
