@@ -45,7 +45,11 @@ void BM_GreyBoxFit(benchmark::State& st) {
   static const GreyBoxData d = record();
   GreyBoxFitOptions opt;
   opt.threads = static_cast<unsigned>(st.range(0));
-  static const Vec reference = fit_greybox(gm, d, gm.nominal_values(), opt).values;
+  static const Vec reference = [&] {
+    GreyBoxFitOptions o = opt;
+    o.linear_solver = "dense_qr";
+    return fit_greybox(gm, d, gm.nominal_values(), o).values;
+  }();
   opt.linear_solver = kSolvers[st.range(1)];
   GreyBoxFit f;
   for (auto _ : st) f = fit_greybox(gm, d, gm.nominal_values(), opt);

@@ -284,7 +284,9 @@ TEST_P(GreyBoxAccuracy, RecoversBothStiffnessesAndThePayloadFromAStartThirtyPerc
     const double v = r.fit.values(i), s = r.fit.sigma(i), t = true_values(i);
     line += fmt::format("  {} {:+.3f} % ({:+.2f} sigma)", i == 2 ? "payload" : i == 0 ? "EI1" : "EI2", 100 * (v / t - 1), (v - t) / s);
     EXPECT_LE(std::abs(v - t), 3 * s) << keys[static_cast<size_t>(i)] << " = " << v << " +- " << s << ", truth " << t;
-    if (c.noise <= 0.01) EXPECT_LE(std::abs(v / t - 1), 0.03) << keys[static_cast<size_t>(i)];
+    if (c.noise <= 0.01) {
+      EXPECT_LE(std::abs(v / t - 1), 0.03) << keys[static_cast<size_t>(i)];
+    }
   }
   std::cout << line << fmt::format("; {} of {} starts agree; {:.1f} s\n", r.best_starts.size(), r.starts.size(), r.time_s);
 }

@@ -5,10 +5,11 @@
 /// with its own initial state estimated; the residuals are the output errors of every sample (each
 /// output divided by its standard deviation over the record) and the continuity gaps between a
 /// segment's end and the next one's initial state (each state component divided by its spread, times
-/// `continuity_weight`). Derivatives are exact: the RK4 simulation runs on Ceres Jets. Parameter bounds
-/// are Ceres bounds. The covariance is σ² (JᵀJ)⁻¹ of the whole Jacobian at the solution (column-scaled,
-/// QR, SVD), so the parameters' block is marginal over the segment states; it is valid only for
-/// independent N(0, σ²) errors of the scaled outputs.
+/// the weight of the current stage). Derivatives are exact: sensitivities through every RK4 stage from
+/// the model's analytic ∂f/∂x and ∂f/∂p (or Jets through the templated model). Parameter bounds are Ceres
+/// bounds. The covariance is that of the joined trajectory (the multiple-shooting Jacobian reduced by the
+/// chain rule through the continuity blocks to the parameters and the first state; column-scaled, QR,
+/// SVD); it is valid only for independent N(0, σ²) errors of the scaled outputs. docs/IDENTIFICATION.md.
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,8 +37,9 @@ struct GreyBoxFitOptions {
   unsigned threads{1};
   bool covariance{true};
   /// Ceres's linear solver: dense_qr | dense_schur | sparse_schur (the segment states are eliminable
-  /// blocks). Measured side by side by bench_greybox on the 4 s / 5 ms record: 20.6 / 19.4 / 19.7 s on
-  /// one thread, the same estimates to 1e-10 — the cost is the Jacobian's Jet evaluation, not the solve.
+  /// blocks). bench_greybox, issue #15's 3 s / 1 ms De Luca job (4 starts, 2 threads): 28.6 / 6.95 /
+  /// 6.91 s, the same estimates to 3e-13 (at 1 ms the dense QR of the 6000 x 363 Jacobian dominates;
+  /// ITERATIVE_SCHUR with SCHUR_JACOBI, measured before, did not converge in 200 iterations).
   std::string linear_solver{"sparse_schur"};
   /// Called after every Levenberg–Marquardt iteration with the weight stage, the iteration's number in
   /// that stage (0: the stage's start) and its cost (a progress line; never changes the fit).
