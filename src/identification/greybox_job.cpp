@@ -117,7 +117,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
     if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = f;
   }
   // The best starts and their spread (compared with sigma by greybox_reasons).
-  rep.start_spread = Vec::Zero(model_ptr->np());
+  rep.start_spread = Vec::Constant(model_ptr->np(), std::nan(""));  // unknown unless the best start converged
   if (rep.fit.converged) {
     Vec lo = rep.fit.values, hi = rep.fit.values;
     for (size_t s = 0; s < rep.starts.size(); ++s) {

@@ -303,7 +303,7 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
     nlohmann::json spread;
     for (size_t i = 0; i < job.keys.size() && r.start_spread.size() == static_cast<Eigen::Index>(job.keys.size()); ++i) {
       const auto k = static_cast<Eigen::Index>(i);
-      spread[job.keys[i]] = {{"spread", r.start_spread(k)}, {"over_sigma", json_number(r.start_spread(k) / r.fit.sigma(k))}};
+      spread[job.keys[i]] = {{"spread", json_number(r.start_spread(k))}, {"over_sigma", json_number(r.start_spread(k) / r.fit.sigma(k))}};
     }
     j["starts_agreement"] = {{"best_starts", r.best_starts},
                              {"protocol", fmt::format("the converged starts within {} % of the best cost; spread = max - min "

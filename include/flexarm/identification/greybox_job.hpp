@@ -62,7 +62,7 @@ struct GreyBoxReport {
   GreyBoxFit fit;                    ///< the best start's fit
   std::vector<GreyBoxStart> starts;
   std::vector<int> best_starts;      ///< converged starts within acceptance.start_cost_rel of the best cost
-  Vec start_spread;                  ///< max − min of each parameter over them (0 with one)
+  Vec start_spread;                  ///< max − min of each parameter over them (0 with one; NaN when none converged)
   std::vector<GreyBoxFit> halves;    ///< split-record check
   Vec fit_validation, vaf_validation;  ///< per output [%]
   Mat y_validation, yhat_validation;
