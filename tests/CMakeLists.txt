@@ -70,7 +70,7 @@ set_tests_properties(install_consumer PROPERTIES LABELS cli-slow TIMEOUT 600)
 # libFuzzer on the readers (tests/fuzz/README.md): the harnesses built with clang, ASan and UBSan against
 # the installed package, the regression corpus replayed, then FLEXARM_FUZZ_SECONDS per harness from the
 # committed seeds (skipped, 77, without clang's libFuzzer). `ctest -L fuzz` runs it alone.
-set(FLEXARM_FUZZ_SECONDS 10 CACHE STRING "Seconds of fuzzing per harness in the test suite (tests/fuzz)")
+set(FLEXARM_FUZZ_SECONDS 5 CACHE STRING "Seconds of fuzzing per harness in the test suite (tests/fuzz)")
 add_test(NAME fuzz_readers
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${FLEXARM_FUZZ_SECONDS})

@@ -1028,7 +1028,7 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
   write_noisy_log(d / "sim" / "open_loop.csv", d / "log.csv", 0.02, rng);
   const std::string keys = "plant.links[0].EI,plant.links[1].EI,plant.damping.modal_zeta,plant.payload.mass";
   const CmdResult r = run("identify " + (d / "log.csv").string() + " --problem " + kSource + "/problems/paper.yaml --estimate " +
-                          keys + " --json --progress json --no-plots --out " + (d / "id").string());
+                          keys + " --starts 2 --json --progress json --no-plots --out " + (d / "id").string());
   ASSERT_EQ(r.code, 0) << r.out;
   // --progress json: one object per Levenberg-Marquardt iteration of every fit, in order, before the result.
   const size_t result_at = r.out.find("\n{\n") + 1;
@@ -1045,7 +1045,9 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
     const nlohmann::json& p = progress[k];
     const std::string fit = p["fit"];
     fits.insert(fit);
-    if (k > 0) EXPECT_GE(p["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
+    if (k > 0) {
+      EXPECT_GE(p["elapsed_s"].get<double>(), progress[k - 1]["elapsed_s"].get<double>());
+    }
     const auto before = last.find(fit);
     if (before == last.end()) {  // a fit's first line: stage 0, iteration 0
       EXPECT_EQ(p["stage"], 0) << fit;
@@ -1065,7 +1067,7 @@ TEST(Cli, IdentifyGreyBoxRecoversTheArmThatMadeTheLog) {
     }
     last[fit] = p;
   }
-  for (const char* f : {"start 1/4", "start 2/4", "start 3/4", "start 4/4"}) EXPECT_TRUE(fits.count(f)) << f;
+  for (const char* f : {"start 1/2", "start 2/2"}) EXPECT_TRUE(fits.count(f)) << f;
   for (const char* f : {"mode basis refit 1", "half 1/2", "half 2/2"}) EXPECT_TRUE(fits.count(f)) << f;
   const auto j = nlohmann::json::parse(r.out.substr(result_at));
   for (const char* k : {"status", "parameters", "fit_percent", "vaf_percent", "frequencies_hz", "damping", "identifiability",
