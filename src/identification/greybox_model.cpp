@@ -141,27 +141,16 @@ Mat GreyBoxModel::output_matrix(const std::vector<std::string>& outputs) const {
 
 GreyBoxModel::Point GreyBoxModel::point(const double* p) const {
   const int n = nq();
-  const auto& pr = problem_.plant;
-  double ei_ratio[2] = {1.0, 1.0}, zeta = pr.damping.modal_zeta;
-  double visc[2] = {pr.damping.joint_viscous[0], pr.damping.joint_viscous[1]};
-  PayloadParams body = pr.payload;
-  for (size_t i = 0; i < params_.size(); ++i) {
-    const auto& g = params_[i];
-    switch (g.kind) {
-      case GreyParameter::Kind::kEI: ei_ratio[g.index] = p[i] / g.nominal; break;
-      case GreyParameter::Kind::kModalZeta: zeta = p[i]; break;
-      case GreyParameter::Kind::kJointViscous: visc[g.index] = p[i]; break;
-      case GreyParameter::Kind::kPayloadMass: body.mass = p[i]; break;
-      case GreyParameter::Kind::kPayloadInertia: body.inertia = p[i]; break;
-    }
-  }
+  const Values<double> v = values_of(p);
+  const double(&ei_ratio)[2] = v.ei_ratio;
+  const double zeta = v.zeta;
   Point pt;
-  pt.terms = mass_free_ || inertia_free_ ? model_.inertia_terms({std::max(0.0, body.mass), std::max(0.0, body.inertia)})
+  pt.terms = mass_free_ || inertia_free_ ? model_.inertia_terms({std::max(0.0, v.mp), std::max(0.0, v.Jp)})
                                          : model_.nominal_inertia();
   pt.k = Vec::Zero(n);
   pt.d = Vec::Zero(n);
-  pt.d(0) = visc[0];
-  pt.d(1) = visc[1];
+  pt.d(0) = v.visc[0];
+  pt.d(1) = v.visc[1];
   for (int k = 2; k < n; ++k) {
     const double r = ei_ratio[link_of_[static_cast<size_t>(k)]];
     pt.k(k) = k0_(k) * r;
@@ -207,16 +196,21 @@ bool GreyBoxModel::jacobians(const Point& pt, const Vec& x, const Vec2& tau, Wor
     w.qdd = ws.qdd;
     Vec &dr = w.dr, &h0 = w.h0, &h1 = w.h1, &qdd = w.qdd;
     Mat &B0 = w.B0, &B1 = w.B1;
+    bool base_done = false;
     for (int i = 0; i < np(); ++i) {
       const auto kind = params_[static_cast<size_t>(i)].kind;
       dr = -pt.dk.col(i).cwiseProduct(q) - pt.dd.col(i).cwiseProduct(qd);
       if (kind == GreyParameter::Kind::kPayloadMass || kind == GreyParameter::Kind::kPayloadInertia) {
         // B and h are affine in the tip body: their derivative is the unit set minus the base set.
+        // (bias_forces overwrites the workspace's term records: A is done.)
+        if (!base_done) {
+          mass_matrix(base_, q, B0);
+          bias_forces(base_, q, qd, ws, h0);
+          base_done = true;
+        }
         const InertiaTerms& unit = kind == GreyParameter::Kind::kPayloadMass ? mass_one_ : inertia_one_;
         mass_matrix(unit, q, B1);
-        mass_matrix(base_, q, B0);
-        bias_forces(unit, q, qd, ws, h1);  // (overwrites the workspace's term records: A is done)
-        bias_forces(base_, q, qd, ws, h0);
+        bias_forces(unit, q, qd, ws, h1);
         dr.noalias() -= B1 * qdd;
         dr.noalias() += B0 * qdd;
         dr -= h1 - h0;

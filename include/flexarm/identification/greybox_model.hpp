@@ -93,6 +93,17 @@ class GreyBoxModel {
   Problem problem_with(const Vec& values) const;
 
  private:
+  /// The model's physical values at the parameters p (the problem's where not estimated).
+  template <class T>
+  struct Values {
+    T ei_ratio[2];  ///< EI over the problem's, per link
+    T zeta;
+    T visc[2];
+    T mp, Jp;       ///< tip body
+  };
+  template <class T>
+  Values<T> values_of(const T* p) const;
+
   Problem problem_;
   ArmModel model_;
   std::vector<GreyParameter> params_;
@@ -114,27 +125,37 @@ using CoordMatT = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCoordi
 template <class T>
 using StateVecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, 2 * kMaxCoordinates, 1>;
 
+template <class T>
+GreyBoxModel::Values<T> GreyBoxModel::values_of(const T* p) const {
+  const auto& pr = problem_.plant;
+  Values<T> v{{T(1.0), T(1.0)},
+              T(pr.damping.modal_zeta),
+              {T(pr.damping.joint_viscous[0]), T(pr.damping.joint_viscous[1])},
+              T(pr.payload.mass),
+              T(pr.payload.inertia)};
+  for (size_t i = 0; i < params_.size(); ++i) {
+    const auto& g = params_[i];
+    switch (g.kind) {
+      case GreyParameter::Kind::kEI: v.ei_ratio[g.index] = p[i] / g.nominal; break;
+      case GreyParameter::Kind::kModalZeta: v.zeta = p[i]; break;
+      case GreyParameter::Kind::kJointViscous: v.visc[g.index] = p[i]; break;
+      case GreyParameter::Kind::kPayloadMass: v.mp = p[i]; break;
+      case GreyParameter::Kind::kPayloadInertia: v.Jp = p[i]; break;
+    }
+  }
+  return v;
+}
+
 template <class T, class X, class XD>
 bool GreyBoxModel::derivative(const T* p, const X& x, const Vec2& tau, XD& xdot) const {
   using std::sqrt;
   const int n = nq();
   const CoordVecT<T> q = x.head(n), qd = x.tail(n);
   const auto& pr = problem_.plant;
-  // Parameter values (the problem's unless estimated).
-  T ei_ratio[2] = {T(1.0), T(1.0)};
-  T zeta = T(pr.damping.modal_zeta);
-  T visc[2] = {T(pr.damping.joint_viscous[0]), T(pr.damping.joint_viscous[1])};
-  T mp = T(pr.payload.mass), Jp = T(pr.payload.inertia);
-  for (size_t i = 0; i < params_.size(); ++i) {
-    const auto& g = params_[i];
-    switch (g.kind) {
-      case GreyParameter::Kind::kEI: ei_ratio[g.index] = p[i] / g.nominal; break;
-      case GreyParameter::Kind::kModalZeta: zeta = p[i]; break;
-      case GreyParameter::Kind::kJointViscous: visc[g.index] = p[i]; break;
-      case GreyParameter::Kind::kPayloadMass: mp = p[i]; break;
-      case GreyParameter::Kind::kPayloadInertia: Jp = p[i]; break;
-    }
-  }
+  const Values<T> v = values_of(p);
+  const T(&ei_ratio)[2] = v.ei_ratio;
+  const T(&visc)[2] = v.visc;
+  const T &zeta = v.zeta, &mp = v.mp, &Jp = v.Jp;
   CoordMatT<T> B = CoordMatT<T>::Zero(n, n);
   CoordVecT<T> h = CoordVecT<T>::Zero(n), g(n);
   if (!mass_free_ && !inertia_free_) {
