@@ -79,13 +79,24 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   opt.threads = job.threads;
   opt.linear_solver = job.linear_solver;
   opt.derivatives = job.derivatives;
-  // Progress: every fit says which it is before it runs.
+  // Progress: every fit reports under its name (the starts from several threads: one at a time).
   std::mutex progress_mutex;
-  auto fitting = [&](std::string which) {
-    if (job.on_progress)
-      opt.on_iteration = [&job, t0, which = std::move(which)](int stage, int it, double cost) {
-        job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
-      };
+  auto progress = [&](std::string which) -> std::function<void(int, int, double)> {
+    if (!job.on_progress) return {};
+    return [&job, &progress_mutex, t0, which = std::move(which)](int stage, int it, double cost) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+    };
+  };
+  // A warm fit: from a fit of the same record's states (all of them, or a run of them), at the same
+  // scales, at the last weight only (the segments are joined already).
+  auto warm_from = [&](const GreyBoxFit& f, std::vector<Vec> states, std::string which) {
+    GreyBoxFitOptions warm = opt;
+    warm.segment_states = std::move(states);
+    warm.state_scale = f.state_scale;
+    warm.continuity_weights = {opt.continuity_weights.back()};
+    warm.on_iteration = progress(std::move(which));
+    return warm;
   };
 
   // Multi-start, the starts in parallel (each fit on its share of the threads): start 0 at the problem's
@@ -100,13 +111,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
     parallel_for(start_values.size(), workers, [&](std::size_t s) {
       GreyBoxFitOptions o = opt;
       o.threads = std::max(1u, threads / workers);
-      if (job.on_progress) {
-        const std::string which = fmt::format("start {}/{}", s + 1, job.starts);
-        o.on_iteration = [&, which](int stage, int it, double cost) {
-          const std::lock_guard<std::mutex> lock(progress_mutex);
-          job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
-        };
-      }
+      o.on_iteration = progress(fmt::format("start {}/{}", s + 1, job.starts));
       start_fits[s] = fit_greybox(*model_ptr, est, start_values[s], o);
     });
   }
@@ -149,12 +154,9 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
       for (const int i : payload_index) at(i) = b(i);
       model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys, user_params);  // the user's box
-      fitting(fmt::format("mode basis refit {}", refits + 1));
-      GreyBoxFitOptions warm = opt;  // from the latest fit's segment states: the refit only moves them a little
-      warm.segment_states = rep.fit.segment_states;
-      warm.state_scale = rep.fit.state_scale;
-      warm.continuity_weights = {opt.continuity_weights.back()};  // the segments are joined already
-      GreyBoxFit f = fit_greybox(*model_ptr, est, at, warm);
+      // From the latest fit's segment states: the refit only moves them a little.
+      GreyBoxFit f = fit_greybox(*model_ptr, est, at,
+                                 warm_from(rep.fit, rep.fit.segment_states, fmt::format("mode basis refit {}", refits + 1)));
       ++refits;
       settled = f.converged;
       // A payload pinned at a bound of the box with the basis at that bound is a fixed point too: the
@@ -212,14 +214,11 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   if (h >= 2 * L && ne - h >= 2 * L) {
     const auto first_of_second = static_cast<std::ptrdiff_t>(h / L);
     for (int k = 0; k < 2; ++k) {
-      fitting(fmt::format("half {}/2", k + 1));
-      GreyBoxFitOptions warm = opt;
       const auto& all = rep.fit.segment_states;
-      warm.state_scale = rep.fit.state_scale;
-      warm.continuity_weights = {opt.continuity_weights.back()};
-      warm.segment_states = k == 0 ? std::vector<Vec>(all.begin(), all.begin() + first_of_second)
-                                   : std::vector<Vec>(all.begin() + first_of_second, all.end());
-      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values, warm));
+      std::vector<Vec> states = k == 0 ? std::vector<Vec>(all.begin(), all.begin() + first_of_second)
+                                       : std::vector<Vec>(all.begin() + first_of_second, all.end());
+      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values,
+                                       warm_from(rep.fit, std::move(states), fmt::format("half {}/2", k + 1))));
     }
   } else {
     rep.notes.push_back("estimation part too short for the split-record check (each half needs two segments)");
