@@ -25,10 +25,13 @@ void quiet() {
 
 /// One shooting segment: samples [k0, k1) from its own initial state x0; the gap to the next
 /// segment's initial state x1 when `continuity`. Parameter blocks: z (the scaled parameters), x0, and x1
-/// when continuity. The derivatives are forward-mode, one pass of a fixed-size Jet whose directions are
-/// only those asked for (z's and x0's; none for a block Ceres holds constant); x1 enters the gap
-/// linearly, so its Jacobian is written directly. (Ceres's DynamicAutoDiffCostFunction with stride 4
-/// ran the segment ⌈(np + 2 nx) / 4⌉ times, x1's directions included: measured 3-4x slower, bench_greybox.)
+/// when continuity; x1 enters the gap linearly, so its Jacobian is written directly. The derivatives:
+/// analytic sensitivities through RK4 (run_analytic, the default), or forward-mode, one pass of a
+/// fixed-size Jet whose directions are only those asked for (z's and x0's; none for a block Ceres holds
+/// constant). Ceres's DynamicAutoDiffCostFunction with stride 4, used before, ran the segment
+/// ⌈(np + 2 nx) / 4⌉ times with x1's directions included; on the 3 s / 1 ms De Luca record with dense
+/// QR an iteration took 0.30 s with it and 0.25 s with the fixed Jet (the QR dominated); the analytic
+/// route is 2.4x faster than the fixed Jet over the whole job (bench_greybox, docs/IDENTIFICATION.md).
 class SegmentCost final : public ceres::CostFunction {
  public:
   struct Data {
@@ -396,10 +399,7 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   }
   // Schur solvers: Ceres picks the eliminated blocks (an independent set of segment states: every other
   // segment, as neighbours share a continuity residual); the parameters and the rest form the reduced system.
-  so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-10;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
   struct Progress : ceres::IterationCallback {
     const std::function<void(int, int, double)>* report;
