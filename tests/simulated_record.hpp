@@ -16,18 +16,24 @@ namespace flexarm::testing {
 inline GreyBoxData simulated_record(const Problem& truth, TorqueProfile profile, double t_end, double dt,
                                     double noise, std::mt19937_64& rng);
 
+/// `steps` torque steps of `period` seconds, uniform in ±0.5 N m (joint 1) and ±0.05 N m (joint 2).
+inline TorqueProfile random_torque_steps(std::mt19937_64& rng, int steps, double period) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> times;
+  std::vector<Vec2> torques;
+  for (int k = 0; k < steps; ++k) {
+    times.push_back(period * k);
+    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
+  }
+  return TorqueProfile(times, torques);
+}
+
 /// A 4 s open-loop record of the arm under random torque steps every 20 ms, logged at 5 ms, with
 /// Gaussian noise of `noise` times each output's standard deviation.
 inline GreyBoxData simulated_record(const Problem& truth, double noise, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  std::vector<double> times;
-  std::vector<Vec2> torques;
-  for (int k = 0; k < 200; ++k) {
-    times.push_back(0.02 * k);
-    torques.emplace_back(0.5 * U(rng), 0.05 * U(rng));
-  }
-  return simulated_record(truth, TorqueProfile(times, torques), 4.0, 0.005, noise, rng);
+  TorqueProfile profile = random_torque_steps(rng, 200, 0.02);
+  return simulated_record(truth, std::move(profile), 4.0, 0.005, noise, rng);
 }
 
 inline GreyBoxData simulated_record(const Problem& truth, TorqueProfile profile, double t_end, double dt,

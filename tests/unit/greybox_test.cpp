@@ -254,17 +254,8 @@ TEST_P(GreyBoxAccuracy, RecoversBothStiffnessesAndThePayloadFromAStartThirtyPerc
   Problem truth = with_problem_values(load_problem(std::string(FLEXARM_SOURCE_DIR) + c.problem), {{"plant.payload.mass", c.payload}});
   truth.payload_schedule.clear();
   std::mt19937_64 rng(c.deluca ? 21 : 22);
-  TorqueProfile profile = [&] {
-    if (c.deluca) return read_torque_profile(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv");
-    std::uniform_real_distribution<double> U(-1.0, 1.0);
-    std::vector<double> t;
-    std::vector<Vec2> tau;
-    for (int k = 0; k < 60; ++k) {
-      t.push_back(0.05 * k);
-      tau.emplace_back(0.5 * U(rng), 0.05 * U(rng));
-    }
-    return TorqueProfile(t, tau);
-  }();
+  TorqueProfile profile = c.deluca ? read_torque_profile(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv")
+                                   : testing::random_torque_steps(rng, 60, 0.05);
   const GreyBoxData d = testing::simulated_record(truth, profile, 3.0, 0.001, c.noise, rng);
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.payload.mass"};
   const Vec true_values = (Vec(3) << truth.plant.links[0].EI, truth.plant.links[1].EI, c.payload).finished();
