@@ -83,3 +83,50 @@ void BM_InertiaTermsRebuild(benchmark::State& st) {
 BENCHMARK(BM_InertiaTermsRebuild);
 
 }  // namespace
+
+namespace {
+// The inertia's factor and solve alone: flexarm's fixed-size SpdFactor against Eigen's LLT (dynamic
+// and fixed size) on the paper arm's B (nq = 6) at a deflected configuration.
+Mat paper_inertia() {
+  const flexarm::ArmModel model(flexarm::load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.yaml").plant);
+  Vec q = Vec::Zero(model.nq());
+  q(1) = 0.4;
+  q(2) = 0.01;
+  Mat B;
+  flexarm::mass_matrix(model.nominal_inertia(), q, B);
+  return B;
+}
+void BM_SpdFactorFlexarm(benchmark::State& st) {
+  const Mat B = paper_inertia();
+  flexarm::SpdFactor f(static_cast<int>(B.rows()));
+  Vec x = Vec::Ones(B.rows());
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(f.compute(B));
+    f.solve_in_place(x);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK(BM_SpdFactorFlexarm);
+void BM_SpdFactorEigenDynamic(benchmark::State& st) {
+  const Mat B = paper_inertia();
+  Eigen::LLT<Mat> f(B.rows());
+  Vec x = Vec::Ones(B.rows());
+  for (auto _ : st) {
+    f.compute(B);
+    f.solveInPlace(x);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK(BM_SpdFactorEigenDynamic);
+void BM_SpdFactorEigenFixed6(benchmark::State& st) {
+  const Eigen::Matrix<double, 6, 6> B = paper_inertia();
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> f;
+  Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Ones();
+  for (auto _ : st) {
+    f.compute(B);
+    f.solveInPlace(x);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK(BM_SpdFactorEigenFixed6);
+}  // namespace

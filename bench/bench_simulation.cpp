@@ -132,12 +132,19 @@ void BM_PaperController(benchmark::State& st, const char* controller, const char
   st.counters["x_end_err"] = (final_state(r, model.nx()) - ref.x_end).norm() / ref.x_end.norm();
   st.counters["steps"] = static_cast<double>(r.stats.steps);
   st.counters["rhs"] = static_cast<double>(r.stats.rhs_evals);
+  st.counters["us_per_hold"] = 1e6 * r.wall_time_s / static_cast<double>(r.stats.samples);
 }
 
 #define FLEXARM_PAPER_CASES(ctrl)                                                                                    \
   BENCHMARK_CAPTURE(BM_PaperController, ctrl##_problem_file, #ctrl, "", 0.0, 0.0)                                    \
       ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \
   BENCHMARK_CAPTURE(BM_PaperController, ctrl##_bdf_1e-8, #ctrl, "bdf", 1e-8, 1e-10)                                  \
+      ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \
+  BENCHMARK_CAPTURE(BM_PaperController, ctrl##_hold_dp5_1e-5, #ctrl, "hold_dp5", 1e-5, 1e-8)                         \
+      ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \
+  BENCHMARK_CAPTURE(BM_PaperController, ctrl##_hold_dp5_1e-6, #ctrl, "hold_dp5", 1e-6, 1e-9)                         \
+      ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \
+  BENCHMARK_CAPTURE(BM_PaperController, ctrl##_hold_dp5_1e-8, #ctrl, "hold_dp5", 1e-8, 1e-10)                        \
       ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \
   BENCHMARK_CAPTURE(BM_PaperController, ctrl##_dopri5_1e-6, #ctrl, "dopri5", 1e-6, 1e-9)                             \
       ->Unit(benchmark::kMillisecond)->Iterations(1);                                                                \

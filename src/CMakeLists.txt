@@ -4,7 +4,7 @@
 include(${PROJECT_SOURCE_DIR}/cmake/flexarm_area.cmake)
 
 flexarm_area(core
-  SOURCES core/error.cpp core/quadrature.cpp core/zoh.cpp
+  SOURCES core/error.cpp core/quadrature.cpp core/spd_factor.cpp core/zoh.cpp
   PUBLIC Eigen3::Eigen fmt::fmt Threads::Threads)
 target_compile_features(flexarm_core PUBLIC cxx_std_20)
 
@@ -13,9 +13,10 @@ flexarm_area(lapack  # internal adapter: ordered Schur/QZ, dtrsyl (OpenBLAS)
   SHARED_HEADERS solvers/lapack.hpp
   PUBLIC flexarm_core PRIVATE ${FLEXARM_OPENBLAS})
 
-flexarm_area(ode  # internal adapter: ARKODE ERK and CVODE behind solvers/ode_integrator.hpp
-  SOURCES solvers/arkode_erk_integrator.cpp solvers/cvode_integrator.cpp
+flexarm_area(ode  # internal adapter: ARKODE ERK, CVODE and the per-hold RK loop behind solvers/ode_integrator.hpp
+  SOURCES solvers/arkode_erk_integrator.cpp solvers/cvode_integrator.cpp solvers/hold_rk_integrator.cpp
   SHARED_HEADERS solvers/ode_integrator.hpp solvers/arkode_erk_integrator.hpp solvers/cvode_integrator.hpp
+                 solvers/hold_rk_integrator.hpp
   PRIVATE_HEADERS solvers/sundials_callbacks.hpp
   PUBLIC flexarm_core
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared

@@ -28,6 +28,7 @@ endfunction()
 flexarm_test(beam_modes_test LABEL unit SOURCES unit/beam_modes_test.cpp)
 flexarm_test(arm_model_test LABEL unit SOURCES unit/arm_model_test.cpp)
 flexarm_test(simulator_test LABEL unit SOURCES unit/simulator_test.cpp)
+target_link_libraries(simulator_test PRIVATE flexarm_ode)  # the per-hold integrator on known answers
 flexarm_test(problem_test LABEL unit SOURCES unit/problem_test.cpp)
 flexarm_test(bad_input_test LABEL unit SOURCES unit/bad_input_test.cpp)
 flexarm_test(analysis_test LABEL unit SOURCES unit/analysis_test.cpp)

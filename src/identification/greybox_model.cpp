@@ -215,7 +215,8 @@ bool GreyBoxModel::jacobians(const Point& pt, const Vec& x, const Vec2& tau, Wor
         dr.noalias() += B0 * qdd;
         dr -= h1 - h0;
       }
-      F->col(i).tail(n) = ws.llt.solve(dr);
+      ws.llt.solve_in_place(dr);
+      F->col(i).tail(n) = dr;
     }
   }
   return true;

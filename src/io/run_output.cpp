@@ -86,6 +86,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
                        {"nonlin_conv_fails", r.stats.nonlin_conv_fails},
                        {"err_test_fails", r.stats.err_test_fails},
                        {"reinits", r.stats.reinits},
+                       {"input_updates", r.stats.input_updates},
                        {"control_samples", r.stats.samples}};
     c["metrics"] = to_json(run.metrics);
     c["metrics"]["saturated_samples"] = r.saturated_samples;

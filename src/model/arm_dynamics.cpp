@@ -77,15 +77,15 @@ bool forward_dynamics(const ArmModel& model, const InertiaTerms& terms, const Ei
 bool forward_dynamics(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, const Eigen::Ref<const Vec>& d,
                       const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, const Vec2& tau, ArmWorkspace& ws) {
   mass_matrix(terms, q, ws.B);
-  ws.llt.compute(ws.B);
-  if (ws.llt.info() != Eigen::Success) return false;
+  if (!ws.llt.compute(ws.B)) return false;
   bias_forces(terms, q, qd, ws, ws.h);
   ws.rhs.noalias() = -ws.h;
   ws.rhs.noalias() -= k.cwiseProduct(q);
   ws.rhs.noalias() -= d.cwiseProduct(qd);
   ws.rhs(0) += tau(0);
   ws.rhs(1) += tau(1);
-  ws.qdd = ws.llt.solve(ws.rhs);
+  ws.qdd = ws.rhs;
+  ws.llt.solve_in_place(ws.qdd);
   return true;
 }
 
@@ -121,7 +121,8 @@ void state_jacobian(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, c
     G.row(kTheta2).noalias() -= half_qSq * w.transpose();
     G(kTheta2, kTheta2) += half_qSq * alpha;
   }
-  J.block(n, 0, n, n) = -ws.llt.solve(G);
+  ws.llt.solve_in_place(G);
+  J.block(n, 0, n, n) = -G;
   // Velocity block: d/dqd of (h + D qd).
   G = d.asDiagonal();
   for (size_t i = 0; i < terms.terms.size(); ++i) {
@@ -132,7 +133,8 @@ void state_jacobian(const InertiaTerms& terms, const Eigen::Ref<const Vec>& k, c
     G.noalias() += ws.gq[i] * m.S;
     G.noalias() -= g * Sqd.transpose();
   }
-  J.block(n, n, n, n) = -ws.llt.solve(G);
+  ws.llt.solve_in_place(G);
+  J.block(n, n, n, n) = -G;
 }
 
 Linearization linearize(const ArmModel& model, const InertiaTerms& terms, const Eigen::Ref<const Vec>& q,
@@ -147,7 +149,8 @@ Linearization linearize(const ArmModel& model, const InertiaTerms& terms, const 
   Mat S = Mat::Zero(n, 2);
   S(0, 0) = 1.0;
   S(1, 1) = 1.0;
-  lin.Bu.bottomRows(n) = ws.llt.solve(S);
+  ws.llt.solve_in_place(S);
+  lin.Bu.bottomRows(n) = S;
   lin.x0.resize(2 * n);
   lin.x0 << q, qd;
   lin.xdot0.resize(2 * n);
@@ -192,9 +195,9 @@ JointSpaceDynamics joint_space_dynamics(const ArmModel& model, const InertiaTerm
   out.N = ws.rhs.head(2);
   if (nd > 0) {
     // Eliminate the deflection accelerations with the deflection rows: B_dd dd'' = -(B_dt th'' + n_d).
-    ws.llt_dd.compute(ws.B.bottomRightCorner(nd, nd));
-    FLEXARM_CHECK(ws.llt_dd.info() == Eigen::Success, "deflection inertia block not positive definite");
-    ws.X_dt = ws.llt_dd.solve(ws.B.bottomLeftCorner(nd, 2));  // B_dd^-1 B_dt
+    FLEXARM_CHECK(ws.llt_dd.compute(ws.B.bottomRightCorner(nd, nd)), "deflection inertia block not positive definite");
+    ws.X_dt = ws.B.bottomLeftCorner(nd, 2);
+    ws.llt_dd.solve_in_place(ws.X_dt);  // B_dd^-1 B_dt
     out.M.noalias() -= ws.B.topRightCorner(2, nd) * ws.X_dt;
     out.N.noalias() -= ws.X_dt.transpose() * ws.rhs.tail(nd);
   }

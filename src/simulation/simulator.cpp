@@ -9,6 +9,7 @@
 
 #include "solvers/arkode_erk_integrator.hpp"
 #include "solvers/cvode_integrator.hpp"
+#include "solvers/hold_rk_integrator.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
@@ -22,13 +23,26 @@ class ArmOde final : public solvers::OdeSystem {
       : model_(model), ws_(model), n_(model.nq()), analytic_(analytic_jacobian) {}
   int rhs(double /*t*/, const double* y, double* ydot) override {
     Eigen::Map<const Vec> q(y, n_), qd(y + n_, n_);
-    if (!forward_dynamics(model_, *terms, q, qd, tau, ws_)) {
+    last_ok_ = forward_dynamics(model_, *terms, q, qd, tau, ws_);
+    tau_eval_ = tau;
+    if (!last_ok_) {
       singular = true;
-      return 1;  // recoverable: CVODE retries with a smaller step
+      return 1;  // recoverable: the integrator retries with a smaller step
     }
     Eigen::Map<Vec>(ydot, n_) = qd;
     Eigen::Map<Vec>(ydot + n_, n_) = ws_.qdd;
     return 0;
+  }
+  /// qdd = B^-1([tau; 0] - ...) is affine in tau: a new held torque adds B^-1 [dtau; 0], with the
+  /// factor of B kept from the last evaluation.
+  bool rhs_after_input_change(double* ydot) override {
+    if (!last_ok_) return false;
+    ws_.rhs.setZero();
+    ws_.rhs.head<2>() = tau - tau_eval_;
+    ws_.llt.solve_in_place(ws_.rhs);
+    Eigen::Map<Vec>(ydot + n_, n_) += ws_.rhs;
+    tau_eval_ = tau;
+    return true;
   }
   int jacobian(double /*t*/, const double* y, double* J) override {
     Eigen::Map<const Vec> q(y, n_), qd(y + n_, n_);
@@ -48,6 +62,8 @@ class ArmOde final : public solvers::OdeSystem {
   ArmWorkspace ws_;
   int n_;
   bool analytic_;
+  bool last_ok_{false};
+  Vec2 tau_eval_{Vec2::Zero()};  ///< the torque of the last evaluation
 };
 
 bool is_multistep(const std::string& method) { return method == "bdf" || method == "adams"; }
@@ -63,17 +79,19 @@ std::unique_ptr<solvers::OdeIntegrator> make_integrator(const SimulationOptions&
   e.rtol = opt.rtol;
   e.atol = opt.atol;
   e.max_steps = opt.max_steps;
+  if (opt.method == "hold_dp5") return std::make_unique<solvers::HoldRkIntegrator>(ode, dim, e);
   return std::make_unique<solvers::ArkodeErkIntegrator>(ode, dim, e);
 }
 
 }  // namespace
 
 const std::vector<std::string>& simulation_methods() {
-  static const std::vector<std::string> m = {"dopri5", "fehlberg78", "bdf", "adams"};
+  static const std::vector<std::string> m = {"hold_dp5", "dopri5", "fehlberg78", "bdf", "adams"};
   return m;
 }
 
 std::string integrator_name(const SimulationOptions& o) {
+  if (o.method == "hold_dp5") return "Dormand-Prince 5(4) per hold (ARKODE's table; first stage by the torque update)";
   if (o.method == "dopri5") return "ARKODE ERK Dormand-Prince 5(4)";
   if (o.method == "fehlberg78") return "ARKODE ERK Fehlberg 7(8)";
   return std::string("CVODE ") + (o.method == "bdf" ? "BDF" : "Adams") +
@@ -207,8 +225,10 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
     Vec2 new_tau = tau_cmd;
     if (opt.saturate) new_tau = tau_cmd.cwiseMax(-limit).cwiseMin(limit);
     if ((new_tau - tau_cmd).cwiseAbs().maxCoeff() > 0.0) ++res.saturated_samples;
-    if (k > 0 && ((new_tau - tau).cwiseAbs().array() > reinit_jump * limit.array()).any()) {
-      st = integ.reinit(tk, x);
+    // (k = 0 too: the integrator was started with the zero torque.)
+    if (((new_tau - tau).cwiseAbs().array() > reinit_jump * limit.array()).any()) {
+      ode.tau = new_tau;
+      st = is_multistep(opt.method) ? integ.reinit(tk, x) : integ.input_changed(tk, x);
       if (!st.ok()) {
         fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
         break;
@@ -226,7 +246,9 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
       ode.singular = false;
       st = integ.advance(tout, tstop, t, x);
       if (!st.ok()) {
-        const bool stiff_hint = !ode.singular && !is_multistep(opt.method) && st.name == "ARK_TOO_MUCH_WORK";
+        const bool stiff_hint =
+            !ode.singular && !is_multistep(opt.method) &&
+            (st.name.find("TOO_MUCH_WORK") != std::string::npos || st.name.find("STEP_TOO_SMALL") != std::string::npos);
         fail(ode.singular ? SimulationStatus::kSingularInertia : SimulationStatus::kIntegratorFailure,
              st.name + (st.message.empty() ? "" : ": " + st.message) +
                  (ode.singular ? " (the inertia matrix lost positive definiteness: deflections far beyond the "
@@ -265,6 +287,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   res.stats.nonlin_conv_fails = s.nonlin_conv_fails;
   res.stats.err_test_fails = s.err_test_fails;
   res.stats.reinits = s.reinits;
+  res.stats.input_updates = s.input_updates;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
 }

@@ -1,5 +1,6 @@
 #include "solvers/arkode_erk_integrator.hpp"
 
+#include <arkode/arkode_butcher_erk.h>
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -30,6 +31,36 @@ ARKODE_ERKTableID table_id(ErkTable t) {
 }
 
 }  // namespace
+
+bool ButcherTable::fsal() const {
+  const int s = stages;
+  return s > 0 && c(s - 1) == 1.0 && A.row(s - 1).head(s - 1).transpose() == b.head(s - 1) && b(s - 1) == 0.0;
+}
+
+ButcherTable erk_butcher_table(ErkTable t) {
+  ARKodeButcherTable B = ARKodeButcherTable_LoadERK(table_id(t));
+  if (!B || !B->d) throw InternalError("ARKodeButcherTable_LoadERK gave no embedded table");
+  ButcherTable out;
+  const int s = B->stages;
+  out.stages = s;
+  out.order = B->q;
+  out.embedding_order = B->p;
+  out.A.resize(s, s);
+  out.b.resize(s);
+  out.c.resize(s);
+  out.e.resize(s);
+  for (int i = 0; i < s; ++i) {
+    for (int j = 0; j < s; ++j) out.A(i, j) = B->A[i][j];
+    out.b(i) = B->b[i];
+    out.c(i) = B->c[i];
+    out.e(i) = B->b[i] - B->d[i];
+  }
+  ARKodeButcherTable_Free(B);
+  out.name = t == ErkTable::kFehlberg78 ? "Fehlberg 7(8)" : "Dormand-Prince 5(4)";
+  if (!out.A.triangularView<Eigen::Upper>().toDenseMatrix().isZero(0.0))
+    throw InternalError("an explicit Butcher table must be strictly lower triangular");
+  return out;
+}
 
 struct ArkodeErkIntegrator::Impl {
   SUNContext ctx{nullptr};

@@ -11,6 +11,7 @@
 
 extern "C" {
 void openblas_set_num_threads(int);
+int blas_thread_shutdown_(void);  // OpenBLAS's own (its fork handler's): stops the worker threads
 using lapack_select2 = int (*)(const double*, const double*);
 using lapack_select3 = int (*)(const double*, const double*, const double*);
 void dgees_(const char* jobvs, const char* sort, lapack_select2 select, const int* n, double* a, const int* lda,
@@ -61,12 +62,22 @@ namespace {
 /// measured on the 2-core machine (bench_riccati), every CARE of n <= 200 solves 1.4-1.7x faster with
 /// one BLAS thread (the decompositions make many small BLAS calls whose threads only spin and yield),
 /// and the project's parallelism is over scenarios and jobs, not inside one factorisation.
+/// The worker threads OpenBLAS starts when it is loaded spin in sched_yield for ~0.1 s before they
+/// sleep: measured 0.13 s of CPU per process (`flexarm simulate` of the paper, 0.42 s of CPU instead of
+/// 0.24 s), taken from the other core while `flexarm run` simulates two controllers and from every CLI
+/// process of the test suite. Single-threaded, they are stopped at once (OpenBLAS restarts them itself
+/// if a threaded call ever comes).
 void single_threaded_blas() {
   static std::once_flag once;
   std::call_once(once, [] {
-    if (!std::getenv("OPENBLAS_NUM_THREADS") && !std::getenv("OMP_NUM_THREADS")) openblas_set_num_threads(1);
+    if (std::getenv("OPENBLAS_NUM_THREADS") || std::getenv("OMP_NUM_THREADS")) return;
+    openblas_set_num_threads(1);
+    blas_thread_shutdown_();
   });
 }
+
+/// At program start, not at the first LAPACK call: the spinning begins when OpenBLAS is loaded.
+[[maybe_unused]] const bool kBlasSingleThreadedAtStart = (single_threaded_blas(), true);
 
 int lhp2(const double* wr, const double* /*wi*/) { return *wr < 0.0 ? 1 : 0; }
 int disk2(const double* wr, const double* wi) { return (*wr) * (*wr) + (*wi) * (*wi) < 1.0 ? 1 : 0; }

@@ -1,7 +1,8 @@
 #pragma once
 // Private: what the simulator asks of an ODE integrator (CVODE's linear multistep methods in
-// cvode_integrator, ARKODE's explicit Runge–Kutta pairs in arkode_erk_integrator). Only these adapters
-// include SUNDIALS headers.
+// cvode_integrator, ARKODE's explicit Runge–Kutta pairs in arkode_erk_integrator, the per-hold
+// Runge–Kutta loop on ARKODE's tables in hold_rk_integrator). Only the SUNDIALS adapters include
+// SUNDIALS headers.
 #include <string>
 
 #include "flexarm/core/types.hpp"
@@ -17,11 +18,18 @@ class OdeSystem {
   /// Dense Jacobian df/dy, column-major n x n. Only called when has_jacobian() (implicit methods).
   virtual int jacobian(double t, const double* y, double* J) = 0;
   virtual bool has_jacobian() const = 0;
+  /// After the system's input changed (a new held torque), the right-hand side at the point of the last
+  /// rhs() call from that call's result `ydot`, updated in place without a new evaluation (for an input
+  /// that enters affinely). @return false when the system cannot (the integrator then calls rhs()).
+  virtual bool rhs_after_input_change(double* ydot) {
+    (void)ydot;
+    return false;
+  }
 };
 
 struct OdeStats {
   long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
-      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0};
+      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, input_updates{0};
 };
 
 /// Outcome of a call.
@@ -37,6 +45,8 @@ class OdeIntegrator {
   virtual ~OdeIntegrator() = default;
   /// (Re)starts the integration at (t0, y0): the right-hand side may have changed discontinuously.
   virtual OdeStatus reinit(double t0, const Vec& y0) = 0;
+  /// The system's input changed at (t, y), the point the integrator reached; by default a restart.
+  virtual OdeStatus input_changed(double t, const Vec& y) { return reinit(t, y); }
   /// Integrates towards tout without passing tstop (a discontinuity); on return t and y hold the
   /// reached time and state (interpolated when tout < tstop).
   virtual OdeStatus advance(double tout, double tstop, double& t, Vec& y) = 0;

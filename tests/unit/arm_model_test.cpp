@@ -439,3 +439,41 @@ TEST_P(ArmModelTest, JointSpaceInversionGivesTheCommandedJointAcceleration) {
 
 }  // namespace
 }  // namespace flexarm
+
+#include "flexarm/core/spd_factor.hpp"
+
+namespace flexarm {
+namespace {
+
+TEST(SpdFactor, SolvesAsEigensLltForEverySizeAndRefusesWhatIsNotPositiveDefinite) {
+  // The fixed-size Cholesky of sizes 1..10 and the dynamic one beyond (12) against Eigen's LLT:
+  // solutions of a 3-column right-hand side to 1e-12 relative on matrices of condition ~1e4.
+  std::srand(7);
+  for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12}) {
+    const Mat G = Mat::Random(n, n);
+    const Vec d = Vec::LinSpaced(n, 1e-4, 1.0);
+    const Eigen::HouseholderQR<Mat> qr(G);
+    const Mat Q = qr.householderQ();
+    const Mat A = Q * d.asDiagonal() * Q.transpose();
+    SpdFactor f(n);
+    ASSERT_TRUE(f.compute(A)) << n;
+    Mat x = Mat::Random(n, 3);
+    const Mat expected = A.llt().solve(x);
+    f.solve_in_place(x);
+    EXPECT_LT((x - expected).norm(), 1e-12 * expected.norm() * 1e4) << n;
+    EXPECT_LT((A * x - Mat(A * expected)).norm(), 1e-12 * expected.norm()) << n;
+    const SpdFactor copy = f;  // a copy keeps the factor
+    Vec v = Vec::Ones(n);
+    copy.solve_in_place(v);
+    EXPECT_LT((A * v - Vec::Ones(n)).norm(), 1e-10) << n;
+    Mat indefinite = A;
+    indefinite(n - 1, n - 1) = -1.0;
+    EXPECT_FALSE(f.compute(indefinite)) << n;
+    Mat nan = A;
+    nan(0, 0) = std::nan("");
+    EXPECT_FALSE(f.compute(nan)) << n;
+  }
+}
+
+}  // namespace
+}  // namespace flexarm

@@ -84,7 +84,7 @@ TEST(Problem, TheLiteralDeLucaSicilianoExpansionIsChosenAndKeptInTheResolvedProb
 TEST(Problem, DefaultsAreFilledIn) {
   const Problem p = load_problem(kSource + "/problems/deluca_siciliano.yaml");
   EXPECT_EQ(p.plant.damping.modal_zeta, 0.0);
-  EXPECT_EQ(p.simulation.method, "dopri5");
+  EXPECT_EQ(p.simulation.method, "hold_dp5");
   EXPECT_TRUE(p.payload_schedule.empty());
   EXPECT_EQ(p.controllers.run, std::vector<std::string>{"none"});
 }

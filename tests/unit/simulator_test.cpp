@@ -180,7 +180,8 @@ TEST_P(EveryMethod, IntegratorFailureIsAStatusNotACrash) {
   ASSERT_NO_THROW(res = simulate(model, s, zero));
   EXPECT_EQ(res.status, SimulationStatus::kIntegratorFailure);
   const bool cvode = GetParam() == "bdf" || GetParam() == "adams";
-  EXPECT_NE(res.message.find(cvode ? "CV_TOO_MUCH_WORK" : "ARK_TOO_MUCH_WORK"), std::string::npos) << res.message;
+  const char* flag = cvode ? "CV_TOO_MUCH_WORK" : GetParam() == "hold_dp5" ? "HOLD_RK_TOO_MUCH_WORK" : "ARK_TOO_MUCH_WORK";
+  EXPECT_NE(res.message.find(flag), std::string::npos) << res.message;
   EXPECT_LT(res.t_reached, 1.0);
 }
 
@@ -296,7 +297,7 @@ TEST(Simulator, HugeDeflectionsAreReportedAsSingularInertia) {
   // CVODE's implicit steps reach the singular B; an explicit pair, whose stable step shrinks as B
   // loses definiteness, runs out of steps first and says so (with the advice to use bdf).
   const ArmModel model(deluca());
-  for (const char* method : {"bdf", "dopri5"}) {
+  for (const char* method : {"bdf", "dopri5", "hold_dp5"}) {
     auto s = free_motion(model, 1.0, 1e-8, 1e-10);
     s.options.method = method;
     if (std::string(method) != "bdf") s.options.max_steps = 20000;
@@ -315,6 +316,157 @@ TEST(Simulator, HugeDeflectionsAreReportedAsSingularInertia) {
           << res.message;
     }
   }
+}
+
+}  // namespace
+}  // namespace flexarm
+
+// The per-hold Runge–Kutta integrator (src/solvers/hold_rk_integrator) on a linear system whose
+// zero-order-hold solution is known exactly (core/zoh): x' = A x + B u, u held over each period.
+#include "flexarm/core/zoh.hpp"
+#include "solvers/hold_rk_integrator.hpp"
+
+namespace flexarm {
+namespace {
+
+class HeldLinearSystem final : public solvers::OdeSystem {
+ public:
+  HeldLinearSystem(Mat A, Mat B, bool updates) : A_(std::move(A)), B_(std::move(B)), updates_(updates) {
+    u = Vec::Zero(B_.cols());
+    u_eval_ = u;
+  }
+  int rhs(double, const double* y, double* ydot) override {
+    ++evaluations;
+    Eigen::Map<Vec>(ydot, A_.rows()) = A_ * Eigen::Map<const Vec>(y, A_.rows()) + B_ * u;
+    u_eval_ = u;
+    return 0;
+  }
+  int jacobian(double, const double*, double*) override { return -1; }
+  bool has_jacobian() const override { return false; }
+  bool rhs_after_input_change(double* ydot) override {
+    if (!updates_) return false;
+    Eigen::Map<Vec>(ydot, A_.rows()) += B_ * (u - u_eval_);
+    u_eval_ = u;
+    return true;
+  }
+  Vec u;
+  long evaluations{0};
+
+ private:
+  Mat A_, B_;
+  Vec u_eval_;
+  bool updates_;
+};
+
+// A lightly damped 2-mode oscillator driven by two held inputs (the arm's structure: x = [q; qd]).
+struct HeldCase {
+  Mat A, B;
+  HeldCase() : A(Mat::Zero(4, 4)), B(Mat::Zero(4, 2)) {
+    A.topRightCorner(2, 2).setIdentity();
+    A.bottomLeftCorner(2, 2) << -400.0, 30.0, 30.0, -2500.0;  // 3.2 Hz and 8 Hz
+    A.bottomRightCorner(2, 2) << -0.5, 0.0, 0.0, -1.0;
+    B.bottomRows(2) << 1.0, 0.2, -0.3, 2.0;
+  }
+  Vec input(double t) const { return Vec2(std::sin(37.0 * t), std::cos(91.0 * t)); }  // held from t
+};
+
+/// Integrates `samples` holds of period dt; returns the worst error against the exact ZOH samples
+/// relative to the largest state.
+double held_run_error(const HeldCase& c, double dt, long samples, double rtol, bool updates, long* evals = nullptr,
+                      solvers::OdeStats* stats = nullptr) {
+  HeldLinearSystem sys(c.A, c.B, updates);
+  solvers::ErkOptions o;
+  o.rtol = rtol;
+  o.atol = rtol * 1e-3;
+  solvers::HoldRkIntegrator integ(sys, 4, o);
+  Mat Ad, Bd;
+  zoh_discretize(c.A, c.B, dt, Ad, Bd);
+  Vec x = Vec::Zero(4), exact = Vec::Zero(4);
+  x(0) = 0.01;
+  exact = x;
+  EXPECT_TRUE(integ.reinit(0.0, x).ok());
+  double worst = 0.0, scale = 0.0;
+  double t = 0.0;
+  for (long k = 0; k < samples; ++k) {
+    const double tk = dt * static_cast<double>(k), tn = dt * static_cast<double>(k + 1);
+    sys.u = c.input(tk);
+    EXPECT_TRUE(integ.input_changed(t, x).ok());  // k = 0 too: reinit() evaluated the zero input
+    const auto st = integ.advance(tn, tn, t, x);
+    EXPECT_TRUE(st.ok()) << st.name << " " << st.message;
+    EXPECT_EQ(t, tn);
+    exact = Ad * exact + Bd * sys.u;
+    worst = std::max(worst, (x - exact).cwiseAbs().maxCoeff());
+    scale = std::max(scale, exact.cwiseAbs().maxCoeff());
+  }
+  if (evals) *evals = sys.evaluations;
+  if (stats) *stats = integ.stats();
+  return worst / scale;
+}
+
+TEST(HoldRkIntegrator, ReachesTheExactZeroOrderHoldSolutionAtItsTolerance) {
+  const HeldCase c;
+  for (double rtol : {1e-6, 1e-9, 1e-12}) {
+    const double err = held_run_error(c, 1e-3, 2000, rtol, true);
+    EXPECT_LT(err, 10 * rtol) << rtol;
+  }
+}
+
+TEST(HoldRkIntegrator, OneStepPerHoldConvergesAtTheFifthOrder) {
+  // With a tolerance that accepts every step the integrator takes exactly one Dormand–Prince step per
+  // hold (after the few growing steps of the first one): the global error over a fixed time then falls
+  // as dt^5 (the table is ARKODE's, the loop ours).
+  const HeldCase c;
+  solvers::OdeStats s1, s2;
+  const double e1 = held_run_error(c, 2e-3, 500, 1e6, true, nullptr, &s1);
+  const double e2 = held_run_error(c, 1e-3, 1000, 1e6, true, nullptr, &s2);
+  EXPECT_LE(s1.steps, 500 + 5);
+  EXPECT_LE(s2.steps, 1000 + 5);
+  EXPECT_EQ(s1.err_test_fails, 0);
+  EXPECT_GT(e1 / e2, 0.7 * 32) << e1 << " " << e2;
+  EXPECT_LT(e1 / e2, 1.3 * 32) << e1 << " " << e2;
+}
+
+TEST(HoldRkIntegrator, TheInputUpdateReplacesTheFirstStageAndChangesNothingElse) {
+  // First-same-as-last with the input's affine update: six evaluations per hold instead of seven, and
+  // the same solution as evaluating the first stage anew, to rounding.
+  const HeldCase c;
+  long with = 0, without = 0;
+  solvers::OdeStats s;
+  const double e_with = held_run_error(c, 1e-3, 2000, 1e-9, true, &with, &s);
+  const double e_without = held_run_error(c, 1e-3, 2000, 1e-9, false, &without);
+  EXPECT_EQ(s.input_updates, 2000);
+  EXPECT_EQ(s.reinits, 0);
+  EXPECT_EQ(with, 1 + 6 * (s.steps + s.err_test_fails));
+  EXPECT_EQ(without, with + 2000);
+  EXPECT_NEAR(e_with, e_without, 1e-12);
+}
+
+TEST(HoldRkIntegrator, DenseOutputInsideAStepIsTheCubicHermiteInterpolant) {
+  // One hold of 10 ms on the oscillator, asked for at 2.5 ms first: the interpolated state is within
+  // the cubic interpolant's error of the exact solution, and the end state is the step's own.
+  const HeldCase c;
+  HeldLinearSystem sys(c.A, c.B, true);
+  solvers::ErkOptions o;
+  o.rtol = 1e-10;
+  o.atol = 1e-13;
+  solvers::HoldRkIntegrator integ(sys, 4, o);
+  Vec x0 = Vec::Zero(4);
+  x0(0) = 0.01;
+  sys.u = Vec2(1.0, -0.5);
+  ASSERT_TRUE(integ.reinit(0.0, x0).ok());
+  Vec x;
+  double t = 0.0;
+  ASSERT_TRUE(integ.advance(2.5e-3, 1e-2, t, x).ok());
+  EXPECT_EQ(t, 2.5e-3);
+  Mat Ad, Bd;
+  zoh_discretize(c.A, c.B, 2.5e-3, Ad, Bd);
+  const Vec exact_mid = Ad * x0 + Bd * sys.u;
+  const double h = integ.stats().steps > 0 ? 1e-2 / static_cast<double>(integ.stats().steps) : 1e-2;
+  const double fourth = (c.A * c.A * c.A * c.A).norm() * x0.norm() + 1.0;  // |y''''| scale
+  EXPECT_LT((x - exact_mid).norm(), std::pow(h, 4) * fourth) << (x - exact_mid).norm();
+  ASSERT_TRUE(integ.advance(1e-2, 1e-2, t, x).ok());
+  zoh_discretize(c.A, c.B, 1e-2, Ad, Bd);
+  EXPECT_LT((x - (Ad * x0 + Bd * sys.u)).norm(), 1e-10 * x0.norm());
 }
 
 }  // namespace

@@ -2,8 +2,7 @@
 /// @file Evaluation of the arm dynamics: inertia matrix, Christoffel bias forces, forward dynamics,
 /// the exact state Jacobian and the linearisation. Pinocchio-style: an immutable ArmModel and
 /// InertiaTerms, a mutable ArmWorkspace (one per thread), nothing allocated per call.
-#include <Eigen/Cholesky>
-
+#include "flexarm/core/spd_factor.hpp"
 #include "flexarm/model/arm_model.hpp"
 
 namespace flexarm {
@@ -13,12 +12,12 @@ class ArmWorkspace {
  public:
   explicit ArmWorkspace(const ArmModel& model);
   Mat B;                   ///< inertia matrix at the last evaluation
-  Eigen::LLT<Mat> llt;     ///< its Cholesky factor
+  SpdFactor llt;           ///< its Cholesky factor
   Vec h, g, rhs, qdd;      ///< bias forces, gradient scratch, right-hand side, accelerations
   std::vector<Vec> grad;   ///< gradient of each alpha_m
   std::vector<double> alpha, xq, yq, gq;  ///< alpha_m, x_m.qd, y_m.qd, grad_m.qd
   Mat tmp_nn;              ///< scratch
-  Eigen::LLT<Mat> llt_dd;  ///< factor of the deflection block B_dd (joint_space_dynamics)
+  SpdFactor llt_dd;        ///< factor of the deflection block B_dd (joint_space_dynamics)
   Mat X_dt;                ///< B_dd^-1 B_dt (joint_space_dynamics)
 };
 

@@ -1,11 +1,13 @@
 #pragma once
-/// @file Closed- or open-loop simulation of the arm with SUNDIALS: ARKODE's explicit Runge–Kutta pairs
-/// (dopri5, fehlberg78) or CVODE's BDF / Adams.
+/// @file Closed- or open-loop simulation of the arm: an explicit Runge–Kutta pair per hold on ARKODE's
+/// Dormand–Prince table (hold_dp5, the default), ARKODE's own ERKStep (dopri5, fehlberg78) or CVODE's
+/// BDF / Adams.
 ///
 /// The controller is sampled every `control_period` and its torque held (zero-order hold). The
 /// integrator is stopped exactly at every sample. A Runge–Kutta pair is reset at every change of the
 /// held torque (no history is lost; its first stage sees the new torque) and usually takes one step
-/// per hold. CVODE is *not* re-initialised at a sample unless the held torque jumps by more than
+/// per hold; hold_dp5 does not even evaluate that first stage anew: the last stage of the previous
+/// step, updated by B⁻¹ Δτ (the torque enters affinely), is it. CVODE is *not* re-initialised at a sample unless the held torque jumps by more than
 /// `reinit_torque_jump` of the actuator's limit; both choices are accurate (error control sees the
 /// jump), re-initialising is only cheaper for large jumps. Payload steps are events for both:
 /// integration stops at the step time, the inertia data are rebuilt (the mode shapes stay those of the
@@ -31,9 +33,10 @@ struct SimulationOptions {
   double rtol{1e-8};            ///< relative tolerance of the integrator
   double atol{1e-10};           ///< absolute tolerance (all states)
   double output_period{0.01};   ///< log period [s]
-  /// ARKODE's explicit Runge–Kutta pairs dopri5 (Dormand–Prince 5(4), default) | fehlberg78
-  /// (Fehlberg 7(8)), or CVODE's linear multistep methods bdf | adams (stiff arms; the reference).
-  std::string method{"dopri5"};
+  /// hold_dp5 (default: Dormand–Prince 5(4) per hold, flexarm's loop on ARKODE's table, the first
+  /// stage by the torque update), ARKODE's explicit Runge–Kutta pairs dopri5 | fehlberg78 (Fehlberg
+  /// 7(8)), or CVODE's linear multistep methods bdf | adams (stiff arms; the reference).
+  std::string method{"hold_dp5"};
   std::string nonlinear_solver{"newton"};  ///< newton (dense direct solver) | fixed_point (no Jacobian)
   bool analytic_jacobian{true};  ///< exact Jacobian, or CVODE's difference quotients (Newton only)
   bool warm_restart{true};       ///< after a re-initialisation, first try half the last step size
@@ -59,7 +62,7 @@ using SimulationLog = Table;
 
 struct IntegratorStats {
   long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
-      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, samples{0};
+      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, input_updates{0}, samples{0};
 };
 
 struct SimulationResult {
