@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -23,11 +24,22 @@ struct Series {
   std::string file, column, title;
 };
 
-std::string plot_cmd(const std::vector<Series>& s) {
+/// The columns of each drawing table by its file: the scripts name columns by number, since gnuplot
+/// looks a named column ('t':'e1') up again on every row — measured: half of a 4 x 2 panel figure's
+/// 0.63 s (0.31 s with no output at all; 0.06 s by number).
+using TableColumns = std::map<std::string, std::vector<std::string>>;
+
+std::string plot_cmd(const std::vector<Series>& s, const TableColumns& tables) {
+  auto number = [&](const Series& x, const std::string& c) {
+    const auto& cols = tables.at(x.file);
+    const auto it = std::find(cols.begin(), cols.end(), c);
+    FLEXARM_CHECK(it != cols.end(), "plots: column " + c + " not in " + x.file);
+    return static_cast<long>(it - cols.begin()) + 1;
+  };
   std::string out = "plot ";
   for (size_t i = 0; i < s.size(); ++i)
-    out += fmt::format("{}'{}' using 't':'{}' with lines lw 1.5 title '{}'", i ? ", " : "", s[i].file, s[i].column,
-                       s[i].title);
+    out += fmt::format("{}'{}' using {}:{} with lines lw 1.5 title '{}'", i ? ", " : "", s[i].file, number(s[i], "t"),
+                       number(s[i], s[i].column), s[i].title);
   return out + "\n";
 }
 
@@ -163,10 +175,16 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // Paths in the scripts are relative to the run directory and gnuplot runs there, so that the scripts
   // still work after the staged directory is renamed into place.
   std::vector<fs::path> pngs;
+  std::vector<double> costs;  // estimated seconds: 0.1 per figure, 0.015 per drawn series
   auto add = [&](const std::string& name, const std::string& text) {
     const std::string script = relative_to(dir.path(), text);
     write_file_atomic(pd / (name + ".gp"), script);
     scripts.push_back("plots/" + name + ".gp");
+    double cost = 0.0;
+    for (size_t at = script.find("set output"); at != std::string::npos; at = script.find("set output", at + 1)) cost += 0.1;
+    for (size_t at = script.find(" with lines"); at != std::string::npos; at = script.find(" with lines", at + 1))
+      cost += 0.015;
+    costs.push_back(cost);
     for (auto& png : outputs_of(script, dir.path())) pngs.push_back(std::move(png));
   };
   // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
@@ -180,14 +198,21 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   for (int link = 1; link <= 2; ++link)
     for (int j = 1; j <= 4; ++j) drawn.push_back(fmt::format("delta{}_{}", link, j));
   auto data = [&](const std::string& run) { return (pd / (run + ".dat")).string(); };
+  std::vector<Table> tables;
+  TableColumns columns;
+  for (const auto& r : runs) {
+    tables.push_back(drawing_table(r.result.log, drawn, kDrawRows));
+    columns[data(r.name)] = tables.back().columns;
+  }
+  auto plot = [&](const std::vector<Series>& s) { return plot_cmd(s, columns); };
   for (const auto& r : runs) {
     const std::string f = data(r.name);
     std::string s = header((pd / (r.name + ".png")).string(), 1400, 1500);
     s += fmt::format("set multiplot layout 4,2 title '{}: the paper''s Fig. 5-7 panels'\nset xlabel 't [s]'\n", r.name);
-    s += "set title '(a) joint tracking errors [rad]'\n" + plot_cmd({{f, "e1", "e1"}, {f, "e2", "e2"}});
-    s += "set title '(b) joint 1 [rad]'\n" + plot_cmd({{f, "theta1_ref", "reference"}, {f, "theta1", "theta1"}});
-    s += "set title '(c) joint 2 [rad]'\n" + plot_cmd({{f, "theta2_ref", "reference"}, {f, "theta2", "theta2"}});
-    s += "set title '(d) tip deflections [m]'\n" + plot_cmd({{f, "tip_defl1", "link 1"}, {f, "tip_defl2", "link 2"}});
+    s += "set title '(a) joint tracking errors [rad]'\n" + plot({{f, "e1", "e1"}, {f, "e2", "e2"}});
+    s += "set title '(b) joint 1 [rad]'\n" + plot({{f, "theta1_ref", "reference"}, {f, "theta1", "theta1"}});
+    s += "set title '(c) joint 2 [rad]'\n" + plot({{f, "theta2_ref", "reference"}, {f, "theta2", "theta2"}});
+    s += "set title '(d) tip deflections [m]'\n" + plot({{f, "tip_defl1", "link 1"}, {f, "tip_defl2", "link 2"}});
     for (int link = 1; link <= 2; ++link) {
       std::vector<Series> modes;
       for (int j = 1; j <= 4; ++j) {
@@ -196,16 +221,16 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       }
       s += fmt::format("set title '({}) link-{} mode deflections'\n", link == 1 ? 'e' : 'f', link);
       s += modes.empty() ? "set label 1 'rigid link' at graph 0.5,0.5 center\nplot NaN notitle\nunset label 1\n"
-                         : plot_cmd(modes);
+                         : plot(modes);
     }
-    s += "set title '(g) joint 1 torque [N m]'\n" + plot_cmd({{f, "tau1", "applied"}, {f, "tau1_cmd", "commanded"}});
-    s += "set title '(h) joint 2 torque [N m]'\n" + plot_cmd({{f, "tau2", "applied"}, {f, "tau2_cmd", "commanded"}});
+    s += "set title '(g) joint 1 torque [N m]'\n" + plot({{f, "tau1", "applied"}, {f, "tau1_cmd", "commanded"}});
+    s += "set title '(h) joint 2 torque [N m]'\n" + plot({{f, "tau2", "applied"}, {f, "tau2_cmd", "commanded"}});
     s += "unset multiplot\n";
     add(r.name, s);
     if (has(r, "mass_hat")) {
       add(r.name + "_estimate", header((pd / (r.name + "_estimate.png")).string(), 900, 450) +
                                      "set title 'adaptive payload-mass estimate [kg]'\nset xlabel 't [s]'\n" +
-                                     plot_cmd({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
+                                     plot({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
     }
     if (has(r, "rl_k_err")) {
       // The learned gain's distance to the optimum of the current payload; the payload steps marked.
@@ -214,13 +239,13 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       add(r.name + "_convergence", header((pd / (r.name + "_convergence.png")).string(), 900, 450) +
                                         "set title 'rl\\_modal: scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)'\n"
                                         "set xlabel 't [s]'\nset logscale y\n" + marks +
-                                        plot_cmd({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
+                                        plot({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
                                         "unset logscale y\nunset arrow\n");
     }
     if (has(r, "rl_kp1")) {
       add(r.name + "_gains", header((pd / (r.name + "_gains.png")).string(), 900, 450) +
                                   "set title 'RL policy gains u = -K x'\nset xlabel 't [s]'\n" +
-                                  plot_cmd({{f, "rl_kp1", "K_p1"}, {f, "rl_kp2", "K_p2"}, {f, "rl_kd1", "K_d1"},
+                                  plot({{f, "rl_kp1", "K_p1"}, {f, "rl_kp2", "K_p2"}, {f, "rl_kd1", "K_d1"},
                                             {f, "rl_kd2", "K_d2"}}));
     }
   }
@@ -228,21 +253,30 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     const std::string f0 = data(runs.front().name);
     add("payload", header((pd / "payload.png").string(), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
-                       plot_cmd({{f0, "payload", "tip mass"}}));
+                       plot({{f0, "payload", "tip mass"}}));
     for (const char* q : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
       std::vector<Series> s;
       for (const auto& r : runs) s.push_back({data(r.name), q, r.name});
       add(std::string("overlay_") + q, header((pd / (std::string("overlay_") + q + ".png")).string(), 1000, 450) +
                                            fmt::format("set title '{}: all controllers'\nset xlabel 't [s]'\n", q) +
-                                           plot_cmd(s));
+                                           plot(s));
     }
   }
-  for (const auto& r : runs)
-    write_file_atomic(data(r.name), to_csv(drawing_table(r.result.log, drawn, kDrawRows)));
-  // Two gnuplot processes (2 cores), each on half of the scripts; no shell (the paths come from problem
-  // names and --out), the run directory as the working directory, one log.
+  for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(data(runs[i].name), to_csv(tables[i]));
+  // Two gnuplot processes (2 cores), the scripts shared by their estimated cost (longest first onto the
+  // less loaded: the 4 x 2 panel figures cost ~4x an overlay; measured, per figure ~0.1 s of surface and
+  // PNG encoding plus ~15 ms per drawn series); no shell (the paths come from problem names and --out),
+  // the run directory as the working directory, one log.
+  std::vector<size_t> order(scripts.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return costs[a] > costs[b]; });
   std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
-  for (size_t i = 0; i < scripts.size(); ++i) half[i % 2].push_back(scripts[i]);
+  double load[2] = {0.0, 0.0};
+  for (const size_t i : order) {
+    const int k = load[0] <= load[1] ? 0 : 1;
+    half[k].push_back(scripts[i]);
+    load[k] += costs[i];
+  }
   const fs::path log = dir.path() / "plots" / "gnuplot.log";
   const ChildProcess a = start_program(half[0], dir.path(), log), b = start_program(half[1], dir.path(), log);
   const int sa = wait_program(a), sb = wait_program(b);
