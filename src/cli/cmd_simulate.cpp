@@ -1,4 +1,5 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -92,7 +93,15 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   };
   // At most 2 at a time (this machine's cores): a slow run does not hold up the others.
   const unsigned workers = static_cast<unsigned>(std::min<size_t>(names.size(), std::min(2u, resolve_threads(0))));
-  parallel_for(names.size(), workers, one);
+  // The costliest first (longest-processing-time order): rl_modal started last ran alone at the end.
+  std::vector<size_t> order(names.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto cost = [&](size_t i) {
+    const ControllerKind* k = find_controller_kind(names[i]);
+    return k ? k->relative_cost : 1.0;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return cost(x) > cost(y); });
+  parallel_for(names.size(), workers, [&](size_t j) { one(order[j]); });
   const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_run_files(dir, p, runs, sim_wall);
   std::string plot_note = "plots skipped (--no-plots)";

@@ -32,6 +32,9 @@ struct ControllerKind {
   std::unique_ptr<Controller> (*make)(const Problem& problem, const ArmModel& model);
   /// Fills what a run writes for it besides the log (updates, final gain, design); null when nothing.
   void (*collect)(const Controller& controller, ControllerRun& run);
+  /// Simulation cost relative to a fixed-gain controller on the same run (measured, bench_simulation):
+  /// the main job hands the costliest out first so that two workers finish together.
+  double relative_cost{1.0};
 };
 
 /// Every kind, in the canonical order (a problem without `run:` runs its controllers in this order).
