@@ -136,7 +136,14 @@ TuneEvaluation TuneEvaluator::simulate_all(const Vec& x) const {
   TuneEvaluation e;
   e.x = x;
   e.scenarios.resize(job_.scenarios.size());
-  parallel_for(job_.scenarios.size(), threads_, [&](size_t s) { e.scenarios[s] = run_scenario(s, x); });
+  // With every core granted, a scenario count that is not a multiple of it runs all at once: the cores
+  // time-slice equal runs, n T / c instead of ceil(n / c) T (3 scenarios on 2 cores: 1.5 T, not 2 T;
+  // flexarm tune problems/tune/paper_ct_pid.yaml: its search 6.41 s -> 5.22 s). With fewer threads asked
+  // for, never more than asked.
+  const size_t n = job_.scenarios.size();
+  const unsigned cores = resolve_threads(0);
+  const unsigned workers = threads_ >= cores && n <= 4 * static_cast<size_t>(cores) ? static_cast<unsigned>(n) : threads_;
+  parallel_for(n, workers, [&](size_t s) { e.scenarios[s] = run_scenario(s, x); });
   return e;
 }
 
