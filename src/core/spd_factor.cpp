@@ -1,5 +1,7 @@
 #include "flexarm/core/spd_factor.hpp"
 
+#include <cmath>
+
 #include <Eigen/Cholesky>
 
 #include "flexarm/core/error.hpp"
@@ -15,27 +17,52 @@ struct SpdFactor::Impl {
 
 namespace {
 
-// Eigen's LLT of a compile-time size (its dynamic-size factor and solves dispatch through kernels made
-// for large matrices). Measured for the paper arm's 6 × 6 B, factor and one solve (bench_dynamics
-// BM_SpdFactor*): dynamic LLT 239 ns, fixed-size 156 ns; a hand-unrolled textbook Cholesky was tried and
-// gave 147 ns (the dependency chain of six square roots and divisions is most of it), not worth a
-// replacement of Eigen's. Eigen reports a NaN on the diagonal as a success: it is checked here.
+// The Cholesky factor A = L Lᵀ and its two triangular solves with the size a compile-time constant, so
+// that the compiler unrolls them. Eigen's LLT, even of a fixed-size matrix, runs its generic column loop
+// and triangular-solve kernel. Measured for the paper arm's 6 × 6 B, factor and one solve
+// (bench_dynamics BM_SpdFactor*, medians of 7): Eigen's dynamic LLT 207 ns; through this class Eigen's
+// fixed-size LLT took 204 ns (136 ns called directly, without the class's virtual call and copies), this
+// 161 ns; the whole right-hand side (BM_ForwardDynamics/2) 541 ns with the dynamic LLT, ≈ 490 ns with the
+// fixed-size one, 412 ns with this. In `flexarm simulate --controller rl_modal` the fixed-size LLT's solve
+// alone was 14 % of the run. The textbook algorithm (Golub & Van Loan, Alg. 4.2.1: inner products
+// accumulated left to right, the reciprocal of each diagonal kept); tested against Eigen's LLT for every
+// size (tests/unit/arm_model_test.cpp). A NaN is not positive definite.
 template <int N>
 struct FixedFactor final : SpdFactor::Impl {
-  using M = Eigen::Matrix<double, N, N>;
-  using V = Eigen::Matrix<double, N, 1>;
-  Eigen::LLT<M> llt;
+  double L[N][N]{};  // lower triangle; L[j][j] holds 1 / l_jj
   std::unique_ptr<SpdFactor::Impl> clone() const override { return std::make_unique<FixedFactor>(*this); }
   bool compute(const Eigen::Ref<const Mat>& A) override {
-    const M a = A;
-    llt.compute(a);
-    return llt.info() == Eigen::Success && llt.matrixLLT().diagonal().allFinite();
+    for (int j = 0; j < N; ++j) {
+      double d = A(j, j);
+      for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+      if (!(d > 0.0)) return false;  // also NaN
+      const double inv = 1.0 / std::sqrt(d);
+      L[j][j] = inv;
+      for (int i = j + 1; i < N; ++i) {
+        double v = A(i, j);
+        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+        L[i][j] = v * inv;
+      }
+    }
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < i; ++j)
+        if (!std::isfinite(L[i][j])) return false;
+    return true;
   }
   void solve(Eigen::Ref<Mat> x) const override {
-    for (Eigen::Index j = 0; j < x.cols(); ++j) {
-      V v = x.col(j);
-      llt.solveInPlace(v);
-      x.col(j) = v;
+    for (Eigen::Index c = 0; c < x.cols(); ++c) {
+      double y[N];
+      for (int i = 0; i < N; ++i) {  // L y = b
+        double v = x(i, c);
+        for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+        y[i] = v * L[i][i];
+      }
+      for (int i = N - 1; i >= 0; --i) {  // Lᵀ x = y
+        double v = y[i];
+        for (int k = i + 1; k < N; ++k) v -= L[k][i] * y[k];
+        y[i] = v * L[i][i];
+      }
+      for (int i = 0; i < N; ++i) x(i, c) = y[i];
     }
   }
 };

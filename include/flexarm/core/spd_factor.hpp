@@ -1,10 +1,10 @@
 #pragma once
 /// @file The Cholesky factor of a small symmetric positive definite matrix (the arm's inertia B and its
-/// deflection block): Eigen's fixed-size LLT for the sizes the arm has (1 … kMaxFixed, i.e. nq with up
-/// to four modes per link), the dynamic-size LLT beyond. For the paper arm's 6 × 6 B the factor and a
-/// solve take 156 ns instead of 239 ns (bench_dynamics BM_SpdFactor*). The size is chosen once, at
-/// construction; nothing is allocated per call. A matrix with a NaN is not positive definite (Eigen's
-/// LLT alone would report it a success).
+/// deflection block): a factor and solves unrolled for each size 1 … kMaxFixed (the arm's nq with up to
+/// four modes per link), Eigen's dynamic-size LLT beyond. For the paper arm's 6 × 6 B the factor and a
+/// solve take 161 ns instead of Eigen's 207 ns (dynamic) or 204 ns (fixed size, through the same class)
+/// (bench_dynamics BM_SpdFactor*; src/core/spd_factor.cpp). The size is chosen once, at construction; nothing is allocated per call. A matrix with
+/// a NaN is not positive definite (Eigen's LLT alone would report it a success).
 #include <memory>
 
 #include "flexarm/core/types.hpp"
