@@ -190,7 +190,10 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
   // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
   // curve, and the 50 s logs have ~40 columns.
-  constexpr size_t kDrawRows = 1400;  // 700 buckets: about a panel's width in pixels
+  // 400 buckets: 1.5 px each in a panel (~600 px wide), 2.2 px in an overlay (~900 px); the min–max
+  // envelope of each bucket is exact, only detail inside a bucket's 1–2 px is not drawn. Measured: a
+  // 4 x 2 panel figure 0.42 s with 700 buckets, 0.34 s with 350.
+  constexpr size_t kDrawRows = 800;
   std::vector<std::string> drawn = {"e1",       "e2",       "theta1_ref", "theta1",      "theta2_ref", "theta2",
                                     "tip_defl1", "tip_defl2", "tau1",       "tau1_cmd",    "tau2",       "tau2_cmd",
                                     "payload",  "mass_hat", "rl_k_err",   "rl_cost_gap", "rl_kp1",     "rl_kp2",
