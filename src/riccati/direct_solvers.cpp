@@ -158,27 +158,32 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
   auto residual = [&](const Mat& X) {
     return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_in<double>(p, X);
   };
+  // Each residual is evaluated once: RX is the accepted X's (it drives the next correction and the
+  // forward-error estimate), Rn the candidate's. (They used to be evaluated again at the next iteration
+  // and for the estimate: 8 residuals for two accepted steps instead of 5; the same values, bit for bit.)
   const Mat X0 = 0.5 * (d.X + d.X.transpose());
   Mat X = X0;
-  double res = residual(X).norm() / std::max(X.norm(), 1e-300);
+  Mat RX = residual(X);
+  double res = RX.norm() / std::max(X.norm(), 1e-300);
   int accepted = 0;
   for (int k = 0; k < steps && X.allFinite(); ++k) {
-    const Mat Rm = residual(X);
-    auto corrected = [&](const std::optional<Mat>& dX, Mat& Xn, double& rn) {
+    Mat Xn, Rn;
+    double rn = INFINITY;
+    auto corrected = [&](const std::optional<Mat>& dX) {
       if (!dX) return false;
       Xn = X + *dX;
-      rn = residual(Xn).norm() / std::max(Xn.norm(), 1e-300);
+      Rn = residual(Xn);
+      rn = Rn.norm() / std::max(Xn.norm(), 1e-300);
       return Xn.allFinite() && rn < res;
     };
-    Mat Xn;
-    double rn = INFINITY;
-    bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, Rm), Xn, rn);
+    bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, RX));
     if (!ok) {
       const Mat Ac = p.A - p.B * gain(p, X);
-      ok = corrected(solve_closed_loop_equation(p, Ac, Rm), Xn, rn);
+      ok = corrected(solve_closed_loop_equation(p, Ac, RX));
     }
     if (!ok) break;
-    X = Xn;
+    X = std::move(Xn);
+    RX = std::move(Rn);
     res = rn;
     ++accepted;
     if (rn <= 4 * std::numeric_limits<double>::epsilon()) break;
@@ -193,7 +198,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     r.newton_refined = true;
   }
   if (r.stabilizing && std::isnan(r.forward_error)) {
-    const Mat Rm = residual(r.X);
+    const Mat Rm = r.X.rows() == X.rows() && r.X == X ? RX : residual(r.X);
     const auto dX = is_continuous(p) && d.T.size() ? lyapunov_in_schur_basis(d, Rm) : std::optional<Mat>();
     if (dX) {
       r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
