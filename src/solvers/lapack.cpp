@@ -11,7 +11,9 @@
 
 extern "C" {
 void openblas_set_num_threads(int);
-int blas_thread_shutdown_(void);  // OpenBLAS's own (its fork handler's): stops the worker threads
+// OpenBLAS's own (its fork handler's): stops the worker threads. Weak: a single-threaded OpenBLAS build
+// has no workers and may not have the symbol.
+int blas_thread_shutdown_(void) __attribute__((weak));
 using lapack_select2 = int (*)(const double*, const double*);
 using lapack_select3 = int (*)(const double*, const double*, const double*);
 void dgees_(const char* jobvs, const char* sort, lapack_select2 select, const int* n, double* a, const int* lda,
@@ -72,7 +74,7 @@ void single_threaded_blas() {
   std::call_once(once, [] {
     if (std::getenv("OPENBLAS_NUM_THREADS") || std::getenv("OMP_NUM_THREADS")) return;
     openblas_set_num_threads(1);
-    blas_thread_shutdown_();
+    if (blas_thread_shutdown_) blas_thread_shutdown_();
   });
 }
 
