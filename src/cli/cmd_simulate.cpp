@@ -1,5 +1,4 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -94,13 +93,12 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   // At most 2 at a time (this machine's cores): a slow run does not hold up the others.
   const unsigned workers = static_cast<unsigned>(std::min<size_t>(names.size(), std::min(2u, resolve_threads(0))));
   // The costliest first (longest-processing-time order): rl_modal started last ran alone at the end.
-  std::vector<size_t> order(names.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  auto cost = [&](size_t i) {
-    const ControllerKind* k = find_controller_kind(names[i]);
-    return k ? k->relative_cost : 1.0;
-  };
-  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return cost(x) > cost(y); });
+  std::vector<double> costs;
+  for (const auto& name : names) {
+    const ControllerKind* k = find_controller_kind(name);
+    costs.push_back(k ? k->relative_cost : 1.0);
+  }
+  const auto order = costliest_first(costs);
   parallel_for(names.size(), workers, [&](size_t j) { one(order[j]); });
   const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_run_files(dir, p, runs, sim_wall);

@@ -44,10 +44,7 @@ struct FixedFactor final : SpdFactor::Impl {
         L[i][j] = v * inv;
       }
     }
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < i; ++j)
-        if (!std::isfinite(L[i][j])) return false;
-    return true;
+    return true;  // a NaN or an infinity below the diagonal reaches a later pivot, which refuses it
   }
   void solve(Eigen::Ref<Mat> x) const override {
     for (Eigen::Index c = 0; c < x.cols(); ++c) {

@@ -12,6 +12,7 @@
 #include <fmt/ranges.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/core/parallel.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/process.hpp"
 
@@ -270,12 +271,9 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // less loaded: the 4 x 2 panel figures cost ~4x an overlay; measured, per figure ~0.1 s of surface and
   // PNG encoding plus ~15 ms per drawn series); no shell (the paths come from problem names and --out),
   // the run directory as the working directory, one log.
-  std::vector<size_t> order(scripts.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return costs[a] > costs[b]; });
   std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
   double load[2] = {0.0, 0.0};
-  for (const size_t i : order) {
+  for (const size_t i : costliest_first(costs)) {
     const int k = load[0] <= load[1] ? 0 : 1;
     half[k].push_back(scripts[i]);
     load[k] += costs[i];

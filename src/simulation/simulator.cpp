@@ -228,7 +228,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
     // (k = 0 too: the integrator was started with the zero torque.)
     if (((new_tau - tau).cwiseAbs().array() > reinit_jump * limit.array()).any()) {
       ode.tau = new_tau;
-      st = is_multistep(opt.method) ? integ.reinit(tk, x) : integ.input_changed(tk, x);
+      st = integ.input_changed(tk, x);  // CVODE and ARKODE restart; hold_dp5 updates its first stage
       if (!st.ok()) {
         fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
         break;

@@ -43,7 +43,6 @@ ButcherTable erk_butcher_table(ErkTable t) {
   ButcherTable out;
   const int s = B->stages;
   out.stages = s;
-  out.order = B->q;
   out.embedding_order = B->p;
   out.A.resize(s, s);
   out.b.resize(s);
@@ -56,7 +55,6 @@ ButcherTable erk_butcher_table(ErkTable t) {
     out.e(i) = B->b[i] - B->d[i];
   }
   ARKodeButcherTable_Free(B);
-  out.name = t == ErkTable::kFehlberg78 ? "Fehlberg 7(8)" : "Dormand-Prince 5(4)";
   if (!out.A.triangularView<Eigen::Upper>().toDenseMatrix().isZero(0.0))
     throw InternalError("an explicit Butcher table must be strictly lower triangular");
   return out;

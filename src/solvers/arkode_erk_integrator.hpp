@@ -3,7 +3,6 @@
 // dense output). Made for the zero-order-hold loop: one-step methods keep no history, so a torque
 // jump at a sample costs a reset (the first stage at the new torque), not an order-1 restart.
 #include <memory>
-#include <string>
 
 #include "solvers/ode_integrator.hpp"
 
@@ -20,13 +19,12 @@ struct ErkOptions {
   long max_steps{1000000};  ///< per call to advance()
 };
 
-/// A Butcher table: stages s, order q, embedding order p, A (s x s, strictly lower), b, c and the
-/// error weights e = b − d (d: the embedding's weights).
+/// A Butcher table: stages s, embedding order p, A (s x s, strictly lower), b, c and the error weights
+/// e = b − d (d: the embedding's weights).
 struct ButcherTable {
-  int stages{0}, order{0}, embedding_order{0};
+  int stages{0}, embedding_order{0};
   Mat A;
   Vec b, c, e;
-  std::string name;
   /// The last stage is evaluated at the step's solution (a_s = b, c_s = 1): first-same-as-last.
   bool fsal() const;
 };

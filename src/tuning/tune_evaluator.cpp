@@ -136,8 +136,8 @@ TuneEvaluation TuneEvaluator::simulate_all(const Vec& x) const {
   TuneEvaluation e;
   e.x = x;
   e.scenarios.resize(job_.scenarios.size());
-  // With every core granted, a scenario count that is not a multiple of it runs all at once: the cores
-  // time-slice equal runs, n T / c instead of ceil(n / c) T (3 scenarios on 2 cores: 1.5 T, not 2 T;
+  // With every core granted, up to 4 scenarios per core run all at once: the cores time-slice equal runs,
+  // n T / c instead of ceil(n / c) T when n is not a multiple of c (3 scenarios on 2 cores: 1.5 T, not 2 T;
   // flexarm tune problems/tune/paper_ct_pid.yaml: its search 6.41 s -> 5.22 s). With fewer threads asked
   // for, never more than asked.
   const size_t n = job_.scenarios.size();

@@ -19,6 +19,15 @@ inline unsigned resolve_threads(unsigned requested) {
   return requested > 0 ? requested : std::max(1u, std::thread::hardware_concurrency());
 }
 
+/// The indices of `costs`, costliest first (equal costs in index order): the order in which to hand
+/// out jobs of unequal length to a few workers (longest processing time first).
+inline std::vector<std::size_t> costliest_first(const std::vector<double>& costs) {
+  std::vector<std::size_t> order(costs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return costs[a] > costs[b]; });
+  return order;
+}
+
 template <class Fn>
 void parallel_for(std::size_t count, unsigned threads, Fn&& fn) {
   const auto workers = static_cast<unsigned>(std::min<std::size_t>(count, std::max(1u, threads)));
