@@ -4,7 +4,7 @@
 include(${PROJECT_SOURCE_DIR}/cmake/flexarm_area.cmake)
 
 flexarm_area(core
-  SOURCES core/error.cpp core/quadrature.cpp core/spd_factor.cpp core/zoh.cpp
+  SOURCES core/error.cpp core/dd_matrix.cpp core/quadrature.cpp core/spd_factor.cpp core/zoh.cpp
   PUBLIC Eigen3::Eigen fmt::fmt Threads::Threads)
 target_compile_features(flexarm_core PUBLIC cxx_std_20)
 
@@ -32,7 +32,7 @@ flexarm_area(analysis  # linear systems: poles, zeros, PBH, frequency response, 
 
 flexarm_area(riccati
   SOURCES riccati/riccati.cpp riccati/direct_solvers.cpp riccati/certification.cpp riccati/stabilizing_gain.cpp
-          riccati/diagnostics.cpp riccati/matrix_equations.cpp solvers/ipopt_lqr.cpp
+          riccati/diagnostics.cpp riccati/matrix_equations.cpp riccati/residual.cpp solvers/ipopt_lqr.cpp
   PRIVATE_HEADERS riccati/riccati_internal.hpp
   PUBLIC flexarm_core
   PRIVATE flexarm_lapack PkgConfig::IPOPT)

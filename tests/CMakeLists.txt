@@ -35,7 +35,7 @@ flexarm_test(analysis_test LABEL unit SOURCES unit/analysis_test.cpp)
 flexarm_test(learning_test LABEL unit SOURCES unit/learning_test.cpp)
 flexarm_test(learners_test LABEL unit SOURCES unit/learners_test.cpp)
 flexarm_test(control_test LABEL unit SOURCES unit/control_test.cpp)
-flexarm_test(riccati_test LABEL unit SOURCES unit/riccati_test.cpp
+flexarm_test(riccati_test LABEL unit SOURCES unit/riccati_test.cpp unit/dd_matrix_test.cpp
              SLOW RiccatiIpopt.GainFormAgreesWithTheDirectSolutionOrSaysWhy
                   Riccati.ALargeCareTheMethodsCannotSolveIsANumericalFailureNotANonExistence)
 flexarm_test(identification_test LABEL unit SOURCES unit/identification_test.cpp)

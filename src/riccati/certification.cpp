@@ -73,7 +73,7 @@ double closed_loop_uncertainty(const RiccatiProblem& p, RiccatiResult& r) {
   // relative terms (CAREX 4.2 heat flow: ||Ac|| ~ 1e4).
   if (!(r.boundary_distance < 1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, Ac.norm())))
     return floor;
-  const Mat Rm = residual_matrix(p, r.X).cast<double>();
+  const Mat Rm = residual_matrix(p, r.X);
   const auto dX = solve_closed_loop_equation(p, Ac, Rm);
   if (!dX || !dX->allFinite()) return INFINITY;
   r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);  // the same correction estimates it
@@ -88,9 +88,8 @@ using namespace riccati_detail;
 
 double riccati_residual(const RiccatiProblem& in, const Mat& Xd) {
   const RiccatiProblem p = normalized(in);
-  const LMat res = residual_matrix(p, Xd);
-  const long double nx = Xd.cast<long double>().norm();
-  return static_cast<double>(res.norm() / (nx > 0 ? nx : 1.0L));
+  const double nx = Xd.norm();
+  return residual_matrix(p, Xd).norm() / (nx > 0 ? nx : 1.0);
 }
 
 /// Fills X, K, eigenvalues, residual, stability and status of a candidate solution.
@@ -125,7 +124,7 @@ void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, d
 
 void estimate_forward_error(const RiccatiProblem& p, RiccatiResult& r) {
   if (!r.stabilizing || std::isfinite(r.forward_error)) return;  // certify's near-boundary test may have it
-  const auto dX = solve_closed_loop_equation(p, p.A - p.B * r.K, residual_matrix(p, r.X).cast<double>());
+  const auto dX = solve_closed_loop_equation(p, p.A - p.B * r.K, residual_matrix(p, r.X));
   if (dX) r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
 }
 

@@ -156,7 +156,7 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
   // computed once, for the final iterate.
   const bool extended = p.A.rows() <= 60;
   auto residual = [&](const Mat& X) {
-    return extended ? Mat(residual_matrix(p, X).cast<double>()) : residual_in<double>(p, X);
+    return extended ? residual_matrix(p, X) : residual_double(p, X);
   };
   // Each residual is evaluated once: RX is the accepted X's (it drives the next correction and the
   // forward-error estimate), Rn the candidate's. (They used to be evaluated again at the next iteration

@@ -26,29 +26,16 @@ void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiRes
 
 namespace riccati_detail {
 
-using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
-
 inline bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
 
-/// Res(X) evaluated in the scalar type S (p must be normalized): long double for the certified residual,
-/// double for the corrections of large problems.
-template <typename S>
-inline Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> residual_in(const RiccatiProblem& p, const Mat& Xd) {
-  using M = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
-  const M A = p.A.cast<S>(), B = p.B.cast<S>(), Q = p.Q.cast<S>(), R = p.R.cast<S>(), Sx = p.S.cast<S>(),
-          X = Xd.cast<S>();
-  if (is_continuous(p)) {
-    const M F = X * B + Sx;
-    const M AX = A.transpose() * X;
-    // X A = (A^T X)^T for a symmetric X: one n^3 product instead of two.
-    return Q + AX + (Xd == Xd.transpose() ? M(AX.transpose()) : M(X * A)) - F * R.ldlt().solve(F.transpose());
-  }
-  const M F = A.transpose() * X * B + Sx;
-  const M W = R + B.transpose() * X * B;
-  return A.transpose() * X * A - X - F * W.ldlt().solve(F.transpose()) + Q;
-}
+/// Res(X) of a normalized() problem in double (the corrections of large problems where the accurate one
+/// would cost more than its benefit; not used to certify).
+Mat residual_double(const RiccatiProblem& p, const Mat& X);
 
-inline LMat residual_matrix(const RiccatiProblem& p, const Mat& X) { return residual_in<long double>(p, X); }
+/// Res(X) of a normalized() problem evaluated in double-double (core/dd_matrix: error-free products),
+/// rounded to double: the certified residual. Its error is about 2^-66 of the terms it cancels, where a
+/// double evaluation's is 2^-53 and would be as large as the residual of a correctly rounded X.
+Mat residual_matrix(const RiccatiProblem& p, const Mat& X);
 
 // certification.cpp
 /// K(X) of the (normalized) problem.
