@@ -11,7 +11,8 @@ namespace flexarm {
 namespace {
 
 /// hi + lo + t with TwoSum on hi (Knuth's, no branch: the loop vectorises), element by element.
-void accumulate(Mat& hi, Mat& lo, const Mat& t) {
+template <class M>
+void accumulate(M& hi, M& lo, const M& t) {
   double* h = hi.data();
   double* l = lo.data();
   const double* x = t.data();
@@ -23,7 +24,8 @@ void accumulate(Mat& hi, Mat& lo, const Mat& t) {
 }
 
 /// (hi, lo) renormalised so that lo is the rounding error of hi (FastTwoSum: |hi| >= |lo|).
-void renormalise(Mat& hi, Mat& lo) {
+template <class M>
+void renormalise(M& hi, M& lo) {
   double* h = hi.data();
   double* l = lo.data();
   for (Eigen::Index i = 0, n = hi.size(); i < n; ++i) {
@@ -50,8 +52,9 @@ double slice_shift(double mu, int beta) {
 /// e the exponent of the row's (column's) largest entry, as fl(fl(m + sigma) - sigma) with
 /// sigma = 2^(e + beta): exact, and at most 53 - beta significant bits on a common scale per row (column).
 /// ((m + sigma) - sigma is not simplified to m: IEEE arithmetic, no -ffast-math, no x87 excess precision.)
-Mat leading_slice(const Mat& M, int beta, bool by_rows) {
-  Mat out(M.rows(), M.cols());
+template <class Mx>
+Mx leading_slice(const Mx& M, int beta, bool by_rows) {
+  Mx out(M.rows(), M.cols());
   if (by_rows) {
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
       const double sigma = slice_shift(M.row(i).cwiseAbs().maxCoeff(), beta);
@@ -68,49 +71,69 @@ Mat leading_slice(const Mat& M, int beta, bool by_rows) {
 
 }  // namespace
 
-DdMat operator+(const DdMat& a, const DdMat& b) {
-  DdMat s(a.hi, a.lo + b.lo);
+template <class M>
+BasicDdMat<M> operator+(const BasicDdMat<M>& a, const BasicDdMat<M>& b) {
+  BasicDdMat<M> s(a.hi, a.lo + b.lo);
   accumulate(s.hi, s.lo, b.hi);
   renormalise(s.hi, s.lo);
   return s;
 }
 
-DdMat operator-(const DdMat& a, const DdMat& b) { return a + DdMat(-b.hi, -b.lo); }
+template <class M>
+BasicDdMat<M> operator-(const BasicDdMat<M>& a, const BasicDdMat<M>& b) {
+  return a + BasicDdMat<M>(-b.hi, -b.lo);
+}
 
-DdMat exact_product(const Mat& A, const Mat& B) {
+template <class M>
+BasicDdMat<M> exact_product(const M& A, const M& B) {
   const int beta = split_bits(A.cols());
-  const Mat A1 = leading_slice(A, beta, true), B1 = leading_slice(B, beta, false);
+  const M A1 = leading_slice(A, beta, true), B1 = leading_slice(B, beta, false);
   // A B = A1 B1 + A1 (B - B1) + (A - A1) B: the first exact, the other two are 2^-(53 - beta) of it, so
   // their rounding in double is 2^-(106 - beta) of A B's terms.
-  DdMat P(Mat(A1 * B1), Mat::Zero(A.rows(), B.cols()));
-  Mat t = A1 * (B - B1);
+  BasicDdMat<M> P(M(A1 * B1), M::Zero(A.rows(), B.cols()));
+  const M B2 = B - B1;
+  M t = A1 * B2;
   accumulate(P.hi, P.lo, t);
-  t.noalias() = (A - A1) * B;
+  const M A2 = A - A1;
+  t.noalias() = A2 * B;
   accumulate(P.hi, P.lo, t);
   renormalise(P.hi, P.lo);
   return P;
 }
 
-DdMat exact_product(const Mat& A, const DdMat& B) {
-  DdMat P = exact_product(A, B.hi);
-  P.lo.noalias() += A * B.lo;
+template <class M>
+BasicDdMat<M> exact_product(const M& A, const BasicDdMat<M>& B) {
+  BasicDdMat<M> P = exact_product(A, B.hi);
+  if (!B.lo.isZero(0.0)) P.lo.noalias() += A * B.lo;
   return P;
 }
 
-DdMat exact_product(const DdMat& A, const DdMat& B) {
-  DdMat P = exact_product(A.hi, B.hi);
-  P.lo.noalias() += A.hi * B.lo;
-  P.lo.noalias() += A.lo * B.hi;
+template <class M>
+BasicDdMat<M> exact_product(const BasicDdMat<M>& A, const BasicDdMat<M>& B) {
+  BasicDdMat<M> P = exact_product(A.hi, B.hi);
+  if (!B.lo.isZero(0.0)) P.lo.noalias() += A.hi * B.lo;
+  if (!A.lo.isZero(0.0)) P.lo.noalias() += A.lo * B.hi;
   return P;
 }
 
-DdMat solve_symmetric(const DdMat& W, const DdMat& F) {
-  const Eigen::LDLT<Mat> f(W.hi);
-  const Mat V1 = f.solve(F.hi);
-  DdMat WV = exact_product(W.hi, V1);
-  WV.lo.noalias() += W.lo * V1;
-  const DdMat r = F - WV;
-  return {V1, f.solve(r.value())};
+template <class M>
+BasicDdMat<M> solve_symmetric(const BasicDdMat<M>& W, const BasicDdMat<M>& F) {
+  const Eigen::LDLT<M> f(W.hi);
+  const M V1 = f.solve(F.hi);
+  BasicDdMat<M> WV = exact_product(W.hi, V1);
+  if (!W.lo.isZero(0.0)) WV.lo.noalias() += W.lo * V1;
+  const BasicDdMat<M> r = F - WV;
+  return {V1, M(f.solve(r.value()))};
 }
+
+#define FLEXARM_DD_MATRIX_INSTANTIATE(M)                                                     \
+  template BasicDdMat<M> operator+(const BasicDdMat<M>&, const BasicDdMat<M>&);              \
+  template BasicDdMat<M> operator-(const BasicDdMat<M>&, const BasicDdMat<M>&);              \
+  template BasicDdMat<M> exact_product(const M&, const M&);                                  \
+  template BasicDdMat<M> exact_product(const M&, const BasicDdMat<M>&);                      \
+  template BasicDdMat<M> exact_product(const BasicDdMat<M>&, const BasicDdMat<M>&);          \
+  template BasicDdMat<M> solve_symmetric(const BasicDdMat<M>&, const BasicDdMat<M>&);
+FLEXARM_DD_MATRIX_INSTANTIATE(Mat)
+FLEXARM_DD_MATRIX_INSTANTIATE(SmallDdStorage)
 
 }  // namespace flexarm

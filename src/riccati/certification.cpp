@@ -93,7 +93,7 @@ double riccati_residual(const RiccatiProblem& in, const Mat& Xd) {
 }
 
 /// Fills X, K, eigenvalues, residual, stability and status of a candidate solution.
-void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, double tol) {
+void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, double tol, const Mat* residual) {
   const double nx = std::max(X.norm(), 1e-300);
   r.symmetry_error = (X - X.transpose()).norm() / nx;
   r.X = 0.5 * (X + X.transpose());
@@ -102,7 +102,7 @@ void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, d
   r.stabilizing = stable(p, r.closed_loop_eigenvalues);
   r.boundary_distance = boundary_distance(p, r.closed_loop_eigenvalues);
   r.forward_error = NAN;
-  r.residual_rel = riccati_residual(p, r.X);
+  r.residual_rel = residual && r.X == X ? residual->norm() / std::max(r.X.norm(), 1e-300) : riccati_residual(p, r.X);
   r.near_boundary = r.stabilizing && r.boundary_distance <= closed_loop_uncertainty(p, r);
   if (!r.X.allFinite() || !std::isfinite(r.residual_rel)) {
     r.status = RiccatiStatus::kNumericalFailure;

@@ -22,11 +22,11 @@ namespace {
 /// X = V2 V1^-1 from the basis [V1; V2] of the stable subspace; cond(V1) by LAPACK-style 1-norm
 /// estimation (Eigen's rcond).
 void basis_solution(const Mat& V, int n, DirectSolution& d) {
-  d.U1 = V.topRows(n);
-  d.U1t.compute(d.U1.transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
-  const double rc = d.U1t.rcond();
+  d.basis.V = V.topRows(n);
+  d.basis.Vt.compute(d.basis.V.transpose());  // X = V2 V1^-1  <=>  V1^T X^T = V2^T
+  const double rc = d.basis.Vt.rcond();
   d.r.condition = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
-  d.X = d.U1t.solve(V.middleRows(n, n).transpose()).transpose();
+  d.X = d.basis.Vt.solve(V.middleRows(n, n).transpose()).transpose();
 }
 
 /// Did the ordered decomposition succeed and select exactly n eigenvalues (an n-dimensional stable
@@ -48,18 +48,29 @@ bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int 
   return true;
 }
 
-/// Solves Ac^T dX + dX Ac + Rm = 0 with Ac = U1 T U1^-1 known in Schur form: Y = U1^T dX U1 solves
-/// T^T Y + Y T + U1^T Rm U1 = 0 (LAPACK dtrsyl), dX = U1^-T Y U1^-1.
-std::optional<Mat> lyapunov_in_schur_basis(const DirectSolution& d, const Mat& Rm) {
-  Mat Y = -(d.U1.transpose() * Rm * d.U1);
+}  // namespace
+
+std::optional<Mat> ClosedLoopBasis::correction(const Mat& Rm) const {
+  if (empty()) return std::nullopt;
+  Mat Y = -(V.transpose() * Rm * V);
   double scale = 1.0;
-  if (solvers::triangular_sylvester(true, false, 1, d.T, d.T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
-  const Mat Z = d.U1t.solve(Y / scale);
-  const Mat dX = d.U1t.solve(Z.transpose()).transpose();
+  if (solvers::triangular_sylvester(true, false, 1, T, T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
+  const Mat Z = Vt.solve(Y / scale);
+  const Mat dX = Vt.solve(Z.transpose()).transpose();
   return Mat(0.5 * (dX + dX.transpose()));
 }
 
-}  // namespace
+ClosedLoopBasis closed_loop_basis(const Mat& Ac) {
+  ClosedLoopBasis b;
+  Mat T = Ac, U;
+  Vec wr, wi;
+  int selected = 0;
+  if (solvers::real_schur(T, U, wr, wi, solvers::Select::kNone, selected) != 0 || !T.allFinite()) return b;
+  b.T = std::move(T);
+  b.Vt.compute(U.transpose());
+  b.V = std::move(U);
+  return b;
+}
 
 DirectSolution schur_method(const RiccatiProblem& p) {
   DirectSolution d;
@@ -97,7 +108,7 @@ DirectSolution schur_method(const RiccatiProblem& p) {
   const int info = solvers::real_schur(H, U, wr, wi, sel, selected);
   if (!subspace_found(p, info, "dgees", selected, n, r)) return d;
   basis_solution(U.leftCols(n), n, d);
-  if (is_continuous(p)) d.T = H.topLeftCorner(n, n);
+  if (is_continuous(p)) d.basis.T = H.topLeftCorner(n, n);
   return d;
 }
 
@@ -143,65 +154,72 @@ DirectSolution qz_method(const RiccatiProblem& p) {
 
 /// Newton refinement in correction form, then one certification: Res(X), then the closed-loop
 /// Lyapunov / Stein equation for the correction dX (X + dX is Kleinman's / Hewer's next iterate,
-/// computed so that the rounding errors scale with the small correction, not with X). The closed loop
-/// of the Hamiltonian's Schur form is tried first (no new decomposition; a quasi-Newton step, since it
-/// is the closed loop of the unrefined X), the exact Newton step when that does not reduce the
-/// residual. Corrections are accepted while the residual decreases; the refined X is kept only if it
-/// certifies as stabilising.
+/// computed so that the rounding errors scale with the small correction, not with X). A continuous
+/// correction is solved in a Schur basis of a closed loop: first the Hamiltonian's (no new
+/// decomposition; a quasi-Newton step, since it is the closed loop of the unrefined X); when a step in it
+/// does not reduce the residual, the exact Newton step in a new Schur form of the current closed loop,
+/// which then serves the following steps. Corrections are accepted while the residual decreases, and
+/// the loop ends when one is below X's own rounding (eps ||X||) or gains less than half of the residual
+/// (the attainable floor); the refined X is kept only if it certifies as stabilising. The residual is
+/// the certified double-double one throughout, so that the loop sees below double's rounding (with a
+/// double residual the corrections of a large problem stalled at eps ||A|| and each tried an exact step
+/// in vain).
 RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int steps, double tol) {
   if (d.X.size() == 0) return std::move(d.r);
-  // The residual that drives (and judges) the corrections is evaluated in long double up to n = 60 and
-  // in double above, where the long-double products (Eigen does not block them) would cost more than the
-  // whole solve; the certified long-double residual, the closed-loop spectrum and the status are
-  // computed once, for the final iterate.
-  const bool extended = p.A.rows() <= 60;
-  auto residual = [&](const Mat& X) {
-    return extended ? residual_matrix(p, X) : residual_double(p, X);
-  };
-  // Each residual is evaluated once: RX is the accepted X's (it drives the next correction and the
-  // forward-error estimate), Rn the candidate's. (They used to be evaluated again at the next iteration
-  // and for the estimate: 8 residuals for two accepted steps instead of 5; the same values, bit for bit.)
+  const double eps = std::numeric_limits<double>::epsilon();
+  // Each residual is evaluated once: RX is the accepted X's, Rn the candidate's. `next` is the correction
+  // of the accepted X in the current basis (continuous problems): the step to try, and X's forward-error
+  // estimate.
+  ClosedLoopBasis& basis = d.basis;
   const Mat X0 = 0.5 * (d.X + d.X.transpose());
   Mat X = X0;
-  Mat RX = residual(X);
+  Mat RX = residual_matrix(p, X);
   double res = RX.norm() / std::max(X.norm(), 1e-300);
+  std::optional<Mat> next = basis.correction(RX);
   int accepted = 0;
-  for (int k = 0; k < steps && X.allFinite(); ++k) {
+  for (int k = 0; k < steps && X.allFinite() && res > 4 * eps; ++k) {
+    if (next && next->norm() <= eps * X.norm()) break;  // nothing measurable left to gain
     Mat Xn, Rn;
     double rn = INFINITY;
     auto corrected = [&](const std::optional<Mat>& dX) {
       if (!dX) return false;
       Xn = X + *dX;
-      Rn = residual(Xn);
+      Rn = residual_matrix(p, Xn);
       rn = Rn.norm() / std::max(Xn.norm(), 1e-300);
       return Xn.allFinite() && rn < res;
     };
-    bool ok = is_continuous(p) && d.T.size() && corrected(lyapunov_in_schur_basis(d, RX));
+    bool ok = corrected(next);
     if (!ok) {
       const Mat Ac = p.A - p.B * gain(p, X);
-      ok = corrected(solve_closed_loop_equation(p, Ac, RX));
+      if (is_continuous(p)) {
+        basis = closed_loop_basis(Ac);
+        ok = corrected(basis.correction(RX));
+      } else {
+        ok = corrected(solve_closed_loop_equation(p, Ac, RX));
+      }
     }
     if (!ok) break;
     X = std::move(Xn);
     RX = std::move(Rn);
+    const double gained = rn / res;
     res = rn;
     ++accepted;
-    if (rn <= 4 * std::numeric_limits<double>::epsilon()) break;
+    next = basis.correction(RX);
+    if (gained > 0.5) break;  // linear progress at best: the floor
   }
   RiccatiResult r = d.r;
-  certify_solution(p, X, r, tol);
+  certify_solution(p, X, r, tol, &RX);
   if (accepted > 0 && !r.stabilizing) {
     r = d.r;
     certify_solution(p, X0, r, tol);
+    next = basis.correction(residual_matrix(p, r.X));
   } else if (accepted > 0) {
     r.iterations += accepted;
     r.newton_refined = true;
   }
   if (r.stabilizing && std::isnan(r.forward_error)) {
-    const Mat Rm = r.X.rows() == X.rows() && r.X == X ? RX : residual(r.X);
-    const auto dX = is_continuous(p) && d.T.size() ? lyapunov_in_schur_basis(d, Rm) : std::optional<Mat>();
-    if (dX) {
-      r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);
+    if (next) {
+      r.forward_error = next->norm() / std::max(r.X.norm(), 1e-300);
     } else {
       estimate_forward_error(p, r);
     }

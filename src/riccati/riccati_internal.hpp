@@ -16,9 +16,11 @@ namespace flexarm {
 /// Ac^T X + X Ac + C = 0 (continuous problem) or Ac^T X Ac - X + C = 0 (discrete problem).
 std::optional<Mat> solve_closed_loop_equation(const RiccatiProblem& problem, const Mat& Ac, const Mat& C);
 
-/// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the
-/// long-double residual, the stabilising and near-boundary checks, and the status against `tol`.
-void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol);
+/// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the certified
+/// (double-double) residual, the stabilising and near-boundary checks, and the status against `tol`.
+/// `residual`: X's residual_matrix when the caller has it (X symmetric), so that it is not evaluated twice.
+void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol,
+                      const Mat* residual = nullptr);
 
 /// For a normalized() problem and a certified r: the forward-error estimate (sets r.forward_error,
 /// unless certification already did).
@@ -27,10 +29,6 @@ void estimate_forward_error(const RiccatiProblem& normalized_problem, RiccatiRes
 namespace riccati_detail {
 
 inline bool is_continuous(const RiccatiProblem& p) { return p.domain == TimeDomain::kContinuous; }
-
-/// Res(X) of a normalized() problem in double (the corrections of large problems where the accurate one
-/// would cost more than its benefit; not used to certify).
-Mat residual_double(const RiccatiProblem& p, const Mat& X);
 
 /// Res(X) of a normalized() problem evaluated in double-double (core/dd_matrix: error-free products),
 /// rounded to double: the certified residual. Its error is about 2^-66 of the terms it cancels, where a
@@ -50,15 +48,27 @@ bool clearly_stable(const RiccatiProblem& p, const Mat& M);
 double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex<double>>& ev);
 
 // direct_solvers.cpp
+/// A continuous closed loop Ac = V T V^-1 with T quasi-triangular (a real Schur form): what a Newton
+/// correction needs, Ac^T dX + dX Ac + Rm = 0, in one triangular Sylvester solve (LAPACK dtrsyl).
+struct ClosedLoopBasis {
+  Mat T;                        ///< n x n, quasi-triangular (empty: no basis)
+  Mat V;                        ///< the similarity (orthogonal when it comes from a real Schur form of Ac)
+  Eigen::PartialPivLU<Mat> Vt;  ///< LU factors of V^T
+  bool empty() const { return T.size() == 0; }
+  /// dX of Ac^T dX + dX Ac + Rm = 0: Y = V^T dX V solves T^T Y + Y T + V^T Rm V = 0, dX = V^-T Y V^-1.
+  /// nullopt when there is no basis or dtrsyl fails.
+  std::optional<Mat> correction(const Mat& Rm) const;
+};
+/// The real Schur form of Ac (LAPACK dgees); empty when it fails.
+ClosedLoopBasis closed_loop_basis(const Mat& Ac);
+
 /// A direct method's unrefined solution. For the continuous Schur method also the closed loop in Schur
 /// form: the stable invariant subspace [U1; U2] of the Hamiltonian with H [U1; U2] = [U1; U2] T gives
 /// X = U2 U1^-1 and A - B K(X) = U1 T U1^-1, so a Newton correction needs no new Schur decomposition.
 struct DirectSolution {
-  RiccatiResult r;  ///< method and condition; status and message when there is no X
-  Mat X;            ///< empty when the method failed
-  Mat T;            ///< stable n x n block of the ordered Schur form (empty: not available)
-  Mat U1;                        ///< top block of the basis
-  Eigen::PartialPivLU<Mat> U1t;  ///< LU factors of U1^T
+  RiccatiResult r;        ///< method and condition; status and message when there is no X
+  Mat X;                  ///< empty when the method failed
+  ClosedLoopBasis basis;  ///< T, V = U1 and the LU of U1^T (T empty: not available)
 };
 DirectSolution schur_method(const RiccatiProblem& p);
 DirectSolution qz_method(const RiccatiProblem& p);

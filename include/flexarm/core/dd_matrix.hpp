@@ -17,32 +17,59 @@
 
 namespace flexarm {
 
-struct DdMat {
-  Mat hi, lo;  ///< the value is hi + lo; lo is about eps |hi| after normalisation
-  DdMat() = default;
-  explicit DdMat(Mat h) : hi(std::move(h)), lo(Mat::Zero(hi.rows(), hi.cols())) {}
-  DdMat(Mat h, Mat l) : hi(std::move(h)), lo(std::move(l)) {}
+/// A double-double matrix over the storage M: Mat, or a fixed-capacity matrix (SmallDdStorage) for small
+/// problems, where the heap allocations of some sixty temporaries would cost more than the arithmetic.
+template <class M>
+struct BasicDdMat {
+  M hi, lo;  ///< the value is hi + lo; lo is about eps |hi| after normalisation
+  BasicDdMat() = default;
+  explicit BasicDdMat(M h) : hi(std::move(h)), lo(M::Zero(hi.rows(), hi.cols())) {}
+  BasicDdMat(M h, M l) : hi(std::move(h)), lo(std::move(l)) {}
   Eigen::Index rows() const { return hi.rows(); }
   Eigen::Index cols() const { return hi.cols(); }
   /// hi + lo rounded to double.
-  Mat value() const { return hi + lo; }
-  DdMat transpose() const { return {hi.transpose(), lo.transpose()}; }
+  M value() const { return hi + lo; }
+  BasicDdMat transpose() const { return {hi.transpose(), lo.transpose()}; }
 };
 
+/// Up to 8 x 8 on the stack (the arm's LQR and learning problems; measured: the residual of a CARE of
+/// n = 4 in 0.6 µs instead of 2.4 µs with heap storage).
+using SmallDdStorage = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
+using DdMat = BasicDdMat<Mat>;
+using SmallDdMat = BasicDdMat<SmallDdStorage>;
+
 /// a + b and a - b, hi and lo renormalised (TwoSum on the his, the los added).
-DdMat operator+(const DdMat& a, const DdMat& b);
-DdMat operator-(const DdMat& a, const DdMat& b);
+template <class M>
+BasicDdMat<M> operator+(const BasicDdMat<M>& a, const BasicDdMat<M>& b);
+template <class M>
+BasicDdMat<M> operator-(const BasicDdMat<M>& a, const BasicDdMat<M>& b);
 
 /// A B (A: r x k, B: k x c) to about 2^-66 |A| |B| (the file comment says how).
-DdMat exact_product(const Mat& A, const Mat& B);
+template <class M>
+BasicDdMat<M> exact_product(const M& A, const M& B);
 /// A (Bhi + Blo) and (Ahi + Alo) (Bhi + Blo): the his' product exact, the cross terms in double (they are
 /// eps of the product, so their rounding is eps^2 of it); lo lo is dropped.
-DdMat exact_product(const Mat& A, const DdMat& B);
-DdMat exact_product(const DdMat& A, const DdMat& B);
+template <class M>
+BasicDdMat<M> exact_product(const M& A, const BasicDdMat<M>& B);
+template <class M>
+BasicDdMat<M> exact_product(const BasicDdMat<M>& A, const BasicDdMat<M>& B);
 
 /// V = W^-1 F for a symmetric nonsingular W (both double-double): a solve with the LDLT of W.hi and one
 /// refinement step on F - W V1 evaluated with exact_product, so that W V - F is about 2^-66 ||W|| ||V||
 /// (a double solve's is eps ||W|| ||V||).
-DdMat solve_symmetric(const DdMat& W, const DdMat& F);
+template <class M>
+BasicDdMat<M> solve_symmetric(const BasicDdMat<M>& W, const BasicDdMat<M>& F);
+
+// Instantiated for Mat and SmallDdStorage in src/core/dd_matrix.cpp.
+#define FLEXARM_DD_MATRIX_DECLARE(M)                                                               \
+  extern template BasicDdMat<M> operator+(const BasicDdMat<M>&, const BasicDdMat<M>&);             \
+  extern template BasicDdMat<M> operator-(const BasicDdMat<M>&, const BasicDdMat<M>&);             \
+  extern template BasicDdMat<M> exact_product(const M&, const M&);                                 \
+  extern template BasicDdMat<M> exact_product(const M&, const BasicDdMat<M>&);                     \
+  extern template BasicDdMat<M> exact_product(const BasicDdMat<M>&, const BasicDdMat<M>&);         \
+  extern template BasicDdMat<M> solve_symmetric(const BasicDdMat<M>&, const BasicDdMat<M>&);
+FLEXARM_DD_MATRIX_DECLARE(Mat)
+FLEXARM_DD_MATRIX_DECLARE(SmallDdStorage)
+#undef FLEXARM_DD_MATRIX_DECLARE
 
 }  // namespace flexarm
