@@ -32,9 +32,10 @@ struct BasicDdMat {
   BasicDdMat transpose() const { return {hi.transpose(), lo.transpose()}; }
 };
 
-/// Up to 8 x 8 on the stack (the arm's LQR and learning problems; measured: the residual of a CARE of
-/// n = 4 in 0.6 µs instead of 2.4 µs with heap storage).
-using SmallDdStorage = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
+/// Up to 16 x 16 without the heap (the arm's LQR and learning problems). Measured, the certified residual
+/// of CAREX 4.2 (bench machine, loaded): n = 4 1.7 µs instead of 3.5 µs on Mat, n = 12 7.7 µs instead of
+/// 11.8 µs (x87 long double, what it replaces: 0.9 µs and 20 µs).
+using SmallDdStorage = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 16, 16>;
 using DdMat = BasicDdMat<Mat>;
 using SmallDdMat = BasicDdMat<SmallDdStorage>;
 
