@@ -4,9 +4,9 @@ namespace flexarm {
 
 SlotineLiAdaptive::SlotineLiAdaptive(const ArmModel& model, const Vec2& lambda, const Vec2& kd, const Vec2& gamma)
     : model_(model),
-      base_(model.inertia_terms({0.0, 0.0})),
-      unit_mass_(model.inertia_terms({1.0, 0.0})),
-      unit_inertia_(model.inertia_terms({0.0, 1.0})),
+      base_(rigid_joint_terms(model.inertia_terms({0.0, 0.0}))),
+      unit_mass_(rigid_joint_terms(model.inertia_terms({1.0, 0.0}))),
+      unit_inertia_(rigid_joint_terms(model.inertia_terms({0.0, 1.0}))),
       lambda_(lambda),
       gamma_(gamma) {
   ArmWorkspace ws(model);
@@ -24,21 +24,19 @@ void SlotineLiAdaptive::reset() {
 
 void SlotineLiAdaptive::regressor(const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, const Vec2& qdr,
                                   const Vec2& qddr, Mat2& Y, Vec2& known) const {
-  // Rigid-link evaluation: deflections and their rates set to zero.
-  const int n = model_.nq();
-  Vec qr = Vec::Zero(n), qdr_full = Vec::Zero(n);
-  qr.head(2) = q.head(2);
-  qdr_full.head(2) = qd.head(2);
+  // Rigid-link evaluation (deflections and their rates zero): the joint blocks, from the terms restricted
+  // to the joints (rigid_joint_terms).
+  const Vec2 theta = q.head(2), thetad = qd.head(2);
   Mat B0, Bm, BJ, C0, Cm, CJ;
-  mass_matrix(base_, qr, B0);
-  mass_matrix(unit_mass_, qr, Bm);
-  mass_matrix(unit_inertia_, qr, BJ);
-  coriolis_matrix(base_, qr, qdr_full, C0);
-  coriolis_matrix(unit_mass_, qr, qdr_full, Cm);
-  coriolis_matrix(unit_inertia_, qr, qdr_full, CJ);
-  const Mat2 b0 = B0.topLeftCorner(2, 2), c0 = C0.topLeftCorner(2, 2);
-  const Mat2 bm = Bm.topLeftCorner(2, 2) - b0, cm = Cm.topLeftCorner(2, 2) - c0;
-  const Mat2 bj = BJ.topLeftCorner(2, 2) - b0, cj = CJ.topLeftCorner(2, 2) - c0;
+  mass_matrix(base_, theta, B0);
+  mass_matrix(unit_mass_, theta, Bm);
+  mass_matrix(unit_inertia_, theta, BJ);
+  coriolis_matrix(base_, theta, thetad, C0);
+  coriolis_matrix(unit_mass_, theta, thetad, Cm);
+  coriolis_matrix(unit_inertia_, theta, thetad, CJ);
+  const Mat2 b0 = B0, c0 = C0;
+  const Mat2 bm = Bm - b0, cm = Cm - c0;
+  const Mat2 bj = BJ - b0, cj = CJ - c0;
   Y.col(0) = bm * qddr + cm * qdr;
   Y.col(1) = bj * qddr + cj * qdr;
   known = b0 * qddr + c0 * qdr;

@@ -219,6 +219,26 @@ JointSpaceDynamics rigid_joint_dynamics(const ArmModel& model, const InertiaTerm
   return out;
 }
 
+InertiaTerms rigid_joint_terms(const InertiaTerms& terms) {
+  InertiaTerms out;
+  out.payload = terms.payload;
+  out.B_const = terms.B_const.topLeftCorner(2, 2);
+  for (const auto& m : terms.terms) {
+    FLEXARM_CHECK(m.b_c.head(2).isZero(0.0) && m.b_s.head(2).isZero(0.0),
+                  "rigid_joint_terms: an inertia term depends linearly on a joint angle");
+    InertiaTerm r;
+    r.a_c = m.a_c;
+    r.a_s = m.a_s;
+    r.b_c = m.b_c.head(2);
+    r.b_s = m.b_s.head(2);
+    r.x = m.x.head(2);
+    r.y = m.y.head(2);
+    r.S = m.S.topLeftCorner(2, 2);
+    out.terms.push_back(std::move(r));
+  }
+  return out;
+}
+
 JointSpaceDynamics inverse_model(Inversion which, const ArmModel& model, const InertiaTerms& terms,
                                  const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd, ArmWorkspace& ws) {
   return which == Inversion::kRigid ? rigid_joint_dynamics(model, terms, q, qd, ws)

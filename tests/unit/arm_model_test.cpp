@@ -216,6 +216,32 @@ TEST_P(ArmModelTest, ChristoffelMatrixPassivityProperty) {
   }
 }
 
+TEST_P(ArmModelTest, RigidJointTermsGiveTheJointBlocksAtZeroDeflection) {
+  const ArmModel model(GetParam());
+  const int n = model.nq();
+  std::mt19937 g(9);
+  for (const double mass : {0.0, 0.7}) {
+    const InertiaTerms full = model.inertia_terms({mass, 0.01}), rigid = rigid_joint_terms(full);
+    for (int trial = 0; trial < 10; ++trial) {
+      Vec q = Vec::Zero(n), qd = Vec::Zero(n);
+      q.head(2) = random_q(g, n).head(2);
+      qd.head(2) = random_vec(g, 2, 3.0);
+      Mat B, C, Br, Cr;
+      mass_matrix(full, q, B);
+      coriolis_matrix(full, q, qd, C);
+      mass_matrix(rigid, q.head(2), Br);
+      coriolis_matrix(rigid, q.head(2), qd.head(2), Cr);
+      ASSERT_EQ(Br.rows(), 2);
+      FLEXARM_EXPECT_MATRIX_NEAR(Br, B.topLeftCorner(2, 2), 1e-15 * B.norm());
+      FLEXARM_EXPECT_MATRIX_NEAR(Cr, C.topLeftCorner(2, 2), 1e-15 * (1.0 + C.norm()));
+      // And it is not the joint block at a deflected configuration (the restriction is only exact at zero).
+      q.tail(n - 2) = random_q(g, n).tail(n - 2);
+      mass_matrix(full, q, B);
+      EXPECT_GT((Br - B.topLeftCorner(2, 2)).norm(), 1e-9 * B.norm());
+    }
+  }
+}
+
 TEST_P(ArmModelTest, LinearisationMatchesFiniteDifferences) {
   const ArmModel model(GetParam());
   const int n = model.nq();

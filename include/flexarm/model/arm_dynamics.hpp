@@ -89,6 +89,13 @@ JointSpaceDynamics rigid_joint_dynamics(const ArmModel& model, const InertiaTerm
                                         const Eigen::Ref<const Vec>& q, const Eigen::Ref<const Vec>& qd,
                                         ArmWorkspace& ws);
 
+/// The inertia terms restricted to the joint coordinates: mass_matrix and coriolis_matrix of these at
+/// (theta, thetadot) are the joint blocks B_tt, C_tt of the full ones at (theta, 0), (thetadot, 0), the
+/// arm as if its links were rigid, on 2 x 2 matrices (the Slotine–Li regressor evaluates them at every
+/// sample). Exact: the linear parts b_c, b_s are zero on the joint entries, so with zero deflections the
+/// term values and the joint part of their gradients depend on theta alone.
+InertiaTerms rigid_joint_terms(const InertiaTerms& terms);
+
 /// Which joint-space model a linearising controller inverts.
 enum class Inversion { kJointRows, kRigid };
 /// joint_space_dynamics or rigid_joint_dynamics.
