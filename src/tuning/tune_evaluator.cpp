@@ -65,9 +65,11 @@ ScenarioOutcome TuneEvaluator::run_scenario(size_t s, const Vec& x) const {
                                                 "growth rate ln(rho)/T = {:.6g} /s > {} /s (not simulated)",
                                                 rho, growth, job_.constraints.max_growth_rate));
     }
-    const SimulationResult run = simulate(model, setup, *controller);
+    auto simulated = std::make_shared<SimulationResult>(simulate(model, setup, *controller));
+    const SimulationResult& run = *simulated;
     if (!run.ok())
       return finish(EvalStatus::kFailed, fmt::format("{} at t = {:.6g} s: {}", to_string(run.status), run.t_reached, run.message));
+    o.run = simulated;
     o.terms = objective_terms(run, model, setup, p.settling_band_rad);
     for (const auto& [k, v] : o.terms)
       if (!std::isfinite(v)) return finish(EvalStatus::kFailed, fmt::format("objective term {} is {}", k, v));

@@ -170,20 +170,26 @@ std::vector<ControllerRun> compare_start_and_best(const TuneJob& job, const Tune
   // Every scenario the search weighed, with the start and the best values: what was tuned is what is shown.
   const size_t S = job.scenarios.size();
   std::vector<ControllerRun> runs(2 * S);
-  const Vec* xs[2] = {&r.start_point.x, &r.best.x};
+  const TuneEvaluation* evals[2] = {&r.start_point, &r.best};
   parallel_for(2 * S, threads, [&](size_t k) {
     const size_t s = k / 2, i = k % 2;
-    const Problem p = with_problem_values(job.scenarios[s].problem, job.assignment(*xs[i]));
+    const Problem p = with_problem_values(job.scenarios[s].problem, job.assignment(evals[i]->x));
     const ArmModel model(p.plant);
-    std::optional<ArmModel> design_storage;
-    auto controller = make_controller(job.controller, p, design_model(p, model, design_storage));
     const SimulationSetup setup = simulation_setup(p, model);
     // The run's files are named after it: one path component of letters, digits, '.', '-' and '_'.
     std::string name = fmt::format("{}_{}", i == 0 ? "start" : "tuned", job.scenarios[s].name);
     for (char& ch : name)
       if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '-' && ch != '_') ch = '_';
     runs[k].name = name;
-    runs[k].result = simulate(model, setup, *controller);
+    // The search's own run of this point when it kept it (not when replayed from a journal).
+    const auto& kept = s < evals[i]->scenarios.size() ? evals[i]->scenarios[s].run : nullptr;
+    if (kept) {
+      runs[k].result = *kept;
+    } else {
+      std::optional<ArmModel> design_storage;
+      auto controller = make_controller(job.controller, p, design_model(p, model, design_storage));
+      runs[k].result = simulate(model, setup, *controller);
+    }
     runs[k].metrics = compute_metrics(runs[k].result.log, setup.payload, p.settling_band_rad,
                                       runs[k].result.saturated_samples, p.simulation.control_period,
                                       setup.trajectory->move());

@@ -97,7 +97,13 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
     ++res.simulated;
   }
   count(ref.eval);
-  cache.emplace(bits(ref.eval.x), ref.eval);  // start 0 begins there
+  // The runs (logs) of an evaluation are kept only by the start point and the best one (the comparison
+  // shows them): the cache and the starts' bests hold the outcomes without them.
+  auto without_runs = [](TuneEvaluation e) {
+    for (auto& o : e.scenarios) o.run.reset();
+    return e;
+  };
+  cache.emplace(bits(ref.eval.x), without_runs(ref.eval));  // start 0 begins there
   res.start_point = ref.eval;
   res.best = ref.eval;
   res.evaluations = 1;
@@ -127,14 +133,14 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
       } else {
         entry.eval = evaluator.evaluate(x);
         ++res.simulated;
-        cache.emplace(bits(x), entry.eval);
+        cache.emplace(bits(x), without_runs(entry.eval));
       }
       ++res.evaluations;
       ++so.evaluations;
       count(entry.eval);
       so.values.push_back(entry.eval.value);
       so.statuses.push_back(entry.eval.status);
-      if (so.values.size() == 1 || entry.eval.value < so.best.value) so.best = entry.eval;
+      if (so.values.size() == 1 || entry.eval.value < so.best.value) so.best = without_runs(entry.eval);
       if (entry.eval.value < res.best.value) res.best = entry.eval;
       report(entry);
       return entry.eval.value;

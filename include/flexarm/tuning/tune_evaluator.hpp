@@ -12,6 +12,7 @@
 /// An infeasible point therefore never scores better than the (feasible) start, so the best point is
 /// always feasible, and the violation still tells the search the way back.
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +20,8 @@
 #include "flexarm/tuning/tune_job.hpp"
 
 namespace flexarm {
+
+struct SimulationResult;
 
 /// An evaluation's (or one scenario's) outcome: every constraint met, a constraint violated, or not
 /// simulated to the end (integrator failure, a non-finite term, an invalid candidate).
@@ -34,6 +37,10 @@ struct ScenarioOutcome {
   std::map<std::string, double> constraints;  ///< value ≤ 0 when satisfied
   double objective{0.0};                      ///< J_s (NaN if not simulated)
   double wall_time_s{0.0};
+  /// The run itself (log and statistics) when it was simulated to the end, for the comparison of the
+  /// start and the best point (tune_output), so that it does not simulate them again; the search keeps it
+  /// only for those two (run_tune), the journal never.
+  std::shared_ptr<const SimulationResult> run;
 };
 
 struct TuneEvaluation {
