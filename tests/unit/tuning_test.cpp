@@ -21,6 +21,7 @@
 #include "flexarm/riccati/riccati.hpp"
 #include "flexarm/simulation/simulator.hpp"
 #include "flexarm/tuning/run_terms.hpp"
+#include "flexarm/tuning/tune_output.hpp"
 #include "flexarm/tuning/tune_search.hpp"
 
 #include "test_support.hpp"
@@ -384,6 +385,19 @@ TEST(TuneSearch, LocalSearchFindsTheRiccatiGain) {
   EXPECT_NEAR(r.best.objective, lqr_optimum_value(), 2e-3 * lqr_optimum_value());
   EXPECT_LT(r.best.objective, r.start_point.objective);
   EXPECT_EQ(r.starts.size(), 1u);
+  // The comparison shows the search's own runs of the start and the best point, and they are the runs a
+  // fresh simulation of those points gives (the stability check before each run changes nothing).
+  for (const auto* e : {&r.start_point, &r.best})
+    for (const auto& o : e->scenarios) EXPECT_TRUE(o.run) << o.name;
+  TuneResult fresh = r;
+  for (auto* e : {&fresh.start_point, &fresh.best})
+    for (auto& o : e->scenarios) o.run.reset();
+  const auto kept = compare_start_and_best(job, r, 2), simulated = compare_start_and_best(job, fresh, 2);
+  ASSERT_EQ(kept.size(), simulated.size());
+  for (size_t k = 0; k < kept.size(); ++k) {
+    EXPECT_EQ(kept[k].name, simulated[k].name);
+    EXPECT_EQ(kept[k].result.log.rows, simulated[k].result.log.rows) << kept[k].name;
+  }
 }
 
 TEST(TuneSearch, GlobalSearchFindsTheRiccatiGain) {
