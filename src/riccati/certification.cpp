@@ -1,4 +1,4 @@
-// The candidate X judged: gain, closed-loop spectrum, long-double residual, stabilising and near-boundary
+// The candidate X judged: gain, closed-loop spectrum, double-double residual, stabilising and near-boundary
 // checks, status; the forward-error estimate.
 #include "flexarm/riccati/riccati.hpp"
 
@@ -58,7 +58,7 @@ double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex
 
 /// Uncertainty of the closed loop's distance from the boundary for a computed X: how far that distance
 /// moves when X takes one more Newton correction dX = L^-1(Res(X)) (L the closed-loop Lyapunov / Stein
-/// operator, Res in long double) — the first-order effect of X's own forward error, measured on the
+/// operator, Res in double-double) — the first-order effect of X's own forward error, measured on the
 /// spectrum itself rather than bounded by norms — times 10, and at least eps ||A - B K||. Where the
 /// distance does not exceed it, stability is not certain at working precision: CAREX 2.5 with eps = 0
 /// (closed loop exactly +-i, computed 3.5e-9 off, Newton converging linearly) and CAREX 2.8 (a

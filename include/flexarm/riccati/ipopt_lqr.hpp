@@ -8,7 +8,7 @@
 ///   continuous: dF[E] = Ac^T E + E Ac,  d2F[E1, E2] = -(E1 G E2 + E2 G E1),  Ac = A - G P (S folded in);
 ///   discrete:   dF[E] = Ac^T E Ac - E,  d2F[E1, E2] = -(Ac^T E1 B W^-1 B^T E2 Ac + (1 <-> 2)),
 ///               Ac = A - B K, W = R + B^T P B.
-/// The result is certified like the direct methods (residual in long double, stabilising closed loop).
+/// The result is certified like the direct methods (residual in double-double, stabilising closed loop).
 ///
 /// Gain form: minimise tr(P Sigma0) (Sigma0 = I) over the gain K and a lower-triangular L with P = L L^T,
 /// subject to the closed-loop Lyapunov / Stein equation of K (n(n+1)/2 equalities), started from

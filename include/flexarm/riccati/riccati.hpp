@@ -8,7 +8,7 @@
 /// Methods: the ordered Schur form of the Hamiltonian / symplectic matrix (Laub), the ordered
 /// generalized Schur form of the extended (2n + m) pencil compressed to 2n (Van Dooren), and Newton's
 /// method (Kleinman / Hewer) from a stabilising gain; the direct solutions are refined by Newton steps
-/// while the residual (evaluated in long double) decreases. No result that is not stabilising or whose
+/// while the residual (evaluated in double-double) decreases. No result that is not stabilising or whose
 /// residual is large is reported as "ok".
 #include <complex>
 #include <optional>
@@ -65,7 +65,7 @@ struct RiccatiResult {
   bool newton_refined{false};                  ///< a direct solution improved by Newton corrections
   Mat X, K;
   std::vector<std::complex<double>> closed_loop_eigenvalues;  ///< of A - B K (transformed problem)
-  double residual_rel{0.0};   ///< ||Res(X)||_F / ||X||_F, in long double
+  double residual_rel{0.0};   ///< ||Res(X)||_F / ||X||_F, in double-double (core/dd_matrix)
   double symmetry_error{0.0};  ///< ||X - X^T||_F / ||X||_F before symmetrisation
   bool stabilizing{false};
   double boundary_distance{0.0};  ///< min |Re lambda| (continuous) or |1 - |lambda|| (discrete) of the closed loop
@@ -78,7 +78,7 @@ struct RiccatiResult {
   bool near_boundary{false};
   double condition{0.0};      ///< cond(U11) of the invariant-subspace basis (direct methods), forward-error indicator
   /// Estimated relative forward error ||L^-1(Res(X))||_F / ||X||_F: the size of one more Newton
-  /// correction (L the closed-loop Lyapunov / Stein operator, Res in long double); NaN if not computed.
+  /// correction (L the closed-loop Lyapunov / Stein operator, Res in double-double); NaN if not computed.
   double forward_error{NAN};
   int iterations{0};          ///< Newton / Ipopt iterations
   double time_s{0.0};
@@ -98,7 +98,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& problem, const RiccatiOptions&
 /// "schur", "qz+newton", "ipopt-p", ...: the method and whether Newton refined it (for the outputs).
 std::string method_label(const RiccatiResult& result);
 
-/// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in long double.
+/// Relative residual ||Res(X)||_F / ||X||_F of the (discount-transformed) equation, in double-double.
 double riccati_residual(const RiccatiProblem& problem, const Mat& X);
 
 /// One Newton (Kleinman / Hewer) step from gain K: the X of the closed loop, then the improved gain.
