@@ -35,9 +35,8 @@ plant:
 payload_schedule:
   - {t: 15.0, mass: 0.357}
   - {t: 35.0, mass: 0.157}
-# ARKODE's Dormand-Prince 5(4) at rtol 1e-6, atol 1e-9: one step per 1 ms hold, metrics within 1.3e-5
-# (rl_modal; <= 3e-6 for the others) of a BDF rtol 1e-10 reference, 2.2x faster than the CVODE Adams
-# run it replaces, which was 4e-4 off (bench_simulation, docs/MODEL.md "Simulation cost").
+# As problems/paper.yaml: flexarm's per-hold Dormand-Prince 5(4) (ARKODE's table) at rtol 1e-6,
+# atol 1e-9 (bench_simulation, docs/MODEL.md "Simulation cost").
 simulation: {t_end: 50.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, output_period: 0.01, method: hold_dp5}
 # Eq. (25): theta_d1 = theta_d2 = 10 sin(0.05 t); "10" must be degrees (10 rad would leave +-90 deg).
 trajectory: {type: sine, amplitude_deg: [10, 10], omega: [0.05, 0.05]}
