@@ -2,9 +2,19 @@
 // (include/flexarm/core/dd_matrix.hpp says why and how accurate).
 #include "flexarm/core/dd_matrix.hpp"
 
+#include <cfloat>
 #include <cmath>
 
 #include <Eigen/Cholesky>
+
+// TwoSum and the slices' fl(fl(m + sigma) - sigma) need IEEE double arithmetic as written: no
+// reassociation and no wider intermediate precision (products are exact, so FMA contraction is harmless).
+#if defined(__FAST_MATH__)
+#error "core/dd_matrix.cpp must not be compiled with -ffast-math (it would undo the error-free transformations)"
+#endif
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0
+#error "core/dd_matrix.cpp needs double arithmetic evaluated in double (FLT_EVAL_METHOD 0, e.g. SSE2, not x87)"
+#endif
 
 namespace flexarm {
 
@@ -51,7 +61,7 @@ double slice_shift(double mu, int beta) {
 /// The leading slice of each row (by_rows) or column of M: the bits from 2^e down to 2^(e - (53 - beta)),
 /// e the exponent of the row's (column's) largest entry, as fl(fl(m + sigma) - sigma) with
 /// sigma = 2^(e + beta): exact, and at most 53 - beta significant bits on a common scale per row (column).
-/// ((m + sigma) - sigma is not simplified to m: IEEE arithmetic, no -ffast-math, no x87 excess precision.)
+/// ((m + sigma) - sigma is not simplified to m: IEEE arithmetic, checked at the top of this file.)
 template <class Mx>
 Mx leading_slice(const Mx& M, int beta, bool by_rows) {
   Mx out(M.rows(), M.cols());
