@@ -7,6 +7,8 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "flexarm/io/riccati_input.hpp"
 #include "flexarm/riccati/riccati.hpp"
 
@@ -110,6 +112,36 @@ void sb02od(benchmark::State& st, const RiccatiProblem& p) {
   if (info != 0) st.SkipWithError("SB02OD INFO != 0");
 }
 
+/// The certified residual (double-double, core/dd_matrix) of the solution against a plain double
+/// evaluation of the same CARE residual, side by side: what certification costs per evaluation.
+void certified_residual(benchmark::State& st, const RiccatiProblem& p) {
+  const RiccatiResult r = solve_riccati(p);
+  if (!r.ok()) {
+    st.SkipWithError(r.message.c_str());
+    return;
+  }
+  double res = 0;
+  for (auto _ : st) benchmark::DoNotOptimize(res = riccati_residual(p, r.X));
+  st.counters["residual"] = res;
+}
+
+void double_residual(benchmark::State& st, const RiccatiProblem& p) {
+  const RiccatiResult r = solve_riccati(p);
+  if (!r.ok()) {
+    st.SkipWithError(r.message.c_str());
+    return;
+  }
+  const Eigen::LDLT<Mat> Rf(p.R);
+  double res = 0;
+  for (auto _ : st) {
+    const Mat F = r.X * p.B;
+    const Mat AX = p.A.transpose() * r.X;
+    const Mat Res = p.Q + AX + AX.transpose() - F * Rf.solve(F.transpose());
+    benchmark::DoNotOptimize(res = Res.norm() / r.X.norm());
+  }
+  st.counters["residual"] = res;
+}
+
 #define FLEXARM_RICCATI_BENCH(label, make)                                                                       \
   BENCHMARK_CAPTURE(flexarm_solve, label##_auto, make, RiccatiMethod::kAuto)->Unit(benchmark::kMicrosecond);    \
   BENCHMARK_CAPTURE(flexarm_solve, label##_schur, make, RiccatiMethod::kSchur)->Unit(benchmark::kMicrosecond);  \
@@ -117,7 +149,9 @@ void sb02od(benchmark::State& st, const RiccatiProblem& p) {
       ->Unit(benchmark::kMicrosecond);                                                                           \
   BENCHMARK_CAPTURE(flexarm_solve, label##_qz, make, RiccatiMethod::kQz)->Unit(benchmark::kMicrosecond);        \
   BENCHMARK_CAPTURE(sb02md, label##_SB02MD, make)->Unit(benchmark::kMicrosecond);                               \
-  BENCHMARK_CAPTURE(sb02od, label##_SB02OD, make)->Unit(benchmark::kMicrosecond);
+  BENCHMARK_CAPTURE(sb02od, label##_SB02OD, make)->Unit(benchmark::kMicrosecond);                               \
+  BENCHMARK_CAPTURE(certified_residual, label##_residual_dd, make)->Unit(benchmark::kMicrosecond);              \
+  BENCHMARK_CAPTURE(double_residual, label##_residual_double, make)->Unit(benchmark::kMicrosecond);
 
 FLEXARM_RICCATI_BENCH(heat4, heat_flow(4))
 FLEXARM_RICCATI_BENCH(heat12, heat_flow(12))
