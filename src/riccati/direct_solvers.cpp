@@ -50,28 +50,6 @@ bool subspace_found(const RiccatiProblem& p, int info, const char* routine, int 
 
 }  // namespace
 
-std::optional<Mat> ClosedLoopBasis::correction(const Mat& Rm) const {
-  if (empty()) return std::nullopt;
-  Mat Y = -(V.transpose() * Rm * V);
-  double scale = 1.0;
-  if (solvers::triangular_sylvester(true, false, 1, T, T, Y, scale) < 0 || !(scale > 0)) return std::nullopt;
-  const Mat Z = Vt.solve(Y / scale);
-  const Mat dX = Vt.solve(Z.transpose()).transpose();
-  return Mat(0.5 * (dX + dX.transpose()));
-}
-
-ClosedLoopBasis closed_loop_basis(const Mat& Ac) {
-  ClosedLoopBasis b;
-  Mat T = Ac, U;
-  Vec wr, wi;
-  int selected = 0;
-  if (solvers::real_schur(T, U, wr, wi, solvers::Select::kNone, selected) != 0 || !T.allFinite()) return b;
-  b.T = std::move(T);
-  b.Vt.compute(U.transpose());
-  b.V = std::move(U);
-  return b;
-}
-
 DirectSolution schur_method(const RiccatiProblem& p) {
   DirectSolution d;
   RiccatiResult& r = d.r;

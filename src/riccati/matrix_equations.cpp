@@ -18,19 +18,40 @@
 namespace flexarm {
 
 using namespace riccati_detail;
-std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C) {
-  Mat T = A, U;
-  Vec wr, wi;
-  int sel = 0;
-  if (solvers::real_schur(T, U, wr, wi, solvers::Select::kNone, sel) != 0) return std::nullopt;
-  Mat Y = -(U.transpose() * C * U);
+namespace riccati_detail {
+
+std::optional<Mat> ClosedLoopBasis::correction(const Mat& Rm) const {
+  if (empty()) return std::nullopt;
+  Mat Y = -(V.transpose() * Rm * V);
   double scale = 1.0;
-  // T^T Y + Y T = scale * (-U^T C U)
+  // T^T Y + Y T = scale * (-V^T Rm V)
   const int info = solvers::triangular_sylvester(true, false, 1, T, T, Y, scale);
   if (info < 0 || !(scale > 0)) return std::nullopt;
-  Mat X = U * (Y / scale) * U.transpose();
-  return Mat(0.5 * (X + X.transpose()));
+  Mat dX;
+  if (orthogonal) {
+    dX = V * (Y / scale) * V.transpose();
+  } else {
+    const Mat Z = Vt.solve(Y / scale);
+    dX = Vt.solve(Z.transpose()).transpose();
+  }
+  return Mat(0.5 * (dX + dX.transpose()));
 }
+
+ClosedLoopBasis closed_loop_basis(const Mat& Ac) {
+  ClosedLoopBasis b;
+  Mat T = Ac, U;
+  Vec wr, wi;
+  int selected = 0;
+  if (solvers::real_schur(T, U, wr, wi, solvers::Select::kNone, selected) != 0) return b;
+  b.T = std::move(T);
+  b.V = std::move(U);
+  b.orthogonal = true;
+  return b;
+}
+
+}  // namespace riccati_detail
+
+std::optional<Mat> solve_lyapunov(const Mat& A, const Mat& C) { return closed_loop_basis(A).correction(C); }
 
 std::optional<Mat> solve_stein_doubling(const Mat& A, const Mat& C) {
   Eigen::EigenSolver<Mat> es(A, false);

@@ -50,16 +50,18 @@ double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex
 // direct_solvers.cpp
 /// A continuous closed loop Ac = V T V^-1 with T quasi-triangular (a real Schur form): what a Newton
 /// correction needs, Ac^T dX + dX Ac + Rm = 0, in one triangular Sylvester solve (LAPACK dtrsyl).
+/// Also Bartels–Stewart's Lyapunov solver (solve_lyapunov: closed_loop_basis(A).correction(C)).
 struct ClosedLoopBasis {
   Mat T;                        ///< n x n, quasi-triangular (empty: no basis)
-  Mat V;                        ///< the similarity (orthogonal when it comes from a real Schur form of Ac)
-  Eigen::PartialPivLU<Mat> Vt;  ///< LU factors of V^T
+  Mat V;                        ///< the similarity
+  bool orthogonal{false};       ///< V from a real Schur form of Ac: V^-1 = V^T, no factors needed
+  Eigen::PartialPivLU<Mat> Vt;  ///< LU factors of V^T (when not orthogonal)
   bool empty() const { return T.size() == 0; }
-  /// dX of Ac^T dX + dX Ac + Rm = 0: Y = V^T dX V solves T^T Y + Y T + V^T Rm V = 0, dX = V^-T Y V^-1.
-  /// nullopt when there is no basis or dtrsyl fails.
+  /// dX of Ac^T dX + dX Ac + Rm = 0: Y = V^T dX V solves T^T Y + Y T + V^T Rm V = 0, dX = V^-T Y V^-1
+  /// (symmetrised). nullopt when there is no basis or dtrsyl fails.
   std::optional<Mat> correction(const Mat& Rm) const;
 };
-/// The real Schur form of Ac (LAPACK dgees); empty when it fails.
+/// The real Schur form of Ac (LAPACK dgees, V orthogonal); empty when it fails.
 ClosedLoopBasis closed_loop_basis(const Mat& Ac);
 
 /// A direct method's unrefined solution. For the continuous Schur method also the closed loop in Schur
