@@ -64,8 +64,8 @@ double boundary_distance(const RiccatiProblem& p, const std::vector<std::complex
 /// (closed loop exactly +-i, computed 3.5e-9 off, Newton converging linearly) and CAREX 2.8 (a
 /// stabilising solution 5e-13 off) fall here; CAREX 2.5 with eps = 1e-7 does not. Only evaluated when
 /// the distance is below 1e3 sqrt(eps) max(1, ||Ac||) (one extra Lyapunov / Stein solve and spectrum;
-/// that correction also gives r.forward_error).
-double closed_loop_uncertainty(const RiccatiProblem& p, RiccatiResult& r) {
+/// that correction also gives r.forward_error). `residual`: X's, when known.
+double closed_loop_uncertainty(const RiccatiProblem& p, RiccatiResult& r, const Mat* residual) {
   const Mat Ac = p.A - p.B * r.K;
   const double floor = std::numeric_limits<double>::epsilon() * Ac.norm();
   // Prefilter: rounding moves a defective boundary eigenvalue by O(sqrt(eps) ||Ac||); 1e3 times that
@@ -73,8 +73,7 @@ double closed_loop_uncertainty(const RiccatiProblem& p, RiccatiResult& r) {
   // relative terms (CAREX 4.2 heat flow: ||Ac|| ~ 1e4).
   if (!(r.boundary_distance < 1e3 * std::sqrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, Ac.norm())))
     return floor;
-  const Mat Rm = residual_matrix(p, r.X);
-  const auto dX = solve_closed_loop_equation(p, Ac, Rm);
+  const auto dX = solve_closed_loop_equation(p, Ac, residual ? *residual : residual_matrix(p, r.X));
   if (!dX || !dX->allFinite()) return INFINITY;
   r.forward_error = dX->norm() / std::max(r.X.norm(), 1e-300);  // the same correction estimates it
   const Mat K1 = gain(p, r.X + *dX);
@@ -102,8 +101,9 @@ void certify_solution(const RiccatiProblem& p, const Mat& X, RiccatiResult& r, d
   r.stabilizing = stable(p, r.closed_loop_eigenvalues);
   r.boundary_distance = boundary_distance(p, r.closed_loop_eigenvalues);
   r.forward_error = NAN;
-  r.residual_rel = residual && r.X == X ? residual->norm() / std::max(r.X.norm(), 1e-300) : riccati_residual(p, r.X);
-  r.near_boundary = r.stabilizing && r.boundary_distance <= closed_loop_uncertainty(p, r);
+  if (r.X != X) residual = nullptr;  // it was not the X certified
+  r.residual_rel = residual ? residual->norm() / std::max(r.X.norm(), 1e-300) : riccati_residual(p, r.X);
+  r.near_boundary = r.stabilizing && r.boundary_distance <= closed_loop_uncertainty(p, r, residual);
   if (!r.X.allFinite() || !std::isfinite(r.residual_rel)) {
     r.status = RiccatiStatus::kNumericalFailure;
     r.message = "the solution is not finite";

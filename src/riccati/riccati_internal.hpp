@@ -18,7 +18,8 @@ std::optional<Mat> solve_closed_loop_equation(const RiccatiProblem& problem, con
 
 /// For a normalized() problem: fills r with X (symmetrised), K, the closed-loop spectrum, the certified
 /// (double-double) residual, the stabilising and near-boundary checks, and the status against `tol`.
-/// `residual`: X's residual_matrix when the caller has it (X symmetric), so that it is not evaluated twice.
+/// `residual`: X's residual_matrix when the caller has it (X symmetric), so that it is evaluated neither
+/// for the residual nor for the near-boundary test's correction.
 void certify_solution(const RiccatiProblem& normalized_problem, const Mat& X, RiccatiResult& r, double tol,
                       const Mat* residual = nullptr);
 
