@@ -17,30 +17,39 @@ struct SpdFactor::Impl {
 
 namespace {
 
-// The Cholesky factor A = L Lᵀ and its two triangular solves with the size a compile-time constant, so
-// that the compiler unrolls them. Eigen's LLT, even of a fixed-size matrix, runs its generic column loop
-// and triangular-solve kernel. Measured for the paper arm's 6 × 6 B, factor and one solve
-// (bench_dynamics BM_SpdFactor*, medians of 7): Eigen's dynamic LLT 207 ns; through this class Eigen's
-// fixed-size LLT took 204 ns (136 ns called directly, without the class's virtual call and copies), this
-// 161 ns; the whole right-hand side (BM_ForwardDynamics/2) 541 ns with the dynamic LLT, ≈ 490 ns with the
-// fixed-size one, 412 ns with this. In `flexarm simulate --controller rl_modal` the fixed-size LLT's solve
-// alone was 14 % of the run. The textbook algorithm (Golub & Van Loan, Alg. 4.2.1: inner products
-// accumulated left to right, the reciprocal of each diagonal kept); tested against Eigen's LLT for every
-// size (tests/unit/arm_model_test.cpp). A NaN is not positive definite.
+// The square-root-free Cholesky factor A = L D Lᵀ (L unit lower triangular) and its solves with the size a
+// compile-time constant, so that the compiler unrolls them. Eigen's LLT, even of a fixed-size matrix, runs
+// its generic column loop and triangular-solve kernel. Measured for the paper arm's 6 × 6 B, factor and
+// one solve (bench_dynamics BM_SpdFactor*, medians of 7): Eigen's dynamic LLT 207 ns; through this class
+// Eigen's fixed-size LLT took 204 ns (136 ns called directly, without the class's virtual call and
+// copies), this class's L Lᵀ 161 ns; the whole right-hand side (BM_ForwardDynamics/2) 541 ns with the
+// dynamic LLT, ≈ 490 ns with the fixed-size one, 412 ns with this. In `flexarm simulate --controller
+// rl_modal` the fixed-size LLT's solve alone was 14 % of the run. L D Lᵀ instead of L Lᵀ (issue #16, a
+// later session) takes the square roots off the factor's critical path — a column's pivot waited for a
+// square root and a division, now for the division only: 145 → 115 ns, the right-hand side 376 → 334 ns
+// (medians of 3, the two binaries alternately). Golub & Van Loan's Alg. 4.1.2 (inner products accumulated
+// left to right through w_k = l_jk d_k, the reciprocal of each pivot kept); tested against Eigen's LLT
+// for every size (tests/unit/arm_model_test.cpp). A NaN is not positive definite.
 template <int N>
 struct FixedFactor final : SpdFactor::Impl {
-  double L[N][N]{};  // lower triangle; L[j][j] holds 1 / l_jj
+  double L[N][N]{};  // strictly lower triangle of the unit L
+  double inv_d[N]{};  // 1 / d_j
   std::unique_ptr<SpdFactor::Impl> clone() const override { return std::make_unique<FixedFactor>(*this); }
   bool compute(const Eigen::Ref<const Mat>& A) override {
+    double d[N], w[N] = {};  // w_k = l_jk d_k for the current column j
     for (int j = 0; j < N; ++j) {
-      double d = A(j, j);
-      for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-      if (!(d > 0.0)) return false;  // also NaN
-      const double inv = 1.0 / std::sqrt(d);
-      L[j][j] = inv;
+      double dj = A(j, j);
+      for (int k = 0; k < j; ++k) {
+        w[k] = L[j][k] * d[k];
+        dj -= L[j][k] * w[k];
+      }
+      if (!(dj > 0.0)) return false;  // also NaN
+      d[j] = dj;
+      const double inv = 1.0 / dj;
+      inv_d[j] = inv;
       for (int i = j + 1; i < N; ++i) {
         double v = A(i, j);
-        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+        for (int k = 0; k < j; ++k) v -= L[i][k] * w[k];
         L[i][j] = v * inv;
       }
     }
@@ -52,12 +61,13 @@ struct FixedFactor final : SpdFactor::Impl {
       for (int i = 0; i < N; ++i) {  // L y = b
         double v = x(i, c);
         for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
-        y[i] = v * L[i][i];
+        y[i] = v;
       }
-      for (int i = N - 1; i >= 0; --i) {  // Lᵀ x = y
+      for (int i = 0; i < N; ++i) y[i] *= inv_d[i];  // D z = y
+      for (int i = N - 1; i >= 0; --i) {  // Lᵀ x = z
         double v = y[i];
         for (int k = i + 1; k < N; ++k) v -= L[k][i] * y[k];
-        y[i] = v * L[i][i];
+        y[i] = v;
       }
       for (int i = 0; i < N; ++i) x(i, c) = y[i];
     }
