@@ -472,8 +472,9 @@ namespace flexarm {
 namespace {
 
 TEST(SpdFactor, SolvesAsEigensLltForEverySizeAndRefusesWhatIsNotPositiveDefinite) {
-  // The fixed-size Cholesky of sizes 1..10 and the dynamic one beyond (12) against Eigen's LLT:
-  // solutions of a 3-column right-hand side to 1e-12 relative on matrices of condition ~1e4.
+  // The fixed-size L D L^T of sizes 1..10 and the dynamic LLT beyond (12) against Eigen's LLT:
+  // solutions of a 3-column right-hand side to 1e-12 relative on matrices of condition ~1e4; a NaN or an
+  // infinity anywhere in the lower triangle is refused.
   std::srand(7);
   for (int n : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12}) {
     const Mat G = Mat::Random(n, n);
@@ -498,6 +499,13 @@ TEST(SpdFactor, SolvesAsEigensLltForEverySizeAndRefusesWhatIsNotPositiveDefinite
     Mat nan = A;
     nan(0, 0) = std::nan("");
     EXPECT_FALSE(f.compute(nan)) << n;
+    if (n > 1) {
+      for (const double bad : {std::nan(""), double(INFINITY)}) {
+        Mat below = A;
+        below(n - 1, 0) = bad;  // reaches only the last pivot
+        EXPECT_FALSE(f.compute(below)) << n << " " << bad;
+      }
+    }
   }
 }
 
