@@ -171,7 +171,8 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
       const Mat Ac = p.A - p.B * gain(p, X);
       if (is_continuous(p)) {
         basis = closed_loop_basis(Ac);
-        ok = corrected(basis.correction(RX));
+        next = basis.correction(RX);  // X's exact Newton correction (its forward-error estimate if the step fails)
+        ok = corrected(next);
       } else {
         ok = corrected(solve_closed_loop_equation(p, Ac, RX));
       }

@@ -3,8 +3,9 @@
 /// block): a square-root-free Cholesky factor L D Lᵀ and its solves unrolled for each size 1 … kMaxFixed
 /// (the arm's nq with up to four modes per link), Eigen's dynamic-size LLT beyond. For the paper arm's
 /// 6 × 6 B the factor and a solve take 115 ns instead of Eigen's 190 ns (dynamic) or 204 ns (fixed size,
-/// through the same class) (bench_dynamics BM_SpdFactor*; src/core/spd_factor.cpp). The size is chosen once, at construction; nothing is allocated per call. A matrix with
-/// a NaN is not positive definite (Eigen's LLT alone would report it a success).
+/// through the same class) (bench_dynamics BM_SpdFactor*; src/core/spd_factor.cpp). The size is chosen
+/// once, at construction; nothing is allocated per call. A matrix with a NaN is not positive definite
+/// (Eigen's LLT alone would report it a success).
 #include <memory>
 
 #include "flexarm/core/types.hpp"
