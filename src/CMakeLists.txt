@@ -57,7 +57,7 @@ flexarm_area(simulation
 flexarm_area(io
   SOURCES io/yaml_reader.cpp io/problem.cpp io/problem_keys.cpp io/problem_setup.cpp io/csv.cpp
           io/atomic_output.cpp io/output_lock.cpp io/process.cpp io/input_file.cpp io/interrupt_cleanup.cpp io/run_output.cpp
-          io/plots.cpp io/riccati_input.cpp io/learn_problem.cpp io/learn_output.cpp solvers/versions.cpp
+          io/plots.cpp io/script_string.cpp io/riccati_input.cpp io/learn_problem.cpp io/learn_output.cpp solvers/versions.cpp
           io/controller_registry.cpp io/controllers/pd.cpp io/controllers/ct_pid.cpp io/controllers/adaptive.cpp
           io/controllers/rl.cpp io/controllers/lqr.cpp io/controllers/rl_modal.cpp
   PRIVATE_HEADERS io/controller_support.hpp

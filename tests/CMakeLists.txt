@@ -32,6 +32,8 @@ target_link_libraries(simulator_test PRIVATE flexarm_ode)  # the per-hold integr
 flexarm_test(problem_test LABEL unit SOURCES unit/problem_test.cpp)
 flexarm_test(bad_input_test LABEL unit SOURCES unit/bad_input_test.cpp)
 flexarm_test(analysis_test LABEL unit SOURCES unit/analysis_test.cpp)
+flexarm_test(script_string_test LABEL unit SOURCES unit/script_string_test.cpp)
+flexarm_test(output_test LABEL unit SOURCES unit/output_test.cpp)
 flexarm_test(learning_test LABEL unit SOURCES unit/learning_test.cpp)
 flexarm_test(learners_test LABEL unit SOURCES unit/learners_test.cpp)
 flexarm_test(control_test LABEL unit SOURCES unit/control_test.cpp)
@@ -55,6 +57,8 @@ flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
                   Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete
                   Cli.AFullDiskIsAnErrorThatLeavesNothingOrAResumableJournal)
 add_dependencies(cli_test flexarm)
+flexarm_test(hostile_input_test LABEL cli SOURCES regression/hostile_input_test.cpp)
+add_dependencies(hostile_input_test flexarm)
 
 
 # The Slurm recipe of docs/TUNING.md on a single-node Slurm started by the test itself (needs root,

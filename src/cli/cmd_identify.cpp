@@ -10,6 +10,8 @@
 #include <sstream>
 #include <thread>
 
+#include <limits>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
@@ -68,6 +70,9 @@ ModalJob load_job(const IdentifyArgs& a) {
   if (job.inputs.empty()) throw InputError(fmt::format("{}: name the input column(s) with --inputs (columns: {})", a.log, fmt::join(names, ",")));
   if (job.outputs.empty()) throw InputError(fmt::format("{}: name the output column(s) with --outputs (columns: {})", a.log, fmt::join(names, ",")));
   auto pick = [&](const std::vector<std::string>& which, const char* opt) {
+    for (size_t j = 0; j < which.size(); ++j)
+      if (std::find(which.begin(), which.begin() + static_cast<long>(j), which[j]) != which.begin() + static_cast<long>(j))
+        throw InputError(fmt::format("{} '{}': the column is given twice", opt, which[j]));
     Mat M(data.rows(), static_cast<Eigen::Index>(which.size()));
     for (size_t j = 0; j < which.size(); ++j) {
       const auto it = std::find(names.begin(), names.end(), which[j]);
@@ -194,13 +199,19 @@ void add_identify_command(CLI::App& app, int& exit_code) {
       "identify", "Identify a model from a recorded run with Ceres: a black-box modal model (--modal N) or the TLFM's "
                   "physical parameters (--problem P --estimate KEYS)");
   sub->add_option("log", a->log, "Log: CSV with a header row, or whitespace columns with --columns")->required();
-  sub->add_option("--modal", a->modal, "Black-box modal model with N modes (state order 2N)");
-  sub->add_option("--columns", a->columns, "Names of the columns of a whitespace file without header")->delimiter(',');
-  sub->add_option("--inputs", a->inputs, "Input columns (default with --columns: the first)")->delimiter(',');
-  sub->add_option("--outputs", a->outputs, "Output columns (default with --columns: the rest)")->delimiter(',');
+  sub->add_option("--modal", a->modal, "Black-box modal model with N modes (state order 2N)")->check(decimal_integer(1, 100));
+  sub->add_option("--columns", a->columns, "Names of the columns of a whitespace file without header")
+      ->delimiter(',')
+      ->check(name_list_item());
+  sub->add_option("--inputs", a->inputs, "Input columns (default with --columns: the first)")
+      ->delimiter(',')
+      ->check(name_list_item());
+  sub->add_option("--outputs", a->outputs, "Output columns (default with --columns: the rest)")
+      ->delimiter(',')
+      ->check(name_list_item());
   sub->add_option("--dt", a->dt, "Sample time [s] when the log has no time column (default: normalised time)");
   sub->add_option("--split", a->split, "Fraction of the record that estimates; the rest validates (default 0.5)");
-  sub->add_option("--block-rows", a->block_rows, "PO-MOESP block rows (default max(20, 2N + 2))");
+  sub->add_option("--block-rows", a->block_rows, "PO-MOESP block rows (default max(20, 2N + 2))")->check(decimal_integer(1, 100000));
   sub->add_option("--segments", a->segments,
                   "Keep only these sample ranges FIRST-LAST (1-based, inclusive), e.g. 1-400,521-1024; each piece "
                   "has its own initial state, nothing is joined across a cut")
@@ -210,12 +221,13 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   add_set_option(sub, a->sets, "the --problem (values held, and the start of the estimated ones)");
   sub->add_option("--estimate", a->estimate,
                   "Grey-box: parameter key paths, e.g. plant.links[0].EI,plant.links[1].EI,plant.payload.mass")
-      ->delimiter(',');
-  sub->add_option("--segment-samples", a->segment_samples, "Grey-box: samples per multiple-shooting segment (default 50)");
-  sub->add_option("--starts", a->starts, "Grey-box: starts of the fit, in parallel (default 4: the problem's values, then a seeded Latin hypercube over [value/3, 3 value]); their agreement is checked");
-  sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(CLI::NonNegativeNumber);
-  sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)");
-  sub->add_option("--out", a->out, "Run directory (default results/identify-<log>-<UTC time>)");
+      ->delimiter(',')
+      ->check(name_list_item());
+  sub->add_option("--segment-samples", a->segment_samples, "Grey-box: samples per multiple-shooting segment (default 50)")->check(decimal_integer(2, 1000000));
+  sub->add_option("--starts", a->starts, "Grey-box: starts of the fit, in parallel (default 4: the problem's values, then a seeded Latin hypercube over [value/3, 3 value]); their agreement is checked")->check(decimal_integer(1, 1000));
+  sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(decimal_integer(0, std::numeric_limits<long>::max()));
+  sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)")->check(decimal_integer(0, 1024));
+  add_out_option(sub, a->out, "Run directory (default results/identify-<log>-<UTC time>-<pid>)");
   sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->add_option("--progress", a->progress,

@@ -2,9 +2,12 @@
 #include <chrono>
 #include <iostream>
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/problem_options.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/learn_output.hpp"
@@ -181,8 +184,8 @@ void add_learn_command(CLI::App& app, int& exit_code) {
   sub->add_option("--algorithm", a->algorithm,
                   "off-policy | irl | q-learning | ls-pi | rls-pi | actor-critic | all (default: the file's, else "
                   "off-policy in continuous time, q-learning in discrete time)");
-  sub->add_option("--seed", a->seed, "Seed of the exploration and resets (default: learn.seed, 1)");
-  sub->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
+  sub->add_option("--seed", a->seed, "Seed of the exploration and resets (default: learn.seed, 1)")->check(decimal_integer(0, std::numeric_limits<long>::max()));
+  add_out_option(sub, a->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
   sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "One JSON object on stdout");
   sub->add_flag("--no-plots", a->no_plots, "Skip the convergence figure");

@@ -6,6 +6,8 @@
 #include <set>
 #include <sstream>
 
+#include <limits>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
@@ -22,6 +24,7 @@
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/io/plots.hpp"
+#include "flexarm/io/script_string.hpp"
 #include "flexarm/io/problem_setup.hpp"
 #include "flexarm/io/run_output.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
@@ -136,7 +139,7 @@ std::string octave_matrix(const std::string& name, const Mat& M) {
 
 std::string octave_names(const std::string& name, const std::vector<std::string>& v) {
   std::string s = name + " = {";
-  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}'{}'", i ? ", " : "", v[i]);
+  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", octave_string(v[i]));
   return s + "};\n";
 }
 
@@ -181,16 +184,17 @@ Table bode_table(const std::vector<double>& w, const std::vector<std::string>& n
 std::string bode_script(const std::string& data, const std::string& png, const std::string& title,
                         const std::vector<std::pair<std::string, int>>& curves) {
   std::string s = fmt::format(
-      "set terminal pngcairo size 1000,800 noenhanced\nset output '{}'\nset datafile separator ','\n"
-      "set multiplot layout 2,1 title '{}'\nset logscale x\nset grid\nset key outside right\n"
+      "set terminal pngcairo size 1000,800 noenhanced\nset output {}\nset datafile separator ','\n"
+      "set multiplot layout 2,1 title {}\nset logscale x\nset grid\nset key outside right\n"
       "set ylabel 'magnitude [dB]'\nplot ",
-      png, title);
+      script_string(png), script_string(title));
   for (size_t c = 0; c < curves.size(); ++c)
-    s += fmt::format("{}'{}' skip 1 using 1:{} with lines title '{}'", c ? ", " : "", data, curves[c].second, curves[c].first);
+    s += fmt::format("{}{} skip 1 using 1:{} with lines title {}", c ? ", " : "", script_string(data), curves[c].second,
+                     script_string(curves[c].first));
   s += "\nset ylabel 'phase [deg]'\nset xlabel 'frequency [Hz]'\nplot ";
   for (size_t c = 0; c < curves.size(); ++c)
-    s += fmt::format("{}'{}' skip 1 using 1:{} with lines title '{}'", c ? ", " : "", data, curves[c].second + 1,
-                     curves[c].first);
+    s += fmt::format("{}{} skip 1 using 1:{} with lines title {}", c ? ", " : "", script_string(data),
+                     curves[c].second + 1, script_string(curves[c].first));
   return s + "\nunset multiplot\n";
 }
 
@@ -360,9 +364,9 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
   lm["outputs"] = sys.outputs;
   if (loop) lm["controller_Kc"] = json_rows(loop->Kc);
   write_file_atomic(d / "linear_model.json", lm.dump(2) + "\n");
-  std::string m = fmt::format("% flexarm linearize {}: x' = A x + B u, y = C x + D u at q = [{}]; Ad, Bd: ZOH at T = {} s\n"
+  std::string m = fmt::format("% flexarm linearize of {}: x' = A x + B u, y = C x + D u at q = [{}]; Ad, Bd: ZOH at T = {} s\n"
                               "% In Octave/MATLAB: run('linear_model.m'); sys = ss(A, B, C, D); sysd = ss(Ad, Bd, C, D, T);\n",
-                              p.source, fmt::join(j["q"].get<std::vector<double>>(), ", "), T);
+                              octave_string(p.source), fmt::join(j["q"].get<std::vector<double>>(), ", "), T);
   m += octave_matrix("A", sys.A) + octave_matrix("B", sys.B) + octave_matrix("C", sys.C) + octave_matrix("D", sys.D);
   m += octave_matrix("Ad", sampled.A) + octave_matrix("Bd", sampled.B) + fmt::format("T = {:.17g};\n", T);
   if (loop) m += octave_matrix("Kc", loop->Kc);
@@ -459,11 +463,11 @@ void add_linearize_command(CLI::App& app, int& exit_code) {
       ->delimiter(',');
   sub->add_option("--bode", a->bode, "Frequency responses INPUT:OUTPUT,... (default: every input with every output)")
       ->delimiter(',');
-  sub->add_option("--points", a->points, "Frequencies of the Bode tables (default 400, log-spaced)");
+  sub->add_option("--points", a->points, "Frequencies of the Bode tables (default 400, log-spaced)")->check(decimal_integer(0, 1000000000));
   sub->add_option("--controller", a->controller,
                   "Also the sampled loop with this controller of the problem: closed-loop poles and the gain, phase and "
                   "disk margins broken at each plant input (linearised at the reference's start)");
-  sub->add_option("--out", a->out, "Run directory (default results/linearize-<name>-<UTC time>)");
+  add_out_option(sub, a->out, "Run directory (default results/linearize-<name>-<UTC time>-<pid>)");
   sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
   sub->add_flag("--json", a->json, "Print summary.json instead of the tables");
   sub->add_flag("--no-plots", a->no_plots, "Do not draw the figures");

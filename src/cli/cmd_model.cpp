@@ -43,6 +43,11 @@ void run_model(const ModelArgs& a) {
   ArmWorkspace ws(model);
   Vec h;
   bias_forces(terms, q, qd, ws, h);
+  // h is quadratic in qdot: a velocity whose square overflows gives no number to print.
+  if (!h.allFinite())
+    throw InputError(fmt::format("--qdot [{}]: h(q, qdot) overflows (it is quadratic in qdot); give a velocity "
+                                 "whose square is a double",
+                                 fmt::join(std::vector<double>(qd.data(), qd.data() + qd.size()), ", ")));
   const Vec locked = locked_joint_frequencies_hz(model, terms, q);
   if (a.json) {
     nlohmann::json j;

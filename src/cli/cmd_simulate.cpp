@@ -5,6 +5,8 @@
 #include <memory>
 #include <optional>
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
@@ -69,11 +71,26 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   std::vector<std::unique_ptr<Controller>> controllers;
   for (const auto& name : names) {
     if (name == "open_loop") {
-      controllers.push_back(std::make_unique<TorqueProfile>(read_torque_profile(a.torque)));
+      auto profile = std::make_unique<TorqueProfile>(read_torque_profile(a.torque));
+      // Before its first row a profile's torque is zero: one that starts after the run drives nothing.
+      if (profile->times().front() >= p.simulation.t_end)
+        throw InputError(fmt::format("{}: the torque profile starts at t = {} s, at or after t_end = {} s: the run "
+                                     "would have no torque (zero before the first row)",
+                                     a.torque, profile->times().front(), p.simulation.t_end));
+      controllers.push_back(std::move(profile));
     } else {
       controllers.push_back(make_controller(name, p, design));
     }
   }
+
+  // Every log is kept until written: their memory together is bounded before any work.
+  double bytes = 0.0;
+  for (const auto& c : controllers) bytes += log_bytes(p.simulation, log_columns(model, *c).size());
+  if (bytes > kMaxLogBytes)
+    throw InputError(fmt::format("{}: simulation.output_period {} s over t_end {} s: the log{} of {} controller(s) would "
+                                 "take {:.3g} GB of memory, at most {:.3g} GB; raise output_period or shorten t_end",
+                                 p.source, p.simulation.output_period, p.simulation.t_end, controllers.size() > 1 ? "s" : "",
+                                 controllers.size(), bytes / 1e9, kMaxLogBytes / 1e9));
 
   // Everything is validated: stage the output, run (in parallel), write, plot, commit.
   const auto out_path = a.out.empty() ? new_run_path("results", p.name) : std::filesystem::path(a.out);
@@ -111,8 +128,9 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   }
   dir.commit();
 
-  fmt::print("{} {}: {} controller(s), t = 0..{} s at {} s hold, payload steps at", main_job ? "run" : "simulate",
-             p.name, runs.size(), p.simulation.t_end, p.simulation.control_period);
+  fmt::print("{} {}: {} controller(s), t = 0..{} s at {} s hold", main_job ? "run" : "simulate", printable(p.name),
+             runs.size(), p.simulation.t_end, p.simulation.control_period);
+  if (!p.payload_schedule.empty()) fmt::print(", payload steps at");
   for (const auto& s : p.payload_schedule) fmt::print(" {} s ({} kg)", s.t, s.payload.mass);
   fmt::print("\n\n{}\n", comparison_table(runs));
   bool ok = true;
@@ -126,7 +144,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   }
   fmt::print("  simulations {:.3f} s wall ({} in parallel), plots {:.3f} s{}\n", sim_wall, workers, plot_wall,
              plot_note.empty() ? "" : " (" + plot_note + ")");
-  fmt::print("results: {}\n", out_path.string());
+  fmt::print("results: {}\n", printable(dir.final_path().string(), 4000));
   return ok ? kExitOk : kExitNotOk;
 }
 
@@ -144,9 +162,9 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
       ->delimiter(',');
   add_set_option(sim, sa->sets);
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  sim->add_option("--out", sa->out, "Run directory (default results/<name>-<UTC time>)");
+  add_out_option(sim, sa->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
   sim->add_flag("--force", sa->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
+  sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   sim->add_flag("--no-plots", sa->no_plots, "Do not draw the figures");
   sim->callback([sa, &exit_code] { exit_code = execute(*sa, sa->problem, false); });
 
@@ -156,9 +174,9 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
   add_set_option(run, ra->sets);
   run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  run->add_option("--out", ra->out, "Run directory (default results/<name>-<UTC time>)");
+  add_out_option(run, ra->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
   run->add_flag("--force", ra->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  run->add_option("--seed", ra->seed, "Override the problem's seed")->check(CLI::NonNegativeNumber);
+  run->add_option("--seed", ra->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   run->add_flag("--no-plots", ra->no_plots, "Do not draw the figures");
   run->callback([ra, &exit_code, argv0] {
     exit_code = execute(*ra, ra->problem.empty() ? default_problem_path(argv0) : ra->problem, true);

@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include <limits>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -20,6 +22,7 @@
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/output_lock.hpp"
 #include "flexarm/io/atomic_output.hpp"
+#include "flexarm/io/interrupt_cleanup.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/io/run_output.hpp"
 #include "flexarm/tuning/tune_output.hpp"
@@ -45,13 +48,6 @@ struct MergeArgs {
   unsigned threads{0};
   bool json{false}, no_plots{false}, force{false};
 };
-
-// A Ctrl-C says where the journal is (async-signal-safe: write and _exit only).
-char g_interrupt_note[1024] = "";
-extern "C" void on_interrupt(int) {
-  if (g_interrupt_note[0]) (void)!write(STDERR_FILENO, g_interrupt_note, std::strlen(g_interrupt_note));
-  _exit(130);
-}
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -129,11 +125,11 @@ int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vecto
   std::unique_ptr<JournalWriter> journal;
   const bool fresh = replay.empty();
   if (!fresh) journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), replay);
-  std::snprintf(g_interrupt_note, sizeof g_interrupt_note,
-                "\nflexarm: interrupted; the journal keeps every finished evaluation: flexarm tune --resume %s\n",
-                dir.string().c_str());
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  // On SIGINT, SIGTERM or SIGHUP: this note, then the common cleanup (the lock, a staged comparison, the
+  // gnuplots) and the signal's own exit status (io/interrupt_cleanup).
+  set_interrupt_note(fmt::format("\nflexarm: interrupted; the journal keeps every finished evaluation: flexarm tune "
+                                 "--resume {}\n",
+                                 dir.string()));
 
   TuneRunOptions opt;
   opt.threads = info.threads;
@@ -184,7 +180,7 @@ int execute_tune(const TuneArgs& a) {
         a.max_evaluations > 0 || a.max_time >= 0)
       throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed, --out, --problem, "
                        "--set, --max-evaluations or --max-time");
-    const fs::path dir = a.resume;
+    const fs::path dir = output_path(a.resume, "--resume");
     if (!fs::is_regular_file(dir / "job.yaml") || !fs::is_regular_file(dir / "journal.jsonl"))
       throw InputError(fmt::format("--resume {}: not a flexarm tune run directory (no job.yaml and journal.jsonl)",
                                    dir.string()));
@@ -224,7 +220,7 @@ int execute_tune(const TuneArgs& a) {
                                "is evaluated, and the run merges as an empty shard\n",
                                a.shard, job.starts);
   }
-  fs::path dir = a.out;
+  fs::path dir = a.out.empty() ? fs::path() : output_path(a.out, "--out");
   if (dir.empty()) {
     const std::string name = info.shard_count > 1 ? fmt::format("{}-shard{}of{}", job.name, info.shard_index, info.shard_count)
                                                   : job.name;
@@ -316,16 +312,16 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<TuneArgs>();
   CLI::App* t = app.add_subcommand("tune", "Gain search with NLopt over the scenarios of a tuning job (problems/tune/)");
   t->add_option("job", a->job, "Tuning job YAML");
-  t->add_option("--resume", a->resume, "Continue the interrupted run in this directory");
+  add_out_option(t, a->resume, "Continue the interrupted run in this directory", "--resume");
   t->add_option("--problem", a->problem, "Tune on this problem file instead of the job's problem:");
   add_set_option(t, a->sets, "the job's base problem (before its scenarios and variables)");
   t->add_option("--max-evaluations", a->max_evaluations, "Evaluations per start (replaces search.max_evaluations)")
-      ->check(CLI::PositiveNumber);
+      ->check(decimal_integer(1, 1000000000));
   t->add_option("--max-time", a->max_time, "Wall-time budget per start [s] (replaces search.max_time_s; 0: none)")
       ->check(CLI::NonNegativeNumber);
-  t->add_option("--out", a->out, "Run directory (default results/<name>-<UTC time>)");
-  t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)");
-  t->add_option("--seed", a->seed, "Override the job's seed")->check(CLI::NonNegativeNumber);
+  add_out_option(t, a->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
+  t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)")->check(decimal_integer(0, 1024));
+  t->add_option("--seed", a->seed, "Override the job's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   t->add_option("--shard", a->shard, "Run only the starts s = i, i+N, ... (i/N, 0 <= i < N); combine with flexarm merge");
   t->add_option("--progress", a->progress, "auto (a line on a terminal) | json (a line per evaluation on stdout) | none");
   t->add_flag("--json", a->json, "Print summary.json instead of the report");
@@ -335,9 +331,9 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   auto m = std::make_shared<MergeArgs>();
   CLI::App* mg = app.add_subcommand("merge", "Combine the run directories of the shards of one tuning job");
   mg->add_option("dirs", m->dirs, "The shards' run directories")->required();
-  mg->add_option("--out", m->out, "Merged run directory (default results/<name>-merged-<UTC time>)");
+  add_out_option(mg, m->out, "Merged run directory (default results/<name>-merged-<UTC time>-<pid>)");
   mg->add_flag("--force", m->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  mg->add_option("--threads", m->threads, "Threads for the comparison runs (default: the machine's cores)");
+  mg->add_option("--threads", m->threads, "Threads for the comparison runs (default: the machine's cores)")->check(decimal_integer(0, 1024));
   mg->add_flag("--json", m->json, "Print summary.json instead of the report");
   mg->add_flag("--no-plots", m->no_plots, "Do not draw the figures");
   mg->callback([m, &exit_code] { exit_code = execute_merge(*m); });

@@ -8,6 +8,11 @@
 #include "flexarm/io/atomic_output.hpp"
 #include "flexarm/core/error.hpp"
 
+namespace {
+/// An error message is echoed whole up to this size (a value quoted from a hostile file can be huge).
+constexpr std::size_t kMaxMessageBytes = 4000;
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"flexarm: design and validation of two-link flexible manipulator control"};
   app.set_version_flag("--version", std::string("flexarm ") + FLEXARM_VERSION);
@@ -28,16 +33,16 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : flexarm::cli::kExitBadInput;
   } catch (const flexarm::ExistingOutputError& e) {
-    std::cerr << "flexarm: error: --out " << e.path.string()
+    std::cerr << "flexarm: error: --out " << flexarm::printable(e.path.string())
               << (e.not_a_folder ? ": exists and is not a folder; give a folder that does not exist\n"
                                  : ": exists and is not empty; give another folder, or --force to replace it "
                                    "(everything in it is deleted)\n");
     return flexarm::cli::kExitBadInput;
   } catch (const flexarm::InputError& e) {
-    std::cerr << "flexarm: error: " << e.what() << "\n";
+    std::cerr << "flexarm: error: " << flexarm::printable(e.what(), kMaxMessageBytes, true) << "\n";
     return flexarm::cli::kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "flexarm: internal error: " << e.what() << "\n";
+    std::cerr << "flexarm: internal error: " << flexarm::printable(e.what(), kMaxMessageBytes, true) << "\n";
     return 1;
   }
   return exit_code;

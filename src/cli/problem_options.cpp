@@ -1,10 +1,13 @@
 #include "cli/problem_options.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/problem_keys.hpp"
 
 namespace flexarm::cli {
@@ -16,6 +19,44 @@ void add_set_option(CLI::App* sub, std::vector<std::string>& sets, const std::st
                       "problems/README.md)")
       ->take_all()
       ->allow_extra_args(false);
+}
+
+CLI::Option* add_out_option(CLI::App* sub, std::string& out, const std::string& help, const std::string& name) {
+  return sub->add_option(name, out, help)->transform(CLI::Validator(
+      [](std::string& text) {
+        try {
+          text = output_path(text, "the path").string();
+        } catch (const InputError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      },
+      "DIR"));
+}
+
+CLI::Validator name_list_item() {
+  return CLI::Validator(
+      [](std::string& item) {
+        if (item.empty()) return std::string("an empty name in the list (two commas, or a comma at an end)");
+        if (item.front() == '-') return "'" + item + "' is an option, not a name";
+        return std::string();
+      },
+      "NAME,...");
+}
+
+CLI::Validator decimal_integer(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) {
+        const std::string range = fmt::format("a decimal integer in [{}, {}]", lo, hi);
+        const size_t digits = text.find_first_not_of("0123456789", text.empty() || text[0] != '-' ? 0 : 1);
+        if (text.empty() || digits != std::string::npos || text == "-" || (text.size() > 1 && text[0] == '0'))
+          return fmt::format("'{}' is not {}", text, range);
+        errno = 0;
+        const long long v = std::strtoll(text.c_str(), nullptr, 10);
+        if (errno == ERANGE || v < lo || v > hi) return fmt::format("{} is out of range: give {}", text, range);
+        return std::string();
+      },
+      "INT");
 }
 
 Problem load_problem_with(const std::string& path, const std::vector<std::string>& sets) {

@@ -15,6 +15,19 @@ namespace flexarm::cli {
 /// Registers --set (repeatable) on the subcommand; `what` names the problem it changes.
 void add_set_option(CLI::App* sub, std::vector<std::string>& sets, const std::string& what = "the problem");
 
+/// Registers an output-folder option (`--out`, or `name`): a given path is made the one spelling of
+/// io/atomic_output's output_path (so DIR/ is DIR); an empty one, or ".", "..", is a command-line error
+/// (exit 2), never the default folder.
+CLI::Option* add_out_option(CLI::App* sub, std::string& out, const std::string& help, const std::string& name = "--out");
+
+/// A validator for the items of a comma-separated list of names (--estimate, --inputs, --outputs, ...):
+/// each non-empty and not an option (`--estimate ,` or `--estimate --json` is an error, not a name).
+CLI::Validator name_list_item();
+
+/// A validator for an integer option: decimal digits only (CLI11 reads 0x10 as 16 and 010 as 8) and in
+/// [lo, hi] (a value beyond the type is refused, never clamped).
+CLI::Validator decimal_integer(long long lo, long long hi);
+
 /// The problem file read and the --set values applied in order, re-validated.
 Problem load_problem_with(const std::string& path, const std::vector<std::string>& sets);
 

@@ -1,5 +1,29 @@
 #include "flexarm/core/error.hpp"
 
+#include <cstdio>
+
+namespace flexarm {
+
+std::string printable(std::string_view text, std::size_t max_bytes, bool keep_newlines) {
+  std::string out;
+  const std::size_t n = text.size() <= max_bytes ? text.size() : max_bytes;
+  out.reserve(n + 16);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if ((c < 0x20 && c != '\t' && !(keep_newlines && c == '\n')) || c == 0x7F) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", c);
+      out += hex;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  if (n < text.size()) out += "... (" + std::to_string(text.size()) + " bytes in all)";
+  return out;
+}
+
+}  // namespace flexarm
+
 namespace flexarm::detail {
 
 void check_failed(const char* expr, const char* file, int line, const std::string& msg) {

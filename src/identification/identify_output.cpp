@@ -7,6 +7,7 @@
 
 #include "flexarm/io/json.hpp"
 #include "flexarm/io/plots.hpp"
+#include "flexarm/io/script_string.hpp"
 #include "flexarm/io/run_output.hpp"
 
 namespace flexarm {
@@ -59,19 +60,19 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
   std::filesystem::create_directories(d / "plots");
   const int p = static_cast<int>(outputs.size());
   std::string s = fmt::format(
-      "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
-      "set grid\nset key top right\nset multiplot layout {},2 title 'Validation ({}): measured vs simulated, and "
-      "the residual'\n",
-      300 * p, (d / "plots" / "validation.png").string(), p, title);
-  const std::string f = (d / "validation.csv").string();
+      "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output 'validation.png'\n"
+      "set datafile separator ','\nset grid\nset key top right\nset multiplot layout {},2 title {}\n",
+      300 * p, p, script_string(fmt::format("Validation ({}): measured vs simulated, and the residual", title)));
   for (int i = 0; i < p; ++i) {
     const int c = 2 + 2 * i;
+    const std::string& o = outputs[static_cast<size_t>(i)];
     s += fmt::format(
-        "set title '{0}: FIT {1:.2f} %, VAF {2:.3f} %'\nset xlabel '{3}'\nplot '{4}' every ::1 using 1:{5} with lines "
-        "lw 1.5 title 'measured', '' every ::1 using 1:{6} with lines lw 1.2 dt 2 title 'simulated'\n"
-        "set title '{0}: residual'\nplot '{4}' every ::1 using 1:(${5} - ${6}) with lines lw 1 title 'measured - "
+        "set title {0}\nset xlabel '{1}'\nplot '../validation.csv' every ::1 using 1:{2} with lines lw 1.5 title "
+        "'measured', '' every ::1 using 1:{3} with lines lw 1.2 dt 2 title 'simulated'\n"
+        "set title {4}\nplot '../validation.csv' every ::1 using 1:(${2} - ${3}) with lines lw 1 title 'measured - "
         "simulated'\n",
-        outputs[static_cast<size_t>(i)], fit(i), vaf(i), seconds ? "t [s]" : "sample", f, c, c + 1);
+        script_string(fmt::format("{}: FIT {:.2f} %, VAF {:.3f} %", o, fit(i), vaf(i))), seconds ? "t [s]" : "sample",
+        c, c + 1, script_string(o + ": residual"));
   }
   s += "unset multiplot\n";
   return run_gnuplot(d / "plots", "validation", s);

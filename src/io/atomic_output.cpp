@@ -55,7 +55,19 @@ ExistingOutputError::ExistingOutputError(fs::path p, bool not_folder)
       path(std::move(p)),
       not_a_folder(not_folder) {}
 
-void check_output_folder(const fs::path& path, ExistingOutput existing) {
+fs::path output_path(const std::string& text, const std::string& what) {
+  if (text.empty()) throw InputError(fmt::format("{}: an empty path", what));
+  fs::path p = fs::path(text).lexically_normal();
+  while (!p.empty() && !p.has_filename() && p.has_parent_path() && p != p.root_path()) p = p.parent_path();
+  const std::string last = p.filename().string();
+  if (p.empty() || last.empty() || last == "." || last == "..")
+    throw InputError(fmt::format("{} '{}': names no folder of its own (give a new folder's path)", what,
+                                 printable(text)));
+  return p;
+}
+
+void check_output_folder(const fs::path& given, ExistingOutput existing) {
+  const fs::path path = output_path(given.string());
   std::error_code ec;
   const auto st = fs::symlink_status(path, ec);
   if (ec || !fs::exists(st)) return;
@@ -77,7 +89,7 @@ std::string path_component(const std::string& name) {
 }
 
 StagedDirectory::StagedDirectory(fs::path final_path, ExistingOutput existing)
-    : final_(std::move(final_path)), existing_(existing) {
+    : final_(output_path(final_path.string())), existing_(existing) {
   check_output_folder(final_, existing_);
   lock_ = std::make_unique<OutputLock>(final_);
   staging_ = final_.string() + fmt::format(".tmp-{}", ::getpid());
@@ -99,7 +111,7 @@ StagedDirectory::~StagedDirectory() {
   }
 }
 
-void StagedDirectory::commit() {
+void StagedDirectory::commit(bool final) {
   std::error_code ec;
   fs::path old;
   if (fs::exists(final_) && existing_ == ExistingOutput::kRefuse && !fs::is_empty(final_, ec)) {
@@ -119,6 +131,13 @@ void StagedDirectory::commit() {
       throw OutputError(fmt::format("{}: cannot write the results to disk (syncfs): {}", staging_.string(),
                                     std::strerror(err)));
   }
+  // The window: a signal from here to the end is held, so that a replace never stops half-way (the
+  // old folder moved aside, the new one not yet in place).
+  begin_commit_window();
+  struct Window {
+    bool committed{false}, final;
+    ~Window() { end_commit_window(committed, final); }
+  } window{false, final};
   if (fs::exists(final_)) {
     old = final_.string() + fmt::format(".old-{}", ::getpid());
     fs::remove_all(old, ec);
@@ -136,18 +155,21 @@ void StagedDirectory::commit() {
   const fs::path parent = fs::absolute(final_, ec).parent_path();
   sync_path(parent);
   lock_.reset();
+  window.committed = true;
 }
 
 fs::path new_run_path(const fs::path& root, const std::string& name) {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t secs = std::chrono::system_clock::to_time_t(now);
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
   std::tm tm{};
-  gmtime_r(&now, &tm);
+  gmtime_r(&secs, &tm);
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
-  const std::string safe = path_component(name);
-  fs::path p = root / fmt::format("{}-{}", safe, stamp);
+  const std::string base = fmt::format("{}-{}.{:03d}-{}", path_component(name), stamp, ms, ::getpid());
+  fs::path p = root / base;
   for (int k = 2; fs::exists(p) || fs::exists(p.string() + fmt::format(".tmp-{}", ::getpid())); ++k)
-    p = root / fmt::format("{}-{}-{}", safe, stamp, k);
+    p = root / fmt::format("{}-{}", base, k);
   return p;
 }
 

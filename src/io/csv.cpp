@@ -15,6 +15,23 @@
 namespace flexarm {
 namespace {
 
+/// One line of a log, at most kMaxCsvLineBytes long (std::getline would take a 289 MB "header" whole).
+/// @return false at the end of the file.
+bool read_line(std::istream& in, std::string& line, const std::string& path, long row) {
+  constexpr std::streamsize kMaxCsvLineBytes = 1 << 20;
+  static thread_local std::vector<char> buf(static_cast<size_t>(kMaxCsvLineBytes) + 1);
+  line.clear();
+  in.getline(buf.data(), kMaxCsvLineBytes + 1);
+  const std::streamsize got = in.gcount();
+  if (in.fail() && !in.eof() && got == kMaxCsvLineBytes)
+    throw InputError(fmt::format("{}:{}: the line is longer than {} bytes (is this a CSV log?)", path, row,
+                                 kMaxCsvLineBytes));
+  if (got == 0 && !in) return false;
+  line.assign(buf.data(), static_cast<size_t>(std::max<std::streamsize>(0, got - (in.eof() ? 0 : 1))));
+  if (in.eof()) in.clear(std::ios::eofbit);  // the last line without its newline: read, then the end
+  return true;
+}
+
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
   std::stringstream ss(line);
@@ -92,17 +109,17 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
       if (names[i] == names[j]) throw InputError(fmt::format("{}: column '{}' is asked for twice", path, names[i]));
   std::ifstream in = open_input(path, "log", kMaxDataInputBytes);
   std::string line;
-  if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header row)", path));
+  if (!read_line(in, line, path, 1)) throw InputError(fmt::format("{}: empty file (expected a header row)", path));
   const auto header = header_cells(path, line);
   std::vector<size_t> idx;
   for (const auto& n : names) {
     const auto it = std::find(header.begin(), header.end(), n);
-    if (it == header.end()) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, n, line));
+    if (it == header.end()) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, n, printable(line)));
     idx.push_back(static_cast<size_t>(it - header.begin()));
   }
   std::vector<std::vector<double>> rows;
   long row = 1;
-  while (std::getline(in, line)) {
+  while (read_line(in, line, path, row + 1)) {
     ++row;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split(line);
@@ -124,7 +141,7 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
 TorqueProfile read_torque_profile(const std::string& path) {
   std::ifstream in = open_input(path, "torque profile", kMaxDataInputBytes);
   std::string line;
-  if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file (expected a header t,tau1,tau2)", path));
+  if (!read_line(in, line, path, 1)) throw InputError(fmt::format("{}: empty file (expected a header t,tau1,tau2)", path));
   const auto header = header_cells(path, line);
   int it = -1, i1 = -1, i2 = -1;
   for (size_t i = 0; i < header.size(); ++i) {
@@ -133,11 +150,11 @@ TorqueProfile read_torque_profile(const std::string& path) {
     if (header[i] == "tau2") i2 = static_cast<int>(i);
   }
   for (auto [idx, name] : {std::pair{it, "t"}, std::pair{i1, "tau1"}, std::pair{i2, "tau2"}})
-    if (idx < 0) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, name, line));
+    if (idx < 0) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, name, printable(line)));
   std::vector<double> times;
   std::vector<Vec2> taus;
   long row = 1;
-  while (std::getline(in, line)) {
+  while (read_line(in, line, path, row + 1)) {
     ++row;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split(line);
@@ -166,7 +183,7 @@ Mat read_whitespace_columns(const std::string& path, const std::vector<std::stri
   std::vector<std::vector<double>> rows;
   std::string line;
   long row = 0;
-  while (std::getline(in, line)) {
+  while (read_line(in, line, path, row + 1)) {
     ++row;
     std::stringstream ss(line);
     std::vector<std::string> cells;
@@ -189,7 +206,7 @@ Mat read_whitespace_columns(const std::string& path, const std::vector<std::stri
 std::vector<std::string> read_csv_header(const std::string& path) {
   std::ifstream in = open_input(path, "log", kMaxDataInputBytes);
   std::string line;
-  if (!std::getline(in, line) || line.find_first_not_of(" \t\r") == std::string::npos)
+  if (!read_line(in, line, path, 1) || line.find_first_not_of(" \t\r") == std::string::npos)
     throw InputError(fmt::format("{}: empty file (expected a header row)", path));
   return header_cells(path, line);
 }

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <mutex>
@@ -18,8 +19,16 @@ volatile sig_atomic_t g_path_used[kSlots];
 volatile sig_atomic_t g_child_pid[kSlots];
 std::mutex g_mutex;  // registration only (never taken in the handler)
 std::once_flag g_installed;
+volatile sig_atomic_t g_in_window = 0, g_pending = 0, g_final = 0;
+char g_note[1024] = "";
 
 extern "C" void on_terminating_signal(int sig) {
+  if (g_final) return;  // the results are in place and the job is ending: it keeps its exit status
+  if (g_in_window) {
+    g_pending = sig;
+    return;
+  }
+  if (g_note[0]) (void)!::write(STDERR_FILENO, g_note, std::strlen(g_note));
   for (int i = 0; i < kSlots; ++i)
     if (g_child_pid[i] > 0) ::kill(static_cast<pid_t>(g_child_pid[i]), SIGTERM);
   for (int i = 0; i < kSlots; ++i)  // let them end before their folder goes
@@ -78,6 +87,29 @@ void unregister_staging_folder(int slot) {
   if (slot < 0 || slot >= kSlots) return;
   std::lock_guard<std::mutex> lock(g_mutex);
   g_path_used[slot] = 0;
+}
+
+void begin_commit_window() {
+  std::call_once(g_installed, install);
+  g_pending = 0;
+  g_in_window = 1;
+}
+
+void end_commit_window(bool committed, bool final) {
+  if (committed && final) g_final = 1;
+  g_in_window = 0;
+  if (g_final || !g_pending) return;
+  const int sig = g_pending;
+  g_pending = 0;
+  ::raise(sig);
+}
+
+void set_interrupt_note(const std::string& text) {
+  std::call_once(g_installed, install);
+  std::lock_guard<std::mutex> lock(g_mutex);
+  const size_t n = std::min(text.size(), sizeof g_note - 1);
+  std::memcpy(g_note, text.data(), n);
+  g_note[n] = 0;
 }
 
 int register_child(int pid) {

@@ -1,6 +1,7 @@
 #include "flexarm/io/learn_output.hpp"
 
 #include "flexarm/io/plots.hpp"
+#include "flexarm/io/script_string.hpp"
 
 #include <cstdlib>
 #include <filesystem>
@@ -136,26 +137,26 @@ namespace {
 std::string convergence_plot(const StagedDirectory& dir, const LearnJob& job) {
   const fs::path d = dir.path();
   fs::create_directories(d / "plots");
-  const fs::path png = d / "plots" / "convergence.png";
   std::string s = fmt::format(
-      "set terminal pngcairo noenhanced size 1200,500 font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "set terminal pngcairo noenhanced size 1200,500 font 'Sans,9'\nset output 'convergence.png'\n"
+      "set datafile separator ','\n"
       "set logscale y\nset format y '%.0e'\nset grid\nset key top right\nset ylabel 'relative error'\n"
-      "set multiplot layout 1,2 title 'Policy iterates against the Riccati solution (solid: P, dashed: K)'\n",
-      png.string());
+      "set multiplot layout 1,2 title 'Policy iterates against the Riccati solution (solid: P, dashed: K)'\n");
   std::string by_it = "plot ", by_samples = "plot ";
   int color = 1;
-  const std::string csv = (d / "trace.csv").string();
+  const std::string csv = script_string("../trace.csv");
   for (const auto& r : job.reports) {
     if (r.trace.iterates.empty()) continue;
     const std::string name = to_string(r.algorithm);
-    const std::string sel = fmt::format("(strcol(1) eq '{}' ? ", name);
+    const std::string sel = fmt::format("(strcol(1) eq {} ? ", script_string(name));
     for (int which = 0; which < 2; ++which) {
       std::string& p = which == 0 ? by_it : by_samples;
       const char* x = which == 0 ? "$2" : "$3";
       p += fmt::format(
-          "{}'{}' every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 pt 7 ps 0.6 title '{} P', "
-          "'{}' every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 dt 2 pt 6 ps 0.6 title '{} K'",
-          p == "plot " ? "" : ", ", csv, sel, x, sel, "$8", color, name, csv, sel, x, sel, "$9", color, name);
+          "{}{} every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 pt 7 ps 0.6 title {}, "
+          "{} every ::1 using {}{}:0/0):{}{}:0/0) with linespoints lc {} lw 1.5 dt 2 pt 6 ps 0.6 title {}",
+          p == "plot " ? "" : ", ", csv, sel, x, sel, "$8", color, script_string(name + " P"), csv, sel, x, sel, "$9",
+          color, script_string(name + " K"));
     }
     ++color;
   }

@@ -10,18 +10,24 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/interrupt_cleanup.hpp"
 
 namespace flexarm {
 namespace fs = std::filesystem;
 
-OutputLock::OutputLock(const fs::path& target) : path_(target.string() + ".lock") {
+OutputLock::OutputLock(const fs::path& given) : path_(output_path(given.string()).string() + ".lock") {
+  const fs::path target = output_path(given.string());
   std::error_code ec;
   if (const fs::path parent = fs::absolute(path_, ec).parent_path(); !parent.empty()) fs::create_directories(parent, ec);
-  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0)
+  // O_NOFOLLOW: a symbolic link planted at <out>.lock (dangling or not) is refused, never followed to
+  // create or lock its target.
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd_ < 0) {
+    const int err = errno;
     throw InputError(fmt::format("{}: cannot create the lock file of {}: {}", path_.string(), target.string(),
-                                 std::strerror(errno)));
+                                 err == ELOOP ? "it is a symbolic link (remove it)" : std::strerror(err)));
+  }
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     ::close(fd_);

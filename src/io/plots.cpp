@@ -15,6 +15,7 @@
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/process.hpp"
+#include "flexarm/io/script_string.hpp"
 
 namespace flexarm {
 namespace {
@@ -39,8 +40,8 @@ std::string plot_cmd(const std::vector<Series>& s, const TableColumns& tables) {
   };
   std::string out = "plot ";
   for (size_t i = 0; i < s.size(); ++i)
-    out += fmt::format("{}'{}' using {}:{} with lines lw 1.5 title '{}'", i ? ", " : "", s[i].file, number(s[i], "t"),
-                       number(s[i], s[i].column), s[i].title);
+    out += fmt::format("{}{} using {}:{} with lines lw 1.5 title {}", i ? ", " : "", script_string(s[i].file),
+                       number(s[i], "t"), number(s[i], s[i].column), script_string(s[i].title));
   return out + "\n";
 }
 
@@ -49,20 +50,32 @@ std::string header(const std::string& png, int w, int h) {
   // (the payload figure's yrange [0:*]) must not carry over into the next (it cut every overlay's
   // negative half).
   return fmt::format(
-      "reset\nset terminal pngcairo noenhanced size {},{} font 'Sans,9'\nset output '{}'\nset datafile separator ','\n"
+      "reset\nset terminal pngcairo noenhanced size {},{} font 'Sans,9'\nset output {}\nset datafile separator ','\n"
       "set datafile columnheaders\nset grid\nset key top right\n",
-      w, h, png);
+      w, h, script_string(png));
 }
 
 bool has(const ControllerRun& r, const std::string& c) { return r.result.log.column(c) >= 0; }
 
-/// The figures a script draws: every `set output '<path>'`, relative to `dir` (gnuplot's working folder).
+/// The figures a script draws: every `set output '<path>'` (a script_string literal), relative to `dir`
+/// (gnuplot's working folder).
 std::vector<fs::path> outputs_of(const std::string& script, const fs::path& dir) {
   std::vector<fs::path> out;
   const std::string key = "set output '";
   for (size_t pos = script.find(key); pos != std::string::npos; pos = script.find(key, pos + 1)) {
-    const size_t b = pos + key.size(), e = script.find('\'', b);
-    if (e != std::string::npos) out.push_back(dir / script.substr(b, e - b));
+    std::string path;
+    size_t k = pos + key.size();
+    for (; k < script.size(); ++k) {
+      if (script[k] != '\'') {
+        path += script[k];
+      } else if (k + 1 < script.size() && script[k + 1] == '\'') {
+        path += '\'';
+        ++k;
+      } else {
+        break;
+      }
+    }
+    if (k < script.size()) out.push_back(dir / path);
   }
   return out;
 }
@@ -149,25 +162,6 @@ Table drawing_table(const Table& log, const std::vector<std::string>& columns, s
   return out;
 }
 
-namespace {
-
-/// The script with every path inside `dir` made relative to it.
-std::string relative_to(const fs::path& dir, std::string script) {
-  // Paths inside `dir` lose its prefix; paths beside it (the run directory's files, when gnuplot runs in
-  // its plots/ folder) become ../. Both relative to gnuplot's working folder, whether `dir` is absolute
-  // or relative to ours (the default results/<name>-<time>: a relative path kept as it was named the file
-  // from the wrong folder, and the figure had no data).
-  auto replace = [&](const std::string& prefix, const std::string& by) {
-    for (size_t at = script.find(prefix); at != std::string::npos; at = script.find(prefix, at + by.size()))
-      script.replace(at, prefix.size(), by);
-  };
-  replace(dir.string() + "/", "");
-  if (const fs::path parent = dir.parent_path(); !parent.empty()) replace(parent.string() + "/", "../");
-  return script;
-}
-
-}  // namespace
-
 std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs) {
   if (!program_on_path("gnuplot")) return "gnuplot not found: no figures";
   const fs::path pd = dir.path() / "plots";
@@ -177,8 +171,7 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   // still work after the staged directory is renamed into place.
   std::vector<fs::path> pngs;
   std::vector<double> costs;  // estimated seconds: 0.1 per figure, 0.015 per drawn series
-  auto add = [&](const std::string& name, const std::string& text) {
-    const std::string script = relative_to(dir.path(), text);
+  auto add = [&](const std::string& name, const std::string& script) {
     write_file_atomic(pd / (name + ".gp"), script);
     scripts.push_back("plots/" + name + ".gp");
     double cost = 0.0;
@@ -201,7 +194,8 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
                                     "rl_kd1",   "rl_kd2"};  // those a run lacks are left out of its table
   for (int link = 1; link <= 2; ++link)
     for (int j = 1; j <= 4; ++j) drawn.push_back(fmt::format("delta{}_{}", link, j));
-  auto data = [&](const std::string& run) { return (pd / (run + ".dat")).string(); };
+  auto data = [](const std::string& run) { return "plots/" + run + ".dat"; };
+  auto png = [](const std::string& figure) { return "plots/" + figure + ".png"; };
   std::vector<Table> tables;
   TableColumns columns;
   for (const auto& r : runs) {
@@ -211,8 +205,9 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   auto plot = [&](const std::vector<Series>& s) { return plot_cmd(s, columns); };
   for (const auto& r : runs) {
     const std::string f = data(r.name);
-    std::string s = header((pd / (r.name + ".png")).string(), 1400, 1500);
-    s += fmt::format("set multiplot layout 4,2 title '{}: the paper''s Fig. 5-7 panels'\nset xlabel 't [s]'\n", r.name);
+    std::string s = header(png(r.name), 1400, 1500);
+    s += fmt::format("set multiplot layout 4,2 title {}\nset xlabel 't [s]'\n",
+                     script_string(r.name + ": the paper's Fig. 5-7 panels"));
     s += "set title '(a) joint tracking errors [rad]'\n" + plot({{f, "e1", "e1"}, {f, "e2", "e2"}});
     s += "set title '(b) joint 1 [rad]'\n" + plot({{f, "theta1_ref", "reference"}, {f, "theta1", "theta1"}});
     s += "set title '(c) joint 2 [rad]'\n" + plot({{f, "theta2_ref", "reference"}, {f, "theta2", "theta2"}});
@@ -232,7 +227,7 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     s += "unset multiplot\n";
     add(r.name, s);
     if (has(r, "mass_hat")) {
-      add(r.name + "_estimate", header((pd / (r.name + "_estimate.png")).string(), 900, 450) +
+      add(r.name + "_estimate", header(png(r.name + "_estimate"), 900, 450) +
                                      "set title 'adaptive payload-mass estimate [kg]'\nset xlabel 't [s]'\n" +
                                      plot({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
     }
@@ -240,14 +235,14 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       // The learned gain's distance to the optimum of the current payload; the payload steps marked.
       std::string marks;
       for (const auto& step : r.payload_steps) marks += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2\n", step);
-      add(r.name + "_convergence", header((pd / (r.name + "_convergence.png")).string(), 900, 450) +
+      add(r.name + "_convergence", header(png(r.name + "_convergence"), 900, 450) +
                                         "set title 'rl\\_modal: scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)'\n"
                                         "set xlabel 't [s]'\nset logscale y\n" + marks +
                                         plot({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
                                         "unset logscale y\nunset arrow\n");
     }
     if (has(r, "rl_kp1")) {
-      add(r.name + "_gains", header((pd / (r.name + "_gains.png")).string(), 900, 450) +
+      add(r.name + "_gains", header(png(r.name + "_gains"), 900, 450) +
                                   "set title 'RL policy gains u = -K x'\nset xlabel 't [s]'\n" +
                                   plot({{f, "rl_kp1", "K_p1"}, {f, "rl_kp2", "K_p2"}, {f, "rl_kd1", "K_d1"},
                                             {f, "rl_kd2", "K_d2"}}));
@@ -255,18 +250,18 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
   }
   if (!runs.empty()) {
     const std::string f0 = data(runs.front().name);
-    add("payload", header((pd / "payload.png").string(), 900, 400) +
+    add("payload", header(png("payload"), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
                        plot({{f0, "payload", "tip mass"}}));
     for (const char* q : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
       std::vector<Series> s;
       for (const auto& r : runs) s.push_back({data(r.name), q, r.name});
-      add(std::string("overlay_") + q, header((pd / (std::string("overlay_") + q + ".png")).string(), 1000, 450) +
-                                           fmt::format("set title '{}: all controllers'\nset xlabel 't [s]'\n", q) +
+      add(std::string("overlay_") + q, header(png(std::string("overlay_") + q), 1000, 450) +
+                                           fmt::format("set title {}\nset xlabel 't [s]'\n", script_string(std::string(q) + ": all controllers")) +
                                            plot(s));
     }
   }
-  for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(data(runs[i].name), to_csv(tables[i]));
+  for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(dir.path() / data(runs[i].name), to_csv(tables[i]));
   // Two gnuplot processes (2 cores), the scripts shared by their estimated cost (longest first onto the
   // less loaded: the 4 x 2 panel figures cost ~4x an overlay; measured, per figure ~0.1 s of surface and
   // PNG encoding plus ~15 ms per drawn series); no shell (the paths come from problem names and --out),
@@ -288,10 +283,9 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
 
 std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script) {
   if (!program_on_path("gnuplot")) return "gnuplot not found: no figure";
-  const std::string text = relative_to(dir, script);
-  write_file_atomic(dir / (name + ".gp"), text);
+  write_file_atomic(dir / (name + ".gp"), script);
   const int status = wait_program(start_program({"gnuplot", name + ".gp"}, dir, dir / "gnuplot.log"));
-  require_figures(outputs_of(text, dir), dir / "gnuplot.log");
+  require_figures(outputs_of(script, dir), dir / "gnuplot.log");
   if (status != 0) return "gnuplot failed (see gnuplot.log)";
   return {};
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -398,6 +399,8 @@ void read_run(const YamlReader& r, Problem& p) {
     const std::string name = list.item(i).as_string();
     if (!c.defines(name))
       list.item(i).fail(fmt::format("'{}' is not a controller defined under 'controllers' (nor 'none')", name));
+    if (std::find(c.run.begin(), c.run.end(), name) != c.run.end())
+      list.item(i).fail(fmt::format("'{}' is listed twice (each controller writes one <name>.csv)", name));
     c.run.push_back(name);
   }
   if (c.run.empty()) list.fail("must name at least one controller");

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 
 namespace flexarm {
 namespace {
@@ -144,12 +145,8 @@ Problem with_problem_settings(const Problem& p, const std::vector<ProblemSetting
   std::string what;
   for (const auto& s : settings) {
     const std::string named = fmt::format("--set {}={}", s.key, s.value);
-    YAML::Node value;
-    try {
-      value = YAML::Load(s.value);
-    } catch (const YAML::Exception& e) {
-      throw InputError(fmt::format("{}: the value is not YAML ({})", named, e.msg));
-    }
+    // One document, aliases and nesting bounded (a 356-byte alias bomb expands to billions of nodes).
+    const YAML::Node value = io::load_yaml_document(s.value, named);
     // controller_model is optional: a setting under it starts from a copy of the plant (what the
     // controllers would know without it).
     if (s.key.rfind("controller_model", 0) == 0 && !root["controller_model"]) root["controller_model"] = YAML::Clone(root["plant"]);

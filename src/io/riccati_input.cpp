@@ -11,6 +11,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/input_file.hpp"
+#include "flexarm/io/yaml_reader.hpp"
 #include "flexarm/riccati/riccati.hpp"
 
 namespace flexarm {
@@ -34,18 +35,9 @@ Mat matrix(const YAML::Node& root, const std::string& file, const char* key, boo
     if (!n[i].IsSequence() || n[i].size() != cols)
       throw InputError(fmt::format("{}: key '{}' row {}: has {} entries, expected {}", where(n[i]), key, i,
                                    n[i].IsSequence() ? n[i].size() : 0, cols));
-    for (size_t j = 0; j < cols; ++j) {
-      double v = 0.0;
-      try {
-        v = n[i][j].as<double>();
-      } catch (const YAML::Exception&) {
-        throw InputError(fmt::format("{}: key '{}'[{}][{}]: not a number: '{}'", where(n[i][j]), key, i, j,
-                                     n[i][j].IsScalar() ? n[i][j].Scalar() : "?"));
-      }
-      if (!std::isfinite(v))
-        throw InputError(fmt::format("{}: key '{}'[{}][{}]: not finite", where(n[i][j]), key, i, j));
-      M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = v;
-    }
+    for (size_t j = 0; j < cols; ++j)  // decimal and finite, as in every reader (010, 0x10, .nan refused)
+      M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          io::YamlReader(n[i][j], file, fmt::format("{}[{}][{}]", key, i, j)).as_double();
   }
   return M;
 }
@@ -54,12 +46,8 @@ Mat matrix(const YAML::Node& root, const std::string& file, const char* key, boo
 
 RiccatiInput load_riccati_input(const std::string& path) {
   const std::string text = read_input_text(path, "Riccati input", kMaxTextInputBytes);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(fmt::format("{}:{}: syntax error: {}", path, e.mark.line + 1, e.msg));
-  }
+  // One document, no key twice, aliases and nesting bounded: the problem reader's checks.
+  const YAML::Node root = io::load_yaml_document(text, path);
   if (!root.IsMap()) throw InputError(fmt::format("{}: must be an object with keys A, B, Q, R", path));
   // The keys of the CAREX/DAREX collection files (ours read A, B, Q, R, S and X_known; the rest describe
   // the example), of the shared learning runs, and flexarm's own. Any other key is a typo that would be silently ignored.
@@ -95,26 +83,27 @@ RiccatiInput load_riccati_input(const std::string& path) {
     const std::string c = root["collection"].Scalar();
     if (c.rfind("DAREX", 0) == 0) domain = "discrete";
   }
-  for (const char* k : {"kind", "time_domain"})
-    if (root[k] && root[k].IsScalar()) domain = root[k].Scalar();
+  std::string given;  // kind and time_domain are one setting: both given, they must agree
+  for (const char* k : {"kind", "time_domain"}) {
+    if (!root[k]) continue;
+    const std::string v = io::YamlReader(root[k], path, k).as_string();
+    if (!given.empty() && v != given)
+      throw InputError(fmt::format("{}:{}: key 'time_domain': '{}' contradicts kind '{}' (they are one setting; give "
+                                   "one of them)",
+                                   path, root[k].Mark().line + 1, v, given));
+    given = domain = v;
+  }
   if (domain != "continuous" && domain != "discrete")
-    throw InputError(fmt::format("{}: time domain must be 'continuous' or 'discrete', got '{}'", path, domain));
+    throw InputError(fmt::format("{}: key 'kind' (or 'time_domain'): must be 'continuous' or 'discrete', got '{}'", path,
+                                 domain));
   p.domain = domain == "discrete" ? TimeDomain::kDiscrete : TimeDomain::kContinuous;
   if (root["discount"] && !root["discount"].IsNull()) {
-    try {
-      p.discount = root["discount"].as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(fmt::format("{}: key 'discount': not a number", path));
-    }
+    p.discount = io::YamlReader(root["discount"], path, "discount").as_double();
     if (!(p.discount > 0 && p.discount <= 1))
       throw InputError(fmt::format("{}: key 'discount': must be in (0, 1], got {}", path, p.discount));
   }
   if (root["discount_rate"] && !root["discount_rate"].IsNull()) {
-    try {
-      p.discount_rate = root["discount_rate"].as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(fmt::format("{}: key 'discount_rate': not a number", path));
-    }
+    p.discount_rate = io::YamlReader(root["discount_rate"], path, "discount_rate").as_double();
     if (!(std::isfinite(p.discount_rate) && p.discount_rate >= 0))
       throw InputError(fmt::format("{}: key 'discount_rate': must be finite and >= 0, got {}", path, p.discount_rate));
   }

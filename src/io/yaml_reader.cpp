@@ -53,54 +53,97 @@ void check_keys(const YAML::Node& n, const std::string& file, const std::string&
 
 namespace {
 
-/// Where each document of the stream starts, by yaml-cpp's event parser (no nodes built).
-struct DocumentStarts : YAML::EventHandler {
+/// Where each document of the stream starts, and what its nodes would cost expanded, by yaml-cpp's event
+/// parser (no nodes built): an alias adds the size of its anchored node, nesting deepens per collection.
+struct DocumentShape : YAML::EventHandler {
+  std::string file;
   std::vector<YAML::Mark> starts;
+  std::map<YAML::anchor_t, long> anchored;  ///< expanded size of each anchored node
+  struct Open {
+    YAML::anchor_t anchor;
+    long first;  ///< `nodes` when it opened
+  };
+  std::vector<Open> open;
+  long nodes = 0, alias_nodes = 0;
+
+  explicit DocumentShape(std::string f) : file(std::move(f)) {}
+  void node(const YAML::Mark&, YAML::anchor_t anchor) {
+    ++nodes;
+    if (anchor) anchored[anchor] = 1;
+  }
+  void start(const YAML::Mark& m, YAML::anchor_t anchor) {
+    ++nodes;
+    open.push_back({anchor, nodes - 1});
+    if (static_cast<int>(open.size()) > kMaxYamlDepth)
+      throw InputError(fmt::format("{}:{}:{}: YAML nested more than {} levels deep", file, m.line + 1, m.column + 1,
+                                   kMaxYamlDepth));
+  }
+  void end() {
+    if (open.empty()) return;
+    if (open.back().anchor) anchored[open.back().anchor] = nodes - open.back().first;
+    open.pop_back();
+  }
   void OnDocumentStart(const YAML::Mark& m) override { starts.push_back(m); }
   void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-  void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-  void OnMapEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { node(m, a); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t a) override {
+    const auto it = anchored.find(a);
+    const long size = it == anchored.end() ? 1 : it->second;
+    nodes += size;
+    alias_nodes += size;
+    if (alias_nodes > kMaxYamlAliasNodes)
+      throw InputError(fmt::format("{}:{}:{}: YAML aliases expand to more than {} nodes here (an alias of an alias "
+                                   "of ...); write the values out, or use fewer aliases",
+                                   file, m.line + 1, m.column + 1, kMaxYamlAliasNodes));
+  }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override { node(m, a); }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    start(m, a);
+  }
+  void OnSequenceEnd() override { end(); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    start(m, a);
+  }
+  void OnMapEnd() override { end(); }
 };
+
+}  // namespace
 
 /// One document, or InputError. Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, allocating, on a
 /// token no rule consumes (a line starting with ',': each round yields a null document at the same place;
 /// found by fuzzing, fixed upstream after 0.8 by jbeder/yaml-cpp#1319). The event parser is asked for at
 /// most three documents: a second one is refused, and a document starting where the previous one did is
 /// that stuck token, a syntax error at its place.
-YAML::Node load_one_document(const std::string& text, const std::string& file) {
+YAML::Node load_yaml_document(const std::string& text, const std::string& file) {
+  require_utf8(text, file);
+  YAML::Node root;
   try {
     std::stringstream in(text);
     YAML::Parser parser(in);
-    DocumentStarts docs;
+    DocumentShape docs(file);
     while (docs.starts.size() < 3 && parser.HandleNextDocument(docs)) {
       const auto& s = docs.starts;
       if (s.size() >= 2 && s[s.size() - 1].pos == s[s.size() - 2].pos) {
         const YAML::Mark m = s.back();
         const char c = m.pos >= 0 && static_cast<size_t>(m.pos) < text.size() ? text[static_cast<size_t>(m.pos)] : '?';
-        throw InputError(fmt::format("{}:{}:{}: YAML syntax error: unexpected '{}'", file, m.line + 1, m.column + 1, c));
+        throw InputError(fmt::format("{}:{}:{}: YAML syntax error: unexpected '{}'", file, m.line + 1, m.column + 1,
+                                     printable(std::string(1, c))));
       }
       if (s.size() == 2)
         throw InputError(fmt::format("{}:{}:{}: a second YAML document starts here; a file holds one", file,
                                      s[1].line + 1, s[1].column + 1));
     }
-    return YAML::Load(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}:{}: YAML syntax error: {}", file, e.mark.line + 1, e.mark.column + 1, e.msg));
   }
+  check_keys(root, file, "");
+  return root;
 }
 
-}  // namespace
-
 YamlReader YamlReader::load_text(const std::string& text, const std::string& file) {
-  require_utf8(text, file);
-  const YAML::Node root = load_one_document(text, file);
+  const YAML::Node root = load_yaml_document(text, file);
   if (!root || root.IsNull()) throw InputError(fmt::format("{}: the problem file is empty", file));
-  check_keys(root, file, "");
   YamlReader r(root, file, "");
   if (!root.IsMap()) r.fail("the top level of a problem file must be a map of sections");
   return r;

@@ -138,7 +138,9 @@ DirectSolution qz_method(const RiccatiProblem& p) {
 /// does not reduce the residual, the exact Newton step in a new Schur form of the current closed loop,
 /// which then serves the following steps. Corrections are accepted while the residual decreases, and
 /// the loop ends when one is below X's own rounding (eps ||X||) or gains less than half of the residual
-/// (the attainable floor); the refined X is kept only if it certifies as stabilising. The residual is
+/// (the attainable floor); with the residual at its floor (4 eps), a correction above 4 eps ||X|| (the
+/// forward-error estimate of an ill-conditioned closed loop) is still taken when it keeps the residual
+/// there and halves that estimate. The refined X is kept only if it certifies as stabilising. The residual is
 /// the certified double-double one throughout, so that the loop sees below double's rounding (with a
 /// double residual the corrections of a large problem stalled at eps ||A|| and each tried an exact step
 /// in vain).
@@ -155,16 +157,27 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
   double res = RX.norm() / std::max(X.norm(), 1e-300);
   std::optional<Mat> next = basis.correction(RX);
   int accepted = 0;
-  for (int k = 0; k < steps && X.allFinite() && res > 4 * eps; ++k) {
+  for (int k = 0; k < steps && X.allFinite(); ++k) {
+    // At the residual's floor (4 eps) the correction still says how far X is from the solution: an
+    // ill-conditioned closed loop (an eigenvalue near the axis) magnifies a residual at rounding level
+    // into a forward error far above it. So refinement goes on while the forward-error estimate, the
+    // correction, is measurable; there a step must keep the residual at the floor and halve the estimate.
+    const bool at_floor = res <= 4 * eps;
     if (next && next->norm() <= eps * X.norm()) break;  // nothing measurable left to gain
+    if (at_floor && !(next && next->norm() > 4 * eps * X.norm())) break;
     Mat Xn, Rn;
     double rn = INFINITY;
+    std::optional<Mat> next_n;  // Xn's correction in the basis, when the estimate decides
     auto corrected = [&](const std::optional<Mat>& dX) {
       if (!dX) return false;
       Xn = X + *dX;
       Rn = residual_matrix(p, Xn);
       rn = Rn.norm() / std::max(Xn.norm(), 1e-300);
-      return Xn.allFinite() && rn < res;
+      if (!Xn.allFinite()) return false;
+      if (!at_floor) return rn < res;
+      if (!(rn <= 4 * eps) || !next) return false;
+      next_n = basis.correction(Rn);
+      return next_n && next_n->norm() < 0.5 * next->norm();
     };
     bool ok = corrected(next);
     if (!ok) {
@@ -183,8 +196,8 @@ RiccatiResult refine_and_certify(const RiccatiProblem& p, DirectSolution d, int 
     const double gained = rn / res;
     res = rn;
     ++accepted;
-    next = basis.correction(RX);
-    if (gained > 0.5) break;  // linear progress at best: the floor
+    next = next_n ? std::move(next_n) : basis.correction(RX);
+    if (!at_floor && gained > 0.5) break;  // linear progress at best: the floor
   }
   RiccatiResult r = d.r;
   certify_solution(p, X, r, tol, &RX);

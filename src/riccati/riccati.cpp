@@ -226,9 +226,10 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
                            c.residual_rel);
     diag.push_back("auto tried " + tried);
   }
-  if (best.ok() || best.stabilizing) {
-    diag.push_back("(A, B) stabilisable: a stabilising solution exists");
-  }
+  // Existence is said only of a certified X (or, below, by the sufficient conditions): a stabilising but
+  // uncertified X proves nothing (a Hamiltonian with every eigenvalue on the axis has no stabilising
+  // solution, yet its computed X can be stabilising with a large residual).
+  if (best.ok()) diag.push_back("(A, B) stabilisable, and X certified: a stabilising solution exists");
   if (best.ok() && best.near_boundary) {
     if (const auto why_not = existence_not_guaranteed(p)) {
       best.status = RiccatiStatus::kBoundaryEigenvalues;

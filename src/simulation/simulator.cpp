@@ -133,6 +133,25 @@ std::string SimulationOptions::invalid_reason() const {
   return {};
 }
 
+std::vector<std::string> log_columns(const ArmModel& model, const Controller& controller) {
+  std::vector<std::string> cols = {"t", "theta1", "theta2"};
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("delta{}_{}", i + 1, j + 1));
+  cols.insert(cols.end(), {"dtheta1", "dtheta2"});
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("ddelta{}_{}", i + 1, j + 1));
+  cols.insert(cols.end(), {"tau1", "tau2", "payload", "tip_x", "tip_y", "tip_defl1", "tip_defl2", "energy",
+                           "theta1_ref", "theta2_ref", "e1", "e2", "tau1_cmd", "tau2_cmd"});
+  const auto internal_names = controller.internal_names();
+  cols.insert(cols.end(), internal_names.begin(), internal_names.end());
+  return cols;
+}
+
+double log_bytes(const SimulationOptions& opt, std::size_t columns) {
+  const double rows = std::floor(opt.t_end / opt.output_period + 1e-9) + 1.0;
+  return rows * (8.0 * static_cast<double>(columns) + 40.0);
+}
+
 SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, Controller& controller) {
   const auto& opt = setup.options;
   if (auto why = opt.invalid_reason(); !why.empty()) throw InputError("simulation." + why);
@@ -152,18 +171,8 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   // first stage must see the new torque); a multistep method only at jumps above reinit_torque_jump.
   const double reinit_jump = is_multistep(opt.method) ? opt.reinit_torque_jump : 0.0;
 
-  // Log layout.
   auto& cols = res.log.columns;
-  cols = {"t", "theta1", "theta2"};
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("delta{}_{}", i + 1, j + 1));
-  cols.insert(cols.end(), {"dtheta1", "dtheta2"});
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < model.n_modes(i); ++j) cols.push_back(fmt::format("ddelta{}_{}", i + 1, j + 1));
-  cols.insert(cols.end(), {"tau1", "tau2", "payload", "tip_x", "tip_y", "tip_defl1", "tip_defl2", "energy",
-                           "theta1_ref", "theta2_ref", "e1", "e2", "tau1_cmd", "tau2_cmd"});
-  const auto internal_names = controller.internal_names();
-  cols.insert(cols.end(), internal_names.begin(), internal_names.end());
+  cols = log_columns(model, controller);
   std::vector<double> internals;
 
   const double dt = opt.control_period, out_dt = opt.output_period, t_end = opt.t_end;

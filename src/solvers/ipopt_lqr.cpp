@@ -390,6 +390,10 @@ namespace {
 /// The gain form uses Ipopt's adaptive barrier update: measured on CAREX/DAREX (n <= 12), the monotone
 /// one takes a first step out of the stabilising set from Bass's K0 and reports local infeasibility
 /// (CAREX 4.3), or runs out of iterations, more often.
+/// The CPU time one Ipopt run may take [s]: an n = 30 gain-form problem ran for minutes; a time-bounded
+/// run ends as not_converged, naming the bound.
+constexpr double kIpoptCpuSeconds = 30.0;
+
 Ipopt::ApplicationReturnStatus run_ipopt(Ipopt::TNLP* nlp, int& iterations, bool& initialised, bool adaptive_mu,
                                          bool exact_hessian = true) {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -398,6 +402,7 @@ Ipopt::ApplicationReturnStatus run_ipopt(Ipopt::TNLP* nlp, int& iterations, bool
   app->Options()->SetNumericValue("tol", 1e-14);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-14);
   app->Options()->SetIntegerValue("max_iter", 500);
+  app->Options()->SetNumericValue("max_cpu_time", kIpoptCpuSeconds);
   app->Options()->SetStringValue("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
   if (adaptive_mu) app->Options()->SetStringValue("mu_strategy", "adaptive");
   initialised = app->Initialize("") == Ipopt::Solve_Succeeded;
@@ -523,7 +528,10 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
                       st == Ipopt::Search_Direction_Becomes_Too_Small;
   if (!solved) {
     r.status = RiccatiStatus::kNotConverged;
-    r.message = fmt::format("Ipopt status {} after {} iterations", static_cast<int>(st), r.iterations);
+    r.message = fmt::format("Ipopt status {} after {} iterations{}", static_cast<int>(st), r.iterations,
+                            st == Ipopt::Maximum_CpuTime_Exceeded
+                                ? fmt::format(" (its CPU-time bound, {} s a run, was reached)", kIpoptCpuSeconds)
+                                : "");
   } else if (!r.stabilizing) {
     r.status = RiccatiStatus::kNoStabilizingSolution;
     r.message = "Ipopt converged to a non-stabilising solution";

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <map>
+#include <mutex>
 
 #include <fmt/format.h>
 #include <nlopt.h>
@@ -23,6 +25,7 @@ struct Context {
   std::vector<double> z0;      ///< its image in the unit cube: NLopt's first point is evaluated at x0 exactly
   nlopt_opt opt{nullptr};      ///< to stop the search
   std::exception_ptr abort;    ///< an OutputError from the objective: rethrown after NLopt returns
+  bool budget_spent{false};    ///< stopped by the adapter at max_evaluations (the original DIRECT overshoots)
 };
 
 bool is_log(const SearchSpace& sp, Eigen::Index i) {
@@ -48,6 +51,11 @@ double to_unit(const SearchSpace& sp, Eigen::Index i, double x) {
 double evaluate(unsigned n, const double* z, double* grad, Context* c) {
   if (grad)
     for (unsigned i = 0; i < n; ++i) grad[i] = 0.0;  // derivative-free algorithms only (checked)
+  if (c->out->evaluations >= c->s->max_evaluations) {  // NLopt's own count is checked per sweep by some
+    c->budget_spent = true;
+    nlopt_force_stop(c->opt);
+    return HUGE_VAL;
+  }
   EvaluationRecord e;
   e.index = c->out->evaluations++;
   e.x = std::equal(c->z0.begin(), c->z0.end(), z) ? *c->x0 : from_unit(*c->space, z);
@@ -115,22 +123,92 @@ const char* result_name(nlopt_result r) {
   }
 }
 
+bool is_mlsl(nlopt_algorithm a) {
+  return a == NLOPT_G_MLSL || a == NLOPT_G_MLSL_LDS || a == NLOPT_GN_MLSL || a == NLOPT_GN_MLSL_LDS;
+}
+
+bool is_auglag(nlopt_algorithm a) {
+  return a == NLOPT_AUGLAG || a == NLOPT_AUGLAG_EQ || a == NLOPT_LN_AUGLAG || a == NLOPT_LN_AUGLAG_EQ;
+}
+
+/// Does this NLopt build run `a`? One evaluation on a 2-variable box: a build without an algorithm's
+/// optional part (Debian's 2.7 has GN_AGS's name but answers INVALID_ARGS at once, evaluating nothing)
+/// is known before a search, not after it. Cached per algorithm.
+bool runs_here(nlopt_algorithm a) {
+  static std::mutex m;
+  static std::map<int, bool> known;
+  const std::lock_guard<std::mutex> lock(m);
+  if (const auto it = known.find(static_cast<int>(a)); it != known.end()) return it->second;
+  nlopt_opt o = nlopt_create(a, 2), local = nullptr;  // 2: NEWUOA needs n >= 2
+  bool ok = o != nullptr;
+  if (ok) {
+    const double lo[2] = {0.0, 0.0}, hi[2] = {1.0, 1.0};
+    nlopt_set_lower_bounds(o, lo);
+    nlopt_set_upper_bounds(o, hi);
+    nlopt_set_min_objective(o, [](unsigned, const double* x, double*, void*) { return x[0] * x[0] + x[1] * x[1]; },
+                            nullptr);
+    nlopt_set_maxeval(o, 1);
+    if (is_mlsl(a)) {
+      local = nlopt_create(NLOPT_LN_BOBYQA, 2);
+      nlopt_set_local_optimizer(o, local);
+    }
+    double x[2] = {0.5, 0.5}, f = 0.0;
+    ok = nlopt_optimize(o, x, &f) != NLOPT_INVALID_ARGS;
+    nlopt_destroy(o);
+    if (local) nlopt_destroy(local);
+  }
+  known[static_cast<int>(a)] = ok;
+  return ok;
+}
+
+/// The algorithm of `name`, if the gain search can run it: derivative-free, and not a wrapper whose
+/// only purpose is a constraint the search does not have.
 nlopt_algorithm parse(const std::string& name, const char* key) {
   const nlopt_algorithm a = nlopt_algorithm_from_string(name.c_str());
   if (static_cast<int>(a) < 0 || a >= NLOPT_NUM_ALGORITHMS)
     throw InputError(fmt::format("{} '{}' is not an NLopt algorithm name (e.g. LN_BOBYQA, GN_DIRECT_L)", key, name));
-  const std::string n = name;
-  if (n.rfind("LD_", 0) == 0 || n.rfind("GD_", 0) == 0)
+  if (name.rfind("LD_", 0) == 0 || name.rfind("GD_", 0) == 0)
     throw InputError(fmt::format("{} '{}' needs gradients; the gain search is derivative-free (LN_*, GN_*, G_MLSL*)",
                                  key, name));
+  if (is_auglag(a))
+    throw InputError(fmt::format("{} '{}' is NLopt's augmented Lagrangian, a wrapper that turns nonlinear constraints "
+                                 "into a sequence of bound-constrained searches; the gain search has bounds only (its "
+                                 "constraints are penalties), so give the inner algorithm itself (e.g. LN_BOBYQA)",
+                                 key, name));
+  if (!runs_here(a)) {
+    int major = 0, minor = 0, bugfix = 0;
+    nlopt_version(&major, &minor, &bugfix);
+    throw InputError(fmt::format("{} '{}': this NLopt build ({}.{}.{}) cannot run it (it returns INVALID_ARGS on "
+                                 "any problem, evaluating nothing); choose another algorithm",
+                                 key, name, major, minor, bugfix));
+  }
+  return a;
+}
+
+/// The local algorithm an MLSL search runs from each of its sample points: a local derivative-free one.
+nlopt_algorithm parse_local(const std::string& name) {
+  const nlopt_algorithm a = parse(name, "local_algorithm");
+  if (name.rfind("LN_", 0) != 0)
+    throw InputError(fmt::format("local_algorithm '{}' must be a local derivative-free algorithm (LN_*, e.g. "
+                                 "LN_BOBYQA): MLSL runs it from each of its sample points",
+                                 name));
   return a;
 }
 
 }  // namespace
 
+std::vector<std::string> search_algorithm_names() {
+  std::vector<std::string> out;
+  for (int i = 0; i < NLOPT_NUM_ALGORITHMS; ++i) {
+    const char* name = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(i));
+    if (name) out.emplace_back(name);
+  }
+  return out;
+}
+
 void validate_settings(const OptimizerSettings& s) {
   const nlopt_algorithm a = parse(s.algorithm, "algorithm");
-  if (a == NLOPT_G_MLSL || a == NLOPT_G_MLSL_LDS) (void)parse(s.local_algorithm, "local_algorithm");
+  if (is_mlsl(a)) (void)parse_local(s.local_algorithm);
   if (s.max_evaluations < 1) throw InputError(fmt::format("max_evaluations must be >= 1, got {}", s.max_evaluations));
   if (!(s.max_time_s >= 0)) throw InputError(fmt::format("max_time_s must be >= 0, got {}", s.max_time_s));
   if (!(s.xtol_rel >= 0) || !(s.ftol_rel >= 0))
@@ -175,8 +253,8 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   if (s.xtol_rel > 0) nlopt_set_xtol_rel(o, s.xtol_rel);
   if (s.ftol_rel > 0) nlopt_set_ftol_rel(o, s.ftol_rel);
   nlopt_set_initial_step(o, step.data());
-  if (alg == NLOPT_G_MLSL || alg == NLOPT_G_MLSL_LDS) {
-    local = nlopt_create(parse(s.local_algorithm, "local_algorithm"), static_cast<unsigned>(n));
+  if (is_mlsl(alg)) {
+    local = nlopt_create(parse_local(s.local_algorithm), static_cast<unsigned>(n));
     if (!local) {
       nlopt_destroy(o);
       throw InternalError(fmt::format("nlopt_create failed for {} in {} dimensions", s.local_algorithm, n));
@@ -188,7 +266,7 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   }
   double fz = 0.0;
   const nlopt_result r = nlopt_optimize(o, z.data(), &fz);
-  out.status = result_name(r);
+  out.status = ctx.budget_spent && r == NLOPT_FORCED_STOP ? "MAXEVAL_REACHED" : result_name(r);
   nlopt_destroy(o);
   if (local) nlopt_destroy(local);
   if (ctx.abort) std::rethrow_exception(ctx.abort);

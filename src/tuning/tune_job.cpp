@@ -180,6 +180,11 @@ void read_scenarios(const YamlReader& root, TuneJob& job) {
       const YamlReader s = sr.item(i);
       s.expect_map({"name", "problem", "set"});
       Given g{s.get_string("name"), YAML::Node(YAML::NodeType::Map), {}, s};
+      // A name is a table cell, a CSV value and a figure's legend: one line of printable text.
+      if (g.name.empty() || std::any_of(g.name.begin(), g.name.end(), [](char c) {
+            return static_cast<unsigned char>(c) < 0x20 || c == 0x7F;
+          }))
+        s.child("name").fail(fmt::format("must be one line of printable text, got '{}'", printable(g.name)));
       if (s.has("problem")) {
         if (!s.child("problem").is_map()) s.child("problem").fail("must be a map (a partial problem)");
         g.overlay = YAML::Clone(s.child("problem").node());
@@ -207,6 +212,15 @@ void read_scenarios(const YamlReader& root, TuneJob& job) {
   }
   const std::vector<std::vector<double>> draws = read_uncertainty(root, job);
   const size_t samples = std::max<size_t>(1, draws.size());
+  // Every scenario is simulated in every evaluation: their count is bounded like the uncertainty samples.
+  constexpr double kMaxScenarios = 10000;
+  double count = static_cast<double>(given.size() * samples);
+  for (const auto& [k, v] : grid) count *= static_cast<double>(v.size());
+  if (count > kMaxScenarios)
+    (root.has("grid") ? root.child("grid") : root)
+        .fail(fmt::format("{} scenarios x grid combinations x uncertainty samples = {:.0f} scenarios, at most {:.0f} "
+                          "(each is simulated in every evaluation)",
+                          given.size(), count, kMaxScenarios));
   std::set<std::string> names;
   const std::string base_text = to_yaml(job.base);
   for (const auto& g : given) {

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -42,6 +43,16 @@ std::map<std::string, double> map_from(const json& j) {
 
 }  // namespace
 
+/// FNV-1a (64 bit) of a line's text, as 16 hex digits: what a line's "check" holds.
+std::string line_check(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  return fmt::format("{:016x}", h);
+}
+
 std::string journal_line(const JournalEntry& e) {
   json j;
   j["start"] = e.start;
@@ -62,13 +73,26 @@ std::string journal_line(const JournalEntry& e) {
                   {"terms", to_json(o.terms)},
                   {"constraints", to_json(o.constraints)}});
   j["scenarios"] = sc;
+  // The line's checksum over the rest of it: a line edited to another valid entry (a value by hand, a
+  // bit flipped on disk) is refused on resume and merge instead of steering the replay.
+  j["check"] = line_check(j.dump());
   return j.dump();
 }
 
 JournalEntry parse_journal_line(const std::string& line, const std::string& where) {
   JournalEntry e;
   try {
-    const json j = json::parse(line);
+    json j = json::parse(line);
+    if (!j.is_object() || !j.contains("check") || !j["check"].is_string())
+      throw InputError(fmt::format("{}: a journal entry without its checksum (\"check\"): edited, or written by "
+                                   "another version of flexarm",
+                                   where));
+    const std::string check = j["check"].get<std::string>();
+    j.erase("check");
+    if (line_check(j.dump()) != check)
+      throw InputError(fmt::format("{}: the entry does not match its checksum: the line was edited or is corrupt "
+                                   "(remove it and the lines after it to redo those evaluations)",
+                                   where));
     e.start = j.at("start").get<int>();
     e.index = j.at("index").get<int>();
     const auto x = j.at("x").get<std::vector<double>>();

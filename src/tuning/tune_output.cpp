@@ -15,6 +15,7 @@
 #include "flexarm/io/plots.hpp"
 #include "flexarm/io/problem_keys.hpp"
 #include "flexarm/io/problem_setup.hpp"
+#include "flexarm/io/script_string.hpp"
 #include "flexarm/tuning/run_terms.hpp"
 
 namespace flexarm {
@@ -23,9 +24,12 @@ namespace {
 using nlohmann::json;
 
 
+/// The variables' values at x; null each when x is unknown (a start whose search evaluated nothing).
 json values(const TuneJob& job, const Vec& x) {
   json j = json::object();
-  for (size_t i = 0; i < job.variables.size(); ++i) j[job.variables[i].key] = x(static_cast<Eigen::Index>(i));
+  const bool known = static_cast<size_t>(x.size()) == job.variables.size();
+  for (size_t i = 0; i < job.variables.size(); ++i)
+    j[job.variables[i].key] = known ? json(x(static_cast<Eigen::Index>(i))) : json(nullptr);
   return j;
 }
 
@@ -208,7 +212,7 @@ TuneWritten write_tune_results(const std::filesystem::path& dir, const TuneJob& 
     StagedDirectory cmp(dir / "comparison");
     write_run_files(cmp, with_problem_values(job.base, job.assignment(r.best.x)), comparison, 0.0);
     if (plots) note = make_plots(cmp, comparison);
-    cmp.commit();
+    cmp.commit(false);  // a folder inside the run: the run goes on
   }
   write_file_atomic(dir / "history.csv", tune_history_csv(r));
   write_file_atomic(dir / "scenarios.csv", tune_scenarios_csv(job, r));
@@ -216,12 +220,12 @@ TuneWritten write_tune_results(const std::filesystem::path& dir, const TuneJob& 
   if (plots) {
     std::filesystem::create_directories(dir / "plots");
     const std::string gp = fmt::format(
-        "set terminal pngcairo noenhanced size 1000,600 font 'Sans,9'\nset output '{}'\n"
+        "set terminal pngcairo noenhanced size 1000,600 font 'Sans,9'\nset output 'convergence.png'\n"
         "set datafile separator ','\nset datafile columnheaders\nset grid\nset logscale y\n"
-        "set xlabel 'evaluation'\nset ylabel 'value (lower is better)'\n"
-        "set title 'flexarm tune {}: convergence ({} starts)'\n"
-        "plot '{}' using 1:7 with steps lw 2 title 'best overall', '' using 1:4 with points pt 7 ps 0.4 title 'each evaluation'\n",
-        (dir / "plots" / "convergence.png").string(), job.name, r.starts.size(), (dir / "history.csv").string());
+        "set xlabel 'evaluation'\nset ylabel 'value (lower is better)'\nset title {}\n"
+        "plot '../history.csv' using 1:7 with steps lw 2 title 'best overall', '' using 1:4 with points pt 7 ps 0.4 "
+        "title 'each evaluation'\n",
+        script_string(fmt::format("flexarm tune {}: convergence ({} starts)", job.name, r.starts.size())));
     const std::string why = run_gnuplot(dir / "plots", "convergence", gp);
     if (!why.empty()) note += (note.empty() ? "" : "; ") + why;
   }

@@ -1,5 +1,7 @@
 #include "flexarm/tuning/tune_search.hpp"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -12,7 +14,14 @@
 
 namespace flexarm {
 
-const char* to_string(TuneStatus s) { return s == TuneStatus::kOk ? "ok" : "no_feasible_point"; }
+const char* to_string(TuneStatus s) {
+  switch (s) {
+    case TuneStatus::kOk: return "ok";
+    case TuneStatus::kNoFeasiblePoint: return "no_feasible_point";
+    case TuneStatus::kNotSearched: return "not_searched";
+  }
+  return "unknown";
+}
 namespace {
 
 using Key = std::vector<std::uint64_t>;
@@ -148,10 +157,14 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
     const OptimizeResult r = minimize(objective, so.x0, job.space(), settings);
     if (!missing.empty())
       throw InputError(fmt::format("merge: {} is in no journal (a shard is missing or did not finish)", missing));
-    so.status = r.status;
+    so.status = so.evaluations > 0 ? r.status : r.status + " (no point evaluated)";
     res.starts.push_back(std::move(so));
   }
-  res.status = res.best.status == EvalStatus::kOk ? TuneStatus::kOk : TuneStatus::kNoFeasiblePoint;
+  const bool searched = res.starts.empty() || std::any_of(res.starts.begin(), res.starts.end(),
+                                                          [](const StartOutcome& o) { return o.evaluations > 0; });
+  res.status = res.best.status != EvalStatus::kOk ? TuneStatus::kNoFeasiblePoint
+               : searched                          ? TuneStatus::kOk
+                                                   : TuneStatus::kNotSearched;
   res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

@@ -18,7 +18,8 @@ add_library(flexarm_fuzz_readers STATIC
   ${FLEXARM_SOURCE_DIR}/src/io/yaml_reader.cpp ${FLEXARM_SOURCE_DIR}/src/io/input_file.cpp
   ${FLEXARM_SOURCE_DIR}/src/io/problem.cpp ${FLEXARM_SOURCE_DIR}/src/io/problem_keys.cpp
   ${FLEXARM_SOURCE_DIR}/src/io/csv.cpp ${FLEXARM_SOURCE_DIR}/src/io/riccati_input.cpp
-  ${FLEXARM_SOURCE_DIR}/src/io/learn_problem.cpp ${FLEXARM_SOURCE_DIR}/src/tuning/tune_job.cpp)
+  ${FLEXARM_SOURCE_DIR}/src/io/learn_problem.cpp ${FLEXARM_SOURCE_DIR}/src/tuning/tune_job.cpp
+  ${FLEXARM_SOURCE_DIR}/src/io/script_string.cpp)
 target_compile_features(flexarm_fuzz_readers PUBLIC cxx_std_20)
 target_compile_options(flexarm_fuzz_readers PUBLIC ${flags} PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(flexarm_fuzz_readers PUBLIC -fsanitize=address,undefined)
@@ -26,7 +27,7 @@ target_link_options(flexarm_fuzz_readers PUBLIC -fsanitize=address,undefined)
 target_include_directories(flexarm_fuzz_readers PRIVATE ${FLEXARM_SOURCE_DIR}/src)
 target_link_libraries(flexarm_fuzz_readers PUBLIC flexarm::tuning flexarm::io)
 
-foreach(h problem setting tune_job riccati_input learn_problem csv)
+foreach(h problem setting tune_job riccati_input learn_problem csv script_string)
   add_executable(fuzz_${h} fuzz_${h}.cpp)
   target_compile_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)

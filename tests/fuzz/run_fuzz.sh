@@ -42,7 +42,7 @@ if "$scratch/build/asan_reader_tests" --gtest_brief=1 > "$scratch/asan_reader_te
 else
   echo "run_fuzz: asan_reader_tests FAILED under ASan + UBSan:"; tail -40 "$scratch/asan_reader_tests.log"; status=1
 fi
-for h in problem setting tune_job riccati_input learn_problem csv; do
+for h in problem setting tune_job riccati_input learn_problem csv script_string; do
   bin="$scratch/build/fuzz_$h"
   reg="$src/tests/fuzz/regressions/$h"
   if [ -d "$reg" ] && [ -n "$(ls -A "$reg")" ]; then

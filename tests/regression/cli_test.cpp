@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "flexarm/io/problem.hpp"
+#include "cli_support.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -31,31 +32,10 @@ namespace fs = std::filesystem;
 const std::string kSource = FLEXARM_SOURCE_DIR;
 const std::string kBinary = FLEXARM_BINARY;
 
-struct CmdResult {
-  int code;
-  std::string out;
-};
-
-/// Runs a shell command line, stdout and stderr together.
-CmdResult run_shell(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-CmdResult run(const std::string& args) { return run_shell(kBinary + " " + args); }
-
-/// The whole file as text.
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
+using flexarm::testing::CmdResult;
+using flexarm::testing::run;
+using flexarm::testing::run_shell;
+using flexarm::testing::slurp;
 using flexarm::testing::scratch;
 
 TEST(Cli, ModelJsonHasTheDocumentedKeysAndTheDeLucaFrequencies) {

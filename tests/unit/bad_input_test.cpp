@@ -63,6 +63,29 @@ INSTANTIATE_TEST_SUITE_P(
     Readers, BadInputTest,
     ::testing::Values(
         // Riccati inputs (JSON or YAML with A, B, Q, R)
+        // Issue #31: the problem reader's strictness (a key twice, a second document, octal, hex, a
+        // kind that contradicts time_domain, an alias bomb).
+        BadInput{"riccati_duplicate_key", Reader::kRiccati,
+                 R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 1]], "R": [[1]], "R": [[2]]})",
+                 {"key 'R' appears twice"}},
+        BadInput{"riccati_second_document", Reader::kRiccati,
+                 "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n---\nR: [[2]]\n",
+                 {"a second YAML document"}},
+        BadInput{"riccati_octal", Reader::kRiccati,
+                 "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[010, 0], [0, 1]]\nR: [[1]]\n", {"Q[0][0]", "leading zero"}},
+        BadInput{"riccati_hex", Reader::kRiccati,
+                 "A: [[0, 1], [0, 0]]\nB: [[0], [0x1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\n", {"B[1][0]", "0x1"}},
+        BadInput{"riccati_kind_conflict", Reader::kRiccati,
+                 "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\nkind: continuous\n"
+                 "time_domain: discrete\n",
+                 {"time_domain", "contradicts kind"}},
+        BadInput{"riccati_kind_names_the_key", Reader::kRiccati,
+                 "A: [[0, 1], [0, 0]]\nB: [[0], [1]]\nQ: [[1, 0], [0, 1]]\nR: [[1]]\nkind: dare\n", {"key 'kind'", "dare"}},
+        BadInput{"riccati_alias_bomb", Reader::kRiccati,
+                 "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+                 "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b, *b]\nd: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c, *c]\n"
+                 "e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d, *d]\nf: [*e, *e, *e, *e, *e, *e, *e, *e, *e, *e]\n",
+                 {"aliases expand"}},
         BadInput{"riccati_x_known_wrong_size", Reader::kRiccati,
                  R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 1]], "R": [[1]], "X_known": [[1]]})",
                  {"X_known", "1x1, expected 2x2"}},
@@ -71,7 +94,7 @@ INSTANTIATE_TEST_SUITE_P(
                  {":1:", "unknown key 'dicount'"}},
         BadInput{"riccati_discount_rate_text", Reader::kRiccati,
                  R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 1]], "R": [[1]], "discount_rate": "x"})",
-                 {"discount_rate", "not a number"}},
+                 {"discount_rate", "must be a number"}},
         BadInput{"riccati_discount_rate_negative", Reader::kRiccati,
                  R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 1]], "R": [[1]], "discount_rate": -2})",
                  {"discount_rate", "-2"}},

@@ -57,6 +57,46 @@ TEST(Optimizer, GlobalAlgorithmsFindTheBraninMinimum) {
   }
 }
 
+// Every name the job reader could accept: it runs (a point inside the bounds, the budget kept, every
+// evaluation recorded) or is refused up front with an InputError that names it, never a crash (the MLSL
+// family without a local optimiser and the augmented Lagrangians crashed inside NLopt; GN_AGS, which this
+// NLopt build cannot run, evaluated nothing and crashed the summary).
+TEST(Optimizer, EveryNloptAlgorithmRunsOrIsRefusedUpFront) {
+  const Vec xs = (Vec(2) << 0.3, -1.2).finished();
+  const auto f = [&](const Vec& x) { return (x - xs).squaredNorm(); };
+  const auto names = search_algorithm_names();
+  ASSERT_GE(names.size(), 40u);
+  int ran = 0;
+  for (const auto& name : names) {
+    SCOPED_TRACE(name);
+    OptimizerSettings s;
+    s.algorithm = name;
+    s.max_evaluations = 60;
+    try {
+      validate_settings(s);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      const bool refused_kind = name.rfind("LD_", 0) == 0 || name.rfind("GD_", 0) == 0 ||
+                                name.find("AUGLAG") != std::string::npos ||
+                                std::string(e.what()).find("cannot run it") != std::string::npos;
+      EXPECT_TRUE(refused_kind) << "a derivative-free algorithm refused: " << e.what();
+      continue;
+    }
+    const auto r = minimize(f, Vec::Zero(2), box({-5, -5}, {5, 5}), s);
+    ++ran;
+    ASSERT_TRUE(r.found) << r.status;
+    EXPECT_LE(r.evaluations, 60) << r.status;  // the adapter keeps the budget (the original DIRECT overshot)
+    ASSERT_EQ(r.history.size(), static_cast<size_t>(r.evaluations));
+    EXPECT_TRUE((r.best_x.array() >= -5).all() && (r.best_x.array() <= 5).all());
+    EXPECT_LE(r.best_value, f(Vec::Zero(2)));
+  }
+  EXPECT_GE(ran, 20);
+  OptimizerSettings mlsl;
+  mlsl.algorithm = "GN_MLSL_LDS";
+  mlsl.local_algorithm = "GN_DIRECT_L";
+  EXPECT_THROW(validate_settings(mlsl), InputError) << "a global local_algorithm";
+}
+
 TEST(Optimizer, AnOutputErrorStopsTheSearchInsteadOfScoringAFailure) {
   // A result that cannot be written (the journal on a full disk) is not a failed evaluation: the search
   // stops at once and the error reaches the caller, through NLopt's C frames' boundary.

@@ -376,6 +376,58 @@ TEST(Riccati, LaubHInfinityFamilyIsCertifiedDownToTinyMarginsAndRefusedOnTheAxis
   }
 }
 
+// Issue #31's accuracy regression: near the axis (closed loop -e +- i) a residual at rounding level hides a
+// forward error magnified by 1/e. With e a power of two the data are exact and so is X = [2 1; 1 1]; the
+// refinement, driven by the forward-error estimate once the residual is at its floor, reaches scipy's and
+// SLICOT's accuracy (2.2e-14 at e = 1e-3; the residual-driven loop stopped at 3.1e-13, no step taken).
+TEST(Riccati, RefinementFollowsTheForwardErrorEstimateNearTheAxis) {
+  for (const int k : {7, 10, 14}) {
+    const double e = std::ldexp(1.0, -k);
+    SCOPED_TRACE(e);
+    RiccatiProblem p;
+    p.A = (Mat(2, 2) << 3 - e, 1, 4, 2 - e).finished();
+    p.B = (Mat(2, 1) << 1, 1).finished();
+    p.R = Mat::Identity(1, 1);
+    p.Q = (Mat(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+    const Mat X = (Mat(2, 2) << 2, 1, 1, 1).finished();
+    const auto r = solve_riccati(p);
+    ASSERT_TRUE(r.ok()) << r.message;
+    const double relerr = (r.X - X).norm() / X.norm();
+    std::printf("e = 2^-%d: relerr %.3g, forward-error estimate %.3g, refinement steps %d\n", k, relerr,
+                r.forward_error, r.iterations);
+    EXPECT_LE(relerr, 0.1 * std::numeric_limits<double>::epsilon() / e);
+    EXPECT_LE(relerr, 10 * r.forward_error + 4 * std::numeric_limits<double>::epsilon());  // the estimate is honest
+  }
+}
+
+// Issue #31: Hamiltonians whose every eigenvalue is on the imaginary axis (scalar 0 x' = u with Q = -1: H's
+// eigenvalues +-i; and a 2-state oscillator with an indefinite Q) have no stabilising solution, and nothing
+// may say one exists.
+TEST(Riccati, AHamiltonianWithEveryEigenvalueOnTheAxisHasNoSolutionSaidToExist) {
+  std::vector<RiccatiProblem> cases(2);
+  cases[0].A = Mat::Zero(1, 1);
+  cases[0].B = Mat::Identity(1, 1);
+  cases[0].Q = -Mat::Identity(1, 1);
+  cases[0].R = Mat::Identity(1, 1);
+  cases[1].A = (Mat(2, 2) << 0, 1, -1, 0).finished();
+  cases[1].B = (Mat(2, 1) << 0, 1).finished();
+  cases[1].Q = (Mat(2, 2) << -1, 0, 0, -1).finished();
+  cases[1].R = Mat::Identity(1, 1);
+  for (const auto& p : cases) {
+    SCOPED_TRACE(p.A.rows());
+    RiccatiProblem h = p;
+    const Mat G = p.B * p.R.inverse() * p.B.transpose();
+    const auto n = p.A.rows();
+    Mat H(2 * n, 2 * n);
+    H << p.A, -G, -p.Q, -p.A.transpose();
+    for (const auto& l : Eigen::EigenSolver<Mat>(H).eigenvalues()) ASSERT_LT(std::abs(l.real()), 1e-8) << l;
+    const auto r = solve_riccati(h);
+    EXPECT_FALSE(r.ok()) << to_string(r.status);
+    for (const auto& d : r.diagnostics) EXPECT_EQ(d.find("solution exists"), std::string::npos) << d;
+    EXPECT_EQ(r.message.find("solution exists"), std::string::npos) << r.message;
+  }
+}
+
 // A mode on the imaginary axis that Q does not see (A = diag(0, -1), Q = diag(0, 1)): stabilisable,
 // but the Hamiltonian has eigenvalues on the axis and no stabilising solution exists; the status says
 // so and the diagnostics name the unobservable mode.

@@ -6,8 +6,10 @@
 ///  2. a broken internal invariant -> FLEXARM_CHECK (always on) throws flexarm::InternalError;
 ///  3. expected numerical outcomes (integrator failure, not converged, ...) are a status in a result
 ///     struct, never an exception.
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace flexarm {
 
@@ -30,6 +32,12 @@ class InternalError : public std::logic_error {
  public:
   explicit InternalError(const std::string& what) : std::logic_error(what) {}
 };
+
+/// `text` fit to be echoed in a message or on a terminal: each control byte (below 0x20, 0x7F) as
+/// `\xNN` (a tab and, with `keep_newlines`, a line break kept), and at most `max_bytes` of it, the rest
+/// named by its size ("... (289000000 bytes in all)"): a value from a hostile file can neither drive the
+/// terminal (ESC sequences, BEL) nor flood it.
+std::string printable(std::string_view text, std::size_t max_bytes = 200, bool keep_newlines = false);
 
 namespace detail {
 [[noreturn]] void check_failed(const char* expr, const char* file, int line, const std::string& msg);

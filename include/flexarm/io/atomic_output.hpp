@@ -48,8 +48,10 @@ class StagedDirectory {
   const std::filesystem::path& final_path() const { return final_; }
   /// Moves the staged folder into place; an existing folder of that name is replaced only then (with
   /// kReplace, or when it is empty). If a non-empty folder appeared there meanwhile and may not be
-  /// replaced, throws InputError and keeps the staged results, naming where.
-  void commit();
+  /// replaced, throws InputError and keeps the staged results, naming where. The renames are one
+  /// commit window (io/interrupt_cleanup): with `final` (the job's results, not a folder inside them),
+  /// a terminating signal from then on no longer changes the job's exit status.
+  void commit(bool final = true);
 
  private:
   std::filesystem::path final_, staging_;
@@ -59,6 +61,12 @@ class StagedDirectory {
   std::unique_ptr<OutputLock> lock_;  ///< `<final>.lock`: one writer per output folder
 };
 
+/// An output folder's path in the one spelling that every check, lock and rename uses: lexically
+/// normal, without a trailing separator ("DIR/", "DIR/." and "./DIR" are all "DIR"), so `--out DIR/` and
+/// `--out DIR` share one lock and one staging folder beside DIR. @throws InputError naming `what` and the
+/// text when it is empty or names no folder of its own (".", "..", a path ending in "..", "/").
+std::filesystem::path output_path(const std::string& text, const std::string& what = "output folder");
+
 /// Checks an output folder before any work: @throws ExistingOutputError when `path` exists and is not a folder,
 /// or is a non-empty folder and `existing` is kRefuse.
 void check_output_folder(const std::filesystem::path& path, ExistingOutput existing);
@@ -67,8 +75,9 @@ void check_output_folder(const std::filesystem::path& path, ExistingOutput exist
 /// '_', no leading dot, at most 96 bytes; "run" when nothing is left.
 std::string path_component(const std::string& name);
 
-/// A fresh results/<name>-<UTC timestamp> path under `root` (suffix -2, -3, ... if taken); `name`
-/// through path_component(), so a problem's name never leaves `root`.
+/// A fresh `<root>/<name>-<UTC date>-<time>.<milliseconds>-<pid>` path (suffix -2, -3, ... if taken):
+/// unique per process, so simultaneous runs of a sweep never share a default folder; `name` through
+/// path_component(), so a problem's name never leaves `root`.
 std::filesystem::path new_run_path(const std::filesystem::path& root, const std::string& name);
 
 }  // namespace flexarm

@@ -13,6 +13,18 @@ namespace flexarm {
 int register_staging_folder(const std::string& path);
 void unregister_staging_folder(int slot);
 
+/// The rename that puts results in place (StagedDirectory::commit): a terminating signal that arrives
+/// between begin and end is held. end_commit_window re-raises it when the results did not get into place;
+/// when they did and that was the job's `final` act, it is dropped, and so is every later one: the job
+/// ends with its own exit status, never 128 + signal beside complete results (nor with `<out>.old-<pid>`
+/// left from a replace).
+void begin_commit_window();
+void end_commit_window(bool committed, bool final);
+
+/// A line written to stderr before the cleanup on a signal (tune: how to --resume). Async-signal-safe to
+/// print: kept in a fixed buffer (cut at 1 KB).
+void set_interrupt_note(const std::string& text);
+
 /// Registers a child process to stop (SIGTERM) on a signal.
 int register_child(int pid);
 void unregister_child(int slot);

@@ -21,8 +21,9 @@ Table drawing_table(const Table& log, const std::vector<std::string>& columns, s
 /// figures are missing (gnuplot absent or failed); the run itself is not affected.
 std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs);
 
-/// Writes `script` to `<dir>/<name>.gp` and runs gnuplot on it (log in `<dir>/gnuplot.log`). Returns an
-/// empty string on success, else why there is no figure (gnuplot absent or failed).
+/// Writes `script` to `<dir>/<name>.gp` and runs gnuplot on it in `dir` (log in `<dir>/gnuplot.log`), so
+/// the script names its files relative to `dir`, each text through script_string (script_string.hpp).
+/// Returns an empty string on success, else why there is no figure (gnuplot absent or failed).
 std::string run_gnuplot(const std::filesystem::path& dir, const std::string& name, const std::string& script);
 
 }  // namespace flexarm

@@ -12,6 +12,18 @@
 
 namespace flexarm::io {
 
+/// What one YAML text may cost: the nodes its aliases add when expanded (an "alias bomb" of a few KB
+/// expands to billions) and the nesting depth (yaml-cpp's parser recurses per level).
+constexpr long kMaxYamlAliasNodes = 100000;
+constexpr int kMaxYamlDepth = 64;
+
+/// The one document of `text`, checked as every flexarm reader wants it: valid UTF-8, one document (a
+/// second is refused, not ignored), aliases expanding to at most kMaxYamlAliasNodes nodes and nesting at
+/// most kMaxYamlDepth deep (both counted by yaml-cpp's event parser before any node is built), every map
+/// key a plain scalar given once. @throws InputError "where:line:column: ..." otherwise. An empty text is
+/// a null node.
+YAML::Node load_yaml_document(const std::string& text, const std::string& where);
+
 class YamlReader {
  public:
   YamlReader(YAML::Node node, std::string file, std::string path)

@@ -27,7 +27,7 @@ namespace flexarm {
 /// Integration and sampling settings (from the problem file's `simulation` section).
 struct SimulationOptions {
   static constexpr double kMaxSamples = 1e9;     ///< t_end / control_period at most (hours of CPU)
-  static constexpr double kMaxOutputRows = 1e7;  ///< t_end / output_period at most (~3 GB of log)
+  static constexpr double kMaxOutputRows = 1e7;  ///< t_end / output_period at most (see also log_bytes)
   double t_end{50.0};           ///< [s]
   double control_period{1e-3};  ///< zero-order-hold sample period [s]
   double rtol{1e-8};            ///< relative tolerance of the integrator
@@ -47,6 +47,17 @@ struct SimulationOptions {
   /// @return empty if valid, else which field is wrong and why.
   std::string invalid_reason() const;
 };
+
+/// The columns of the log simulate() writes for this arm and controller: t, q, q̇, the torques and
+/// tip signals, the reference and errors, then the controller's internal_names().
+std::vector<std::string> log_columns(const ArmModel& model, const Controller& controller);
+
+/// The memory a log of `columns` columns over these options takes [bytes]: one row per output time,
+/// each a vector of doubles (8 bytes a value, ~40 bytes of allocation a row).
+double log_bytes(const SimulationOptions& options, std::size_t columns);
+
+/// What the logs of one job may take in memory together (they are all kept until written).
+constexpr double kMaxLogBytes = 2.0 * (1ull << 30);
 
 /// The accepted values of SimulationOptions::method.
 const std::vector<std::string>& simulation_methods();

@@ -27,7 +27,7 @@ struct SearchSpace {
 struct OptimizerSettings {
   std::string algorithm{"LN_BOBYQA"};  ///< an NLopt name: LN_BOBYQA, LN_COBYLA, LN_SBPLX, LN_NELDERMEAD,
                                        ///< GN_DIRECT_L, GN_CRS2_LM, GN_ISRES, GN_ESCH, G_MLSL_LDS, ...
-  std::string local_algorithm{"LN_BOBYQA"};  ///< the local optimiser of G_MLSL / G_MLSL_LDS
+  std::string local_algorithm{"LN_BOBYQA"};  ///< the local optimiser (LN_*) of the MLSL algorithms
   int max_evaluations{200};
   double max_time_s{0.0};      ///< 0: no limit
   double xtol_rel{1e-8};       ///< in the unit cube
@@ -57,7 +57,13 @@ struct OptimizeResult {
 
 using Objective = std::function<double(const Vec& x)>;
 
-/// Checks the settings alone (algorithm names known and derivative-free, budgets and tolerances valid).
+/// Every algorithm name NLopt knows (LN_BOBYQA, GN_DIRECT_L, ...); validate_settings says which of them
+/// the search runs.
+std::vector<std::string> search_algorithm_names();
+
+/// Checks the settings alone: the algorithm known, derivative-free and not an augmented-Lagrangian
+/// wrapper (the search has no constraint for it), an MLSL algorithm's local_algorithm an LN_* one;
+/// budgets and tolerances valid.
 /// @throws InputError naming the setting and its value.
 void validate_settings(const OptimizerSettings& settings);
 

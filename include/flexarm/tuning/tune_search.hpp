@@ -41,7 +41,9 @@ struct StartOutcome {
 };
 
 /// ok: the best point is feasible (it is at worst the start); no_feasible_point otherwise.
-enum class TuneStatus { kOk, kNoFeasiblePoint };
+/// kNotSearched: there were starts, and NLopt evaluated no point in any of them (its status, in each
+/// start's outcome, says why); the best point is then only the start point.
+enum class TuneStatus { kOk, kNoFeasiblePoint, kNotSearched };
 const char* to_string(TuneStatus s);
 
 struct TuneResult {
