@@ -165,7 +165,7 @@ void run_learn(const LearnArgs& a, int& exit_code) {
     j["results"] = out_path.string();
     std::cout << j.dump(2) << "\n";
   } else {
-    fmt::print("{} ({}; K0 {})\n", lp.name, lp.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete",
+    fmt::print("{} ({}; K0 {})\n", printable(lp.name), lp.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete",
                lp.K0.size() ? "given" : "computed");
     for (const auto& n : job.notes) fmt::print("  note: {}\n", n);
     fmt::print("\n{}", learn_table(job));

@@ -406,7 +406,7 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
     std::cout << j.dump(2) << "\n";
     return;
   }
-  fmt::print("linearize {} at q = [{:.6g}], payload {} kg; {} states, inputs tau1, tau2, outputs {}\n\n", p.name,
+  fmt::print("linearize {} at q = [{:.6g}], payload {} kg; {} states, inputs tau1, tau2, outputs {}\n\n", printable(p.name),
              fmt::join(j["q"].get<std::vector<double>>(), ", "), setup.payload.at(0.0).mass, 2 * n,
              fmt::join(sys.outputs, ", "));
   fmt::print("{:>26} {:>11} {:>9} {:>10} {:>10}\n", "pole (continuous)", "freq [Hz]", "damping", "PBH ctrb", "PBH obsv");

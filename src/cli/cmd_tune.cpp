@@ -110,7 +110,7 @@ void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, 
     std::cout << read_text(dir / "summary.json") << std::flush;
     return;
   }
-  fmt::print("tune {}: {} on {} scenario(s), {} variable(s), {}\n\n{}", job.name, job.controller, job.scenarios.size(),
+  fmt::print("tune {}: {} on {} scenario(s), {} variable(s), {}\n\n{}", printable(job.name), job.controller, job.scenarios.size(),
              job.variables.size(), job.search.algorithm, tune_report(job, r));
   if (!w.comparison_table.empty())
     fmt::print("\nevery scenario with the start and the best values (comparison/):\n{}\n", w.comparison_table);

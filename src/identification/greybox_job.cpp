@@ -292,13 +292,16 @@ std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& r, const std::v
       const double d = std::abs(r.halves[0].values(i) - r.halves[1].values(i));
       const double s0 = r.halves[0].sigma.size() == np ? r.halves[0].sigma(i) : NAN;
       const double s1 = r.halves[1].sigma.size() == np ? r.halves[1].sigma(i) : NAN;
-      const double z = d / std::hypot(s0, s1);
+      const double floor =
+          a.split_resolution_rel * std::max(std::abs(r.halves[0].values(i)), std::abs(r.halves[1].values(i)));
+      const double z = d / std::sqrt(s0 * s0 + s1 * s1 + floor * floor);
       if (!(z <= a.split_sigmas))  // NaN (a half without covariance) counts as disagreeing
         out.push_back({IdentifyStatus::kSplitInconsistent,
-                       fmt::format("{}: the record's halves give {:.6g} and {:.6g}, {} sigma apart (their own sigma; above {})",
+                       fmt::format("{}: the record's halves give {:.6g} and {:.6g}, {} sigma apart (their own sigma, and "
+                                   "a resolution of {} of the value; above {})",
                                    keys[static_cast<size_t>(i)], r.halves[0].values(i), r.halves[1].values(i),
                                    std::isfinite(z) ? fmt::format("{:.3g}", z) : std::string("an unknown number of"),
-                                   a.split_sigmas)});
+                                   a.split_resolution_rel, a.split_sigmas)});
     }
   }
   // The starts (fitted at the first mode basis, so compared with each other): any of about the best

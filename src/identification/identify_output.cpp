@@ -174,9 +174,9 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
   };
   std::string model = fmt::format(
       "# Identified by flexarm identify --modal {} from {}\n# x(t+1) = A x(t) + B u(t), y(t) = C x(t) + D u(t); "
-      "sample time {}\ntime_domain: discrete\nsample_time: {}\ninputs: [{}]\noutputs: [{}]\n",
-      job.modes, log_path, job.sample_time > 0 ? fmt::format("{} s", job.sample_time) : "normalised (1 sample)",
-      job.sample_time > 0 ? job.sample_time : 1.0, fmt::join(job.inputs, ", "), fmt::join(job.outputs, ", "));
+      "sample time {}\ntime_domain: discrete\nsample_time: {}\ninputs: {}\noutputs: {}\n",
+      job.modes, printable(log_path), job.sample_time > 0 ? fmt::format("{} s", job.sample_time) : "normalised (1 sample)",
+      job.sample_time > 0 ? job.sample_time : 1.0, yaml_list(job.inputs), yaml_list(job.outputs));
   model += "A: " + yaml_rows(r.model.A) + "\nB: " + yaml_rows(r.model.B) + "\nC: " + yaml_rows(r.model.C) +
            "\nD: " + yaml_rows(r.model.D) + "\nmodes:\n";
   for (const auto& m : r.modes)
@@ -188,9 +188,9 @@ std::string write_modal_files(const StagedDirectory& dir, const ModalJob& job, c
                          fmt::join(r.u_mean, ", "), fmt::join(r.y_mean, ", "));
   write_file_atomic(d / "model.yaml", model);
   write_file_atomic(d / "job.yaml",
-                    fmt::format("# Resolved options of this run\nlog: {}\ninputs: [{}]\noutputs: [{}]\nmodal: {}\n"
+                    fmt::format("# Resolved options of this run\nlog: {}\ninputs: {}\noutputs: {}\nmodal: {}\n"
                                 "split: {}\nsample_time: {}\nblock_rows: {}\ndetrend: {}\n",
-                                log_path, fmt::join(job.inputs, ", "), fmt::join(job.outputs, ", "), job.modes,
+                                yaml_string(log_path), yaml_list(job.inputs), yaml_list(job.outputs), job.modes,
                                 job.split, job.sample_time, r.block_rows, job.detrend));
   Vec time(r.y_validation.rows());
   for (Eigen::Index t = 0; t < time.size(); ++t) {
@@ -238,6 +238,7 @@ nlohmann::json greybox_summary(const GreyBoxJob& job, const GreyBoxReport& r, co
   j["reasons"] = reasons_json(r.reasons);
   const auto& a = job.acceptance;
   j["acceptance"] = {{"bound_rel", a.bound_rel},           {"split_sigmas", a.split_sigmas},
+                     {"split_resolution_rel", a.split_resolution_rel},
                      {"start_sigmas", a.start_sigmas},     {"start_cost_rel", a.start_cost_rel},
                      {"min_fit_percent", a.min_fit_percent}};
   j["log"] = log_path;
@@ -326,15 +327,17 @@ std::string write_greybox_files(const StagedDirectory& dir, const GreyBoxJob& jo
   const fs::path d = dir.path();
   write_file_atomic(d / "summary.json", greybox_summary(job, r, log_path).dump(2) + "\n");
   write_file_atomic(d / "versions.json", versions_json());
-  std::string head = fmt::format("# {} with the parameters identified by flexarm identify from {}:\n", job.problem.source, log_path);
+  std::string head = fmt::format("# {} with the parameters identified by flexarm identify from {}:\n",
+                                 printable(job.problem.source), printable(log_path));
   for (size_t i = 0; i < job.keys.size(); ++i)
     head += fmt::format("#   {} = {:.10g} +- {:.3g} (1 sigma, formal)\n", job.keys[i], r.fit.values(static_cast<Eigen::Index>(i)),
                         r.fit.sigma(static_cast<Eigen::Index>(i)));
   write_file_atomic(d / "identified.problem.yaml", head + to_yaml(r.identified));
   write_file_atomic(d / "job.yaml",
-                    fmt::format("# Resolved options of this run\nlog: {}\nproblem: {}\nestimate: [{}]\ninputs: [tau1, tau2]\n"
-                                "outputs: [{}]\nsample_time: {}\nsplit: {}\nsegment_samples: {}\nstarts: {}\nseed: {}\n",
-                                log_path, job.problem.source, fmt::join(job.keys, ", "), fmt::join(job.outputs, ", "),
+                    fmt::format("# Resolved options of this run\nlog: {}\nproblem: {}\nestimate: {}\ninputs: [tau1, tau2]\n"
+                                "outputs: {}\nsample_time: {}\nsplit: {}\nsegment_samples: {}\nstarts: {}\nseed: {}\n",
+                                yaml_string(log_path), yaml_string(job.problem.source), yaml_list(job.keys),
+                                yaml_list(job.outputs),
                                 job.dt, job.split, job.segment_samples, job.starts, job.seed));
   if (r.yhat_validation.size() == 0) return "no validation run: no figure";
   Vec time(r.y_validation.rows());

@@ -637,7 +637,7 @@ std::string to_yaml(const Problem& p) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << root;
-  std::string text = fmt::format("# Fully resolved problem (every default filled in), read from {}\n", p.source);
+  std::string text = fmt::format("# Fully resolved problem (every default filled in), read from {}\n", printable(p.source));
   for (size_t i = 0; i < 2; ++i) {
     const auto& sec = p.sections[i];
     if (sec.given)

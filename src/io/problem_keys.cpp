@@ -61,16 +61,21 @@ bool is_number(const YAML::Node& n) {
   }
 }
 
-/// The node at the key, which must exist.
-YAML::Node node_at(const YAML::Node& root, const std::string& key) {
+/// The node at the key, which must exist; with `create`, a missing map entry along the way (not a list
+/// item) is made, so that a documented optional key can be set on a problem that leaves it out (the
+/// reload then refuses a key the reader does not know, listing those it does).
+YAML::Node node_at(const YAML::Node& root, const std::string& key, bool create = false) {
   // Walk with reset(): assigning one yaml-cpp node to another writes through to the document.
   YAML::Node n;
   n.reset(root);
   std::string where;
   for (const auto& s : parse_key(key)) {
     where += (where.empty() ? "" : ".") + s.name;
-    if (!n.IsMap() || !n[s.name])
-      throw InputError(fmt::format("key '{}': '{}' is not in the problem (see problems/README.md)", key, where));
+    if (!n.IsMap() || !n[s.name]) {
+      if (!create || !n.IsMap() || !s.indices.empty())
+        throw InputError(fmt::format("key '{}': '{}' is not in the problem (see problems/README.md)", key, where));
+      n[s.name] = YAML::Node(YAML::NodeType::Map);  // a placeholder: the value or the next step replaces it
+    }
     n.reset(n[s.name]);
     for (const long i : s.indices) {
       if (!n.IsSequence() || i >= static_cast<long>(n.size()))
@@ -151,21 +156,36 @@ Problem with_problem_settings(const Problem& p, const std::vector<ProblemSetting
     // controllers would know without it).
     if (s.key.rfind("controller_model", 0) == 0 && !root["controller_model"]) root["controller_model"] = YAML::Clone(root["plant"]);
     YAML::Node n;
+    bool created = false;
     try {
       n = node_at(root, s.key);
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: {}", named, e.what()));
+    } catch (const InputError&) {
+      try {
+        n = node_at(root, s.key, true);  // an optional key the problem leaves out: the reload checks it
+        created = true;
+      } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: {}", named, e.what()));
+      }
     }
-    if (is_number(n)) {
+    // An existing value keeps its kind; a created one is checked by the reload alone.
+    if (!created && is_number(n)) {
       if (!is_number(value) || !std::isfinite(value.as<double>()))
         throw InputError(fmt::format("{}: '{}' holds a number; '{}' is not a finite number", named, s.key, s.value));
-    } else if (n.IsScalar() != value.IsScalar() || n.IsSequence() != value.IsSequence()) {
+    } else if (!created && (n.IsScalar() != value.IsScalar() || n.IsSequence() != value.IsSequence())) {
       throw InputError(fmt::format("{}: '{}' holds a {}; the value is a {}", named, s.key,
                                    n.IsSequence() ? "list" : n.IsMap() ? "map" : "scalar",
                                    value.IsSequence() ? "list" : value.IsMap() ? "map" : "scalar"));
     }
     n = value;
     what += fmt::format("{}{} = {}", what.empty() ? "" : ", ", s.key, s.value);
+    if (created) {  // checked at once, so that the message names this setting
+      try {
+        (void)reload(root, p, what);
+      } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: '{}' is not in the problem, and as an addition it is refused: {}", named,
+                                     s.key, e.what()));
+      }
+    }
   }
   return reload(root, p, what);
 }

@@ -68,6 +68,21 @@ std::string script_string(std::string_view text) {
   return out + ")";
 }
 
+std::string yaml_string(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : script_text(text)) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string yaml_list(const std::vector<std::string>& items) {
+  std::string out = "[";
+  for (size_t i = 0; i < items.size(); ++i) out += (i ? ", " : "") + yaml_string(items[i]);
+  return out + "]";
+}
+
 std::string octave_string(std::string_view text) { return single_quoted(script_text(text)); }
 
 }  // namespace flexarm

@@ -390,19 +390,17 @@ namespace {
 /// The gain form uses Ipopt's adaptive barrier update: measured on CAREX/DAREX (n <= 12), the monotone
 /// one takes a first step out of the stabilising set from Bass's K0 and reports local infeasibility
 /// (CAREX 4.3), or runs out of iterations, more often.
-/// The CPU time one Ipopt run may take [s]: an n = 30 gain-form problem ran for minutes; a time-bounded
-/// run ends as not_converged, naming the bound.
-constexpr double kIpoptCpuSeconds = 30.0;
-
+/// `max_cpu_s` bounds the run (an n = 30 gain-form problem ran for minutes): it then ends as
+/// not_converged, naming the bound.
 Ipopt::ApplicationReturnStatus run_ipopt(Ipopt::TNLP* nlp, int& iterations, bool& initialised, bool adaptive_mu,
-                                         bool exact_hessian = true) {
+                                         double max_cpu_s, bool exact_hessian = true) {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetNumericValue("tol", 1e-14);
   app->Options()->SetNumericValue("constr_viol_tol", 1e-14);
   app->Options()->SetIntegerValue("max_iter", 500);
-  app->Options()->SetNumericValue("max_cpu_time", kIpoptCpuSeconds);
+  app->Options()->SetNumericValue("max_cpu_time", max_cpu_s);
   app->Options()->SetStringValue("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
   if (adaptive_mu) app->Options()->SetStringValue("mu_strategy", "adaptive");
   initialised = app->Initialize("") == Ipopt::Solve_Succeeded;
@@ -470,7 +468,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
   Mat X;
   if (form == IpoptForm::kP) {
     Ipopt::SmartPtr<AreNlp> nlp = new AreNlp(p, *P0);
-    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, false);
+    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, false, opt.ipopt_max_cpu_s);
     X = nlp->solution;
   } else {
     // L0 = chol(P0), with a jitter of 1e-12 ||P0|| where Q is only semi-definite and P0 singular.
@@ -482,7 +480,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
       return done();
     }
     Ipopt::SmartPtr<GainNlp> nlp = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
-    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, true);
+    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, true, opt.ipopt_max_cpu_s);
     X = nlp->P;
     // The problem is non-convex in (K, L): from a far K0 the exact-Hessian steps can leave the set of
     // stabilising gains, where P = L L^T >= 0 is infeasible, and Ipopt ends in local infeasibility (the
@@ -493,7 +491,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
       int it2 = 0;
       bool init2 = false;
       Ipopt::SmartPtr<GainNlp> nlp2 = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
-      const auto st2 = run_ipopt(GetRawPtr(nlp2), it2, init2, true, false);
+      const auto st2 = run_ipopt(GetRawPtr(nlp2), it2, init2, true, opt.ipopt_max_cpu_s, false);
       r.diagnostics.push_back(fmt::format("Ipopt with the exact Hessian: status {} after {} iterations; rerun with "
                                           "the limited-memory Hessian: status {} after {} iterations",
                                           static_cast<int>(st), r.iterations, static_cast<int>(st2), it2));
@@ -530,7 +528,7 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     r.status = RiccatiStatus::kNotConverged;
     r.message = fmt::format("Ipopt status {} after {} iterations{}", static_cast<int>(st), r.iterations,
                             st == Ipopt::Maximum_CpuTime_Exceeded
-                                ? fmt::format(" (its CPU-time bound, {} s a run, was reached)", kIpoptCpuSeconds)
+                                ? fmt::format(" (its CPU-time bound, {} s a run, was reached)", opt.ipopt_max_cpu_s)
                                 : "");
   } else if (!r.stabilizing) {
     r.status = RiccatiStatus::kNoStabilizingSolution;

@@ -79,6 +79,16 @@ void read_variables(const YamlReader& vr, TuneJob& job) {
     var.key = v.get_string("key");
     if (!seen.insert(var.key).second) v.child("key").fail(fmt::format("variable '{}' is given twice", var.key));
     const double base_value = located(v.child("key"), "", [&] { return problem_value(job.base, var.key); });
+    // The search is continuous: a key the problem reads as an integer (modes, seed, ...) refuses a value
+    // between two integers, which is what every evaluation would give it.
+    try {
+      (void)with_problem_values(job.base, {{var.key, std::floor(base_value) + 0.5}});
+    } catch (const InputError& e) {
+      if (std::string(e.what()).find("must be a decimal integer") != std::string::npos)
+        v.child("key").fail(fmt::format("'{}' is an integer setting; the gain search varies continuous values only "
+                                        "(sweep it with a grid of scenarios instead)",
+                                        var.key));
+    }
     var.lower = v.get_double("lower");
     var.upper = v.get_double("upper");
     var.log = v.get_bool("log", false);

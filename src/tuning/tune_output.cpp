@@ -141,7 +141,7 @@ std::string tune_scenarios_csv(const TuneJob& job, const TuneResult& r) {
 }
 
 std::string tuned_problem_yaml(const TuneJob& job, const Vec& x) {
-  std::string head = fmt::format("# {} with the values found by flexarm tune (job {}):\n", job.base.source, job.name);
+  std::string head = fmt::format("# {} with the values found by flexarm tune (job {}):\n", printable(job.base.source), printable(job.name));
   for (size_t i = 0; i < job.variables.size(); ++i)
     head += fmt::format("#   {} = {:.17g}\n", job.variables[i].key, x(static_cast<Eigen::Index>(i)));
   return head + to_yaml(with_problem_values(job.base, job.assignment(x)));

@@ -206,6 +206,14 @@ TEST(Hostile, TheMinorDefectsAreRefusedWithTheirReason) {
   }
   refused("identify " + (d / "log.csv").string() + " --modal 1 --inputs tau1 --outputs tau2,tau2", "given twice");
   refused("identify " + (d / "log.csv").string() + " --problem " + kPaper + " --estimate , --json", "is an option");
+  // A documented optional key on a problem that leaves it out is set; an unknown one still is not, naming
+  // the keys the reader knows there.
+  {
+    const CmdResult r = run(sim + "--set 'initial_state.q=[0.05, 0, 0, 0, 0, 0]' --out " + (d / "q").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(slurp(d / "q" / "problem.resolved.yaml").find("initial_state"), std::string::npos);
+    refused(sim + "--set plant.payload.mas=1", "allowed here: mass");
+  }
   // An escape sequence in a name is shown, not sent to the terminal.
   const CmdResult e = run(sim + "--set 'name=a\x1b[2Jb\x07' --out " + (d / "esc").string());
   EXPECT_EQ(e.code, 0) << e.out;

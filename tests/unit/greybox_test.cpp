@@ -324,6 +324,16 @@ TEST(GreyBoxAcceptance, EachCheckIsProvokedAloneAndNamesWhatFailed) {
   GreyBoxReport split = ok;
   split.halves[1].values(0) = split.halves[0].values(0) + 0.2;  // 7 sigma
   only(split, IdentifyStatus::kSplitInconsistent, "plant.links[0].EI: the record's halves give 2.9 and 3.1");
+  // A noise-free record (issue #31): sigma 1e-11, halves 1e-9 apart (3e-10 of the value) agree; 1e-5 of
+  // the value apart they do not, whatever the resolution floor.
+  GreyBoxReport clean = ok;
+  for (auto& h : clean.halves) h.sigma = Eigen::Vector2d(1e-11, 1e-11);
+  clean.halves[0].values(0) = 2.9;
+  clean.halves[1].values(0) = 2.9 + 1e-9;
+  clean.halves[1].values(1) = clean.halves[0].values(1);
+  EXPECT_TRUE(greybox_reasons(clean, keys, gm.parameters(), a).empty()) << greybox_reasons(clean, keys, gm.parameters(), a)[0].message;
+  clean.halves[1].values(0) = 2.9 * (1 + 1e-5);
+  only(clean, IdentifyStatus::kSplitInconsistent, "a resolution of 1e-06 of the value");
   GreyBoxReport starts = ok;
   starts.starts[1].cost = 1.005;  // within 1 % of the best, 20 sigma away in the payload
   only(starts, IdentifyStatus::kStartsDisagree, "start 1 ends at plant.payload.mass = 0.5");

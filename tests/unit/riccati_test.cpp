@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <chrono>
 #include <random>
 #include <regex>
 
@@ -596,6 +597,36 @@ TEST(RiccatiIpopt, DoubleIntegratorInBothTimeDomains) {
   ASSERT_TRUE(r.ok()) << r.message;
   const auto d = solve_riccati(p);
   FLEXARM_EXPECT_MATRIX_NEAR(r.X, d.X, 1e-9 * d.X.norm());
+}
+
+}  // namespace
+}  // namespace flexarm
+
+namespace flexarm {
+namespace {
+
+// Issue #31: an Ipopt method has a time bound (an n = 30 gain form ran for minutes). With a tiny bound it
+// ends not_converged, saying the bound was reached; never a hang.
+TEST(RiccatiIpopt, ARunStopsAtItsCpuTimeBoundAndSaysSo) {
+  std::mt19937 g(31);
+  std::normal_distribution<double> d;
+  const int n = 30, m = 3;
+  RiccatiProblem p;
+  p.A = Mat(n, n);
+  p.B = Mat(n, m);
+  for (int i = 0; i < n * n; ++i) p.A.data()[i] = d(g);
+  for (int i = 0; i < n * m; ++i) p.B.data()[i] = d(g);
+  p.Q = Mat::Identity(n, n);
+  p.R = Mat::Identity(m, m);
+  RiccatiOptions o;
+  o.method = RiccatiMethod::kIpoptGain;
+  o.ipopt_max_cpu_s = 0.05;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = solve_riccati(p, o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.status, RiccatiStatus::kNotConverged) << r.message;
+  EXPECT_NE(r.message.find("CPU-time bound"), std::string::npos) << r.message;
+  EXPECT_LT(s, 10.0);
 }
 
 }  // namespace

@@ -268,6 +268,9 @@ TEST(TuneJob, BadJobsAreRefusedWithFileLineKeyAndValue) {
       {kp0, "{key: \"controllers.ct_pid.kq[0]\", lower: 0.1, upper: 10}", "'controllers.ct_pid.kq' is not in the problem"},
       {kp0, "{key: \"controllers.ct_pid.kp[7]\", lower: 0.1, upper: 10}", "has no item [7]"},
       {kp0, "{key: \"controllers.ct_pid.inversion\", lower: 0.1, upper: 10}", "is not a number"},
+      // Issue #31: integer settings are not continuous variables.
+      {kp0, "{key: \"plant.links[0].modes\", lower: 1, upper: 4}", "'plant.links[0].modes' is an integer setting"},
+      {kp0, "{key: \"seed\", lower: 1, upper: 100}", "'seed' is an integer setting"},
       {kp0, "{key: \"controllers.ct_pid.kp[0]\", lower: 5, upper: 5}", "empty bounds: lower 5 is not below upper 5"},
       {kp0, "{key: \"controllers.ct_pid.kp[0]\", lower: 0, upper: 10, log: true}", "log scaling needs lower > 0"},
       {kp0, "{key: \"controllers.ct_pid.kp[0]\", lower: 0.1, upper: 10, initial: 20}", "initial value 20 is outside"},

@@ -28,7 +28,9 @@ struct IdentifyReason {
 /// The acceptance levels of the checks (summary.json states them).
 struct IdentifyAcceptance {
   double bound_rel{1e-6};        ///< at a bound: within this fraction of the parameter's scale
-  double split_sigmas{3.0};      ///< halves disagree: |a − b| / √(σa² + σb²) above this
+  double split_sigmas{3.0};      ///< halves disagree: |a − b| / √(σa² + σb² + (r·max|a|,|b|)²) above this,
+  double split_resolution_rel{1e-6};  ///<   r: halves this close agree whatever σ says (a noise-free
+                                      ///<   record's σ measures rounding and model error, ~1e-11)
   double start_sigmas{3.0};      ///< starts disagree: a start within start_cost_rel of the best cost
   double start_cost_rel{1e-2};   ///<   whose values differ from the best by more than start_sigmas σ
   double min_fit_percent{50.0};  ///< poor validation: any output's held-out FIT below this [%]

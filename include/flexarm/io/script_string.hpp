@@ -4,6 +4,7 @@
 /// problem, a job or a log can end a literal and become a command.
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace flexarm {
 
@@ -20,6 +21,14 @@ std::string script_text(std::string_view text);
 /// opens with it or holds two in a row, and a `"'"` desynchronises the scanner that expands @macros.
 /// Valid wherever gnuplot takes a string (titles, labels, legends, file names, print).
 std::string script_string(std::string_view text);
+
+/// script_text(text) as a YAML double-quoted scalar (`\\` and `\"` escaped): a name or path written
+/// into a generated YAML file (model.yaml, job.yaml) stays one value, whatever its commas, colons or
+/// brackets.
+std::string yaml_string(std::string_view text);
+
+/// Each item through yaml_string, as a YAML flow list: ["a", "b"].
+std::string yaml_list(const std::vector<std::string>& items);
 
 /// script_text(text) as an Octave/MATLAB single-quoted literal (`''` for one `'`, nothing else special).
 std::string octave_string(std::string_view text);

@@ -42,6 +42,7 @@ struct RiccatiOptions {
   int max_newton{60};          ///< Newton iterations (method newton) / refinement steps (at most 6 used)
   Mat K0;                      ///< stabilising initial gain for newton / ipopt (empty: computed)
   double residual_tol{1e-8};   ///< relative residual above which the result is not "ok"
+  double ipopt_max_cpu_s{30.0};  ///< CPU time of one Ipopt run (ipopt-p, ipopt-gain): then not_converged
 };
 
 enum class RiccatiStatus {
