@@ -235,11 +235,12 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       // The learned gain's distance to the optimum of the current payload; the payload steps marked.
       std::string marks;
       for (const auto& step : r.payload_steps) marks += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2\n", step);
-      add(r.name + "_convergence", header(png(r.name + "_convergence"), 900, 450) +
-                                        "set title 'rl\\_modal: scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)'\n"
-                                        "set xlabel 't [s]'\nset logscale y\n" + marks +
+      const std::string title =
+          r.name + ": scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)";
+      add(r.name + "_convergence", header(png(r.name + "_convergence"), 900, 450) + "set title " +
+                                        script_string(title) + "\nset xlabel 't [s]'\nset logscale y\nset format y '%.0e'\n" + marks +
                                         plot({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
-                                        "unset logscale y\nunset arrow\n");
+                                        "unset logscale y\nset format y\nunset arrow\n");
     }
     if (has(r, "rl_kp1")) {
       add(r.name + "_gains", header(png(r.name + "_gains"), 900, 450) +

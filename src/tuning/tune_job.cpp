@@ -80,14 +80,17 @@ void read_variables(const YamlReader& vr, TuneJob& job) {
     if (!seen.insert(var.key).second) v.child("key").fail(fmt::format("variable '{}' is given twice", var.key));
     const double base_value = located(v.child("key"), "", [&] { return problem_value(job.base, var.key); });
     // The search is continuous: a key the problem reads as an integer (modes, seed, ...) refuses a value
-    // between two integers, which is what every evaluation would give it.
-    try {
-      (void)with_problem_values(job.base, {{var.key, std::floor(base_value) + 0.5}});
-    } catch (const InputError& e) {
-      if (std::string(e.what()).find("must be a decimal integer") != std::string::npos)
-        v.child("key").fail(fmt::format("'{}' is an integer setting; the gain search varies continuous values only "
-                                        "(sweep it with a grid of scenarios instead)",
-                                        var.key));
+    // between two integers, which is what every evaluation would give it. Only an integral value can be
+    // an integer setting's, so the probe (a reload) is skipped for the others.
+    if (base_value == std::floor(base_value)) {
+      try {
+        (void)with_problem_values(job.base, {{var.key, base_value + 0.5}});
+      } catch (const InputError& e) {
+        if (std::string(e.what()).find("must be a decimal integer") != std::string::npos)
+          v.child("key").fail(fmt::format("'{}' is an integer setting; the gain search varies continuous values "
+                                          "only (sweep it with a grid of scenarios instead)",
+                                          var.key));
+      }
     }
     var.lower = v.get_double("lower");
     var.upper = v.get_double("upper");

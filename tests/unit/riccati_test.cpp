@@ -354,14 +354,20 @@ TEST(Riccati, ContinuousDiscountShiftsA) {
 // residual vanishes exactly: a known answer), with closed loop A - B B^T X = [-e -1; 1 -e], eigenvalues
 // -e +- i. For e > 0 X is the stabilising solution and must be reported, however small e; for e = 0
 // the closed loop is on the axis and no stabilising solution exists: the status must say so.
+/// CAREX 2.5 (Laub's H-infinity example) at margin e: closed loop -e +- i, X = [2 1; 1 1] for every e.
+RiccatiProblem laub_hinf(double e) {
+  RiccatiProblem p;
+  p.A = (Mat(2, 2) << 3 - e, 1, 4, 2 - e).finished();
+  p.B = (Mat(2, 1) << 1, 1).finished();
+  p.R = Mat::Identity(1, 1);
+  p.Q = (Mat(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+  return p;
+}
+
 TEST(Riccati, LaubHInfinityFamilyIsCertifiedDownToTinyMarginsAndRefusedOnTheAxis) {
   for (const double e : {1e-2, 1e-4, 1e-6, 1e-7, 0.0}) {
     SCOPED_TRACE(e);
-    RiccatiProblem p;
-    p.A = (Mat(2, 2) << 3 - e, 1, 4, 2 - e).finished();
-    p.B = (Mat(2, 1) << 1, 1).finished();
-    p.R = Mat::Identity(1, 1);
-    p.Q = (Mat(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+    const RiccatiProblem p = laub_hinf(e);
     const Mat X = (Mat(2, 2) << 2, 1, 1, 1).finished();
     ASSERT_LE(riccati_residual(p, X), 1e-15);
     const auto r = solve_riccati(p);
@@ -385,11 +391,7 @@ TEST(Riccati, RefinementFollowsTheForwardErrorEstimateNearTheAxis) {
   for (const int k : {7, 10, 14}) {
     const double e = std::ldexp(1.0, -k);
     SCOPED_TRACE(e);
-    RiccatiProblem p;
-    p.A = (Mat(2, 2) << 3 - e, 1, 4, 2 - e).finished();
-    p.B = (Mat(2, 1) << 1, 1).finished();
-    p.R = Mat::Identity(1, 1);
-    p.Q = (Mat(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+    const RiccatiProblem p = laub_hinf(e);
     const Mat X = (Mat(2, 2) << 2, 1, 1, 1).finished();
     const auto r = solve_riccati(p);
     ASSERT_TRUE(r.ok()) << r.message;
