@@ -195,6 +195,7 @@ TEST(Hostile, TheMinorDefectsAreRefusedWithTheirReason) {
   refused(sim + "--seed 010", "not a decimal integer");
   refused("simulate " + kPaper + " --no-plots --set 'run={controllers: [pd, pd]}'", "listed twice");
   refused("model " + kPaper + " --qdot 1e300,0,0,0,0,0", "overflows");
+  refused(sim + "--set 'name=a\n---\nb'", "a second YAML document");  // was cut to 'a' silently
   {
     std::ofstream(d / "late.csv") << "t,tau1,tau2\n2.0,0.1,0.0\n";
     refused(sim + "--torque " + (d / "late.csv").string(), "starts at t = 2");
