@@ -396,7 +396,13 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
                                                       a.controller, T),
                                           gains));
   }
-  j["figures"] = a.no_plots ? "skipped (--no-plots)" : plot_note.empty() ? "plots/bode.png" : plot_note;
+  if (a.no_plots) {
+    j["figures"] = "skipped (--no-plots)";
+  } else if (!plot_note.empty()) {
+    j["figures"] = plot_note;
+  } else {
+    j["figures"] = loop ? std::vector<std::string>{"plots/bode.png", "plots/loops.png"} : std::vector<std::string>{"plots/bode.png"};
+  }
   write_file_atomic(d / "summary.json", j.dump(2) + "\n");
   dir.commit();
   exit_code = stable ? kExitOk : kExitNotOk;

@@ -178,7 +178,8 @@ void add_riccati_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<RiccatiArgs>();
   CLI::App* sub = app.add_subcommand("riccati", "Solve a CARE/DARE (LQR): direct Schur/QZ, Newton, or Ipopt");
   sub->add_option("input", a->input, "JSON/YAML with A, B, Q, R (S, kind/collection/time_domain, discount optional)");
-  sub->add_option("--plant", a->plant, "Problem YAML: the arm linearised (Q = I, R = I)");
+  sub->add_option("--plant", a->plant, "Problem YAML: the CARE of the arm's continuous linearisation, with Q, R from its lqr key, else "
+                  "controllers.lqr's weights, else controllers.rl's");
   sub->add_option("--q,--linearize-at", a->at,
                   "Configuration q for --plant (nq values; zero deflections; --linearize-at is the old spelling)")
       ->delimiter(',');

@@ -119,7 +119,7 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   parallel_for(names.size(), workers, [&](size_t j) { one(order[j]); });
   const double sim_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_run_files(dir, p, runs, sim_wall);
-  std::string plot_note = "plots skipped (--no-plots)";
+  std::string plot_note = "skipped: --no-plots";
   double plot_wall = 0.0;
   if (!a.no_plots) {
     const auto t0 = std::chrono::steady_clock::now();

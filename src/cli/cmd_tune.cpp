@@ -313,7 +313,7 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   CLI::App* t = app.add_subcommand("tune", "Gain search with NLopt over the scenarios of a tuning job (problems/tune/)");
   t->add_option("job", a->job, "Tuning job YAML");
   add_out_option(t, a->resume, "Continue the interrupted run in this directory", "--resume");
-  t->add_option("--problem", a->problem, "Tune on this problem file instead of the job's problem:");
+  t->add_option("--problem", a->problem, "Tune on this problem file instead of the job's problem (its scenarios and variables apply to it)");
   add_set_option(t, a->sets, "the job's base problem (before its scenarios and variables)");
   t->add_option("--max-evaluations", a->max_evaluations, "Evaluations per start (replaces search.max_evaluations)")
       ->check(decimal_integer(1, 1000000000));

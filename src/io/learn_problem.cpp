@@ -196,6 +196,10 @@ void read_tlfm_modal_source(const YamlReader& root, const std::string& path, Lea
 
 LearnProblem load_learn_problem(const std::string& path) {
   const YamlReader root = YamlReader::load_file(path);
+  if (root.has("plant") && root.has("controllers"))
+    throw InputError(fmt::format("{}: this is an arm problem (plant, controllers); flexarm learn reads learning "
+                                 "problems (problems/learn/), whose tlfm: or tlfm_modal: source names an arm problem",
+                                 path));
   root.expect_map({"name", "tlfm", "tlfm_modal", "csv", "A", "B", "Q", "R", "time_domain", "discount", "discount_rate", "initial_gain_K0", "x0",
                    "sample_time", "learn",
                    // descriptive keys of ../shared/data/rl, accepted and ignored (data: see below)

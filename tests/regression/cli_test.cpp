@@ -1602,3 +1602,21 @@ TEST(Cli, ASecondWriterOfTheSameOutputIsRefused) {
 
 }  // namespace
 }  // namespace flexarm
+
+namespace {
+
+// Issue #35's messages, the first of them: learn given an arm problem says what it reads instead of
+// "unknown key"; linearize's summary lists every figure it drew (loops.png with a controller).
+TEST(Cli, LearnOnAnArmProblemAndLinearizeFiguresSayWhatTheyAre) {
+  const fs::path d = scratch("polish");
+  const CmdResult l = run("learn " + kSource + "/problems/paper.yaml --out " + (d / "learn").string());
+  EXPECT_EQ(l.code, 2) << l.out;
+  EXPECT_NE(l.out.find("this is an arm problem"), std::string::npos) << l.out;
+  const CmdResult r = run("linearize " + kSource + "/problems/paper.yaml --controller pd --out " + (d / "lin").string());
+  EXPECT_TRUE(r.code == 0 || r.code == 3) << r.out;
+  const auto j = nlohmann::json::parse(slurp(d / "lin" / "summary.json"));
+  EXPECT_EQ(j["figures"], nlohmann::json({"plots/bode.png", "plots/loops.png"})) << j["figures"];
+  for (const auto& f : j["figures"]) EXPECT_TRUE(fs::exists(d / "lin" / f.get<std::string>())) << f;
+}
+
+}  // namespace
