@@ -16,8 +16,9 @@
 namespace flexarm {
 namespace fs = std::filesystem;
 
-OutputLock::OutputLock(const fs::path& given) : path_(output_path(given.string()).string() + ".lock") {
+OutputLock::OutputLock(const fs::path& given) {
   const fs::path target = output_path(given.string());
+  path_ = target.string() + ".lock";
   std::error_code ec;
   if (const fs::path parent = fs::absolute(path_, ec).parent_path(); !parent.empty()) fs::create_directories(parent, ec);
   // O_NOFOLLOW: a symbolic link planted at <out>.lock (dangling or not) is refused, never followed to

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <string_view>
 
 namespace flexarm {
 
@@ -16,6 +17,10 @@ std::ifstream open_input(const std::string& path, const std::string& what, std::
 
 /// The whole file as text (through open_input), which must be valid UTF-8 (require_utf8).
 std::string read_input_text(const std::string& path, const std::string& what, std::uintmax_t max_bytes);
+
+/// The length of the well-formed UTF-8 sequence that starts at `text[i]` (RFC 3629: no overlong forms,
+/// no surrogates, nothing above U+10FFFF), 0 when none does.
+std::size_t utf8_sequence_length(std::string_view text, std::size_t i);
 
 /// @throws InputError "where:line:column: not valid UTF-8 (byte 0x..)" unless `text` is well-formed UTF-8
 /// (no overlong forms, no surrogates, nothing above U+10FFFF). Every name read from a file ends up in
