@@ -25,13 +25,13 @@ CLI::Option* add_out_option(CLI::App* sub, std::string& out, const std::string& 
   return sub->add_option(name, out, help)->transform(CLI::Validator(
       [](std::string& text) {
         try {
-          text = output_path(text, "the path").string();
+          text = output_path(text, "").string();
         } catch (const InputError& e) {
           return std::string(e.what());
         }
         return std::string();
       },
-      "DIR"));
+      ""))->type_name("DIR");
 }
 
 CLI::Validator name_list_item() {
@@ -41,7 +41,7 @@ CLI::Validator name_list_item() {
         if (item.front() == '-') return "'" + item + "' is an option, not a name";
         return std::string();
       },
-      "NAME,...");
+      "");
 }
 
 CLI::Validator decimal_integer(long long lo, long long hi) {
@@ -56,7 +56,7 @@ CLI::Validator decimal_integer(long long lo, long long hi) {
         if (errno == ERANGE || v < lo || v > hi) return fmt::format("{} is out of range: give {}", text, range);
         return std::string();
       },
-      "INT");
+      "");
 }
 
 Problem load_problem_with(const std::string& path, const std::vector<std::string>& sets) {

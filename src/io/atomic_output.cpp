@@ -56,12 +56,13 @@ ExistingOutputError::ExistingOutputError(fs::path p, bool not_folder)
       not_a_folder(not_folder) {}
 
 fs::path output_path(const std::string& text, const std::string& what) {
-  if (text.empty()) throw InputError(fmt::format("{}: an empty path", what));
+  const std::string named = what.empty() ? std::string() : what + " ";
+  if (text.empty()) throw InputError(named + "'': an empty path");
   fs::path p = fs::path(text).lexically_normal();
   while (!p.empty() && !p.has_filename() && p.has_parent_path() && p != p.root_path()) p = p.parent_path();
   const std::string last = p.filename().string();
   if (p.empty() || last.empty() || last == "." || last == "..")
-    throw InputError(fmt::format("{} '{}': names no folder of its own (give a new folder's path)", what,
+    throw InputError(fmt::format("{}'{}': names no folder of its own (give a new folder's path)", named,
                                  printable(text)));
   return p;
 }

@@ -63,8 +63,8 @@ class StagedDirectory {
 
 /// An output folder's path in the one spelling that every check, lock and rename uses: lexically
 /// normal, without a trailing separator ("DIR/", "DIR/." and "./DIR" are all "DIR"), so `--out DIR/` and
-/// `--out DIR` share one lock and one staging folder beside DIR. @throws InputError naming `what` and the
-/// text when it is empty or names no folder of its own (".", "..", a path ending in "..", "/").
+/// `--out DIR` share one lock and one staging folder beside DIR. @throws InputError naming `what` (when not
+/// empty) and the text when it is empty or names no folder of its own (".", "..", a path ending in "..", "/").
 std::filesystem::path output_path(const std::string& text, const std::string& what = "output folder");
 
 /// Checks an output folder before any work: @throws ExistingOutputError when `path` exists and is not a folder,
