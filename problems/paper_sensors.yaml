@@ -60,13 +60,14 @@ controllers:
   # error, 0.01 rad/s, 20 um tip deflection, 2 mm/s tip rate, 10 % of the torque limits (chosen by
   # measurement: the lowest tip vibration of all controllers with the best joint tracking we found, docs/LEARNING.md).
   lqr: {weights: vibration, scales: {joint_angle_deg: 0.5, tip_deflection: 2.0e-5, tip_rate: 0.002}}
-  # The same cost learned online on the true modal state, probing 0.2 % of the torque limits, starting
-  # from the joint PD above (as a 2 x 12 gain): identify (Ad, Bd) from the last 3 s by least squares,
-  # DARE, switch in if safe (docs/LEARNING.md). On the Kalman filter's estimate (state: estimate) the
-  # learner is noise-limited on this arm and, after the payload step, accepted marginally destabilising
-  # gains of the 38.7 Hz mode in our measurements (docs/LEARNING.md): not the main job's default.
-  rl_modal: {learner: identify_dare, window: 5.0, update_period: 0.5, probing: 0.05, K0: pd, state: estimate,
-             instruments: model}
+  # The same cost adapted online through the sensors: the payload learner (docs/LEARNING.md, "The payload
+  # learner") estimates the tip mass from the Kalman filter's innovations over the last 2 s (prediction
+  # error, with its Cramer-Rao bound), then solves the DARE and the filter at the estimate (indirect
+  # adaptive LQG), from the nominal LQR. Probing: a 0.3 Hz sinusoid on joint 2 of 0.25 % of its torque
+  # limit (RMS): the most information per unit tip vibration we measured (scripts/probing_tradeoff.py),
+  # at the amplitude that keeps the tip RMS within 1.5x the fixed LQR's.
+  rl_modal: {learner: payload, window: 2.0, update_period: 0.25, probing: 0.0025, probing_weights: [0, 1],
+             probing_frequency_hz: 0.3, K0: lqr, state: estimate}
 # Encoders (4096 counts/rev: quantisation std 4.43e-4 rad) and root strain gauges (1e-3 1/m, ASSUMED),
 # steady-state Kalman filter of the nominal sampled linearisation.
 sensors: {estimator: kalman, encoders: {noise: 4.43e-4}, strain: {noise: 1.0e-3}}

@@ -46,7 +46,7 @@ flexarm_area(learning
 flexarm_area(control
   SOURCES control/trajectory.cpp control/controller.cpp control/computed_torque.cpp control/slotine_li.cpp
           control/actor_critic.cpp control/arm_lqr.cpp control/sensors.cpp control/state_estimator.cpp
-          control/modal_lqr.cpp control/modal_rl.cpp
+          control/modal_lqr.cpp control/modal_rl.cpp control/payload_estimator.cpp
   PUBLIC flexarm_model flexarm_learning)
 
 flexarm_area(simulation

@@ -49,6 +49,7 @@ flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
              SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord GreyBoxFit.SchurSolversReachTheDenseOptimum
                   Issue15/GreyBoxAccuracy.*)
 flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
+flexarm_test(payload_estimator_test LABEL unit SOURCES unit/payload_estimator_test.cpp)
 flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
                   Cli.IdentifyGreyBoxSaysWhyAFitIsNotToBeTrusted

@@ -15,6 +15,19 @@ const char* to_string(ModalLearner l) {
   switch (l) {
     case ModalLearner::kIdentifyDare: return "identify_dare";
     case ModalLearner::kQLearning: return "q_learning";
+    case ModalLearner::kPayload: return "payload";
+  }
+  return "?";
+}
+
+const char* modal_refusal_name(int code) {
+  switch (code) {
+    case 0: return "accepted";
+    case 1: return "not enough information in the window";
+    case 2: return "the estimate or its DARE failed";
+    case 3: return "does not stabilise the identified models";
+    case 4: return "no improvement beyond the estimate's uncertainty";
+    case 5: return "the identified model contradicts the data";
   }
   return "?";
 }
@@ -47,7 +60,7 @@ ModalRL::ModalRL(const ArmModel& model, const ArmLqr& design, Mat K0, std::uniqu
   FLEXARM_CHECK(design_.T > 0 && !design_.hold_integrated, "ModalRL: the design must carry the sampled stage cost");
   FLEXARM_CHECK(opt_.window > 0 && opt_.update_period > 0, "ModalRL: window and update period");
   limits_ = Vec2(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1));
-  probing_std_ = opt_.probing * limits_;
+  probing_std_ = opt_.probing * limits_.cwiseProduct(opt_.probing_weights);
   Sigma_ = design_.weights.x_scale.cwiseAbs2().asDiagonal();
   per_block_ = std::max(1L, std::lround(opt_.update_period / design_.T));
   blocks_ = std::max(2L, std::lround(opt_.window / opt_.update_period));
@@ -86,6 +99,18 @@ ModalRL::ModalRL(const ArmModel& model, const ArmLqr& design, Mat K0, std::uniqu
   for (const char* which : {"K", "Kstar"})
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < nx; ++j) updates_.columns.push_back(fmt::format("{}{}_{}", which, i + 1, j + 1));
+  for (const char* c : {"payload_estimate", "payload_sigma", "gain_sigma", "chi2", "payload_sigma_data", "payload_belief",
+                        "payload_belief_sigma"}) updates_.columns.push_back(c);
+  if (opt_.learner == ModalLearner::kPayload) {
+    FLEXARM_CHECK(!estimator_->ideal(), "ModalRL: the payload learner estimates from the sensors' filter");
+    PayloadEstimatorOptions po;
+    po.mass_min = opt_.payload_min;
+    po.mass_max = opt_.payload_max;
+    po.window = std::max(20L, std::lround(opt_.window / design_.T));
+    po.burn = std::min(100L, po.window / 10);
+    payload_ = std::make_unique<PayloadEstimator>(model, design_, *estimator_, po);
+    tracker_ = PayloadTracker(opt_.window, 3.0);
+  }
   reset();
 }
 
@@ -119,6 +144,50 @@ void ModalRL::reset() {
   updates_.rows.clear();
   reasons_.clear();
   t_now_ = 0.0;
+  if (payload_) payload_->clear();
+  m_guess_ = model_.nominal_inertia().payload.mass;
+  m_force_ = kNaN;
+  last_mass_ = last_sigma_ = last_gain_sigma_ = last_chi2_ = last_sigma_data_ = last_belief_ = last_belief_sigma_ = kNaN;
+  tracker_.reset();
+  probe_state_.setZero();
+  if (opt_.probing_frequency_hz > 0) {
+    std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
+    probe_phase_ = Vec2::Constant(phase(rng_));  // one phase: the weights' signs set the torque direction
+  }
+  probe_x_ = Vec::Zero(design_.x_lin.size());
+  sum_tip2_probe_.setZero();
+  sum_tip2_.setZero();
+  sum_tau2_probe_.setZero();
+  sum_tau2_.setZero();
+  cost_samples_ = 0;
+}
+
+Vec2 ModalRL::draw_probe() {
+  if (opt_.probing_frequency_hz > 0) {
+    const double wt = 2.0 * M_PI * opt_.probing_frequency_hz * t_now_;
+    return std::sqrt(2.0) * probing_std_.cwiseProduct(Vec2(std::sin(wt + probe_phase_(0)), std::sin(wt + probe_phase_(1))));
+  }
+  Vec2 w;
+  for (int i = 0; i < 2; ++i) w(i) = normal_(rng_);
+  if (opt_.probing_cutoff_hz > 0) {
+    // First-order low-pass with unit stationary variance: n_k = a n_k-1 + sqrt(1 - a^2) w_k.
+    const double a = std::exp(-2.0 * M_PI * opt_.probing_cutoff_hz * design_.T);
+    probe_state_ = a * probe_state_ + std::sqrt(1.0 - a * a) * w;
+    w = probe_state_;
+  }
+  return probing_std_.cwiseProduct(w);
+}
+
+ProbingCost ModalRL::probing_cost() const {
+  ProbingCost c;
+  c.samples = cost_samples_;
+  if (cost_samples_ == 0) return c;
+  const double n = static_cast<double>(cost_samples_);
+  c.tip_rms = (sum_tip2_probe_ / n).cwiseSqrt();
+  c.tip_total_rms = (sum_tip2_ / n).cwiseSqrt();
+  c.torque_rms = (sum_tau2_probe_ / n).cwiseSqrt();
+  c.torque_total_rms = (sum_tau2_ / n).cwiseSqrt();
+  return c;
 }
 
 Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointReference& ref, double /*dt*/) {
@@ -127,42 +196,36 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   const Vec dx = xhat_ - design_.x_lin;
   const int nx = static_cast<int>(dx.size());
   if (have_prev_) {
-    Vec z(nx + 3), zeta(nx + 3);
-    z << dx_prev_, u_prev_, 1.0;
-    if (opt_.model_instruments) {
-      zeta << aux_x_, aux_u_, 1.0;
-    } else {
-      zeta = z;
-    }
-    window_.add(z, zeta, dx);
-    if (opt_.learner == ModalLearner::kQLearning) {
-      xs_.push_back(dx_prev_);
-      us_.push_back(u_prev_);
-      aux_xs_.push_back(aux_x_);
-      aux_us_.push_back(aux_u_);
-      const size_t keep = static_cast<size_t>(per_block_ * blocks_) + 1;
-      if (xs_.size() > keep) {
-        xs_.pop_front();
-        us_.pop_front();
-        aux_xs_.pop_front();
-        aux_us_.pop_front();
-      }
-    }
-    if (opt_.model_instruments) aux_x_ = aux_Ad_ * aux_x_ + aux_Bd_ * aux_u_;  // the instrument model at this sample
+    if (!payload_) record_transition(dx);
     ++samples_;
     if (opt_.learn && samples_ % per_block_ == 0) {
-      window_.close_block();
-      if (window_.full()) propose(t);
+      if (payload_) {
+        if (payload_->ready()) propose_payload(t);
+      } else {
+        window_.close_block();
+        if (window_.full()) propose(t);
+      }
     }
   }
   const Vec2 tau_ff = ff_.evaluate(ref, x_ref_);
   Vec2 tau = tau_ff - K_ * (xhat_ - x_ref_);
-  Vec2 probe;
-  for (int i = 0; i < 2; ++i) probe(i) = probing_std_(i) * normal_(rng_);
+  const Vec2 probe = draw_probe();
   tau += probe;
   // The instrument model's torque: the same law on its own state, the same probing.
-  aux_u_ = (tau_ff - K_ * (aux_x_ + design_.x_lin - x_ref_) + probe).cwiseMax(-limits_).cwiseMin(limits_);
+  if (!payload_)
+    aux_u_ = (tau_ff - K_ * (aux_x_ + design_.x_lin - x_ref_) + probe).cwiseMax(-limits_).cwiseMin(limits_);
   const Vec2 applied = tau.cwiseMax(-limits_).cwiseMin(limits_);
+  // What the probe alone moves: its response through the sampled loop with the gain in force.
+  const Vec2 probe_tau = probe - K_ * probe_x_;
+  const Vec2 tip_probe = model_.tip_deflections(probe_x_.head(model_.nq()));
+  const Vec2 tip_true = model_.tip_deflections(x.head(model_.nq()));
+  sum_tip2_probe_ += tip_probe.cwiseAbs2();
+  sum_tip2_ += tip_true.cwiseAbs2();
+  sum_tau2_probe_ += probe_tau.cwiseAbs2();
+  sum_tau2_ += applied.cwiseAbs2();
+  ++cost_samples_;
+  probe_x_ = design_.sampled.Ad * probe_x_ + design_.sampled.Bd * probe_tau;
+  if (payload_) payload_->add(estimator_->measurement(), estimator_->prior(), applied);
   estimator_->predict(applied);
   if (opt_.record) {
     rec_x_.push_back(dx);
@@ -171,7 +234,105 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   dx_prev_ = dx;
   u_prev_ = applied;
   have_prev_ = true;
+  (void)nx;
   return tau;
+}
+
+void ModalRL::record_transition(const Vec& dx) {
+  const int nx = static_cast<int>(dx.size());
+  Vec z(nx + 3), zeta(nx + 3);
+  z << dx_prev_, u_prev_, 1.0;
+  if (opt_.model_instruments) {
+    zeta << aux_x_, aux_u_, 1.0;
+  } else {
+    zeta = z;
+  }
+  window_.add(z, zeta, dx);
+  if (opt_.learner == ModalLearner::kQLearning) {
+    xs_.push_back(dx_prev_);
+    us_.push_back(u_prev_);
+    aux_xs_.push_back(aux_x_);
+    aux_us_.push_back(aux_u_);
+    const size_t keep = static_cast<size_t>(per_block_ * blocks_) + 1;
+    if (xs_.size() > keep) {
+      xs_.pop_front();
+      us_.pop_front();
+      aux_xs_.pop_front();
+      aux_us_.pop_front();
+    }
+  }
+  if (opt_.model_instruments) aux_x_ = aux_Ad_ * aux_x_ + aux_Bd_ * aux_u_;  // the instrument model at this sample
+}
+
+void ModalRL::propose_payload(double t) {
+  propose_start_ = std::chrono::steady_clock::now();
+  const ModalReference& ref = reference_at(t);
+  const Mat none;
+  const PayloadEstimate e = payload_->estimate(m_guess_);
+  last_mass_ = e.mass;
+  last_sigma_ = e.sigma;
+  last_chi2_ = e.chi2;
+  last_sigma_data_ = e.sigma_data;
+  last_gain_sigma_ = kNaN;
+  if (!e.ok())
+    return log(t, 2, e.samples, kNaN, none, none, kNaN, kNaN, kNaN, ref,
+               fmt::format("payload estimate {}: {}", to_string(e.status), e.message));
+  m_guess_ = e.mass;
+  // The window estimate's uncertainty from the data (the sandwich); the Cramer-Rao bound of the filter's
+  // noise model (e.sigma) when the data cannot say. The belief combines the windows (PayloadTracker).
+  const double sigma_window = std::isfinite(e.sigma_data) && e.sigma_data > 0 ? e.sigma_data : e.sigma;
+  const PayloadBelief belief = tracker_.update(t, e.mass, sigma_window);
+  last_belief_ = belief.mass;
+  last_belief_sigma_ = belief.sigma;
+  const double mass = belief.mass, sigma = belief.sigma;
+  const Vec q_lin = design_.x_lin.head(model_.nq());
+  auto design_at = [&](double m) {
+    return design_arm_lqr(model_, model_.inertia_terms(payload_->payload(m)), q_lin, design_.weights, design_.T,
+                          design_.hold_integrated);
+  };
+  const ArmLqr d = design_at(mass);
+  if (!d.ok())
+    return log(t, 2, e.samples, kNaN, none, none, kNaN, kNaN, kNaN, ref,
+               fmt::format("DARE at the estimated payload {:.6g} kg: {}: {}", mass, to_string(d.status), d.message));
+  // The gain's uncertainty: what one sigma of the payload moves it by.
+  const ArmLqr d1 = design_at(std::min(mass + sigma, opt_.payload_max));
+  last_gain_sigma_ = d1.ok() ? scaled_gain_error(d1.K, d.K, design_.weights) : kNaN;
+  if (!(last_gain_sigma_ <= opt_.max_gain_sigma))
+    return log(t, 1, e.samples, kNaN, d.K, d.P, kNaN, kNaN, kNaN, ref,
+               fmt::format("the data's information is too small: payload {:.4g} +- {:.2g} kg moves the gain by "
+                           "{:.2g} (scaled), above max_gain_sigma {:.2g}",
+                           mass, sigma, last_gain_sigma_, opt_.max_gain_sigma));
+  // Switch only on evidence: a payload change beyond 2 sigma of the estimate.
+  if (std::isfinite(m_force_)) {
+    if (std::abs(mass - m_force_) < 2.0 * sigma)
+      return log(t, 4, e.samples, kNaN, d.K, d.P, kNaN, kNaN, kNaN, ref,
+                 fmt::format("the estimate {:.4g} +- {:.2g} kg is no significant change from the payload in force {:.4g} kg",
+                             mass, sigma, m_force_));
+  }
+  // The LQG loop with the filter at the estimate: stable at the estimate, and over the models within
+  // 3 sigma stable or no less stable than the loop in force (do no harm: the arm may sit anywhere there).
+  StateEstimator filter = *estimator_;
+  if (!filter.set_model(d.sampled.Ad, d.sampled.Bd))
+    return log(t, 2, e.samples, kNaN, d.K, d.P, kNaN, kNaN, kNaN, ref,
+               fmt::format("the Kalman filter at the estimated payload {:.6g} kg has no steady state", mass));
+  const ArmLqr& at = payload_->model_at(mass);
+  const double rho = closed_loop_radius(at.sampled.Ad, at.sampled.Bd, d.K, filter);
+  double rho_new = rho, rho_kept = 0.0;
+  for (double m : {mass - 3.0 * sigma, mass + 3.0 * sigma}) {
+    const ArmLqr& s = payload_->model_at(std::clamp(m, opt_.payload_min, opt_.payload_max));
+    rho_new = std::max(rho_new, closed_loop_radius(s.sampled.Ad, s.sampled.Bd, d.K, filter));
+    rho_kept = std::max(rho_kept, closed_loop_radius(s.sampled.Ad, s.sampled.Bd, K_, *estimator_));
+  }
+  if (!(rho < 1.0) || !(rho_new < 1.0 || rho_new <= rho_kept))
+    return log(t, 3, e.samples, kNaN, d.K, d.P, std::max(rho, rho_new), kNaN, kNaN, ref,
+               fmt::format("the LQG loop at the estimate {:.4g} kg is unstable there or within 3 sigma, and less stable "
+                           "there than the loop in force (spectral radius {:.9g} at the estimate, {:.9g} against {:.9g} kept)",
+                           mass, rho, rho_new, rho_kept));
+  estimator_->set_model(d.sampled.Ad, d.sampled.Bd);  // the report's rho_physics is then the new loop's
+  log(t, 0, e.samples, kNaN, d.K, d.P, rho, kNaN, kNaN, ref);
+  K_ = d.K;
+  ++accepted_;
+  m_force_ = mass;
 }
 
 void ModalRL::propose(double t) {
@@ -289,6 +450,8 @@ void ModalRL::log(double t, int code, long samples, double condition, const Mat&
   for (const Mat* M : {&K_new, &ref.K})
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < nx; ++j) row.push_back(M->size() ? (*M)(i, j) : kNaN);
+  for (double v : {last_mass_, last_sigma_, last_gain_sigma_, last_chi2_, last_sigma_data_, last_belief_, last_belief_sigma_})
+    row.push_back(v);
   updates_.rows.push_back(std::move(row));
 }
 

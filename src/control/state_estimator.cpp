@@ -27,7 +27,12 @@ StateEstimator::StateEstimator(const ArmModel& model, const SensorSpec& spec, co
   reset();
 }
 
-bool StateEstimator::design(const Mat& Ad, const Mat& Bd, std::string& why) {
+bool StateEstimator::filter_for(const Mat& Ad, const Mat& /*Bd*/, Mat& L, Mat& S, std::string& why) const {
+  Mat P;
+  return solve_filter(Ad, P, L, S, why);
+}
+
+bool StateEstimator::solve_filter(const Mat& Ad, Mat& P, Mat& L, Mat& S, std::string& why) const {
   RiccatiProblem p;
   p.domain = TimeDomain::kDiscrete;
   p.A = Ad.transpose();
@@ -39,11 +44,19 @@ bool StateEstimator::design(const Mat& Ad, const Mat& Bd, std::string& why) {
     why = fmt::format("{}: {}", to_string(r.status), r.message);
     return false;
   }
+  P = r.X;
+  S = sensors_.C * P * sensors_.C.transpose() + Mat(p.R);
+  L = P * sensors_.C.transpose() * S.inverse();
+  return true;
+}
+
+bool StateEstimator::design(const Mat& Ad, const Mat& Bd, std::string& why) {
+  Mat P, L, S;
+  if (!solve_filter(Ad, P, L, S, why)) return false;
   Ad_ = Ad;
   Bd_ = Bd;
-  P_ = r.X;
-  const Mat S = sensors_.C * P_ * sensors_.C.transpose() + Mat(p.R);
-  L_ = P_ * sensors_.C.transpose() * S.inverse();
+  P_ = std::move(P);
+  L_ = std::move(L);
   return true;
 }
 

@@ -106,6 +106,18 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
     }
     if (run.gain.size()) c["final_gain"] = json_rows(run.gain);
     if (!run.design_json.empty()) c["design"] = {{"file", run.name + "_design.json"}};
+    if (run.probing) {
+      const ProbingCost& pc = *run.probing;
+      auto v2 = [](const Vec2& v) { return nlohmann::json::array({json_number(v(0)), json_number(v(1))}); };
+      auto share = [](const Vec2& part, const Vec2& total) { return Vec2(part.cwiseAbs2().cwiseQuotient(total.cwiseAbs2())); };
+      c["probing"] = {{"tip_rms", v2(pc.tip_rms)},
+                      {"tip_total_rms", v2(pc.tip_total_rms)},
+                      {"tip_variance_share", v2(share(pc.tip_rms, pc.tip_total_rms))},
+                      {"torque_rms", v2(pc.torque_rms)},
+                      {"torque_total_rms", v2(pc.torque_total_rms)},
+                      {"torque_variance_share", v2(share(pc.torque_rms, pc.torque_total_rms))},
+                      {"method", "the probe's response through the sampled loop with the gain in force"}};
+    }
     c["warnings"] = run.warnings;
     j["controllers"][run.name] = c;
   }
@@ -199,6 +211,16 @@ std::string comparison_table(const std::vector<ControllerRun>& runs) {
                        r.name, w, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
                        m.e2.max_abs, m.tip_defl1.rms, m.tip_defl2.rms, m.tau1.max_abs, m.tau2.max_abs,
                        r.result.wall_time_s);
+  }
+  for (const auto& r : runs) {
+    if (!r.probing || r.probing->samples == 0) continue;
+    const ProbingCost& pc = *r.probing;
+    auto pct = [](double part, double total) { return total > 0 ? 100.0 * part * part / (total * total) : NAN; };
+    out += fmt::format("{} probing: rms w1e {:.3e} m, w2e {:.3e} m ({:.0f} %, {:.0f} % of the tip variance); "
+                       "rms t1 {:.3g} N m, t2 {:.3g} N m ({:.0f} %, {:.0f} % of the torque's mean square)\n",
+                       r.name, pc.tip_rms(0), pc.tip_rms(1), pct(pc.tip_rms(0), pc.tip_total_rms(0)),
+                       pct(pc.tip_rms(1), pc.tip_total_rms(1)), pc.torque_rms(0), pc.torque_rms(1),
+                       pct(pc.torque_rms(0), pc.torque_total_rms(0)), pct(pc.torque_rms(1), pc.torque_total_rms(1)));
   }
   if (!runs.empty() && runs.front().metrics.move) {
     auto f = [](const std::optional<double>& v, const char* fmt_) {

@@ -312,10 +312,26 @@ TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
   EXPECT_NE(msg.find("not observable"), std::string::npos) << msg;
   EXPECT_NE(msg.find("rigid-body"), std::string::npos) << msg;
   // An initial gain beyond joint 2's sampled-data limit.
-  msg = refusal(with("pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}", "pd: {kp: [8.0, 0.5], kd: [3.0, 2.0]}", "paper_sensors.yaml"),
-                "rl_modal");
+  Problem fast_pd = with("pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}", "pd: {kp: [8.0, 0.5], kd: [3.0, 2.0]}", "paper_sensors.yaml");
+  fast_pd.controllers.rl_modal.K0 = "pd";
+  msg = refusal(fast_pd, "rl_modal");
   EXPECT_NE(msg.find("controllers.rl_modal.K0"), std::string::npos) << msg;
   EXPECT_NE(msg.find("does not stabilise"), std::string::npos) << msg;
+  // The payload learner estimates from the sensors; its range and probe are checked where they are read.
+  const std::string rl_modal_line = "K0: lqr, state: estimate}";
+  msg = "";
+  try {
+    with(rl_modal_line, "K0: lqr, state: true}", "paper_sensors.yaml");
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("controllers.rl_modal.learner"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("state: estimate"), std::string::npos) << msg;
+  for (const char* bad : {"K0: lqr, state: estimate, payload_range: [0.5, 0.2]}",
+                          "K0: lqr, state: estimate, probing_frequency_hz: 500}",
+                          "K0: lqr, state: estimate, probing_cutoff_hz: 10}",
+                          "K0: lqr, state: estimate, probing_weights: [0, 0]}"})
+    EXPECT_THROW(with(rl_modal_line, bad, "paper_sensors.yaml"), InputError) << bad;
   // A window shorter than two updates cannot be split.
   EXPECT_THROW(with("window: 3.0, update_period: 0.5", "window: 0.5, update_period: 0.5"), InputError);
 }

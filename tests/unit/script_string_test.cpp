@@ -26,7 +26,7 @@ TEST(ScriptString, KnownAnswers) {
   EXPECT_EQ(script_text("a\nb\r\x1b[31m\x07"), "a?b??[31m?");
   EXPECT_EQ(script_text(std::string("n\0ul", 4)), "n?ul");
   EXPECT_EQ(script_text("\xc3\xa9t\xc3\xa9 \xe2\x82\xac"), "\xc3\xa9t\xc3\xa9 \xe2\x82\xac");  // UTF-8 kept
-  EXPECT_EQ(script_text("\xff\xc3(\xed\xa0\x80\xf4\x90\x80\x80"), "??(???????");  // not UTF-8: '?' a byte
+  EXPECT_EQ(script_text("\xff\xc3(\xed\xa0\x80\xf4\x90\x80\x80"), "?" "?(???????");  // not UTF-8: '?' a byte
   EXPECT_EQ(script_string("tip [m]"), "'tip [m]'");
   EXPECT_EQ(script_string("it's"), "('it'.sprintf('%c',39).'s')");
   EXPECT_EQ(script_string(""), "''");

@@ -11,7 +11,12 @@
 ///  * q_learning: model-free policy iteration on the same transitions (Bradtke et al.: Q(x, u) =
 ///    z^T H z, learning/learners.hpp) in the scaled coordinates of the LQR weights, from the current gain;
 ///    with model instruments, each evaluation is solved with the instrument model's TD rows as
-///    instrumental variables.
+///    instrumental variables;
+///  * payload: the indirect adaptive LQG — the tip mass estimated from the Kalman filter's innovations
+///    over the window (control/payload_estimator.hpp, with its Cramér–Rao bound), then the DARE and the
+///    Kalman filter at the estimate. A gain is switched in when its 1-sigma uncertainty (the gain at
+///    m^ + sigma against the gain at m^, scaled) is below max_gain_sigma, the estimate differs from the
+///    one in force by more than 2 sigma, and the LQG loop with the new filter is stable at m^ and m^ +- 3 sigma.
 /// The stage cost T (x^T Q x + u^T R u) is the one computable from the samples; the reference it is
 /// judged against, K*, is the DARE of the physics linearisation at the *current true payload* with the
 /// same cost (the payload schedule is given to the controller for this report only; it never acts on it).
@@ -23,6 +28,8 @@
 /// Every proposal is logged in updates(): refusal code 0 accepted, 1 fit refused (excitation), 2 DARE or
 /// learner failed, 3 does not stabilise the identified models, 4 improvement not above the split spread,
 /// 5 the identified model contradicts the data (the gain in force, which kept the arm stable, is unstable on it).
+/// The payload learner uses 1 (the window's information too small for the gain), 2 (estimate or DARE
+/// failed), 3 (LQG loop unstable within 3 sigma) and 4 (estimate within 2 sigma of the one in force).
 #include <chrono>
 #include <deque>
 #include <memory>
@@ -32,6 +39,7 @@
 #include "flexarm/control/arm_lqr.hpp"
 #include "flexarm/control/controller.hpp"
 #include "flexarm/control/modal_lqr.hpp"
+#include "flexarm/control/payload_estimator.hpp"
 #include "flexarm/control/state_estimator.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/learning/transition_fit.hpp"
@@ -39,8 +47,10 @@
 
 namespace flexarm {
 
-enum class ModalLearner { kIdentifyDare, kQLearning };
+enum class ModalLearner { kIdentifyDare, kQLearning, kPayload };
 const char* to_string(ModalLearner l);
+/// The kind of refusal of updates()'s `refusal` code (1..5), in words without numbers.
+const char* modal_refusal_name(int code);
 
 struct ModalRlOptions {
   ModalLearner learner{ModalLearner::kIdentifyDare};
@@ -56,12 +66,31 @@ struct ModalRlOptions {
   bool model_instruments{true};
   double max_condition{1e7};  ///< identification refused above this regression condition
   int q_iterations{10};       ///< q_learning: policy iterations per proposal
+  double payload_min{0.0};    ///< payload: the mass range searched [kg]
+  double payload_max{2.0};
+  double max_gain_sigma{0.05};  ///< payload: the largest 1-sigma gain uncertainty (scaled) switched in
+  /// Probing spectrum: white, or through a first-order low-pass at this corner [Hz] (0: white), its
+  /// std kept at `probing` (input design: energy where the payload moves the response, not in the
+  /// high mode the LQR cannot damp).
+  double probing_cutoff_hz{0.0};
+  /// > 0: the probe is a sinusoid at this frequency [Hz] (RMS `probing`, seeded phase per joint)
+  /// instead of noise: all its power where the information per unit tip vibration is largest.
+  double probing_frequency_hz{0.0};
+  Vec2 probing_weights{1.0, 1.0};  ///< per joint, multiplying `probing` (a sinusoid: the sign sets the phase)
   bool learn{true};           ///< false: keep K0 (with probing), e.g. to record data
   bool record{false};         ///< keep every sample's x^ - x_lin and applied torque (recorded_*())
   std::uint64_t seed{1};
 };
 
 /// The optimum the learner is judged against, for one payload.
+/// What the probing costs: the response of the loop's linearisation (Ad - Bd K in force, the filter
+/// knowing the probe) to the probe alone, against the run's totals (true tip deflections, applied torque).
+struct ProbingCost {
+  Vec2 tip_rms{Vec2::Zero()}, tip_total_rms{Vec2::Zero()};        ///< [m]
+  Vec2 torque_rms{Vec2::Zero()}, torque_total_rms{Vec2::Zero()};  ///< [N m]: probe + the feedback's reaction
+  long samples{0};
+};
+
 struct ModalReference {
   double t_from{0.0};
   double payload_mass{0.0};
@@ -91,6 +120,7 @@ class ModalRL final : public Controller {
   const ModalReference& reference_at(double t) const;
   int accepted() const { return accepted_; }
   const ModalRlOptions& options() const { return opt_; }
+  ProbingCost probing_cost() const;
   /// The nominal sampled model and cost it starts from (K of it is not used: the gain starts at K0).
   const ArmLqr& design() const { return design_; }
   const StateEstimator& estimator() const { return *estimator_; }
@@ -105,6 +135,9 @@ class ModalRL final : public Controller {
 
  private:
   void propose(double t);
+  void propose_payload(double t);
+  void record_transition(const Vec& dx);
+  Vec2 draw_probe();
   void log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new, double rho_id,
            double improvement, double spread, const ModalReference& ref, std::string reason = {});
 
@@ -126,6 +159,15 @@ class ModalRL final : public Controller {
   long per_block_{1}, blocks_{2}, samples_{0};
   bool have_prev_{false};
   Vec dx_prev_, u_prev_, x_ref_, xhat_;
+  std::unique_ptr<PayloadEstimator> payload_;
+  double m_guess_{NAN}, m_force_{NAN};
+  double last_mass_{NAN}, last_sigma_{NAN}, last_gain_sigma_{NAN}, last_chi2_{NAN}, last_sigma_data_{NAN};
+  double last_belief_{NAN}, last_belief_sigma_{NAN};
+  PayloadTracker tracker_{1.0, 3.0};
+  Vec2 probe_state_{Vec2::Zero()}, probe_phase_{Vec2::Zero()};
+  Vec probe_x_;  ///< the probe's response (deviation), on the nominal sampled model
+  Vec2 sum_tip2_probe_{Vec2::Zero()}, sum_tip2_{Vec2::Zero()}, sum_tau2_probe_{Vec2::Zero()}, sum_tau2_{Vec2::Zero()};
+  long cost_samples_{0};
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   int accepted_{0};

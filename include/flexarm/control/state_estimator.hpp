@@ -34,6 +34,13 @@ class StateEstimator {
   void predict(const Vec2& tau);
   /// Replaces the filter's model (and re-solves its DARE); false (model unchanged) if that fails.
   bool set_model(const Mat& Ad, const Mat& Bd);
+  /// The steady-state filter this estimator would run on the model (Ad, Bd) (its sensors and noise
+  /// covariances): gain L and innovation covariance S = C P C^T + V; false with the reason if its DARE fails.
+  bool filter_for(const Mat& Ad, const Mat& Bd, Mat& L, Mat& S, std::string& why) const;
+  /// The last update's measurement y (deviations from the expansion point; empty when ideal).
+  const Vec& measurement() const { return y_; }
+  /// The last update's prior x^_k|k-1 (deviation from the expansion point), before the correction.
+  const Vec& prior() const { return xprior_; }
   bool ideal() const { return spec_.ideal(); }
   const SensorModel& sensors() const { return sensors_; }
   const Mat& gain() const { return L_; }
@@ -46,6 +53,7 @@ class StateEstimator {
 
  private:
   bool design(const Mat& Ad, const Mat& Bd, std::string& why);
+  bool solve_filter(const Mat& Ad, Mat& P, Mat& L, Mat& S, std::string& why) const;
   SensorSpec spec_;
   SensorModel sensors_;
   Mat Ad_, Bd_, W_, L_, P_;

@@ -59,7 +59,7 @@ struct LqrSpec {
 };
 /// The online learner on the modal state (control/modal_rl.hpp).
 struct RlModalSpec {
-  std::string learner{"identify_dare"};  ///< identify_dare | q_learning
+  std::string learner{"identify_dare"};  ///< identify_dare | q_learning | payload
   double window{3.0};                    ///< [s]
   double update_period{0.5};             ///< [s]
   double probing{0.02};                  ///< probing std / torque limit
@@ -69,6 +69,11 @@ struct RlModalSpec {
   std::string K0{"pd"};                  ///< pd (controllers.pd's gains as a 2 x 2nq joint PD) | paper (LQR of the paper weights)
   long q_iterations{10};
   double max_condition{1e7};
+  std::array<double, 2> payload_range{0.0, 2.0};  ///< payload: the tip masses searched [kg]
+  double max_gain_sigma{0.05};                    ///< payload: largest 1-sigma gain uncertainty switched in
+  double probing_cutoff_hz{0.0};                  ///< 0: white probing, else a first-order low-pass corner
+  std::array<double, 2> probing_weights{1.0, 1.0};  ///< per joint, multiplying probing
+  double probing_frequency_hz{0.0};               ///< > 0: a sinusoidal probe at this frequency
 };
 /// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
 struct ControllersSpec {

@@ -2,12 +2,14 @@
 /// @file What a run writes into its directory: one CSV log per controller (`<name>.csv`), the RL
 /// controller's policy updates (`rl_updates.csv`), `summary.json` with the metrics table,
 /// `problem.resolved.yaml`, `versions.json`, and (io/plots) the figures.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "flexarm/control/arm_lqr.hpp"
 #include "flexarm/control/controller.hpp"
 #include "flexarm/control/state_estimator.hpp"
+#include "flexarm/control/modal_rl.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/problem.hpp"
@@ -27,6 +29,7 @@ struct ControllerRun {
   std::string design_json;  ///< lqr / rl_modal: the design (K, P, Ad, Bd, weights, filter gain) as JSON text
   std::vector<double> payload_steps;  ///< times of the payload steps (figure marks)
   std::vector<std::string> warnings;  ///< what the run's status does not say (printed, in summary.json)
+  std::optional<ProbingCost> probing;  ///< rl_modal: what its probing costs
 };
 
 /// `<controller>_design.json` of a modal state-feedback controller: the linearisation point, A, B, the

@@ -14,11 +14,12 @@ namespace {
 void read(const YamlReader& s, Problem& p) {
   auto& c = p.controllers;
   s.expect_map({"learner", "window", "update_period", "probing", "adapt_filter", "instruments", "state", "K0", "q_iterations",
-                "max_condition"});
+                "max_condition", "payload_range", "max_gain_sigma", "probing_cutoff_hz", "probing_weights",
+                "probing_frequency_hz"});
   auto& l = c.rl_modal;
   l.learner = s.get_string("learner", l.learner);
-  if (l.learner != "identify_dare" && l.learner != "q_learning")
-    s.child("learner").fail(fmt::format("must be 'identify_dare' or 'q_learning', got '{}'", l.learner));
+  if (l.learner != "identify_dare" && l.learner != "q_learning" && l.learner != "payload")
+    s.child("learner").fail(fmt::format("must be 'identify_dare', 'q_learning' or 'payload', got '{}'", l.learner));
   l.update_period = positive(s, "update_period", l.update_period);
   l.window = positive(s, "window", l.window);
   if (l.window < 2 * l.update_period)
@@ -43,6 +44,28 @@ void read(const YamlReader& s, Problem& p) {
   if (l.q_iterations < 1 || l.q_iterations > 100)
     s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
   l.max_condition = positive(s, "max_condition", l.max_condition);
+  l.payload_range = s.get_pair("payload_range", l.payload_range);
+  if (!(l.payload_range[0] >= 0.0 && l.payload_range[1] > l.payload_range[0] + 1e-3))
+    s.child("payload_range").fail(fmt::format("must be [min, max] kg with 0 <= min < max - 0.001, got [{}, {}]",
+                                              l.payload_range[0], l.payload_range[1]));
+  l.max_gain_sigma = positive(s, "max_gain_sigma", l.max_gain_sigma);
+  l.probing_cutoff_hz = non_negative(s, "probing_cutoff_hz", l.probing_cutoff_hz);
+  if (l.probing_cutoff_hz >= 0.5 / p.simulation.control_period)
+    s.child("probing_cutoff_hz").fail(fmt::format("must be below the Nyquist frequency {} Hz of the control period, got {}",
+                                                  0.5 / p.simulation.control_period, l.probing_cutoff_hz));
+  l.probing_frequency_hz = non_negative(s, "probing_frequency_hz", l.probing_frequency_hz);
+  if (l.probing_frequency_hz >= 0.5 / p.simulation.control_period)
+    s.child("probing_frequency_hz").fail(fmt::format("must be below the Nyquist frequency {} Hz of the control period, got {}",
+                                                     0.5 / p.simulation.control_period, l.probing_frequency_hz));
+  if (l.probing_frequency_hz > 0 && l.probing_cutoff_hz > 0)
+    s.child("probing_frequency_hz").fail("a sinusoidal probe has no low-pass corner: set probing_cutoff_hz 0 or this 0");
+  l.probing_weights = s.get_pair("probing_weights", l.probing_weights);
+  const double wmax = std::max(std::abs(l.probing_weights[0]), std::abs(l.probing_weights[1]));
+  if (!(wmax > 0 && l.probing * wmax <= 1.0))
+    s.child("probing_weights").fail(fmt::format("must be two weights, not both 0, with probing x |weight| <= 1, got [{}, {}]",
+                                                l.probing_weights[0], l.probing_weights[1]));
+  if (l.learner == "payload" && l.state == "true")
+    s.child("learner").fail("'payload' estimates the payload from the sensors' Kalman filter: it needs state: estimate");
 }
 
 YAML::Node write(const Problem& p) {
@@ -59,6 +82,11 @@ YAML::Node write(const Problem& p) {
   l["K0"] = m.K0;
   l["q_iterations"] = m.q_iterations;
   l["max_condition"] = m.max_condition;
+  l["payload_range"] = std::vector<double>{m.payload_range[0], m.payload_range[1]};
+  l["max_gain_sigma"] = m.max_gain_sigma;
+  l["probing_cutoff_hz"] = m.probing_cutoff_hz;
+  l["probing_frequency_hz"] = m.probing_frequency_hz;
+  l["probing_weights"] = std::vector<double>{m.probing_weights[0], m.probing_weights[1]};
   return l;
 }
 
@@ -73,7 +101,15 @@ std::unique_ptr<Controller> make(const Problem& p, const ArmModel& model) {
                                  "sampled linearisation (spectral radius {:.9g})",
                                  p.source, s.K0, rho));
   ModalRlOptions o;
-  o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning : ModalLearner::kIdentifyDare;
+  o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning
+              : s.learner == "payload"  ? ModalLearner::kPayload
+                                        : ModalLearner::kIdentifyDare;
+  o.payload_min = s.payload_range[0];
+  o.payload_max = s.payload_range[1];
+  o.max_gain_sigma = s.max_gain_sigma;
+  o.probing_cutoff_hz = s.probing_cutoff_hz;
+  o.probing_frequency_hz = s.probing_frequency_hz;
+  o.probing_weights = Vec2(s.probing_weights[0], s.probing_weights[1]);
   o.window = s.window;
   o.update_period = s.update_period;
   o.probing = s.probing;
@@ -93,10 +129,13 @@ void collect(const Controller& controller, ControllerRun& run) {
   run.updates_file = "rl_modal_updates.csv";
   run.gain = m->gain();
   auto j = modal_design(m->design(), m->estimator());
+  // Per refusal kind (the reasons themselves, with their numbers, are in the updates' log).
   std::map<std::string, int> why;
-  for (const auto& r : m->update_reasons())
-    if (!r.empty()) ++why[r];
+  const int code = m->updates().column("refusal");
+  for (const auto& row : m->updates().rows)
+    if (const int c = static_cast<int>(row[static_cast<size_t>(code)]); c != 0) ++why[modal_refusal_name(c)];
   j["refusals"] = why;
+  run.probing = m->probing_cost();
   run.design_json = j.dump(2) + "\n";
   warn_if_nothing_accepted(run);
 }
