@@ -43,6 +43,15 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
     a["learner_status"] = r.trace.status_text();
     a["verdict"] = r.verdict;
     a["checked_against"] = r.problem_label;
+    if (r.x_scale.size()) {
+      const auto vec = [](const Vec& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+      a["coordinates"] = {{"x_scale", vec(r.x_scale)},
+                          {"u_scale", vec(r.u_scale)},
+                          {"chosen_from", "Bryson's scales of the cost: u_scale = diag(R)^-1/2, x_scale = diag(Q)^-1/2 "
+                                          "(a state Q does not weigh: its RMS under K0 and probing of the inputs' scale)"}};
+    } else {
+      a["coordinates"] = "the problem's";
+    }
     a["reference_status"] = r.reference.ok() ? std::string("ok") : std::string(to_string(r.reference.status));
     a["reference_residual_rel"] = r.reference.residual_rel;
     const bool any = !r.trace.iterates.empty();
@@ -193,6 +202,11 @@ std::string learn_table(const LearnJob& job) {
   out += "\n";
   for (const auto& r : job.reports) {
     out += fmt::format("{}: checked against the {}\n  {}\n", to_string(r.algorithm), r.problem_label, r.verdict);
+    if (r.x_scale.size())
+      out += fmt::format("  learned in scaled coordinates (x_scale {:.3g} .. {:.3g}, u_scale {:.3g} .. {:.3g}: Bryson's scales "
+                         "of Q and R); batch {} samples, regression condition {:.3g}\n",
+                         r.x_scale.minCoeff(), r.x_scale.maxCoeff(), r.u_scale.minCoeff(), r.u_scale.maxCoeff(),
+                         r.trace.samples, r.trace.iterates.empty() ? NAN : r.trace.iterates.back().condition);
     if (r.identified && !r.trace.iterates.empty()) {
       auto gains = [](const Mat& K) {
         // The 4-state joint error [e1, e2, de1, de2]: the PD gains; otherwise (the modal state) the joint

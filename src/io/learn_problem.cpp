@@ -27,8 +27,12 @@ std::optional<Exploration::Kind> parse_kind(const std::string& s) {
 
 void read_learn_section(const YamlReader& l, LearnProblem& lp) {
   l.expect_map({"algorithms", "seed", "max_iterations", "tol", "samples", "interval", "resets", "reset_scale", "reuse_data",
-                "gradient", "rank_tol", "exploration", "probing"});
+                "gradient", "rank_tol", "exploration", "probing", "scaling"});
   LearnSettings& s = lp.settings;
+  const std::string scaling = l.get_string("scaling", "auto");
+  if (scaling != "auto" && scaling != "none")
+    l.child("scaling").fail(fmt::format("must be 'auto' (Bryson's scales of Q and R) or 'none', got '{}'", scaling));
+  lp.auto_scaling = scaling == "auto";
   if (l.has("algorithms")) {
     const YamlReader a = l.child("algorithms");
     std::vector<std::string> names;
@@ -362,6 +366,7 @@ std::string to_yaml(const LearnProblem& lp) {
   l["max_iterations"] = s.max_iterations;
   l["tol"] = s.tol;
   l["samples"] = s.samples;
+  l["scaling"] = lp.auto_scaling ? "auto" : "none";
   l["interval"] = s.interval;
   l["resets"] = s.resets;
   l["reset_scale"] = s.reset_scale;

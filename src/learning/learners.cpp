@@ -329,6 +329,10 @@ LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Q
   return tr.take();
 }
 
+namespace {
+constexpr double kMaxBatchCondition = 1e7;
+}  // namespace
+
 LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K0, const Vec& x0,
                    const LearnSettings& s) {
   FLEXARM_CHECK(!plant.continuous(), "q-learning learns a discrete-time problem");
@@ -337,11 +341,12 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
   Vec x = x0;
   long samples = 0;
   Mat X, U, Xn;
-  auto collect = [&](const Mat& Kb) {
-    X.resize(n, N);
-    U.resize(m, N);
-    Xn.resize(n, N);
-    for (int k = 0; k < N; ++k) {
+  // Appends `count` samples under the behaviour gain Kb (keep: what the batch holds already).
+  auto collect = [&](const Mat& Kb, long keep, long count) {
+    X.conservativeResize(n, keep + count);
+    U.conservativeResize(m, keep + count);
+    Xn.conservativeResize(n, keep + count);
+    for (long k = keep; k < keep + count; ++k) {
       if (s.resets) x = plant.random_state(s.reset_scale);
       const Vec u = -Kb * x + plant.next_exploration();
       const Vec xn = plant.step(x, u);
@@ -351,12 +356,21 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
       Xn.col(k) = xn;
       x = xn;
     }
-    samples += N;
+    samples += count;
     return true;
   };
   Tracer tr(LearnAlgorithm::kQLearning, s);
   if (s.reuse_data) {
-    if (!collect(K0)) return tr.refuse("the state diverged", samples);
+    if (!collect(K0, 0, N)) return tr.refuse("the state diverged", samples);
+    // With the sample count left to the learner: the batch doubles (up to 16x the unknowns) while its
+    // first regression's condition puts the weights' rounding floor (condition x eps) above 1e-9.
+    while (s.samples == 0 && X.cols() < 16L * nb) {
+      Mat P, Kn;
+      Regression reg;
+      std::string why;
+      if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K0, s, P, Kn, reg, why) || reg.condition <= kMaxBatchCondition) break;
+      if (!collect(K0, X.cols(), X.cols())) return tr.refuse("the state diverged", samples);
+    }
     return learn_q_batch(X, U, Xn, Qd, Rd, gamma, K0, s);
   }
   // Online (Bradtke et al.): fresh data under the current policy and probing for every evaluation.
@@ -364,7 +378,7 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
   Regression reg;
   std::string why;
   for (;;) {
-    if (!collect(K)) return tr.refuse("the state diverged", samples);
+    if (!collect(K, 0, N)) return tr.refuse("the state diverged", samples);
     if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why)) return tr.refuse(why, samples);
     if (tr.record(P, Kn, K, samples, reg, nb)) break;
     K = Kn;

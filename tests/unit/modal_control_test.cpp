@@ -18,6 +18,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/problem.hpp"
 #include "flexarm/io/problem_setup.hpp"
+#include "flexarm/learning/learn_job.hpp"
 #include "flexarm/learning/learners.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
 #include "flexarm/learning/transition_fit.hpp"
@@ -89,6 +90,36 @@ TEST(ModalLqr, ArmDareAgreesWithNewtonFromTheJointPdAndStabilises) {
   ASSERT_FALSE(its.empty());
   EXPECT_LT(scaled_gain_error(its.back().K, d.K, a.w), 1e-8);
   EXPECT_LT(scaled_value_error(its.back().X, d.P, a.w), 1e-8);
+}
+
+/// `flexarm learn`'s job on the 12-state sampled arm as a user gives it — raw coordinates (the LQR's
+/// vibration weights, the sampled cost), K0 the hold-integrated LQR, every learn setting at its default:
+/// the job chooses the learner's coordinates (Bryson's scales read back from Q and R) and the batch
+/// size itself, and reaches the DARE to 1e-8 (in raw coordinates it stopped at 5.8e-8 / 1.8e-6).
+TEST(ModalLqr, LearnJobReachesTheDareOfThe12StateArmByItself) {
+  PaperArm a;
+  const ArmLqr d = design_arm_lqr(a.model, a.model.nominal_inertia(), a.q_lin, a.w, a.T, false);
+  const ArmLqr k0 = design_arm_lqr(a.model, a.model.nominal_inertia(), a.q_lin, a.w, a.T, true);
+  ASSERT_TRUE(d.ok() && k0.ok());
+  LearnProblem lp;
+  lp.plant.domain = TimeDomain::kDiscrete;
+  lp.plant.A = d.sampled.Ad;
+  lp.plant.B = d.sampled.Bd;
+  lp.plant.Q = d.sampled.Qd;
+  lp.plant.R = d.sampled.Rd;
+  lp.K0 = k0.K;
+  lp.algorithms = {LearnAlgorithm::kQLearning};
+  const LearnJob job = run_learning(lp);
+  ASSERT_EQ(job.reports.size(), 1u);
+  const LearnReport& r = job.reports[0];
+  EXPECT_TRUE(r.ok) << r.verdict;
+  EXPECT_LT(r.rel_err_P, 1e-8) << r.verdict;
+  EXPECT_LT(r.rel_err_K, 1e-8) << r.verdict;
+  ASSERT_EQ(r.x_scale.size(), 12);
+  // The scales it chose are Bryson's of the design (Q = sum c c^T / o^2 T: x_scale sqrt(Q_ii) constant).
+  for (int i = 0; i < 12; ++i) EXPECT_NEAR(r.x_scale(i) / a.w.x_scale(i), r.x_scale(0) / a.w.x_scale(0), 1e-9) << i;
+  // Each iterate is mapped back to the problem's coordinates: the learned K stabilises the plant.
+  EXPECT_TRUE(r.checks.back().stabilizing);
 }
 
 TEST(ModalLqr, QLearningOnTheLinear12StateArmReachesTheDareAndEveryIterateIsHewers) {

@@ -58,6 +58,9 @@ struct LearnProblem {
   Vec x0;                   ///< initial state (empty: ones)
   std::vector<LearnAlgorithm> algorithms;  ///< empty: the default for the plant's time domain
   LearnSettings settings;
+  /// Coordinates of the discrete-time learners on a linear plant: auto (the learner's data in the
+  /// scaled coordinates x~ = x / x_scale, u~ = u / u_scale chosen from the problem, below) or none.
+  bool auto_scaling{true};
   /// Exploration of the continuous-time off-policy learner's behaviour (default: Jiang & Jiang's
   /// 100 sines per input, |w| <= 50 rad/s, integrated with CVODE).
   Exploration exploration{Exploration::Kind::kMultiSine, 1.0, 100, 50.0, 1};
@@ -98,6 +101,11 @@ struct LearnReport {
   double rel_err_P{NAN}, rel_err_K{NAN};  ///< of the last iterate (NaN: unknown)
   std::optional<long> samples_to_1e3, samples_to_1e8;  ///< none: never reached
   double seconds_to_1e3{NAN}, seconds_to_1e8{NAN};
+  /// The coordinates the learner ran in (empty: the problem's): Bryson's scales of the cost,
+  /// u_scale = diag(R)^-1/2, x_scale = diag(Q)^-1/2 (a state Q does not weigh: its RMS under K0 driven
+  /// by probing of the inputs' scale, the closed-loop Gramian's diagonal). Resets and probing are drawn
+  /// in them; every iterate is mapped back before it is checked.
+  Vec x_scale, u_scale;
   bool ok{false};        ///< learner ok, reference ok and the last iterate within 1e-8 of P*
   std::string verdict;
   // Recorded data only (run_learning_on_data): the second reference, from (A, B) identified by least squares.
