@@ -118,6 +118,16 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
                       {"torque_variance_share", v2(share(pc.torque_rms, pc.torque_total_rms))},
                       {"method", "the probe's response through the sampled loop with the gain in force"}};
     }
+    if (!run.adaptation.empty()) {
+      c["adaptation"] = nlohmann::json::array();
+      for (const auto& g : run.adaptation)
+        c["adaptation"].push_back({{"t_from", g.t_from},
+                                   {"payload_mass", g.payload_mass},
+                                   {"t_end", g.t_end},
+                                   {"within_1pct_after_s", json_number(g.settled_after_s)},
+                                   {"gain_error_at_3s", json_number(g.error_at_3s)},
+                                   {"gain_error_at_end", json_number(g.error_at_end)}});
+    }
     c["warnings"] = run.warnings;
     j["controllers"][run.name] = c;
   }
@@ -221,6 +231,19 @@ std::string comparison_table(const std::vector<ControllerRun>& runs) {
                        r.name, pc.tip_rms(0), pc.tip_rms(1), pct(pc.tip_rms(0), pc.tip_total_rms(0)),
                        pct(pc.tip_rms(1), pc.tip_total_rms(1)), pc.torque_rms(0), pc.torque_rms(1),
                        pct(pc.torque_rms(0), pc.torque_total_rms(0)), pct(pc.torque_rms(1), pc.torque_total_rms(1)));
+  }
+  for (const auto& r : runs) {
+    if (r.adaptation.empty()) continue;
+    out += fmt::format("{} gain against each payload's K* (scaled): ", r.name);
+    for (size_t i = 0; i < r.adaptation.size(); ++i) {
+      const GainTracking& g = r.adaptation[i];
+      const std::string settled = std::isfinite(g.settled_after_s) ? fmt::format("within 1 % after {:.2f} s", g.settled_after_s)
+                                                                   : std::string("never within 1 % to the end");
+      const std::string at3 = std::isfinite(g.error_at_3s) ? fmt::format(", {:.2g} % at 3 s", 100 * g.error_at_3s) : "";
+      out += fmt::format("{}{:.4g} kg from {:g} s: {}{}, {:.2g} % at {:g} s", i ? "; " : "", g.payload_mass, g.t_from,
+                         settled, at3, 100 * g.error_at_end, g.t_end);
+    }
+    out += "\n";
   }
   if (!runs.empty() && runs.front().metrics.move) {
     auto f = [](const std::optional<double>& v, const char* fmt_) {

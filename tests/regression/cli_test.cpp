@@ -210,6 +210,22 @@ TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
   EXPECT_NE(r.out.find("rl         warning: the learner accepted none"), std::string::npos) << r.out;
   EXPECT_TRUE(got["controllers"]["lqr"]["warnings"].empty());
   EXPECT_TRUE(got["controllers"]["rl_modal"]["warnings"].empty());
+  // rl_modal's adaptation per payload segment and what its probing costs, in the summary and the text.
+  const auto& adapt = got["controllers"]["rl_modal"]["adaptation"];
+  ASSERT_EQ(adapt.size(), 2u);  // 0-15 s and, after the pick-up, 15-20 s
+  for (const auto& g : adapt) {
+    ASSERT_TRUE(g["within_1pct_after_s"].is_number()) << g.dump();
+    EXPECT_LT(g["within_1pct_after_s"].get<double>(), 5.0) << g.dump();
+    EXPECT_LT(g["gain_error_at_end"].get<double>(), 0.01) << g.dump();
+  }
+  const auto& probing = got["controllers"]["rl_modal"]["probing"];
+  for (int i = 0; i < 2; ++i) {
+    const double share = probing["tip_variance_share"][i].get<double>();
+    EXPECT_GT(share, 0.0);
+    EXPECT_LT(share, 1.0);
+  }
+  EXPECT_NE(r.out.find("rl_modal probing: rms w1e"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rl_modal gain against each payload's K*"), std::string::npos) << r.out;
 }
 
 TEST(Cli, HelpAndVersion) {

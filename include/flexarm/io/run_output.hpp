@@ -19,6 +19,15 @@
 namespace flexarm {
 
 /// One controller's simulation in a run.
+/// How a learning modal controller's gain followed one payload of the schedule (scaled ||K - K*|| / ||K*||
+/// from the log's rl_k_err; NaN: not reached, or the segment ends first).
+struct GainTracking {
+  double t_from{0.0}, payload_mass{0.0};
+  double t_end{0.0};
+  double settled_after_s{NAN};  ///< from the step until the error stays within 1 % to the segment's end
+  double error_at_3s{NAN}, error_at_end{NAN};
+};
+
 struct ControllerRun {
   std::string name;
   SimulationResult result;
@@ -30,6 +39,7 @@ struct ControllerRun {
   std::vector<double> payload_steps;  ///< times of the payload steps (figure marks)
   std::vector<std::string> warnings;  ///< what the run's status does not say (printed, in summary.json)
   std::optional<ProbingCost> probing;  ///< rl_modal: what its probing costs
+  std::vector<GainTracking> adaptation;  ///< rl_modal: per payload segment
 };
 
 /// `<controller>_design.json` of a modal state-feedback controller: the linearisation point, A, B, the

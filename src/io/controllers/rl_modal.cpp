@@ -122,6 +122,35 @@ std::unique_ptr<Controller> make(const Problem& p, const ArmModel& model) {
   return std::make_unique<ModalRL>(model, d, std::move(K0), std::move(est), o, p.schedule());
 }
 
+/// Per payload segment of the schedule, how rl_k_err (the gain in force against that payload's K*) went.
+std::vector<GainTracking> gain_tracking(const ModalRL& m, const Table& log) {
+  std::vector<GainTracking> out;
+  const auto t = log.values("t"), err = log.values("rl_k_err");
+  if (t.empty() || err.size() != t.size()) return out;
+  const auto& refs = m.references();
+  for (size_t i = 0; i < refs.size(); ++i) {
+    GainTracking g;
+    g.t_from = refs[i].t_from;
+    g.payload_mass = refs[i].payload_mass;
+    g.t_end = i + 1 < refs.size() ? refs[i + 1].t_from : t.back();
+    if (!(g.t_end > g.t_from)) continue;
+    double settled = NAN;
+    for (size_t k = 0; k < t.size(); ++k) {
+      if (t[k] < g.t_from || t[k] >= g.t_end) continue;
+      if (!(err[k] <= 0.01)) {
+        settled = NAN;
+      } else if (std::isnan(settled)) {
+        settled = t[k] - g.t_from;
+      }
+      if (t[k] <= g.t_from + 3.0) g.error_at_3s = g.t_from + 3.0 < g.t_end ? err[k] : NAN;
+      g.error_at_end = err[k];
+    }
+    g.settled_after_s = settled;
+    out.push_back(g);
+  }
+  return out;
+}
+
 void collect(const Controller& controller, ControllerRun& run) {
   const auto* m = dynamic_cast<const ModalRL*>(&controller);
   if (!m) return;
@@ -136,6 +165,7 @@ void collect(const Controller& controller, ControllerRun& run) {
     if (const int c = static_cast<int>(row[static_cast<size_t>(code)]); c != 0) ++why[modal_refusal_name(c)];
   j["refusals"] = why;
   run.probing = m->probing_cost();
+  run.adaptation = gain_tracking(*m, run.result.log);
   run.design_json = j.dump(2) + "\n";
   warn_if_nothing_accepted(run);
 }
