@@ -12,32 +12,6 @@
 
 namespace flexarm {
 
-namespace {
-
-/// Bryson's scales read back from the cost: u_scale = diag(R)^-1/2, x_scale_i = Q_ii^-1/2; for a state
-/// the cost does not weigh (Q_ii = 0), sqrt(G_ii), G = (A - B K0) G (A - B K0)^T + B diag(u_scale^2) B^T:
-/// its RMS under K0 driven by probing of the inputs' scale. False (no scaling) when a scale is not
-/// positive and finite.
-bool learner_scales(const RiccatiProblem& q, const Mat& K0, Vec& x_scale, Vec& u_scale) {
-  u_scale = q.R.diagonal().cwiseSqrt().cwiseInverse();
-  const Mat Bu = q.B * u_scale.asDiagonal();
-  const Mat Acl = q.A - q.B * K0;
-  const auto G = solve_stein(Acl.transpose(), Bu * Bu.transpose(), q.discount);
-  if (!G || !G->allFinite() || !u_scale.allFinite()) return false;
-  // Bryson's scales where the cost weighs the state; where it does not, the state's RMS under probing.
-  x_scale = G->diagonal().cwiseMax(0.0).cwiseSqrt();
-  for (Eigen::Index i = 0; i < x_scale.size(); ++i)
-    if (q.Q(i, i) > 0) x_scale(i) = 1.0 / std::sqrt(q.Q(i, i));
-  if (!(x_scale.minCoeff() > 0) || !x_scale.allFinite()) {
-    x_scale.resize(0);
-    u_scale.resize(0);
-    return false;
-  }
-  return true;
-}
-
-}  // namespace
-
 LearnAlgorithm default_learn_algorithm(TimeDomain d) {
   return d == TimeDomain::kContinuous ? LearnAlgorithm::kOffPolicy : LearnAlgorithm::kQLearning;
 }
@@ -91,6 +65,66 @@ RiccatiProblem learner_problem(const LearnProblem& lp, bool continuous_learner, 
 }
 
 double rel(const Mat& a, const Mat& b) { return (a - b).norm() / std::max(b.norm(), 1e-300); }
+
+/// Bryson's scales read back from the cost: u_scale = diag(R)^-1/2, x_scale_i = Q_ii^-1/2; for a state
+/// the cost does not weigh (Q_ii = 0), sqrt(G_ii), G = (A - B K0) G (A - B K0)^T + B diag(u_scale^2) B^T:
+/// its RMS under K0 driven by probing of the inputs' scale. False (no scaling) when a scale is not
+/// positive and finite.
+bool learner_scales(const RiccatiProblem& q, const Mat& K0, Vec& x_scale, Vec& u_scale) {
+  u_scale = q.R.diagonal().cwiseSqrt().cwiseInverse();
+  const Mat Bu = q.B * u_scale.asDiagonal();
+  const Mat Acl = q.A - q.B * K0;
+  const auto G = solve_stein(Acl.transpose(), Bu * Bu.transpose(), q.discount);
+  if (!G || !G->allFinite() || !u_scale.allFinite()) return false;
+  // Bryson's scales where the cost weighs the state; where it does not, the state's RMS under probing.
+  x_scale = G->diagonal().cwiseMax(0.0).cwiseSqrt();
+  for (Eigen::Index i = 0; i < x_scale.size(); ++i)
+    if (q.Q(i, i) > 0) x_scale(i) = 1.0 / std::sqrt(q.Q(i, i));
+  if (!(x_scale.minCoeff() > 0) || !x_scale.allFinite()) {
+    x_scale.resize(0);
+    u_scale.resize(0);
+    return false;
+  }
+  return true;
+}
+
+/// One learner on the problem it learns. It sees the plant only through data and is told B where its
+/// method knows B. Discrete-time learners run in scaled coordinates (learner_scales; their data's resets
+/// and probing drawn there) and every iterate is mapped back to the problem's.
+LearnTrace run_learner(LearnAlgorithm a, const LearnProblem& lp, const RiccatiProblem& problem, bool continuous_plant,
+                       const Mat& K0, const Vec& x0, std::uint64_t seed, Vec& x_scale, Vec& u_scale) {
+  RiccatiProblem q = problem;
+  Mat K0s = K0;
+  Vec x0s = x0;
+  if (!is_continuous(q) && lp.auto_scaling && learner_scales(q, K0, x_scale, u_scale)) {
+    q.A = x_scale.cwiseInverse().asDiagonal() * q.A * x_scale.asDiagonal();
+    q.B = x_scale.cwiseInverse().asDiagonal() * q.B * u_scale.asDiagonal();
+    q.Q = x_scale.asDiagonal() * q.Q * x_scale.asDiagonal();
+    q.R = u_scale.asDiagonal() * q.R * u_scale.asDiagonal();
+    K0s = u_scale.cwiseInverse().asDiagonal() * K0 * x_scale.asDiagonal();
+    x0s = x0.cwiseQuotient(x_scale);
+  }
+  const double alpha = is_continuous(q) ? q.discount_rate : 0.0;
+  LinearPlant plant(is_continuous(q), q.A, q.B, alpha, is_continuous(q) ? lp.exploration : lp.probing, seed);
+  if (!is_continuous(q)) plant.set_sample_time(continuous_plant ? lp.sample_time : 1.0);
+  const LearnSettings& s = lp.settings;
+  LearnTrace trace;
+  switch (a) {
+    case LearnAlgorithm::kActorCritic: trace = learn_actor_critic(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s); break;
+    case LearnAlgorithm::kLsPi: trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s, false); break;
+    case LearnAlgorithm::kRlsPi: trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s, true); break;
+    case LearnAlgorithm::kQLearning: trace = learn_q(plant, q.Q, q.R, q.discount, K0s, x0s, s); break;
+    case LearnAlgorithm::kIrl: trace = learn_irl(plant, q.B, q.Q, q.R, K0s, s); break;
+    case LearnAlgorithm::kOffPolicy: trace = learn_off_policy(plant, q.Q, q.R, K0s, x0s, s); break;
+  }
+  if (x_scale.size())
+    for (LearnIterate& it : trace.iterates) {
+      it.K = u_scale.asDiagonal() * it.K * x_scale.cwiseInverse().asDiagonal();
+      it.P = x_scale.cwiseInverse().asDiagonal() * it.P * x_scale.cwiseInverse().asDiagonal();
+    }
+  return trace;
+}
+
 
 }  // namespace
 
@@ -157,40 +191,7 @@ LearnJob run_learning(const LearnProblem& lp) {
     rep.reference = solve_riccati(rep.problem);
     rep.model_iterates = newton_iterates(rep.problem, K0, lp.settings.max_iterations);
 
-    // The learner sees the plant only through data; it is told B where its method knows B.
-    // Discrete-time learners run in scaled coordinates (their data's resets and probing drawn there).
-    RiccatiProblem q = rep.problem;
-    Mat K0s = K0;
-    Vec x0s = x0;
-    if (!is_continuous(q) && lp.auto_scaling && learner_scales(q, K0, rep.x_scale, rep.u_scale)) {
-      const Vec& xs = rep.x_scale;
-      const Vec& us = rep.u_scale;
-      q.A = xs.cwiseInverse().asDiagonal() * q.A * xs.asDiagonal();
-      q.B = xs.cwiseInverse().asDiagonal() * q.B * us.asDiagonal();
-      q.Q = xs.asDiagonal() * q.Q * xs.asDiagonal();
-      q.R = us.asDiagonal() * q.R * us.asDiagonal();
-      K0s = us.cwiseInverse().asDiagonal() * K0 * xs.asDiagonal();
-      x0s = x0.cwiseQuotient(xs);
-    }
-    const double alpha = is_continuous(q) ? q.discount_rate : 0.0;
-    LinearPlant plant(is_continuous(q), q.A, q.B, alpha, is_continuous(q) ? lp.exploration : lp.probing, seed++);
-    if (!is_continuous(q)) plant.set_sample_time(is_continuous(p) ? lp.sample_time : 1.0);
-    const LearnSettings& s = lp.settings;
-    switch (a) {
-      case LearnAlgorithm::kActorCritic:
-        rep.trace = learn_actor_critic(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s);
-        break;
-      case LearnAlgorithm::kLsPi: rep.trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s, false); break;
-      case LearnAlgorithm::kRlsPi: rep.trace = learn_least_squares_pi(plant, q.B, q.Q, q.R, q.discount, K0s, x0s, s, true); break;
-      case LearnAlgorithm::kQLearning: rep.trace = learn_q(plant, q.Q, q.R, q.discount, K0s, x0s, s); break;
-      case LearnAlgorithm::kIrl: rep.trace = learn_irl(plant, q.B, q.Q, q.R, K0s, s); break;
-      case LearnAlgorithm::kOffPolicy: rep.trace = learn_off_policy(plant, q.Q, q.R, K0s, x0s, s); break;
-    }
-    if (rep.x_scale.size())
-      for (LearnIterate& it : rep.trace.iterates) {
-        it.K = rep.u_scale.asDiagonal() * it.K * rep.x_scale.cwiseInverse().asDiagonal();
-        it.P = rep.x_scale.cwiseInverse().asDiagonal() * it.P * rep.x_scale.cwiseInverse().asDiagonal();
-      }
+    rep.trace = run_learner(a, lp, rep.problem, is_continuous(p), K0, x0, seed++, rep.x_scale, rep.u_scale);
 
     const bool have_ref = rep.reference.ok();
     for (size_t l = 0; l < rep.trace.iterates.size(); ++l) {
