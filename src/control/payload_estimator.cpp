@@ -128,7 +128,13 @@ PayloadEstimate PayloadEstimator::estimate(double m0) {
     r.mass = m;
     r.sigma = info > 0 ? 1.0 / std::sqrt(info) : NAN;
     r.chi2 = chi / static_cast<double>(E0.size());
-    if (!(info > 0) || !std::isfinite(grad)) {
+    if (!std::isfinite(info) || !std::isfinite(grad)) {
+      r.status = PayloadEstimateStatus::kModelFailed;
+      r.message = "non-finite innovations (a measurement or torque in the window is not finite)";
+      r.mass = r.sigma = r.chi2 = NAN;
+      return r;
+    }
+    if (!(info > 0)) {
       r.status = PayloadEstimateStatus::kModelFailed;
       r.message = "the innovations do not depend on the payload (no information in the window)";
       return r;

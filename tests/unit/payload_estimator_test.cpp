@@ -120,6 +120,14 @@ TEST(PayloadEstimator, AnEmptyOrUninformativeWindowIsAStatusNotAnEstimate) {
   const PayloadEstimate e = est.estimate(0.157);
   EXPECT_EQ(e.status, PayloadEstimateStatus::kAtBound) << e.message;
   EXPECT_NE(e.message.find("bound"), std::string::npos) << e.message;
+  // A measurement that is not a number: a status with NaN values, never an estimate.
+  Vec y = filter.measurement();
+  y(0) = NAN;
+  est.add(y, filter.prior(), Vec2::Zero());
+  const PayloadEstimate bad = est.estimate(0.157);
+  EXPECT_EQ(bad.status, PayloadEstimateStatus::kModelFailed) << bad.message;
+  EXPECT_NE(bad.message.find("non-finite"), std::string::npos) << bad.message;
+  EXPECT_TRUE(std::isnan(bad.mass));
 }
 
 }  // namespace
