@@ -41,11 +41,11 @@ std::string script_string(std::string_view text) {
   std::string out = "(";
   size_t from = 0;
   for (size_t at = t.find('\''); at != std::string::npos; from = at + 1, at = t.find('\'', from)) {
-    if (at > from) out += "'" + t.substr(from, at - from) + "'.";
+    if (at > from) out.append("'").append(t, from, at - from).append("'.");
     out += "sprintf('%c',39).";
   }
-  out += "'" + t.substr(from) + "'";
-  return out + ")";
+  out.append("'").append(t, from, std::string::npos).append("')");
+  return out;
 }
 
 std::string yaml_string(std::string_view text) {

@@ -47,7 +47,7 @@ PayloadEstimate estimate_from_record(const Problem& p, const ArmModel& model, do
   for (long k = 0; k < samples; ++k) {
     const Vec& xhat = filter.update(nominal.x_lin + x);
     Vec2 u = -nominal.K * (xhat - nominal.x_lin);
-    u(1) += amp * std::sin(2.0 * M_PI * 0.3 * k * T + 1.0);
+    u(1) += amp * std::sin(2.0 * M_PI * 0.3 * static_cast<double>(k) * T + 1.0);
     est.add(filter.measurement(), filter.prior(), u);
     filter.predict(u);
     Vec noise(nx);
@@ -112,7 +112,7 @@ TEST(PayloadEstimator, AnEmptyOrUninformativeWindowIsAStatusNotAnEstimate) {
   for (long k = 0; k < 1000; ++k) {
     const Vec& xhat = filter.update(nominal.x_lin + x);
     Vec2 u = -nominal.K * (xhat - nominal.x_lin);
-    u(1) += 0.05 * std::sin(2.0 * M_PI * 0.3 * k * p.simulation.control_period);
+    u(1) += 0.05 * std::sin(2.0 * M_PI * 0.3 * static_cast<double>(k) * p.simulation.control_period);
     est.add(filter.measurement(), filter.prior(), u);
     filter.predict(u);
     x = heavy.sampled.Ad * x + heavy.sampled.Bd * u;

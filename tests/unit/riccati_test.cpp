@@ -423,7 +423,8 @@ TEST(Riccati, AHamiltonianWithEveryEigenvalueOnTheAxisHasNoSolutionSaidToExist) 
     const auto n = p.A.rows();
     Mat H(2 * n, 2 * n);
     H << p.A, -G, -p.Q, -p.A.transpose();
-    for (const auto& l : Eigen::EigenSolver<Mat>(H).eigenvalues()) ASSERT_LT(std::abs(l.real()), 1e-8) << l;
+    const Eigen::VectorXcd eig = Eigen::EigenSolver<Mat>(H).eigenvalues();
+    for (const auto& l : eig) ASSERT_LT(std::abs(l.real()), 1e-8) << l;
     const auto r = solve_riccati(h);
     EXPECT_FALSE(r.ok()) << to_string(r.status);
     for (const auto& d : r.diagnostics) EXPECT_EQ(d.find("solution exists"), std::string::npos) << d;
