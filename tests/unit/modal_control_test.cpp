@@ -359,6 +359,7 @@ TEST(ModalBadInput, EachIsRefusedBeforeAnySimulationWithTheKeyNamed) {
   EXPECT_NE(msg.find("controllers.rl_modal.learner"), std::string::npos) << msg;
   EXPECT_NE(msg.find("state: estimate"), std::string::npos) << msg;
   for (const char* bad : {"K0: lqr, state: estimate, payload_range: [0.5, 0.2]}",
+                          "K0: lqr, state: estimate, payload_range: [0, 1.0e5]}",
                           "K0: lqr, state: estimate, probing_frequency_hz: 500}",
                           "K0: lqr, state: estimate, probing_cutoff_hz: 10}",
                           "K0: lqr, state: estimate, probing_weights: [0, 0]}"})

@@ -45,8 +45,9 @@ void read(const YamlReader& s, Problem& p) {
     s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
   l.max_condition = positive(s, "max_condition", l.max_condition);
   l.payload_range = s.get_pair("payload_range", l.payload_range);
-  if (!(l.payload_range[0] >= 0.0 && l.payload_range[1] > l.payload_range[0] + 1e-3))
-    s.child("payload_range").fail(fmt::format("must be [min, max] kg with 0 <= min < max - 0.001, got [{}, {}]",
+  if (!(l.payload_range[0] >= 0.0 && l.payload_range[1] > l.payload_range[0] + 1e-3 && l.payload_range[1] <= 1e4))
+    s.child("payload_range").fail(fmt::format("must be [min, max] kg with 0 <= min < max - 0.001 and max <= 1e4 (the "
+                                              "masses a problem accepts), got [{}, {}]",
                                               l.payload_range[0], l.payload_range[1]));
   l.max_gain_sigma = positive(s, "max_gain_sigma", l.max_gain_sigma);
   l.probing_cutoff_hz = non_negative(s, "probing_cutoff_hz", l.probing_cutoff_hz);
