@@ -194,7 +194,6 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   t_now_ = t;
   xhat_ = estimator_->update(x);
   const Vec dx = xhat_ - design_.x_lin;
-  const int nx = static_cast<int>(dx.size());
   if (have_prev_) {
     if (!payload_) record_transition(dx);
     ++samples_;
@@ -234,7 +233,6 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   dx_prev_ = dx;
   u_prev_ = applied;
   have_prev_ = true;
-  (void)nx;
   return tau;
 }
 
@@ -328,7 +326,7 @@ void ModalRL::propose_payload(double t) {
                fmt::format("the LQG loop at the estimate {:.4g} kg is unstable there or within 3 sigma, and less stable "
                            "there than the loop in force (spectral radius {:.9g} at the estimate, {:.9g} against {:.9g} kept)",
                            mass, rho, rho_new, rho_kept));
-  estimator_->set_model(d.sampled.Ad, d.sampled.Bd);  // the report's rho_physics is then the new loop's
+  *estimator_ = filter;  // the filter at the belief, checked above; the report's rho_physics is then the new loop's
   log(t, 0, e.samples, kNaN, d.K, d.P, rho, kNaN, kNaN, ref);
   K_ = d.K;
   ++accepted_;

@@ -59,7 +59,7 @@ const PayloadEstimator::Predictor& PayloadEstimator::predictor(double m) {
   c.sampled = sample_arm(model_, model_.inertia_terms(payload(m)), design_.x_lin.head(model_.nq()), design_.weights,
                          design_.T, design_.hold_integrated);
   Mat L, S;
-  c.ok = filter_.filter_for(c.sampled.sampled.Ad, c.sampled.sampled.Bd, L, S, c.why);
+  c.ok = filter_.filter_for(c.sampled.sampled.Ad, L, S, c.why);
   if (c.ok) {
     const Mat& Ad = c.sampled.sampled.Ad;
     c.G = Ad * L;

@@ -27,7 +27,7 @@ StateEstimator::StateEstimator(const ArmModel& model, const SensorSpec& spec, co
   reset();
 }
 
-bool StateEstimator::filter_for(const Mat& Ad, const Mat& /*Bd*/, Mat& L, Mat& S, std::string& why) const {
+bool StateEstimator::filter_for(const Mat& Ad, Mat& L, Mat& S, std::string& why) const {
   Mat P;
   return solve_filter(Ad, P, L, S, why);
 }
@@ -52,7 +52,7 @@ bool StateEstimator::solve_filter(const Mat& Ad, Mat& P, Mat& L, Mat& S, std::st
 
 bool StateEstimator::design(const Mat& Ad, const Mat& Bd, std::string& why) {
   Mat P, L, S;
-  if (!solve_filter(Ad, P, L, S, why)) return false;
+  if (!solve_filter(Ad, P, L, S, why)) return false;  // W stays the one built from the constructor's Bd
   Ad_ = Ad;
   Bd_ = Bd;
   P_ = std::move(P);

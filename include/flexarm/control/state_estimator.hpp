@@ -34,9 +34,10 @@ class StateEstimator {
   void predict(const Vec2& tau);
   /// Replaces the filter's model (and re-solves its DARE); false (model unchanged) if that fails.
   bool set_model(const Mat& Ad, const Mat& Bd);
-  /// The steady-state filter this estimator would run on the model (Ad, Bd) (its sensors and noise
-  /// covariances): gain L and innovation covariance S = C P C^T + V; false with the reason if its DARE fails.
-  bool filter_for(const Mat& Ad, const Mat& Bd, Mat& L, Mat& S, std::string& why) const;
+  /// The steady-state filter this estimator would run on a model with transition matrix Ad (its sensors
+  /// and noise covariances, W as built at construction): gain L and innovation covariance S = C P C^T + V;
+  /// false with the reason if its DARE fails.
+  bool filter_for(const Mat& Ad, Mat& L, Mat& S, std::string& why) const;
   /// The last update's measurement y (deviations from the expansion point; empty when ideal).
   const Vec& measurement() const { return y_; }
   /// The last update's prior x^_k|k-1 (deviation from the expansion point), before the correction.
