@@ -71,20 +71,20 @@ double rel(const Mat& a, const Mat& b) { return (a - b).norm() / std::max(b.norm
 /// its RMS under K0 driven by probing of the inputs' scale. False (no scaling) when a scale is not
 /// positive and finite.
 bool learner_scales(const RiccatiProblem& q, const Mat& K0, Vec& x_scale, Vec& u_scale) {
-  u_scale = q.R.diagonal().cwiseSqrt().cwiseInverse();
-  const Mat Bu = q.B * u_scale.asDiagonal();
-  const Mat Acl = q.A - q.B * K0;
-  const auto G = solve_stein(Acl.transpose(), Bu * Bu.transpose(), q.discount);
-  if (!G || !G->allFinite() || !u_scale.allFinite()) return false;
-  // Bryson's scales where the cost weighs the state; where it does not, the state's RMS under probing.
-  x_scale = G->diagonal().cwiseMax(0.0).cwiseSqrt();
-  for (Eigen::Index i = 0; i < x_scale.size(); ++i)
-    if (q.Q(i, i) > 0) x_scale(i) = 1.0 / std::sqrt(q.Q(i, i));
-  if (!(x_scale.minCoeff() > 0) || !x_scale.allFinite()) {
-    x_scale.resize(0);
-    u_scale.resize(0);
-    return false;
+  const Vec us = q.R.diagonal().cwiseSqrt().cwiseInverse();
+  Vec xs = q.Q.diagonal();
+  if (!(xs.minCoeff() > 0)) {
+    // Where the cost does not weigh a state: its RMS under K0 and probing of the inputs' scale.
+    const Mat Bu = q.B * us.asDiagonal();
+    const auto G = solve_stein((q.A - q.B * K0).transpose(), Bu * Bu.transpose(), q.discount);
+    if (!G || !G->allFinite()) return false;
+    for (Eigen::Index i = 0; i < xs.size(); ++i) xs(i) = xs(i) > 0 ? 1.0 / std::sqrt(xs(i)) : std::sqrt(std::max(0.0, (*G)(i, i)));
+  } else {
+    xs = xs.cwiseSqrt().cwiseInverse();
   }
+  if (!(xs.minCoeff() > 0) || !xs.allFinite() || !us.allFinite()) return false;
+  x_scale = xs;
+  u_scale = us;
   return true;
 }
 

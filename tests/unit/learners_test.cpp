@@ -117,6 +117,29 @@ TEST(Learners, ExactDataReproduceTheNewtonIteratesAndReachTheRiccatiSolution) {
   }
 }
 
+/// The learner's coordinates where the cost does not weigh a state: Q weighs only the joint angles of
+/// the double integrator (rates unweighted: still detectable), so those scales come from the closed-loop
+/// Gramian under K0; the job still reaches the DARE and maps the iterates back.
+TEST(Learners, ScaledCoordinatesOfStatesTheCostDoesNotWeighComeFromTheGramian) {
+  LearnProblem lp = exact_problem(LearnAlgorithm::kQLearning);
+  lp.plant.Q = Eigen::Vector4d(1.0, 1.0, 0.0, 0.0).asDiagonal();
+  const LearnJob job = run_learning(lp);
+  const LearnReport& r = job.reports[0];
+  EXPECT_TRUE(r.ok) << r.verdict;
+  ASSERT_EQ(r.x_scale.size(), 4);
+  const RiccatiProblem& q = r.problem;  // the sampled problem: Qd = Q T
+  EXPECT_NEAR(r.x_scale(0), 1.0 / std::sqrt(q.Q(0, 0)), 1e-12);
+  // The rate scales: the RMS of the rates under K0 driven by probing of the inputs' scale.
+  const Vec us = q.R.diagonal().cwiseSqrt().cwiseInverse();
+  const Mat Acl = q.A - q.B * lp.K0, Bu = q.B * us.asDiagonal();
+  Mat G = Mat::Zero(4, 4);
+  for (int k = 0; k < 20000; ++k) G = Acl * G * Acl.transpose() + Bu * Bu.transpose();
+  for (int i : {2, 3}) EXPECT_NEAR(r.x_scale(i), std::sqrt(G(i, i)), 1e-6 * std::sqrt(G(i, i))) << i;
+  // Switched off, the problem's coordinates.
+  lp.auto_scaling = false;
+  EXPECT_EQ(run_learning(lp).reports[0].x_scale.size(), 0);
+}
+
 TEST(Learners, DiscountedProblemsAreCheckedAgainstTheDiscountedRiccatiEquation) {
   for (auto a : {LearnAlgorithm::kQLearning, LearnAlgorithm::kIrl, LearnAlgorithm::kOffPolicy}) {
     LearnProblem lp = exact_problem(a);
