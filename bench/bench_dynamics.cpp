@@ -2,7 +2,7 @@
 // Jacobian, for 1..4 modes per link. Truth is in tests/; this only measures time.
 #include <benchmark/benchmark.h>
 
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 namespace {

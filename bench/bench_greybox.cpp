@@ -16,7 +16,7 @@
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 #include "simulated_record.hpp"
 
 namespace {
@@ -66,10 +66,10 @@ GreyBoxJob deluca_job() {
   const Problem truth = deluca();
   std::mt19937_64 rng(21);
   const GreyBoxData d = testing::simulated_record(
-      truth, read_torque_profile(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv"), 3.0, 0.001,
+      truth, testing::torque_file(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv"), 3.0, 0.001,
       0.01, rng);
   GreyBoxJob job;
-  job.problem = with_problem_values(truth, {{"plant.links[0].EI", 1.3}, {"plant.links[1].EI", 0.7}, {"plant.payload.mass", 0.13}});
+  job.plant = with_problem_values(truth, {{"plant.links[0].EI", 1.3}, {"plant.links[1].EI", 0.7}, {"plant.payload.mass", 0.13}}).plant;
   job.keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.payload.mass"};
   job.u = d.u;
   job.y = d.y;

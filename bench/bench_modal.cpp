@@ -9,8 +9,8 @@
 
 #include "flexarm/control/arm_lqr.hpp"
 #include "flexarm/control/modal_lqr.hpp"
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 #include "flexarm/learning/transition_fit.hpp"
 #include "flexarm/simulation/simulator.hpp"
 

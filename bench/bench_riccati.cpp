@@ -9,7 +9,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "flexarm/io/riccati_input.hpp"
+#include "flexarm/riccati_job/riccati_input.hpp"
 #include "flexarm/riccati/riccati.hpp"
 
 extern "C" {

@@ -8,8 +8,9 @@
 #include <map>
 #include <mutex>
 
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/control/joint_pd.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/simulation/metrics.hpp"
 

@@ -4,7 +4,7 @@
 // per 50 s simulation is the counter sim_s. The whole search is a timed CLI run (docs/TUNING.md).
 #include <benchmark/benchmark.h>
 
-#include "flexarm/tuning/tune_evaluator.hpp"
+#include "flexarm/tuning_job/tune_evaluator.hpp"
 
 namespace {
 

@@ -30,6 +30,12 @@ flexarm_area(analysis  # linear systems: poles, zeros, PBH, frequency response, 
   SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp
   PUBLIC flexarm_core)
 
+flexarm_area(simulation  # the controller interface, references, the ZOH closed loop, metrics, the sampled loop
+  SOURCES simulation/controller.cpp simulation/trajectory.cpp simulation/simulator.cpp simulation/metrics.cpp
+          simulation/sampled_loop.cpp
+  PUBLIC flexarm_model
+  PRIVATE flexarm_ode)
+
 flexarm_area(riccati
   SOURCES riccati/riccati.cpp riccati/direct_solvers.cpp riccati/certification.cpp riccati/stabilizing_gain.cpp
           riccati/diagnostics.cpp riccati/matrix_equations.cpp riccati/residual.cpp solvers/ipopt_lqr.cpp
@@ -44,24 +50,32 @@ flexarm_area(learning
   PRIVATE flexarm_ode)
 
 flexarm_area(control
-  SOURCES control/trajectory.cpp control/controller.cpp control/computed_torque.cpp control/slotine_li.cpp
+  SOURCES control/joint_pd.cpp control/computed_torque.cpp control/slotine_li.cpp
           control/actor_critic.cpp control/arm_lqr.cpp control/sensors.cpp control/state_estimator.cpp
-          control/modal_lqr.cpp control/modal_rl.cpp control/payload_estimator.cpp
-  PUBLIC flexarm_model flexarm_learning)
+          control/modal_lqr.cpp control/modal_rl.cpp control/payload_estimator.cpp control/error_dynamics.cpp
+  PUBLIC flexarm_simulation flexarm_learning)
 
-flexarm_area(simulation
-  SOURCES simulation/simulator.cpp simulation/metrics.cpp simulation/error_dynamics.cpp simulation/sampled_loop.cpp
-  PUBLIC flexarm_control
-  PRIVATE flexarm_ode)
+# ---- the numerical areas above: no file format, no YAML or JSON ----
 
-flexarm_area(io
-  SOURCES io/yaml_reader.cpp io/problem.cpp io/problem_keys.cpp io/problem_setup.cpp io/csv.cpp
-          io/atomic_output.cpp io/output_lock.cpp io/process.cpp io/input_file.cpp io/interrupt_cleanup.cpp io/run_output.cpp
-          io/plots.cpp io/script_string.cpp io/riccati_input.cpp io/learn_problem.cpp io/learn_output.cpp solvers/versions.cpp
-          io/controller_registry.cpp io/controllers/pd.cpp io/controllers/ct_pid.cpp io/controllers/adaptive.cpp
-          io/controllers/rl.cpp io/controllers/lqr.cpp io/controllers/rl_modal.cpp
-  PRIVATE_HEADERS io/controller_support.hpp
-  PUBLIC flexarm_simulation yaml-cpp nlohmann_json::nlohmann_json
+flexarm_area(identification  # subspace, modal and grey-box fits (Ceres), their checks and validation
+  SOURCES identification/subspace.cpp identification/modal_model.cpp identification/modal_job.cpp
+          identification/greybox_model.cpp identification/greybox_job.cpp
+          solvers/ceres_modal.cpp solvers/ceres_greybox.cpp solvers/scaled_jacobian.cpp
+  PRIVATE_HEADERS solvers/scaled_jacobian.hpp solvers/ceres_solve.hpp
+  PUBLIC flexarm_model
+  PRIVATE Ceres::ceres)  # without ATLAS: cmake/flexarm_ceres_blas.cmake
+
+flexarm_area(tuning  # bound-constrained black-box minimisation (NLopt)
+  SOURCES solvers/nlopt_optimizer.cpp
+  PUBLIC flexarm_core
+  PRIVATE PkgConfig::NLOPT)
+
+# ---- file plumbing: knows files and formats, no arm ----
+
+flexarm_area(io  # atomic output, locks, input files, interrupts, processes, CSV, JSON, YAML, gnuplot, versions
+  SOURCES io/yaml_reader.cpp io/csv.cpp io/atomic_output.cpp io/output_lock.cpp io/process.cpp io/input_file.cpp
+          io/interrupt_cleanup.cpp io/gnuplot.cpp io/script_string.cpp solvers/versions.cpp
+  PUBLIC flexarm_core yaml-cpp nlohmann_json::nlohmann_json
   # versions.cpp reads the version macros of every library (headers only)
   PRIVATE $<BUILD_INTERFACE:CLI11::CLI11> $<BUILD_INTERFACE:Ceres::ceres> $<BUILD_INTERFACE:PkgConfig::IPOPT>
           $<BUILD_INTERFACE:SUNDIALS::cvode_shared>)
@@ -70,25 +84,39 @@ target_compile_definitions(flexarm_io PRIVATE
   FLEXARM_YAML_CPP_VERSION="${yaml-cpp_VERSION}"
   FLEXARM_NLOPT_VERSION="${NLOPT_VERSION}")
 
-flexarm_area(identification
-  SOURCES identification/subspace.cpp identification/modal_model.cpp identification/modal_job.cpp
-          identification/greybox_model.cpp identification/greybox_job.cpp identification/identify_output.cpp
-          solvers/ceres_modal.cpp solvers/ceres_greybox.cpp solvers/scaled_jacobian.cpp
-  PRIVATE_HEADERS solvers/scaled_jacobian.hpp solvers/ceres_solve.hpp
-  PUBLIC flexarm_io
-  PRIVATE Ceres::ceres)  # without ATLAS: cmake/flexarm_ceres_blas.cmake
+# ---- the job layer: the problem schema, then one job target per area (its readers, writers, job) ----
 
-flexarm_area(tuning
-  SOURCES tuning/run_terms.cpp tuning/tune_job.cpp tuning/tune_evaluator.cpp tuning/tune_journal.cpp
-          tuning/tune_search.cpp tuning/tune_output.cpp solvers/nlopt_optimizer.cpp
-  PUBLIC flexarm_io
-  PRIVATE PkgConfig::NLOPT)
+flexarm_area(schema  # the problem file: schema, keys, setup, the controller registry, a run's outputs
+  SOURCES schema/problem.cpp schema/problem_keys.cpp schema/problem_setup.cpp schema/run_output.cpp
+          schema/run_plots.cpp schema/controller_registry.cpp schema/controllers/pd.cpp schema/controllers/ct_pid.cpp
+          schema/controllers/adaptive.cpp schema/controllers/rl.cpp schema/controllers/lqr.cpp
+          schema/controllers/rl_modal.cpp
+  PRIVATE_HEADERS schema/controller_support.hpp
+  PUBLIC flexarm_io flexarm_control)
+
+flexarm_area(riccati_job  # Riccati problems in JSON/YAML
+  SOURCES riccati_job/riccati_input.cpp
+  PUBLIC flexarm_io flexarm_riccati)
+
+flexarm_area(learning_job  # learning problems (files, or an arm problem's plant) and the learn run's files
+  SOURCES learning_job/learn_problem.cpp learning_job/learn_output.cpp
+  PUBLIC flexarm_schema)
+
+flexarm_area(identification_job  # identify's files and the identified problem
+  SOURCES identification_job/identify_output.cpp
+  PUBLIC flexarm_schema flexarm_identification)
+
+flexarm_area(tuning_job  # the tuning job file, its evaluations over scenarios, search, journal, result files
+  SOURCES tuning_job/run_terms.cpp tuning_job/tune_job.cpp tuning_job/tune_evaluator.cpp tuning_job/tune_journal.cpp
+          tuning_job/tune_search.cpp tuning_job/tune_output.cpp
+  PUBLIC flexarm_schema flexarm_tuning)
 
 # The umbrella: everything a consumer of the installed package links with flexarm::flexarm.
 add_library(flexarm_flexarm INTERFACE)
 add_library(flexarm::flexarm ALIAS flexarm_flexarm)
 set_target_properties(flexarm_flexarm PROPERTIES EXPORT_NAME flexarm)
-target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification flexarm_tuning flexarm_analysis)
+target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification_job flexarm_tuning_job flexarm_learning_job
+                      flexarm_riccati_job flexarm_analysis)
 
 add_executable(flexarm
   cli/main.cpp

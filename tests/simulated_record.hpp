@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "flexarm/identification/greybox_fit.hpp"
+#include "flexarm/io/csv.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
 namespace flexarm::testing {
@@ -15,6 +16,12 @@ namespace flexarm::testing {
 /// `noise` times each output's standard deviation (seeded).
 inline GreyBoxData simulated_record(const Problem& truth, TorqueProfile profile, double t_end, double dt,
                                     double noise, std::mt19937_64& rng);
+
+/// The torque profile of a CSV file (t, tau1, tau2).
+inline TorqueProfile torque_file(const std::string& path) {
+  TorqueRows rows = read_torque_profile(path);
+  return TorqueProfile(std::move(rows.times), std::move(rows.torques));
+}
 
 /// `steps` torque steps of `period` seconds, uniform in ±0.5 N m (joint 1) and ±0.05 N m (joint 2).
 inline TorqueProfile random_torque_steps(std::mt19937_64& rng, int steps, double period) {

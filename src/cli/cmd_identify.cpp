@@ -21,8 +21,8 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/identification/identify_output.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/identification_job/identify_output.hpp"
+#include "flexarm/schema/problem.hpp"
 
 namespace flexarm::cli {
 namespace {
@@ -140,7 +140,7 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
   }
   const ModalJob record = load_job(a);
   GreyBoxJob job;
-  job.problem = problem;
+  job.plant = problem.plant;
   job.keys = a.estimate;
   job.u = record.u;
   job.y = record.y;
@@ -169,8 +169,8 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
     };
   const GreyBoxReport rep = run_greybox_identification(job);
   if (line) std::cerr << "\n";
-  exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_greybox_files(d, job, rep, a.log, !a.no_plots); },
-                      [&] { return greybox_summary(job, rep, a.log); }, [&] { return greybox_table(job, rep); });
+  exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_greybox_files(d, problem, job, rep, a.log, !a.no_plots); },
+                      [&] { return greybox_summary(problem, job, rep, a.log); }, [&] { return greybox_table(problem, job, rep); });
 }
 
 void run_identify(const IdentifyArgs& a, int& exit_code) {

@@ -10,12 +10,12 @@
 #include "cli/problem_options.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/learn_output.hpp"
-#include "flexarm/io/learn_problem.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/learning_job/learn_output.hpp"
+#include "flexarm/learning_job/learn_problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/control/modal_rl.hpp"
-#include "flexarm/io/problem_setup.hpp"
-#include "flexarm/simulation/error_dynamics.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+#include "flexarm/control/error_dynamics.hpp"
 
 namespace flexarm::cli {
 namespace {

@@ -20,15 +20,16 @@
 #include "flexarm/core/zoh.hpp"
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/io/atomic_output.hpp"
-#include "flexarm/io/controller_registry.hpp"
+#include "flexarm/schema/controller_registry.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/json.hpp"
-#include "flexarm/io/plots.hpp"
+#include "flexarm/io/gnuplot.hpp"
 #include "flexarm/io/script_string.hpp"
-#include "flexarm/io/problem_setup.hpp"
-#include "flexarm/io/run_output.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+#include "flexarm/schema/run_output.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/sampled_loop.hpp"
+#include "flexarm/io/versions.hpp"
 
 namespace flexarm::cli {
 namespace {

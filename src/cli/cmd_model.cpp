@@ -9,7 +9,7 @@
 #include "cli/problem_options.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 namespace flexarm::cli {

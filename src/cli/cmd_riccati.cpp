@@ -11,9 +11,9 @@
 #include "cli/problem_options.hpp"
 #include "flexarm/io/json.hpp"
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
-#include "flexarm/io/riccati_input.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+#include "flexarm/riccati_job/riccati_input.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/riccati/riccati.hpp"
 

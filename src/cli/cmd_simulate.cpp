@@ -11,14 +11,15 @@
 
 #include "cli/commands.hpp"
 #include "cli/problem_options.hpp"
-#include "flexarm/io/controller_registry.hpp"
+#include "flexarm/schema/controller_registry.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/plots.hpp"
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
-#include "flexarm/io/run_output.hpp"
+#include "flexarm/io/gnuplot.hpp"
+#include "flexarm/schema/run_plots.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+#include "flexarm/schema/run_output.hpp"
 #include "flexarm/model/arm_model.hpp"
 
 namespace flexarm::cli {
@@ -71,7 +72,8 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   std::vector<std::unique_ptr<Controller>> controllers;
   for (const auto& name : names) {
     if (name == "open_loop") {
-      auto profile = std::make_unique<TorqueProfile>(read_torque_profile(a.torque));
+      TorqueRows rows = read_torque_profile(a.torque);
+      auto profile = std::make_unique<TorqueProfile>(std::move(rows.times), std::move(rows.torques));
       // Before its first row a profile's torque is zero: one that starts after the run drives nothing.
       if (profile->times().front() >= p.simulation.t_end)
         throw InputError(fmt::format("{}: the torque profile starts at t = {} s, at or after t_end = {} s: the run "

@@ -24,8 +24,9 @@
 #include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/interrupt_cleanup.hpp"
 #include "flexarm/io/json.hpp"
-#include "flexarm/io/run_output.hpp"
-#include "flexarm/tuning/tune_output.hpp"
+#include "flexarm/schema/run_output.hpp"
+#include "flexarm/tuning_job/tune_output.hpp"
+#include "flexarm/io/versions.hpp"
 
 namespace flexarm::cli {
 namespace {

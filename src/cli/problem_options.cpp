@@ -8,7 +8,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/atomic_output.hpp"
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 
 namespace flexarm::cli {
 

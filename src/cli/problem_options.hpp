@@ -8,7 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "flexarm/core/types.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 
 namespace flexarm::cli {
 

@@ -61,9 +61,9 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("option split must be in (0, 1), got {}", job.split));
   if (job.u.cols() != 2) throw InputError(fmt::format("option inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
   if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
-  auto model_ptr = std::make_unique<GreyBoxModel>(job.problem, job.keys);
+  auto model_ptr = std::make_unique<GreyBoxModel>(job.plant, job.keys);
   (void)model_ptr->output_matrix(job.outputs);  // unknown outputs are refused here
-  const std::vector<GreyParameter> user_params = model_ptr->parameters();  // the bounds the user's problem sets
+  const std::vector<GreyParameter> user_params = model_ptr->parameters();  // the bounds the user's plant sets
   const auto N = job.y.rows();
   const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
   if (ne < 2 * job.segment_samples || N - ne < job.segment_samples)
@@ -153,7 +153,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
     while (refits < 8 && !settled) {
       Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
       for (const int i : payload_index) at(i) = b(i);
-      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->problem_with(at), job.keys, user_params);  // the user's box
+      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->plant_with(at), job.keys, user_params);  // the user's box
       // From the latest fit's segment states: the refit only moves them a little.
       GreyBoxFit f = fit_greybox(*model_ptr, est, at,
                                  warm_from(rep.fit, rep.fit.segment_states, fmt::format("mode basis refit {}", refits + 1)));
@@ -245,8 +245,8 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   }
 
   // The identified model.
-  rep.identified = model.problem_with(rep.fit.values);
-  const ArmModel idm(rep.identified.plant);
+  rep.identified = model.plant_with(rep.fit.values);
+  const ArmModel idm(rep.identified);
   rep.clamped_hz.resize(2);
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < idm.n_modes(i); ++j)

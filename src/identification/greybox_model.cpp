@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 namespace flexarm {
@@ -17,10 +16,9 @@ const char* kEstimable =
     "plant.links[0].EI, plant.links[1].EI, plant.damping.modal_zeta, plant.damping.joint_viscous[0], "
     "plant.damping.joint_viscous[1], plant.payload.mass, plant.payload.inertia";
 
-GreyParameter parse(const std::string& key, const Problem& p) {
+GreyParameter parse(const std::string& key, const ArmParams& pl) {
   GreyParameter g;
   g.key = key;
-  const auto& pl = p.plant;
   if (key == "plant.links[0].EI" || key == "plant.links[1].EI") {
     g.kind = GreyParameter::Kind::kEI;
     g.index = key[12] - '0';
@@ -63,17 +61,17 @@ GreyParameter parse(const std::string& key, const Problem& p) {
 
 }  // namespace
 
-GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys)
-    : problem_(problem), model_(problem.plant) {
+GreyBoxModel::GreyBoxModel(const ArmParams& plant, const std::vector<std::string>& keys)
+    : plant_(plant), model_(plant) {
   if (keys.empty()) throw InputError(fmt::format("option estimate: no keys (estimable: {})", kEstimable));
   for (const auto& k : keys) {
     for (const auto& g : params_)
       if (g.key == k) throw InputError(fmt::format("option estimate: '{}' is given twice", k));
-    params_.push_back(parse(k, problem));
+    params_.push_back(parse(k, plant));
     mass_free_ = mass_free_ || params_.back().kind == GreyParameter::Kind::kPayloadMass;
     inertia_free_ = inertia_free_ || params_.back().kind == GreyParameter::Kind::kPayloadInertia;
   }
-  const auto& pl = problem.plant.payload;
+  const auto& pl = plant.payload;
   base_ = model_.inertia_terms({0.0, pl.inertia});
   mass_one_ = model_.inertia_terms({1.0, pl.inertia});
   inertia_one_ = model_.inertia_terms({0.0, pl.inertia + 1.0});
@@ -89,9 +87,9 @@ GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string
     }
 }
 
-GreyBoxModel::GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys,
+GreyBoxModel::GreyBoxModel(const ArmParams& plant, const std::vector<std::string>& keys,
                            const std::vector<GreyParameter>& box)
-    : GreyBoxModel(problem, keys) {
+    : GreyBoxModel(plant, keys) {
   FLEXARM_CHECK(box.size() == params_.size(), "GreyBoxModel: the box has another parameter list");
   for (size_t i = 0; i < params_.size(); ++i) {
     FLEXARM_CHECK(box[i].key == params_[i].key, "GreyBoxModel: the box has another parameter list");
@@ -229,20 +227,21 @@ double GreyBoxModel::max_rate() const {
   return lin.A.eigenvalues().cwiseAbs().maxCoeff();
 }
 
-Problem GreyBoxModel::problem_with(const Vec& values) const {
-  std::vector<std::pair<std::string, double>> set;
-  bool payload = false;
+ArmParams GreyBoxModel::plant_with(const Vec& values) const {
+  FLEXARM_CHECK(values.size() == np(), "GreyBoxModel::plant_with: one value per parameter");
+  ArmParams a = plant_;
   for (int i = 0; i < np(); ++i) {
-    set.emplace_back(params_[static_cast<size_t>(i)].key, values(i));
-    payload = payload || set.back().first.rfind("plant.payload.", 0) == 0;
+    const GreyParameter& g = params_[static_cast<size_t>(i)];
+    const auto k = static_cast<size_t>(g.index);
+    switch (g.kind) {
+      case GreyParameter::Kind::kEI: a.links[k].EI = values(i); break;
+      case GreyParameter::Kind::kModalZeta: a.damping.modal_zeta = values(i); break;
+      case GreyParameter::Kind::kJointViscous: a.damping.joint_viscous[k] = values(i); break;
+      case GreyParameter::Kind::kPayloadMass: a.payload.mass = values(i); break;
+      case GreyParameter::Kind::kPayloadInertia: a.payload.inertia = values(i); break;
+    }
   }
-  // The fit's payload is plant.payload (the log's, held over the record). A schedule step at t = 0 can
-  // only restate it (the reader refuses one that differs): drop it, so the identified payload takes
-  // effect from t = 0; later steps are the scenario's pick-ups and stay.
-  Problem base = problem_;
-  if (payload && !base.payload_schedule.empty() && base.payload_schedule.front().t == 0.0)
-    base.payload_schedule.erase(base.payload_schedule.begin());
-  return with_problem_values(base, set);
+  return a;
 }
 
 }  // namespace flexarm

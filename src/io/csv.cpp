@@ -60,7 +60,7 @@ std::vector<std::string> header_cells(const std::string& path, std::string line)
 
 }  // namespace
 
-std::string to_csv(const SimulationLog& log) {
+std::string to_csv(const Table& log) {
   std::string out;
   for (size_t i = 0; i < log.columns.size(); ++i) out += (i ? "," : "") + log.columns[i];
   out += '\n';
@@ -138,7 +138,7 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
   return M;
 }
 
-TorqueProfile read_torque_profile(const std::string& path) {
+TorqueRows read_torque_profile(const std::string& path) {
   std::ifstream in = open_input(path, "torque profile", kMaxDataInputBytes);
   std::string line;
   if (!read_line(in, line, path, 1)) throw InputError(fmt::format("{}: empty file (expected a header t,tau1,tau2)", path));
@@ -175,7 +175,7 @@ TorqueProfile read_torque_profile(const std::string& path) {
     taus.emplace_back(cell(i1, "tau1"), cell(i2, "tau2"));
   }
   if (times.empty()) throw InputError(fmt::format("{}: no data rows", path));
-  return TorqueProfile(std::move(times), std::move(taus));
+  return {std::move(times), std::move(taus)};
 }
 
 Mat read_whitespace_columns(const std::string& path, const std::vector<std::string>& names) {

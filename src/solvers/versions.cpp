@@ -29,4 +29,9 @@ std::map<std::string, std::string> library_versions() {
   };
 }
 
+std::string versions_json() {
+  const nlohmann::json j = library_versions();
+  return j.dump(2) + "\n";
+}
+
 }  // namespace flexarm

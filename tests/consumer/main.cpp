@@ -2,8 +2,8 @@
 // linearised, its CARE solved and certified, a short closed-loop run. Exit 0 only if every step is ok.
 #include <cstdio>
 
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 #include "flexarm/io/versions.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/riccati/riccati.hpp"

@@ -16,23 +16,23 @@ set(FLEXARM_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../.." CACHE PATH "flexarm's
 set(flags -O0 -gline-tables-only -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 add_library(flexarm_fuzz_readers STATIC
   ${FLEXARM_SOURCE_DIR}/src/io/yaml_reader.cpp ${FLEXARM_SOURCE_DIR}/src/io/input_file.cpp
-  ${FLEXARM_SOURCE_DIR}/src/io/problem.cpp ${FLEXARM_SOURCE_DIR}/src/io/problem_keys.cpp
-  ${FLEXARM_SOURCE_DIR}/src/io/csv.cpp ${FLEXARM_SOURCE_DIR}/src/io/riccati_input.cpp
-  ${FLEXARM_SOURCE_DIR}/src/io/learn_problem.cpp ${FLEXARM_SOURCE_DIR}/src/tuning/tune_job.cpp
+  ${FLEXARM_SOURCE_DIR}/src/schema/problem.cpp ${FLEXARM_SOURCE_DIR}/src/schema/problem_keys.cpp
+  ${FLEXARM_SOURCE_DIR}/src/io/csv.cpp ${FLEXARM_SOURCE_DIR}/src/riccati_job/riccati_input.cpp
+  ${FLEXARM_SOURCE_DIR}/src/learning_job/learn_problem.cpp ${FLEXARM_SOURCE_DIR}/src/tuning_job/tune_job.cpp
   ${FLEXARM_SOURCE_DIR}/src/io/script_string.cpp)
 target_compile_features(flexarm_fuzz_readers PUBLIC cxx_std_20)
 target_compile_options(flexarm_fuzz_readers PUBLIC ${flags} PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(flexarm_fuzz_readers PUBLIC -fsanitize=address,undefined)
-# The readers' private header (io/controller_support.hpp) is in the source tree, not the package.
+# The readers' private header (schema/controller_support.hpp) is in the source tree, not the package.
 target_include_directories(flexarm_fuzz_readers PRIVATE ${FLEXARM_SOURCE_DIR}/src)
-target_link_libraries(flexarm_fuzz_readers PUBLIC flexarm::tuning flexarm::io)
+target_link_libraries(flexarm_fuzz_readers PUBLIC flexarm::tuning_job flexarm::learning_job flexarm::riccati_job)
 
 foreach(h problem setting tune_job riccati_input learn_problem csv script_string)
   add_executable(fuzz_${h} fuzz_${h}.cpp)
   target_compile_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
   target_compile_definitions(fuzz_${h} PRIVATE FLEXARM_SOURCE_DIR="${FLEXARM_SOURCE_DIR}")
-  # the reader objects first: the linker takes their symbols before looking into libflexarm_io.a
+  # the reader objects first: the linker takes their symbols before looking into the package's libraries
   target_link_libraries(fuzz_${h} PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,flexarm_fuzz_readers>")
 endforeach()
 

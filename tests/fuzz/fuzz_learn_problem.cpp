@@ -1,5 +1,5 @@
 // Learning problems (io/learn_problem.hpp): refused with an InputError or read.
-#include "flexarm/io/learn_problem.hpp"
+#include "flexarm/learning_job/learn_problem.hpp"
 
 #include "fuzz_support.hpp"
 

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "flexarm/io/plots.hpp"
+#include "flexarm/io/gnuplot.hpp"
 #include "flexarm/io/process.hpp"
 #include "flexarm/io/input_file.hpp"
 #include "flexarm/io/script_string.hpp"

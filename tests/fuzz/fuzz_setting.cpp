@@ -1,7 +1,7 @@
 // --set KEY=VALUE (io/problem_keys.hpp) on the paper's problem: refused with an InputError or applied;
 // the changed problem's resolved YAML reloads.
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 
 #include "fuzz_support.hpp"
 

@@ -1,6 +1,6 @@
 // Tuning jobs (tuning/tune_job.hpp): refused with an InputError or read; a job that is read writes the
 // job.yaml that --resume and merge read back.
-#include "flexarm/tuning/tune_job.hpp"
+#include "flexarm/tuning_job/tune_job.hpp"
 
 #include "fuzz_support.hpp"
 

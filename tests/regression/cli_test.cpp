@@ -22,7 +22,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "cli_support.hpp"
 #include "test_support.hpp"
 

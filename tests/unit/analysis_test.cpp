@@ -11,7 +11,7 @@
 #include <cmath>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "test_support.hpp"

@@ -11,8 +11,8 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/learn_problem.hpp"
-#include "flexarm/io/riccati_input.hpp"
+#include "flexarm/learning_job/learn_problem.hpp"
+#include "flexarm/riccati_job/riccati_input.hpp"
 
 #include "test_support.hpp"
 

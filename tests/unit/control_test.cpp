@@ -9,7 +9,7 @@
 #include "flexarm/control/actor_critic.hpp"
 #include "flexarm/control/computed_torque.hpp"
 #include "flexarm/control/slotine_li.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
 #include "flexarm/simulation/metrics.hpp"
 #include "flexarm/simulation/simulator.hpp"

@@ -13,7 +13,7 @@
 #include "flexarm/identification/greybox_fit.hpp"
 #include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
@@ -28,7 +28,7 @@ const std::string kPaper = std::string(FLEXARM_SOURCE_DIR) + "/problems/paper.ya
 TEST(GreyBoxModel, TemplatedDynamicsAgreeWithTheSimulatorsAtAnyPayload) {
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.02},
                                                                {"plant.damping.joint_viscous[1]", 0.003}});
-  const GreyBoxModel gm(p, {"plant.payload.mass", "plant.payload.inertia", "plant.links[1].EI"});
+  const GreyBoxModel gm(p.plant, {"plant.payload.mass", "plant.payload.inertia", "plant.links[1].EI"});
   const ArmModel& model = gm.nominal_model();
   std::mt19937_64 rng(3);
   std::normal_distribution<double> N(0.0, 1.0);
@@ -56,7 +56,7 @@ TEST(GreyBoxModel, AnalyticJacobiansEqualTheJetsOfTheTemplatedModel) {
                                                                {"plant.damping.joint_viscous[1]", 0.003}});
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.damping.modal_zeta",
                                          "plant.damping.joint_viscous[0]", "plant.payload.mass", "plant.payload.inertia"};
-  const GreyBoxModel gm(p, keys);
+  const GreyBoxModel gm(p.plant, keys);
   const int nx = gm.nx(), np = gm.np(), n = gm.nq();
   using J = ceres::Jet<double, 32>;
   std::mt19937_64 rng(8);
@@ -99,7 +99,7 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
   // The clamped-mass mode shapes depend on the mass ratios, not on EI: the model rebuilt at 1.3 EI
   // must equal the grey-box model evaluated at 1.3 EI.
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.damping.modal_zeta", 0.02}});
-  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
+  const GreyBoxModel gm(p.plant, {"plant.links[0].EI", "plant.links[1].EI"});
   const double e1 = 1.3 * p.plant.links[0].EI, e2 = 0.7 * p.plant.links[1].EI;
   const ArmModel stiff(with_problem_values(p, {{"plant.links[0].EI", e1}, {"plant.links[1].EI", e2}}).plant);
   FLEXARM_EXPECT_MATRIX_NEAR(stiff.modes(0).phi_tip, gm.nominal_model().modes(0).phi_tip, 1e-12);
@@ -121,9 +121,9 @@ TEST(GreyBoxModel, EIScalesOnlyTheStiffnessAndDamping) {
 TEST(GreyBoxModel, ARebuiltModelKeepsTheUsersBox) {
   const Problem p = load_problem(kPaper);
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.payload.mass"};
-  const GreyBoxModel user(p, keys);
+  const GreyBoxModel user(p.plant, keys);
   const Problem moved = with_problem_values(p, {{"plant.links[0].EI", 5.0}, {"plant.payload.mass", 0.4}});
-  const GreyBoxModel own(moved, keys), boxed(moved, keys, user.parameters());
+  const GreyBoxModel own(moved.plant, keys), boxed(moved.plant, keys, user.parameters());
   EXPECT_DOUBLE_EQ(own.parameters()[0].upper, 50.0);  // 10 x its nominal
   EXPECT_DOUBLE_EQ(own.parameters()[1].upper, 4.0);
   for (size_t i = 0; i < 2; ++i) {
@@ -132,7 +132,7 @@ TEST(GreyBoxModel, ARebuiltModelKeepsTheUsersBox) {
     EXPECT_EQ(boxed.parameters()[i].scale, user.parameters()[i].scale);
     EXPECT_EQ(boxed.parameters()[i].nominal, own.parameters()[i].nominal);  // the start is the estimate
   }
-  EXPECT_THROW(GreyBoxModel(moved, {"plant.payload.mass", "plant.links[0].EI"}, user.parameters()), InternalError);
+  EXPECT_THROW(GreyBoxModel(moved.plant, {"plant.payload.mass", "plant.links[0].EI"}, user.parameters()), InternalError);
 }
 
 TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
@@ -144,7 +144,7 @@ TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.damping.modal_zeta",
                                          "plant.payload.mass"};
   const Vec true_values = (Vec(4) << truth.plant.links[0].EI, truth.plant.links[1].EI, 0.02, 0.357).finished();
-  const GreyBoxModel gm(nominal, keys);
+  const GreyBoxModel gm(nominal.plant, keys);
   for (const double noise : {0.01, 0.05}) {
     SCOPED_TRACE(::testing::Message() << "noise " << noise);
     const GreyBoxData d = testing::simulated_record(truth, noise, 11);
@@ -171,7 +171,7 @@ TEST(GreyBoxFit, RecoversStiffnessDampingAndPayloadFromANoisyRecord) {
 TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
   // Link 1 rigid (no modes): its EI does not enter the model at all.
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 0}});
-  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.links[1].EI"});
+  const GreyBoxModel gm(p.plant, {"plant.links[0].EI", "plant.links[1].EI"});
   GreyBoxData d = testing::simulated_record(p, 0.01, 4);
   d.y = d.y(Eigen::all, std::vector<int>{0, 1, 3}).eval();  // the rigid link's tip deflection is 0: dropped
   d.outputs = {"theta1", "theta2", "tip_defl2"};
@@ -189,7 +189,7 @@ TEST(GreyBoxFit, AParameterTheDataCannotSeeIsNamedAndGetsNoCovariance) {
 // eliminated), and an unknown solver name is refused.
 TEST(GreyBoxFit, SchurSolversReachTheDenseOptimum) {
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 0}, {"plant.damping.modal_zeta", 0.01}});
-  const GreyBoxModel gm(p, {"plant.links[1].EI"});
+  const GreyBoxModel gm(p.plant, {"plant.links[1].EI"});
   GreyBoxData d = testing::simulated_record(with_problem_values(p, {{"plant.links[1].EI", 0.5}}), 0.01, 4);
   d.y = d.y(Eigen::all, std::vector<int>{0, 1, 3}).eval();
   d.outputs = {"theta1", "theta2", "tip_defl2"};
@@ -213,7 +213,7 @@ TEST(GreyBoxFit, SchurSolversReachTheDenseOptimum) {
 TEST(GreyBoxFit, AnalyticAndJetDerivativesGiveTheSameFit) {
   const Problem p = with_problem_values(load_problem(kPaper), {{"plant.links[0].modes", 1}, {"plant.links[1].modes", 1},
                                                                {"plant.damping.modal_zeta", 0.01}});
-  const GreyBoxModel gm(p, {"plant.links[1].EI", "plant.damping.modal_zeta", "plant.payload.mass"});
+  const GreyBoxModel gm(p.plant, {"plant.links[1].EI", "plant.damping.modal_zeta", "plant.payload.mass"});
   Problem truth = with_problem_values(p, {{"plant.links[1].EI", 0.5}, {"plant.damping.modal_zeta", 0.02}});
   truth.plant.payload.mass = 0.3;
   GreyBoxData d = testing::simulated_record(truth, 0.01, 4);
@@ -254,14 +254,14 @@ TEST_P(GreyBoxAccuracy, RecoversBothStiffnessesAndThePayloadFromAStartThirtyPerc
   Problem truth = with_problem_values(load_problem(std::string(FLEXARM_SOURCE_DIR) + c.problem), {{"plant.payload.mass", c.payload}});
   truth.payload_schedule.clear();
   std::mt19937_64 rng(c.deluca ? 21 : 22);
-  TorqueProfile profile = c.deluca ? read_torque_profile(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv")
+  TorqueProfile profile = c.deluca ? testing::torque_file(std::string(FLEXARM_SOURCE_DIR) + "/problems/torques/deluca_bang_bang.csv")
                                    : testing::random_torque_steps(rng, 60, 0.05);
   const GreyBoxData d = testing::simulated_record(truth, profile, 3.0, 0.001, c.noise, rng);
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.links[1].EI", "plant.payload.mass"};
   const Vec true_values = (Vec(3) << truth.plant.links[0].EI, truth.plant.links[1].EI, c.payload).finished();
   GreyBoxJob job;
-  job.problem = with_problem_values(truth, {{keys[0], c.off[0] * true_values(0)}, {keys[1], c.off[1] * true_values(1)},
-                                            {keys[2], c.off[2] * true_values(2)}});
+  job.plant = with_problem_values(truth, {{keys[0], c.off[0] * true_values(0)}, {keys[1], c.off[1] * true_values(1)},
+                                            {keys[2], c.off[2] * true_values(2)}}).plant;
   job.keys = keys;
   job.u = d.u;
   job.y = d.y;
@@ -296,7 +296,7 @@ INSTANTIATE_TEST_SUITE_P(
 // parameter or output; the status is the first reason.
 TEST(GreyBoxAcceptance, EachCheckIsProvokedAloneAndNamesWhatFailed) {
   const Problem p = load_problem(kPaper);
-  const GreyBoxModel gm(p, {"plant.links[0].EI", "plant.payload.mass"});
+  const GreyBoxModel gm(p.plant, {"plant.links[0].EI", "plant.payload.mass"});
   const std::vector<std::string> keys = {"plant.links[0].EI", "plant.payload.mass"};
   GreyBoxReport ok;
   ok.fit.converged = true;

@@ -10,11 +10,11 @@
 #include <Eigen/Eigenvalues>
 
 #include "flexarm/identification/modal_fit.hpp"
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/modal_job.hpp"
 #include "flexarm/io/csv.hpp"
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/simulation/simulator.hpp"
 #include "test_support.hpp"

@@ -16,7 +16,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/learn_problem.hpp"
+#include "flexarm/learning_job/learn_problem.hpp"
 
 namespace flexarm {
 namespace {

@@ -12,8 +12,8 @@
 #include "flexarm/control/modal_rl.hpp"
 #include "flexarm/control/payload_estimator.hpp"
 #include "flexarm/control/state_estimator.hpp"
-#include "flexarm/io/problem.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 #include "flexarm/simulation/simulator.hpp"
 
 namespace flexarm {

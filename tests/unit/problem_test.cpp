@@ -1,6 +1,6 @@
 // Problem files: the paper problem's derived values, a lossless resolved round trip, and a clear
 // message (file, line, key, value) for each malformed file under tests/data/bad_problems/.
-#include "flexarm/io/problem.hpp"
+#include "flexarm/schema/problem.hpp"
 
 #include <gtest/gtest.h>
 
@@ -174,7 +174,7 @@ TEST(Problem, MissingFileIsAnInputError) {
 }  // namespace
 }  // namespace flexarm
 
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 #include "flexarm/model/arm_model.hpp"
 
 namespace flexarm {
@@ -279,9 +279,9 @@ TEST(ProblemKeys, APayloadGivenTwiceIsRefusedNamingBoth) {
 }  // namespace
 }  // namespace flexarm
 
-#include "flexarm/control/controller.hpp"
-#include "flexarm/io/controller_registry.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/simulation/controller.hpp"
+#include "flexarm/schema/controller_registry.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 
 namespace flexarm {
 namespace {

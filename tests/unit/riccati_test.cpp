@@ -19,7 +19,7 @@
 #include <random>
 #include <regex>
 
-#include "flexarm/io/riccati_input.hpp"
+#include "flexarm/riccati_job/riccati_input.hpp"
 
 namespace flexarm {
 namespace {

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "flexarm/io/plots.hpp"
+#include "flexarm/io/gnuplot.hpp"
 #include "flexarm/io/process.hpp"
 #include "flexarm/io/script_string.hpp"
 

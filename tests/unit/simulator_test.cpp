@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 
+#include "flexarm/control/joint_pd.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 #include "test_support.hpp"

@@ -15,14 +15,14 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
-#include "flexarm/io/problem_keys.hpp"
+#include "flexarm/schema/problem_keys.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
-#include "flexarm/io/problem_setup.hpp"
+#include "flexarm/schema/problem_setup.hpp"
 #include "flexarm/riccati/riccati.hpp"
 #include "flexarm/simulation/simulator.hpp"
-#include "flexarm/tuning/run_terms.hpp"
-#include "flexarm/tuning/tune_output.hpp"
-#include "flexarm/tuning/tune_search.hpp"
+#include "flexarm/tuning_job/run_terms.hpp"
+#include "flexarm/tuning_job/tune_output.hpp"
+#include "flexarm/tuning_job/tune_search.hpp"
 
 #include "test_support.hpp"
 

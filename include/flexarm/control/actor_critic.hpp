@@ -18,7 +18,7 @@
 /// 1 ms sample is alpha = 20.2 /s). A regression of rank < n(n+1)/2 is refused and logged.
 #include <random>
 
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
 #include "flexarm/model/arm_dynamics.hpp"

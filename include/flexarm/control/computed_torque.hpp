@@ -7,7 +7,7 @@
 /// The rigid part B_tt alone would not do: its joint-2 entry is 70x the inertia joint 2 really sees,
 /// and with Kd = 100 it puts 1.9 N m s/rad of derivative gain on a joint whose 1 ms sampled-data limit
 /// is 0.55 (docs/MODEL.md).
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 namespace flexarm {

@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "flexarm/control/arm_lqr.hpp"
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/control/state_estimator.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 

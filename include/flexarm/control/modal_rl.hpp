@@ -37,7 +37,7 @@
 #include <vector>
 
 #include "flexarm/control/arm_lqr.hpp"
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/control/modal_lqr.hpp"
 #include "flexarm/control/payload_estimator.hpp"
 #include "flexarm/control/state_estimator.hpp"

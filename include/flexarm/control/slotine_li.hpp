@@ -12,7 +12,7 @@
 /// V = 1/2 s^T B s + 1/2 a~^T Gamma^-1 a~ has V' = -s^T K_D s <= 0.
 /// Gains are acceleration-level: K_D = kd M(q0), with M the joint-space inertia at the start (nominal
 /// payload); the paper's "Kp = Kd = 50" is lambda = 1, kd = 50 (then K_D s = kd M (edot + e)).
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
 namespace flexarm {

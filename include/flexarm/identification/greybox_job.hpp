@@ -5,7 +5,7 @@
 /// estimation part (identification/greybox_fit.hpp), a split-record consistency check (each half of
 /// the estimation part fitted alone from the best estimate), validation by a free run over the
 /// held-out part from an initial state fitted by least squares, the identified model's clamped–mass
-/// and locked-joint frequencies, and the identified problem.
+/// and locked-joint frequencies, and the identified plant.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -24,7 +24,7 @@ struct GreyBoxProgress {
 };
 
 struct GreyBoxJob {
-  Problem problem;
+  ArmParams plant;  ///< the arm with the values the fit starts from (and the mode basis)
   std::vector<std::string> keys;
   Mat u, y;  ///< N x 2 torques, N x ny outputs, uniformly sampled
   std::vector<std::string> outputs;
@@ -69,7 +69,7 @@ struct GreyBoxReport {
   Vec x0_validation;
   std::vector<std::vector<double>> clamped_hz;  ///< identified clamped–mass frequencies per link [Hz]
   Vec locked_hz;                                ///< natural frequencies with both joints locked [Hz]
-  Problem identified;
+  ArmParams identified;  ///< the plant at the estimate
   double time_s{0.0};
 };
 

@@ -1,6 +1,6 @@
 #pragma once
-/// @file The arm of a problem file as a parametric model for grey-box identification: a chosen subset
-/// of its physical parameters free, everything else from the problem. The parameters that can be
+/// @file The arm (ArmParams) as a parametric model for grey-box identification: a chosen subset
+/// of its physical parameters free, everything else from the plant. The parameters that can be
 /// estimated are those that leave the assumed-mode basis unchanged, so that the model's derivatives
 /// are exact (the right-hand side is templated on the scalar type, for Ceres Jets):
 ///   plant.links[i].EI        K of link i's modes scales with EI (the clamped–mass mode shapes and
@@ -8,7 +8,7 @@
 ///   plant.damping.modal_zeta D of every mode, 2 ζ m ω;
 ///   plant.damping.joint_viscous[i];
 ///   plant.payload.mass, plant.payload.inertia
-///                            the tip body, with the mode shapes held at the problem's payload (as
+///                            the tip body, with the mode shapes held at the plant's payload (as
 ///                            for a payload step in the simulator); B(q) is affine in them, evaluated
 ///                            exactly as B(0) + m (B(1) − B(0)).
 /// The input is the two joint torques held constant over each sample (zero-order hold); the state is
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "flexarm/io/problem.hpp"
+#include "flexarm/model/arm_params.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/model/arm_dynamics_t.hpp"
 
@@ -27,7 +27,7 @@ struct GreyParameter {
   std::string key;
   Kind kind{Kind::kEI};
   int index{0};           ///< link or joint
-  double nominal{0.0};    ///< the problem's value (the default start)
+  double nominal{0.0};    ///< the plant's value (the default start)
   double scale{1.0};      ///< typical size (the solver works on value / scale)
   double lower{0.0}, upper{0.0};
 };
@@ -36,17 +36,17 @@ class GreyBoxModel {
  public:
   /// @throws InputError for a key that is not estimable (the message lists the ones that are) or a
   /// key given twice.
-  GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys);
+  GreyBoxModel(const ArmParams& plant, const std::vector<std::string>& keys);
   /// The same with the bounds and scales of `box` (the same keys, in order): a model rebuilt at an
-  /// estimate (the mode-basis refits) keeps the box of the user's problem, not one around the estimate.
-  GreyBoxModel(const Problem& problem, const std::vector<std::string>& keys, const std::vector<GreyParameter>& box);
+  /// estimate (the mode-basis refits) keeps the box of the user's plant, not one around the estimate.
+  GreyBoxModel(const ArmParams& plant, const std::vector<std::string>& keys, const std::vector<GreyParameter>& box);
 
   int nq() const { return model_.nq(); }
   int nx() const { return 2 * model_.nq(); }
   int np() const { return static_cast<int>(params_.size()); }
   const std::vector<GreyParameter>& parameters() const { return params_; }
   const ArmModel& nominal_model() const { return model_; }
-  const Problem& problem() const { return problem_; }
+  const ArmParams& plant() const { return plant_; }
   Vec nominal_values() const;
 
   /// Outputs that can be measured: theta1, theta2, dtheta1, dtheta2, tip_defl1, tip_defl2.
@@ -89,14 +89,14 @@ class GreyBoxModel {
   /// substep choice: RK4 with h·ω_max ≤ 0.5).
   double max_rate() const;
 
-  /// The problem with these values set (validated).
-  Problem problem_with(const Vec& values) const;
+  /// The plant with these values set (the keys' fields of ArmParams; values within the box).
+  ArmParams plant_with(const Vec& values) const;
 
  private:
-  /// The model's physical values at the parameters p (the problem's where not estimated).
+  /// The model's physical values at the parameters p (the plant's where not estimated).
   template <class T>
   struct Values {
-    T ei_ratio[2];  ///< EI over the problem's, per link
+    T ei_ratio[2];  ///< EI over the plant's, per link
     T zeta;
     T visc[2];
     T mp, Jp;       ///< tip body
@@ -104,11 +104,11 @@ class GreyBoxModel {
   template <class T>
   Values<T> values_of(const T* p) const;
 
-  Problem problem_;
+  ArmParams plant_;
   ArmModel model_;
   std::vector<GreyParameter> params_;
   InertiaTerms base_, mass_one_, inertia_one_;  ///< tip body (0, J0), (1, J0), (0, J0 + 1) with the nominal mode shapes
-  bool mass_free_{false}, inertia_free_{false};  ///< payload mass / inertia estimated (else one term set: the problem's)
+  bool mass_free_{false}, inertia_free_{false};  ///< payload mass / inertia estimated (else one term set: the plant's)
   Vec k0_, m_omega0_;        ///< K's diagonal at the nominal EI; modal mass × ω per deflection coordinate
   std::vector<int> link_of_; ///< link of each q coordinate (−1 for the joints)
 };
@@ -127,7 +127,7 @@ using StateVecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, 2 * kMaxCoordinates, 1>
 
 template <class T>
 GreyBoxModel::Values<T> GreyBoxModel::values_of(const T* p) const {
-  const auto& pr = problem_.plant;
+  const auto& pr = plant_;
   Values<T> v{{T(1.0), T(1.0)},
               T(pr.damping.modal_zeta),
               {T(pr.damping.joint_viscous[0]), T(pr.damping.joint_viscous[1])},
@@ -151,7 +151,7 @@ bool GreyBoxModel::derivative(const T* p, const X& x, const Vec2& tau, XD& xdot)
   using std::sqrt;
   const int n = nq();
   const CoordVecT<T> q = x.head(n), qd = x.tail(n);
-  const auto& pr = problem_.plant;
+  const auto& pr = plant_;
   const Values<T> v = values_of(p);
   const T(&ei_ratio)[2] = v.ei_ratio;
   const T(&visc)[2] = v.visc;
@@ -159,13 +159,13 @@ bool GreyBoxModel::derivative(const T* p, const X& x, const Vec2& tau, XD& xdot)
   CoordMatT<T> B = CoordMatT<T>::Zero(n, n);
   CoordVecT<T> h = CoordVecT<T>::Zero(n), g(n);
   if (!mass_free_ && !inertia_free_) {
-    // The payload is the problem's: its own term set (B is affine in the tip body, so this is the
+    // The payload is the plant's: its own term set (B is affine in the tip body, so this is the
     // weighted sum below with constant weights, evaluated once).
     add_mass_matrix<T>(model_.nominal_inertia(), q, 1.0, B);
     add_bias_forces<T>(model_.nominal_inertia(), q, qd, 1.0, h, g);
   } else {
     // B and h are affine in the tip body's (mass, inertia): weights of the three term sets (a set of
-    // weight identically zero is skipped: the inertia set when the inertia is the problem's).
+    // weight identically zero is skipped: the inertia set when the inertia is the plant's).
     const T w_mass = mp, w_inertia = Jp - T(pr.payload.inertia), w_base = T(1.0) - w_mass - w_inertia;
     add_mass_matrix<T>(base_, q, w_base, B);
     add_bias_forces<T>(base_, q, qd, w_base, h, g);

@@ -1,15 +1,15 @@
 #pragma once
-/// @file CSV logs: the simulator's log out, torque profiles in.
+/// @file CSV tables: a table out, named columns, whitespace tables and torque profiles in.
 #include <string>
 #include <vector>
 
-#include "flexarm/control/controller.hpp"
-#include "flexarm/simulation/simulator.hpp"
+#include "flexarm/core/table.hpp"
+#include "flexarm/core/types.hpp"
 
 namespace flexarm {
 
-/// The log as CSV text (header row, then one row per output time, %.10g).
-std::string to_csv(const SimulationLog& log);
+/// The table as CSV text (header row, then one row per table row, %.10g).
+std::string to_csv(const Table& log);
 
 /// Reads the named columns (any order in the file, extra columns ignored) of a CSV with a header row
 /// into a rows x names matrix; blank lines are skipped.
@@ -33,8 +33,13 @@ double uniform_sample_time(const std::string& path, const Vec& t);
 Mat read_whitespace_columns(const std::string& path, const std::vector<std::string>& names);
 
 /// Reads a torque profile: header with columns t, tau1, tau2 (any order, extra columns ignored),
-/// strictly increasing t, finite values.
+/// strictly increasing t, finite values: the rows of an open-loop TorqueProfile
+/// (simulation/controller.hpp).
 /// @throws InputError naming the file, row and column of a bad cell.
-TorqueProfile read_torque_profile(const std::string& path);
+struct TorqueRows {
+  std::vector<double> times;
+  std::vector<Vec2> torques;
+};
+TorqueRows read_torque_profile(const std::string& path);
 
 }  // namespace flexarm

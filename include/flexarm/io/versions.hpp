@@ -6,4 +6,6 @@
 namespace flexarm {
 /// name -> version string, e.g. {"sundials", "6.4.1"}.
 std::map<std::string, std::string> library_versions();
+/// library_versions() as the JSON object of versions.json (2-space indent, a final newline).
+std::string versions_json();
 }  // namespace flexarm

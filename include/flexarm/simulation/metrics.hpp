@@ -4,7 +4,7 @@
 #include <optional>
 #include <vector>
 
-#include "flexarm/control/trajectory.hpp"
+#include "flexarm/simulation/trajectory.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/model/payload_schedule.hpp"
 

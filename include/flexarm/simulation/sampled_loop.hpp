@@ -5,7 +5,7 @@
 /// differences from its reset state — so its integral, adaptation, learning and filter states are
 /// frozen (a static map: exact for the state-feedback LQR, the linear part for the others). What the
 /// tuning's stability constraint and `flexarm linearize --controller` read.
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/simulation/simulator.hpp"
 

@@ -17,7 +17,7 @@
 
 #include <memory>
 
-#include "flexarm/control/controller.hpp"
+#include "flexarm/simulation/controller.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/model/payload_schedule.hpp"
