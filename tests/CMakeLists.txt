@@ -32,6 +32,7 @@ target_link_libraries(simulator_test PRIVATE flexarm_ode)  # the per-hold integr
 flexarm_test(problem_test LABEL unit SOURCES unit/problem_test.cpp)
 flexarm_test(bad_input_test LABEL unit SOURCES unit/bad_input_test.cpp)
 flexarm_test(analysis_test LABEL unit SOURCES unit/analysis_test.cpp)
+flexarm_test(linearize_job_test LABEL unit SOURCES unit/linearize_job_test.cpp)
 flexarm_test(script_string_test LABEL unit SOURCES unit/script_string_test.cpp)
 flexarm_test(output_test LABEL unit SOURCES unit/output_test.cpp)
 flexarm_test(learning_test LABEL unit SOURCES unit/learning_test.cpp)

@@ -1,8 +1,27 @@
 #include "flexarm/core/error.hpp"
 
 #include <cstdio>
+#include <utility>
 
 namespace flexarm {
+namespace {
+
+std::string joined(const std::vector<std::string>& names, const std::string& prefix) {
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i)
+    out += (i == 0 ? "" : i + 1 == names.size() ? " and " : ", ") + prefix + names[i];
+  return out;
+}
+
+}  // namespace
+
+OptionError::OptionError(std::vector<std::string> options, std::string detail)
+    : InputError((options.size() == 1 ? "option " : "options ") + joined(options, "") + detail),
+      options_(std::move(options)),
+      detail_(std::move(detail)) {}
+
+std::string OptionError::message_with(const std::string& prefix) const { return joined(options_, prefix) + detail_; }
+
 
 std::string printable(std::string_view text, std::size_t max_bytes, bool keep_newlines) {
   std::string out;

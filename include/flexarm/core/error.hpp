@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace flexarm {
 
@@ -17,6 +18,22 @@ namespace flexarm {
 class InputError : public std::runtime_error {
  public:
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// A bad value of named options of a library call (a job's options struct): the message is
+/// "option <name><detail>" ("options <a> and <b><detail>" for a combination); the CLI, whose flag for
+/// an option is --<name>, shows message_with("--").
+class OptionError : public InputError {
+ public:
+  OptionError(const std::string& option, const std::string& detail) : OptionError(std::vector<std::string>{option}, detail) {}
+  OptionError(std::vector<std::string> options, std::string detail);
+  const std::vector<std::string>& options() const { return options_; }
+  /// The message with each option named `prefix` + name, without the word "option".
+  std::string message_with(const std::string& prefix) const;
+
+ private:
+  std::vector<std::string> options_;
+  std::string detail_;
 };
 
 /// An output that could not be written (a full disk, no permission). An InputError for the command

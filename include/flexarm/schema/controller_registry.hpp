@@ -3,8 +3,8 @@
 /// `controllers:` and in `run.controllers`), a one-line summary, whether `tune` may search its gains,
 /// the reader and writer of its spec, its factory, and what a run writes for it besides the log. The
 /// problem reader and writer, make_controller, the tuning job, the CLI help and the run outputs all go
-/// through the table. Adding a controller: its control/ files, its spec struct in io/problem.hpp, its
-/// src/io/controllers/<name>.cpp, and one line in src/io/controller_registry.cpp.
+/// through the table. Adding a controller: its control/ files, its spec struct in schema/problem.hpp, its
+/// src/schema/controllers/<name>.cpp, and one line in src/schema/controller_registry.cpp.
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,7 +18,7 @@
 
 namespace flexarm {
 
-struct ControllerRun;  // io/run_output.hpp
+struct ControllerRun;  // schema/run_output.hpp
 
 struct ControllerKind {
   const char* name;
@@ -35,6 +35,9 @@ struct ControllerKind {
   /// Simulation cost relative to a fixed-gain controller on the same run (measured, bench_simulation):
   /// the main job hands the costliest out first so that two workers finish together.
   double relative_cost{1.0};
+  /// Feeds back the `sensors` estimator's state: with measured sensors its torque map is dynamic (a
+  /// Kalman filter), so a static linearisation (simulation/sampled_loop.hpp) does not describe it.
+  bool uses_state_estimator{false};
 };
 
 /// Every kind, in the canonical order (a problem without `run:` runs its controllers in this order).

@@ -86,7 +86,8 @@ void collect(const Controller& controller, ControllerRun& run) {
 }  // namespace
 
 ControllerKind lqr_kind() {
-  return {"lqr", "sampled-data LQR on the modal state, with the sensors' estimator", true, read, write, make, collect};
+  return {"lqr", "sampled-data LQR on the modal state, with the sensors' estimator", true, read, write, make, collect,
+          1.0, true};
 }
 
 }  // namespace flexarm::io::detail

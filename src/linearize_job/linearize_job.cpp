@@ -1,0 +1,221 @@
+#include "flexarm/linearize_job/linearize_job.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <set>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "flexarm/control/sensors.hpp"
+#include "flexarm/core/error.hpp"
+#include "flexarm/core/zoh.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+#include "flexarm/schema/controller_registry.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+
+namespace flexarm {
+namespace {
+
+/// The output rows y = C x of the named outputs (angles, rates, tip deflections, root curvatures).
+Mat output_matrix(const ArmModel& model, const std::vector<std::string>& names) {
+  const int n = model.nq();
+  SensorSpec all;
+  all.tip = true;
+  const SensorModel sensors = make_sensor_model(model, all);
+  Mat C = Mat::Zero(static_cast<Eigen::Index>(names.size()), 2 * n);
+  std::set<std::string> seen;
+  for (size_t r = 0; r < names.size(); ++r) {
+    const std::string& o = names[r];
+    const auto row = static_cast<Eigen::Index>(r);
+    if (!seen.insert(o).second) throw OptionError("outputs", fmt::format(": '{}' is given twice", printable(o)));
+    if (o == "theta1" || o == "theta2") {
+      C(row, o.back() - '1') = 1.0;
+    } else if (o == "dtheta1" || o == "dtheta2") {
+      C(row, n + (o.back() - '1')) = 1.0;
+    } else if (o == "tip_defl1" || o == "tip_defl2" || o == "strain1" || o == "strain2") {
+      const std::string sensor = o[0] == 't' ? fmt::format("tip{}", o.back()) : o;
+      const auto it = std::find(sensors.names.begin(), sensors.names.end(), sensor);
+      if (it == sensors.names.end())
+        throw OptionError("outputs", fmt::format(": '{}': link {} is rigid (modes: 0), it has no deflection", o, o.back()));
+      C.row(row) = sensors.C.row(it - sensors.names.begin());
+    } else {
+      throw OptionError("outputs", fmt::format(": '{}' is not an output (one of {})", printable(o),
+                                               fmt::join(linearize_output_names(), ", ")));
+    }
+  }
+  return C;
+}
+
+/// "tau1:theta1" pairs (default: every input with every output) as (input, output) indices.
+std::vector<std::pair<int, int>> bode_pairs(const std::vector<std::string>& spec, const StateSpace& sys) {
+  std::vector<std::pair<int, int>> pairs;
+  if (spec.empty()) {
+    for (int j = 0; j < sys.nu(); ++j)
+      for (int i = 0; i < sys.ny(); ++i) pairs.emplace_back(j, i);
+    return pairs;
+  }
+  for (const auto& s : spec) {
+    const auto colon = s.find(':');
+    const std::string in = s.substr(0, colon), out = colon == std::string::npos ? "" : s.substr(colon + 1);
+    const auto ji = std::find(sys.inputs.begin(), sys.inputs.end(), in);
+    const auto oi = std::find(sys.outputs.begin(), sys.outputs.end(), out);
+    if (colon == std::string::npos || ji == sys.inputs.end() || oi == sys.outputs.end())
+      throw OptionError("bode", fmt::format(" '{}': expected INPUT:OUTPUT with INPUT one of {} and OUTPUT one of the "
+                                            "outputs ({})",
+                                            printable(s), fmt::join(sys.inputs, ", "), fmt::join(sys.outputs, ", ")));
+    pairs.emplace_back(static_cast<int>(ji - sys.inputs.begin()), static_cast<int>(oi - sys.outputs.begin()));
+  }
+  return pairs;
+}
+
+/// The configuration of the options (q = 0 when not given), checked.
+Vec configuration(const std::vector<double>& q, int nq) {
+  if (q.empty()) return Vec::Zero(nq);
+  if (static_cast<int>(q.size()) != nq)
+    throw OptionError("q", fmt::format(" has {} values, the model has nq = {} (joint angles, then link deflections)",
+                                       q.size(), nq));
+  for (size_t i = 0; i < q.size(); ++i)
+    if (!std::isfinite(q[i])) throw OptionError("q", fmt::format(": value {} is {}; give finite numbers", i + 1, q[i]));
+  const Vec v = Eigen::Map<const Vec>(q.data(), nq);
+  if (v.tail(nq - 2).norm() > 0)
+    throw OptionError("q", ": deflections must be zero (the arm is only in equilibrium undeflected)");
+  return v;
+}
+
+/// The controller's sampled loop, with its closed-loop poles and each input's broken loop.
+void analyse_loop(const Problem& p, const ArmModel& model, const SimulationSetup& setup, const LinearizeOptions& o,
+                  LinearizeReport& r) {
+  const ControllerKind* kind = find_controller_kind(o.controller);
+  if (!kind || !p.controllers.defines(o.controller))
+    throw OptionError("controller", fmt::format(" '{}': not defined in {} (defined: {})", printable(o.controller),
+                                                printable(p.source), controller_kind_names(", ")));
+  if (kind->uses_state_estimator && !p.sensors.ideal())
+    throw OptionError("controller", fmt::format(" {}: the loop's margins need a static torque map, and the Kalman filter "
+                                                "is dynamic (sensors.estimator=ideal analyses the state-feedback loop)",
+                                                o.controller));
+  if (!o.q.empty())
+    throw OptionError(std::vector<std::string>{"q", "controller"}, ": the loop is linearised at the reference's start; give one");
+  std::optional<ArmModel> design_storage;
+  const ArmModel& design = design_model(p, model, design_storage);
+  const std::unique_ptr<Controller> controller = make_controller(o.controller, p, design);
+  r.controller = o.controller;
+  r.loop = sampled_loop(model, setup, *controller);
+  r.q = r.loop->x0.head(model.nq());
+}
+
+void broken_loops(LinearizeReport& r) {
+  const SampledLoop& loop = *r.loop;
+  const double T = r.T;
+  const Eigen::VectorXcd ev = loop.closed().eigenvalues();
+  r.closed_loop_poles = roots_of({ev.data(), ev.data() + ev.size()}, T);
+  r.spectral_radius = ev.cwiseAbs().maxCoeff();
+  if (!(r.spectral_radius < 1.0)) {
+    r.status = LinearizeStatus::kClosedLoopUnstable;
+    r.message = "the sampled closed loop has a pole outside the unit circle: no margins (disk margin 0)";
+  }
+  for (int i = 0; i < 2; ++i) {
+    const int o = 1 - i;
+    StateSpace L;
+    L.T = T;
+    L.A = loop.Ad + loop.Bd.col(o) * loop.Kc.row(o);
+    L.B = loop.Bd.col(i);
+    L.C = -loop.Kc.row(i);
+    L.D = Mat::Zero(1, 1);
+    BrokenLoop b;
+    b.break_at = r.continuous.inputs[static_cast<size_t>(i)];
+    b.margins = loop_margins(L);
+    for (const double x : r.omega) b.response.push_back(x <= M_PI / T ? frequency_response(L, x)(0, 0) : Complex(NAN, NAN));
+    r.loops.push_back(std::move(b));
+  }
+}
+
+void pbh_warnings(LinearizeReport& r) {
+  for (const auto& t : r.pbh) {
+    if (t.controllability <= kPbhTolerance)
+      r.warnings.push_back(fmt::format("pole {:.6g}{:+.6g}i is not controllable from the torques (PBH {:.2e})",
+                                       t.pole.real(), t.pole.imag(), t.controllability));
+    if (t.observability <= kPbhTolerance)
+      r.warnings.push_back(fmt::format("pole {:.6g}{:+.6g}i is not observable from {} (PBH {:.2e})", t.pole.real(),
+                                       t.pole.imag(), fmt::join(r.continuous.outputs, ", "), t.observability));
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& linearize_output_names() {
+  static const std::vector<std::string> names = {"theta1",    "theta2",    "dtheta1", "dtheta2",
+                                                 "tip_defl1", "tip_defl2", "strain1", "strain2"};
+  return names;
+}
+
+std::string to_string(LinearizeStatus s) {
+  switch (s) {
+    case LinearizeStatus::kOk: return "ok";
+    case LinearizeStatus::kClosedLoopUnstable: return "closed_loop_unstable";
+  }
+  return "unknown";
+}
+
+LinearizeReport linearize_problem(const Problem& p, const LinearizeOptions& o) {
+  if (o.points < 10 || o.points > 100000)
+    throw OptionError("points", fmt::format(" {}: must be in [10, 100000]", o.points));
+  const ArmModel model(p.plant);
+  const int n = model.nq();
+  LinearizeReport r;
+  r.q = configuration(o.q, n);
+  const SimulationSetup setup = simulation_setup(p, model);
+  r.T = p.simulation.control_period;
+  // The plant: continuous at q (or, with a controller, at the reference's start), and ZOH-sampled.
+  if (!o.controller.empty()) analyse_loop(p, model, setup, o, r);
+  r.payload = setup.payload.at(0.0);
+  const InertiaTerms terms = model.inertia_terms(r.payload);
+  const Linearization lin = linearize(model, terms, r.q, Vec::Zero(n), r.loop ? r.loop->tau0 : Vec2::Zero());
+  StateSpace& sys = r.continuous;
+  sys.A = lin.A;
+  sys.B = lin.Bu;
+  sys.C = output_matrix(model, o.outputs);
+  sys.D = Mat::Zero(sys.C.rows(), 2);
+  for (int i = 0; i < 2 * n; ++i) sys.states.push_back(state_name(model, i));
+  sys.inputs = {"tau1", "tau2"};
+  sys.outputs = o.outputs;
+  r.sampled = sys;
+  zoh_discretize(sys.A, sys.B, r.T, r.sampled.A, r.sampled.B);
+  r.sampled.T = r.T;
+
+  r.pairs = bode_pairs(o.bode, sys);
+  r.poles = poles(sys);
+  r.poles_sampled = poles(r.sampled);
+  r.pbh = pbh_tests(sys);
+  if (sys.ny() == sys.nu()) r.transmission_zeros = transmission_zeros(sys);
+  for (const auto& [j, i] : r.pairs) {
+    r.pair_zeros.push_back(transmission_zeros(sys.subsystem({j}, {i})));
+    r.pair_names.push_back(sys.inputs[static_cast<size_t>(j)] + "_" + sys.outputs[static_cast<size_t>(i)]);
+  }
+
+  // Frequency responses over a range that shows every pole and zero (and the loops' crossovers). One
+  // solve per frequency for every pair: G(jω) and G(e^{jωT}) whole, then the pairs' entries (the
+  // sampled response is defined up to the Nyquist frequency).
+  std::vector<Complex> all_zeros;
+  for (const auto& z : r.pair_zeros) all_zeros.insert(all_zeros.end(), z.begin(), z.end());
+  auto [lo, hi] = frequency_range(sys, all_zeros);
+  hi = std::max(hi, M_PI / r.T);
+  r.omega = log_frequencies(lo, hi, o.points);
+  r.response.assign(r.pairs.size(), {});
+  r.response_sampled.assign(r.pairs.size(), {});
+  for (const double x : r.omega) {
+    const CMat Gc = frequency_response(sys, x);
+    const CMat Gd = x <= M_PI / r.T ? frequency_response(r.sampled, x) : CMat::Constant(sys.ny(), sys.nu(), Complex(NAN, NAN));
+    for (size_t k = 0; k < r.pairs.size(); ++k) {
+      const auto [j, i] = r.pairs[k];
+      r.response[k].push_back(Gc(i, j));
+      r.response_sampled[k].push_back(Gd(i, j));
+    }
+  }
+  if (r.loop) broken_loops(r);
+  pbh_warnings(r);
+  return r;
+}
+
+}  // namespace flexarm

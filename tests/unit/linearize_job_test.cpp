@@ -1,0 +1,112 @@
+// The linearize job as a library call: its model against the arm's own linearisation and ZOH, its
+// zeros against the locked-joint eigenproblem, its loop against a direct evaluation, its option errors.
+#include "flexarm/linearize_job/linearize_job.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "flexarm/core/error.hpp"
+#include "flexarm/core/zoh.hpp"
+#include "flexarm/model/arm_dynamics.hpp"
+#include "flexarm/schema/problem.hpp"
+#include "flexarm/schema/problem_keys.hpp"
+#include "test_support.hpp"
+
+namespace flexarm {
+namespace {
+
+const std::string kSource = FLEXARM_SOURCE_DIR;
+
+TEST(LinearizeJob, TheModelIsTheArmsLinearisationAndItsZeroOrderHold) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  LinearizeOptions o;
+  o.q = {0.3, -0.2, 0, 0, 0, 0};
+  o.outputs = {"theta1", "theta2"};
+  o.points = 50;
+  const LinearizeReport r = linearize_problem(p, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const ArmModel model(p.plant);
+  const Vec q = Eigen::Map<const Vec>(o.q.data(), 6);
+  const Linearization lin = linearize(model, model.inertia_terms(r.payload), q, Vec::Zero(6), Vec2::Zero());
+  EXPECT_EQ((r.continuous.A - lin.A).norm(), 0.0);
+  EXPECT_EQ((r.continuous.B - lin.Bu).norm(), 0.0);
+  Mat Ad, Bd;
+  zoh_discretize(lin.A, lin.Bu, p.simulation.control_period, Ad, Bd);
+  EXPECT_EQ((r.sampled.A - Ad).norm(), 0.0);
+  EXPECT_EQ((r.sampled.B - Bd).norm(), 0.0);
+  EXPECT_EQ(r.poles.size(), 12u);
+  EXPECT_EQ(r.pairs.size(), 4u);
+  EXPECT_EQ(r.omega.size(), 50u);
+  EXPECT_TRUE(std::isnan(r.spectral_radius));  // no loop
+  // torque -> joint angle is square: its zeros are the joint-locked arm's modes (another eigenproblem).
+  ASSERT_TRUE(r.transmission_zeros.has_value());
+  const Vec locked = locked_joint_frequencies_hz(model, model.inertia_terms(r.payload), q);
+  const std::vector<Root> z = roots_of(*r.transmission_zeros, 0);
+  ASSERT_EQ(z.size(), 2 * static_cast<size_t>(locked.size()));
+  for (Eigen::Index k = 0; k < locked.size(); ++k)
+    EXPECT_NEAR(z[2 * static_cast<size_t>(k)].freq_hz, locked(k), 1e-8 * locked(k)) << k;
+}
+
+TEST(LinearizeJob, TheBrokenLoopIsTheDirectTransferAndTheRadiusTheClosedLoops) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  LinearizeOptions o;
+  o.controller = "pd";
+  o.points = 40;
+  const LinearizeReport r = linearize_problem(p, o);
+  ASSERT_TRUE(r.loop.has_value());
+  const SampledLoop& L = *r.loop;
+  EXPECT_DOUBLE_EQ(r.spectral_radius, (L.Ad + L.Bd * L.Kc).eigenvalues().cwiseAbs().maxCoeff());
+  EXPECT_EQ(r.ok(), r.spectral_radius < 1.0);
+  ASSERT_EQ(r.loops.size(), 2u);
+  const size_t k = 10;
+  const double w = r.omega[k];
+  ASSERT_LT(w, M_PI / r.T);
+  const Complex zk = std::exp(Complex(0.0, w * r.T));
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::MatrixXcd Ao = (L.Ad + L.Bd.col(1 - i) * L.Kc.row(1 - i)).cast<Complex>();
+    const Eigen::MatrixXcd zI = zk * Eigen::MatrixXcd::Identity(Ao.rows(), Ao.cols());
+    const Complex direct = (-L.Kc.row(i).cast<Complex>() * (zI - Ao).partialPivLu().solve(L.Bd.col(i).cast<Complex>()))(0, 0);
+    EXPECT_LT(std::abs(r.loops[static_cast<size_t>(i)].response[k] - direct), 1e-9 * std::abs(direct)) << i;
+  }
+}
+
+TEST(LinearizeJob, BadOptionsAreOptionErrorsThatNameTheOption) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  auto error_of = [&](LinearizeOptions o) -> OptionError {
+    try {
+      (void)linearize_problem(p, o);
+    } catch (const OptionError& e) {
+      return e;
+    }
+    ADD_FAILURE() << "no OptionError";
+    return OptionError("none", "");
+  };
+  LinearizeOptions o;
+  o.outputs = {"theta1", "speed"};
+  EXPECT_EQ(error_of(o).options(), std::vector<std::string>{"outputs"});
+  EXPECT_NE(std::string(error_of(o).what()).find("option outputs: 'speed' is not an output"), std::string::npos);
+  o = {};
+  o.q = {0.1, 0, 0, 0, 0, 0};
+  o.controller = "pd";
+  EXPECT_EQ(error_of(o).message_with("--").rfind("--q and --controller: ", 0), 0u) << error_of(o).message_with("--");
+  o = {};
+  o.q = {0, 0, 1e-3, 0, 0, 0};
+  EXPECT_NE(std::string(error_of(o).what()).find("deflections must be zero"), std::string::npos);
+  o = {};
+  o.points = 3;
+  EXPECT_EQ(error_of(o).message_with("--"), "--points 3: must be in [10, 100000]");
+  // A controller that feeds back the Kalman filter's state has no static torque map (its registry flag).
+  const Problem ps = load_problem(kSource + "/problems/paper_sensors.yaml");
+  o = {};
+  o.controller = "lqr";
+  try {
+    (void)linearize_problem(ps, o);
+    ADD_FAILURE() << "lqr through the filter linearised as a static map";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.options(), std::vector<std::string>{"controller"});
+  }
+}
+
+}  // namespace
+}  // namespace flexarm
