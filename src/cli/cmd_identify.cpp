@@ -227,13 +227,11 @@ void add_identify_command(CLI::App& app, int& exit_code) {
   sub->add_option("--starts", a->starts, "Grey-box: starts of the fit, in parallel (default 4: the problem's values, then a seeded Latin hypercube over [value/3, 3 value]); their agreement is checked")->check(decimal_integer(1, 1000));
   sub->add_option("--seed", a->seed, "Grey-box: seed of the random starts")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   sub->add_option("--threads", a->threads, "Grey-box: threads for the Jacobian (default: the machine's cores)")->check(decimal_integer(0, 1024));
-  add_out_option(sub, a->out, "Run directory (default results/identify-<log>-<UTC time>-<pid>)");
-  sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  sub->add_flag("--json", a->json, "One JSON object on stdout");
+  add_output_options(sub, {.out = &a->out, .force = &a->force, .json = &a->json, .no_plots = &a->no_plots,
+                          .default_out = "results/identify-<log>-<UTC time>-<pid>", .figures = "the validation figure"});
   sub->add_option("--progress", a->progress,
                   "Grey-box: auto (a line on a terminal), json (one object per iteration on stdout: fit, iteration, "
                   "cost, elapsed_s) or none");
-  sub->add_flag("--no-plots", a->no_plots, "Skip the validation figure");
   sub->callback([a, &exit_code] { run_identify(*a, exit_code); });
 }
 

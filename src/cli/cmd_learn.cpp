@@ -185,10 +185,8 @@ void add_learn_command(CLI::App& app, int& exit_code) {
                   "off-policy | irl | q-learning | ls-pi | rls-pi | actor-critic | all (default: the file's, else "
                   "off-policy in continuous time, q-learning in discrete time)");
   sub->add_option("--seed", a->seed, "Seed of the exploration and resets (default: learn.seed, 1)")->check(decimal_integer(0, std::numeric_limits<long>::max()));
-  add_out_option(sub, a->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
-  sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  sub->add_flag("--json", a->json, "One JSON object on stdout");
-  sub->add_flag("--no-plots", a->no_plots, "Skip the convergence figure");
+  add_output_options(sub, {.out = &a->out, .force = &a->force, .json = &a->json, .no_plots = &a->no_plots,
+                          .figures = "the convergence figure"});
   sub->callback([a, &exit_code] { run_learn(*a, exit_code); });
 }
 

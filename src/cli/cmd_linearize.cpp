@@ -66,10 +66,8 @@ void add_linearize_command(CLI::App& app, int& exit_code) {
   sub->add_option("--controller", a->options.controller,
                   "Also the sampled loop with this controller of the problem: closed-loop poles and the gain, phase and "
                   "disk margins broken at each plant input (linearised at the reference's start)");
-  add_out_option(sub, a->out, "Run directory (default results/linearize-<name>-<UTC time>-<pid>)");
-  sub->add_flag("--force", a->force, "Replace --out if it exists and is not empty (its contents are deleted)");
-  sub->add_flag("--json", a->json, "Print summary.json instead of the tables");
-  sub->add_flag("--no-plots", a->no_plots, "Do not draw the figures");
+  add_output_options(sub, {.out = &a->out, .force = &a->force, .json = &a->json, .no_plots = &a->no_plots,
+                          .default_out = "results/linearize-<name>-<UTC time>-<pid>"});
   sub->callback([a, &exit_code] { run_linearize(*a, exit_code); });
 }
 

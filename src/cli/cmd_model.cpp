@@ -105,7 +105,7 @@ void add_model_command(CLI::App& app, int& exit_code) {
   sub->add_option("--q", args->q, "Configuration q (nq comma-separated values) [rad, m]")->delimiter(',');
   sub->add_option("--qdot", args->qdot, "Velocity qdot (nq comma-separated values)")->delimiter(',');
   add_set_option(sub, args->sets);
-  sub->add_flag("--json", args->json, "One JSON object on stdout");
+  add_output_options(sub, {.json = &args->json});
   sub->callback([args, &exit_code] {
     run_model(*args);
     exit_code = kExitOk;

@@ -186,7 +186,7 @@ void add_riccati_command(CLI::App& app, int& exit_code) {
   add_set_option(sub, a->sets, "the --plant problem");
   sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | ipopt-gain | all");
   sub->add_option("--discount", a->discount, "continuous: rate alpha [1/s]; discrete: factor gamma");
-  sub->add_flag("--json", a->json, "One JSON object on stdout");
+  add_output_options(sub, {.json = &a->json});
   sub->callback([a, &exit_code] { run_riccati(*a, exit_code); });
 }
 

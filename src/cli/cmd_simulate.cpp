@@ -164,10 +164,8 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
       ->delimiter(',');
   add_set_option(sim, sa->sets);
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  add_out_option(sim, sa->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
-  sim->add_flag("--force", sa->force, "Replace --out if it exists and is not empty (its contents are deleted)");
+  add_output_options(sim, {.out = &sa->out, .force = &sa->force, .no_plots = &sa->no_plots});
   sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
-  sim->add_flag("--no-plots", sa->no_plots, "Do not draw the figures");
   sim->callback([sa, &exit_code] { exit_code = execute(*sa, sa->problem, false); });
 
   auto ra = std::make_shared<SimArgs>();
@@ -176,10 +174,8 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
   add_set_option(run, ra->sets);
   run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  add_out_option(run, ra->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
-  run->add_flag("--force", ra->force, "Replace --out if it exists and is not empty (its contents are deleted)");
+  add_output_options(run, {.out = &ra->out, .force = &ra->force, .no_plots = &ra->no_plots});
   run->add_option("--seed", ra->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
-  run->add_flag("--no-plots", ra->no_plots, "Do not draw the figures");
   run->callback([ra, &exit_code, argv0] {
     exit_code = execute(*ra, ra->problem.empty() ? default_problem_path(argv0) : ra->problem, true);
   });

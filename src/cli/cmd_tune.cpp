@@ -320,23 +320,19 @@ void add_tune_command(CLI::App& app, int& exit_code) {
       ->check(decimal_integer(1, 1000000000));
   t->add_option("--max-time", a->max_time, "Wall-time budget per start [s] (replaces search.max_time_s; 0: none)")
       ->check(CLI::NonNegativeNumber);
-  add_out_option(t, a->out, "Run directory (default results/<name>-<UTC time>-<pid>)");
+  add_output_options(t, {.out = &a->out, .json = &a->json, .no_plots = &a->no_plots});
   t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)")->check(decimal_integer(0, 1024));
   t->add_option("--seed", a->seed, "Override the job's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   t->add_option("--shard", a->shard, "Run only the starts s = i, i+N, ... (i/N, 0 <= i < N); combine with flexarm merge");
   t->add_option("--progress", a->progress, "auto (a line on a terminal) | json (a line per evaluation on stdout) | none");
-  t->add_flag("--json", a->json, "Print summary.json instead of the report");
-  t->add_flag("--no-plots", a->no_plots, "Do not draw the figures");
   t->callback([a, &exit_code] { exit_code = execute_tune(*a); });
 
   auto m = std::make_shared<MergeArgs>();
   CLI::App* mg = app.add_subcommand("merge", "Combine the run directories of the shards of one tuning job");
   mg->add_option("dirs", m->dirs, "The shards' run directories")->required();
-  add_out_option(mg, m->out, "Merged run directory (default results/<name>-merged-<UTC time>-<pid>)");
-  mg->add_flag("--force", m->force, "Replace --out if it exists and is not empty (its contents are deleted)");
+  add_output_options(mg, {.out = &m->out, .force = &m->force, .json = &m->json, .no_plots = &m->no_plots,
+                         .default_out = "results/<name>-merged-<UTC time>-<pid>"});
   mg->add_option("--threads", m->threads, "Threads for the comparison runs (default: the machine's cores)")->check(decimal_integer(0, 1024));
-  mg->add_flag("--json", m->json, "Print summary.json instead of the report");
-  mg->add_flag("--no-plots", m->no_plots, "Do not draw the figures");
   mg->callback([m, &exit_code] { exit_code = execute_merge(*m); });
 }
 

@@ -21,6 +21,13 @@ void add_set_option(CLI::App* sub, std::vector<std::string>& sets, const std::st
       ->allow_extra_args(false);
 }
 
+void add_output_options(CLI::App* sub, const OutputFlags& f) {
+  if (f.out) add_out_option(sub, *f.out, "Run directory (default " + f.default_out + ")");
+  if (f.force) sub->add_flag("--force", *f.force, "Replace --out if it exists and is not empty (its contents are deleted)");
+  if (f.json) sub->add_flag("--json", *f.json, "Print the summary as one JSON object on stdout instead of the text");
+  if (f.no_plots) sub->add_flag("--no-plots", *f.no_plots, "Do not draw " + f.figures);
+}
+
 CLI::Option* add_out_option(CLI::App* sub, std::string& out, const std::string& help, const std::string& name) {
   return sub->add_option(name, out, help)->transform(CLI::Validator(
       [](std::string& text) {

@@ -20,6 +20,19 @@ void add_set_option(CLI::App* sub, std::vector<std::string>& sets, const std::st
 /// (exit 2), never the default folder.
 CLI::Option* add_out_option(CLI::App* sub, std::string& out, const std::string& help, const std::string& name = "--out");
 
+/// The output options a command shares, each registered when its pointer is set: --out DIR (through
+/// add_out_option; `default_out` names the default folder), --force (replace a non-empty --out),
+/// --json (the summary on stdout instead of the text), --no-plots (skip `figures`).
+struct OutputFlags {
+  std::string* out{nullptr};
+  bool* force{nullptr};
+  bool* json{nullptr};
+  bool* no_plots{nullptr};
+  std::string default_out{"results/<name>-<UTC time>-<pid>"};
+  std::string figures{"the figures"};
+};
+void add_output_options(CLI::App* sub, const OutputFlags& flags);
+
 /// A validator for the items of a comma-separated list of names (--estimate, --inputs, --outputs, ...):
 /// each non-empty and not an option (`--estimate ,` or `--estimate --json` is an error, not a name).
 CLI::Validator name_list_item();
