@@ -36,6 +36,8 @@ find_package(Threads REQUIRED)
 find_library(FLEXARM_OPENBLAS NAMES openblas REQUIRED)
 
 include(cmake/flexarm_warnings.cmake)
+# compile_commands.json: the architecture tests compile with exactly an area's flags (tests/architecture).
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 add_subdirectory(src)
 

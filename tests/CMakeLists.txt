@@ -84,15 +84,53 @@ add_test(NAME fuzz_readers
 # COST: started first, so that its build overlaps the other tests (ctest runs the costliest first).
 set_tests_properties(fuzz_readers PROPERTIES LABELS "cli-slow;fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1200 COST 10000)
 
-# The dependency graph is enforced: with the include directories the model target really has, a header
-# of its own area compiles and one of an area it does not link (tuning) is not found.
-set(_model_includes "$<TARGET_PROPERTY:flexarm_model,INCLUDE_DIRECTORIES>")
-foreach(case IN ITEMS model_includes_model model_includes_tuning)
-  add_test(NAME architecture_${case}
-           COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only "-I$<JOIN:${_model_includes},;-I>"
-                   ${CMAKE_CURRENT_SOURCE_DIR}/architecture/${case}.cpp
-           COMMAND_EXPAND_LISTS)
-  set_tests_properties(architecture_${case} PROPERTIES LABELS unit-fast)
+# The dependency tree of docs/ARCHITECTURE.md, enforced three ways. (1) With the include directories
+# an area's target really has (its own root and those of what it links, transitively), a header of an
+# area it must not depend on is not found: one test per forbidden edge. (2) Every public header compiles
+# on its own with its area's include directories. (3) The installed package's link closure
+# (tests/architecture/link_closure.cmake).
+set(_forbidden_edges
+  "core|flexarm/model/arm_model.hpp"
+  "model|flexarm/tuning/optimizer.hpp" "model|flexarm/simulation/simulator.hpp"
+  "analysis|flexarm/model/arm_model.hpp"
+  "riccati|flexarm/learning/learners.hpp" "riccati|flexarm/io/json.hpp"
+  "learning|flexarm/control/modal_lqr.hpp" "learning|flexarm/simulation/simulator.hpp" "learning|flexarm/io/csv.hpp"
+  "simulation|flexarm/control/modal_lqr.hpp" "simulation|flexarm/learning/learners.hpp"
+  "simulation|flexarm/riccati/riccati.hpp" "simulation|flexarm/io/csv.hpp" "simulation|flexarm/schema/problem.hpp"
+  "control|flexarm/io/csv.hpp" "control|flexarm/schema/problem.hpp"
+  "identification|flexarm/io/csv.hpp" "identification|flexarm/schema/problem.hpp"
+  "identification|flexarm/simulation/simulator.hpp"
+  "tuning|flexarm/io/csv.hpp" "tuning|flexarm/model/arm_model.hpp" "tuning|flexarm/schema/problem.hpp"
+  "io|flexarm/model/arm_model.hpp" "io|flexarm/schema/problem.hpp"
+  "schema|flexarm/tuning_job/tune_job.hpp" "schema|flexarm/identification/greybox_fit.hpp")
+foreach(edge IN LISTS _forbidden_edges)
+  string(REPLACE "|" ";" edge "${edge}")
+  list(GET edge 0 area)
+  list(GET edge 1 header)
+  string(MAKE_C_IDENTIFIER "${area}_includes_${header}" id)
+  add_test(NAME architecture_${id}
+           COMMAND ${CMAKE_COMMAND} -DCOMMANDS=${PROJECT_BINARY_DIR}/compile_commands.json
+                   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DAREA=${area} -DHEADER=${header}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/architecture/${id}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/area_compile.cmake)
+  set_tests_properties(architecture_${id} PROPERTIES LABELS unit-fast
+                       PASS_REGULAR_EXPRESSION "${header}: No such file or directory")
 endforeach()
-set_tests_properties(architecture_model_includes_tuning PROPERTIES
-                     PASS_REGULAR_EXPRESSION "flexarm/tuning/optimizer.hpp: No such file or directory")
+get_property(_areas GLOBAL PROPERTY FLEXARM_AREAS)
+foreach(t IN LISTS _areas)
+  string(REGEX REPLACE "^flexarm_" "" area ${t})
+  if(NOT EXISTS ${PROJECT_SOURCE_DIR}/include/flexarm/${area})
+    continue()
+  endif()
+  add_test(NAME architecture_headers_${area}
+           COMMAND ${CMAKE_COMMAND} -DCOMMANDS=${PROJECT_BINARY_DIR}/compile_commands.json
+                   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DAREA=${area}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/architecture/headers_${area}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/area_compile.cmake)
+  set_tests_properties(architecture_headers_${area} PROPERTIES LABELS unit-slow TIMEOUT 600)
+endforeach()
+add_test(NAME architecture_link_closure
+         COMMAND bash -c "rm -rf \"$1\" && cmake --install \"$2\" --prefix \"$1\" > /dev/null && cmake -DTARGETS=\"$1/${CMAKE_INSTALL_LIBDIR}/cmake/flexarm/flexarmTargets.cmake\" -P \"$3\""
+                 _ ${CMAKE_CURRENT_BINARY_DIR}/architecture/package ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/link_closure.cmake)
+set_tests_properties(architecture_link_closure PROPERTIES LABELS unit-fast)
