@@ -1,14 +1,19 @@
 include(GoogleTest)
 
-# flexarm_test(<name> LABEL <unit|cli> SOURCES ... [SLOW gtest-patterns...])
+# flexarm_test(<name> LABEL <unit|cli> LINKS <flexarm targets> SOURCES ... [SLOW gtest-patterns...])
+# A unit test links only the areas it tests (LINKS), so that it compiles against the tree it tests; the
+# CLI tests link the umbrella.
 # Every discovered test carries one label, <LABEL>-slow for those matching SLOW (above ~2.5 s on the
 # 2-core machine), <LABEL>-fast for the others (gtest_discover_tests of CMake 3.25 cannot give a
 # discovered test two labels). ctest's -L is a regular expression: `-L unit`, `-L cli`, `-L fast`,
 # `-LE slow`; `ctest --preset fast` runs the fast ones (under a minute).
 function(flexarm_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 T "" "LABEL" "SOURCES;SLOW")
+  cmake_parse_arguments(PARSE_ARGV 1 T "" "LABEL" "LINKS;SOURCES;SLOW")
+  if(NOT T_LINKS)
+    message(FATAL_ERROR "flexarm_test(${name}): name the targets it links (LINKS)")
+  endif()
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE flexarm::flexarm GTest::gtest GTest::gtest_main flexarm_options)
+  target_link_libraries(${name} PRIVATE ${T_LINKS} GTest::gtest GTest::gtest_main flexarm_options)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     FLEXARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -25,33 +30,33 @@ function(flexarm_test name)
   endif()
 endfunction()
 
-flexarm_test(beam_modes_test LABEL unit SOURCES unit/beam_modes_test.cpp)
-flexarm_test(arm_model_test LABEL unit SOURCES unit/arm_model_test.cpp)
-flexarm_test(simulator_test LABEL unit SOURCES unit/simulator_test.cpp)
+flexarm_test(beam_modes_test LABEL unit LINKS flexarm::model SOURCES unit/beam_modes_test.cpp)
+flexarm_test(arm_model_test LABEL unit LINKS flexarm::model SOURCES unit/arm_model_test.cpp)
+flexarm_test(simulator_test LABEL unit LINKS flexarm::control SOURCES unit/simulator_test.cpp)
 target_link_libraries(simulator_test PRIVATE flexarm_ode)  # the per-hold integrator on known answers
-flexarm_test(problem_test LABEL unit SOURCES unit/problem_test.cpp)
-flexarm_test(bad_input_test LABEL unit SOURCES unit/bad_input_test.cpp)
-flexarm_test(analysis_test LABEL unit SOURCES unit/analysis_test.cpp)
-flexarm_test(linearize_job_test LABEL unit SOURCES unit/linearize_job_test.cpp)
-flexarm_test(script_string_test LABEL unit SOURCES unit/script_string_test.cpp)
-flexarm_test(output_test LABEL unit SOURCES unit/output_test.cpp)
-flexarm_test(learning_test LABEL unit SOURCES unit/learning_test.cpp)
-flexarm_test(learners_test LABEL unit SOURCES unit/learners_test.cpp)
-flexarm_test(control_test LABEL unit SOURCES unit/control_test.cpp)
-flexarm_test(riccati_test LABEL unit SOURCES unit/riccati_test.cpp unit/dd_matrix_test.cpp
+flexarm_test(problem_test LABEL unit LINKS flexarm::schema SOURCES unit/problem_test.cpp)
+flexarm_test(bad_input_test LABEL unit LINKS flexarm::learning_job flexarm::riccati_job SOURCES unit/bad_input_test.cpp)
+flexarm_test(analysis_test LABEL unit LINKS flexarm::analysis flexarm::schema SOURCES unit/analysis_test.cpp)
+flexarm_test(linearize_job_test LABEL unit LINKS flexarm::linearize_job SOURCES unit/linearize_job_test.cpp)
+flexarm_test(script_string_test LABEL unit LINKS flexarm::io SOURCES unit/script_string_test.cpp)
+flexarm_test(output_test LABEL unit LINKS flexarm::io SOURCES unit/output_test.cpp)
+flexarm_test(learning_test LABEL unit LINKS flexarm::learning SOURCES unit/learning_test.cpp)
+flexarm_test(learners_test LABEL unit LINKS flexarm::learning_job SOURCES unit/learners_test.cpp)
+flexarm_test(control_test LABEL unit LINKS flexarm::schema SOURCES unit/control_test.cpp)
+flexarm_test(riccati_test LABEL unit LINKS flexarm::riccati_job flexarm::learning SOURCES unit/riccati_test.cpp unit/dd_matrix_test.cpp
              SLOW RiccatiIpopt.GainFormAgreesWithTheDirectSolutionOrSaysWhy
                   Riccati.ALargeCareTheMethodsCannotSolveIsANumericalFailureNotANonExistence)
-flexarm_test(identification_test LABEL unit SOURCES unit/identification_test.cpp)
-flexarm_test(optimizer_test LABEL unit SOURCES unit/optimizer_test.cpp)
-flexarm_test(tuning_test LABEL unit SOURCES unit/tuning_test.cpp
+flexarm_test(identification_test LABEL unit LINKS flexarm::identification flexarm::schema SOURCES unit/identification_test.cpp)
+flexarm_test(optimizer_test LABEL unit LINKS flexarm::tuning SOURCES unit/optimizer_test.cpp)
+flexarm_test(tuning_test LABEL unit LINKS flexarm::tuning_job SOURCES unit/tuning_test.cpp
              SLOW TuneSearch.GlobalSearchFindsTheRiccatiGain TuneSearch.LocalSearchFindsTheRiccatiGain
                   TuneSearch.ReplayingPartOfTheJournalRetracesTheSameSearch)
-flexarm_test(greybox_test LABEL unit SOURCES unit/greybox_test.cpp
+flexarm_test(greybox_test LABEL unit LINKS flexarm::identification flexarm::schema SOURCES unit/greybox_test.cpp
              SLOW GreyBoxFit.RecoversStiffnessDampingAndPayloadFromANoisyRecord GreyBoxFit.SchurSolversReachTheDenseOptimum
                   Issue15/GreyBoxAccuracy.*)
-flexarm_test(modal_control_test LABEL unit SOURCES unit/modal_control_test.cpp)
-flexarm_test(payload_estimator_test LABEL unit SOURCES unit/payload_estimator_test.cpp)
-flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
+flexarm_test(modal_control_test LABEL unit LINKS flexarm::schema SOURCES unit/modal_control_test.cpp)
+flexarm_test(payload_estimator_test LABEL unit LINKS flexarm::schema SOURCES unit/payload_estimator_test.cpp)
+flexarm_test(cli_test LABEL cli LINKS flexarm::flexarm SOURCES regression/cli_test.cpp
              SLOW Cli.TuneResumedAfterKillNineEndsWhereTheUninterruptedRunEnds Cli.IdentifyGreyBoxRecoversTheArmThatMadeTheLog
                   Cli.IdentifyGreyBoxSaysWhyAFitIsNotToBeTrusted
                   Cli.TheEngineersLoopIdentifiesRetunesAndVerifiesOnTheTrueArm
@@ -59,7 +64,7 @@ flexarm_test(cli_test LABEL cli SOURCES regression/cli_test.cpp
                   Cli.TuneJsonHasTheDocumentedKeysAndTheRunDirectoryIsComplete
                   Cli.AFullDiskIsAnErrorThatLeavesNothingOrAResumableJournal)
 add_dependencies(cli_test flexarm)
-flexarm_test(hostile_input_test LABEL cli SOURCES regression/hostile_input_test.cpp)
+flexarm_test(hostile_input_test LABEL cli LINKS flexarm::flexarm SOURCES regression/hostile_input_test.cpp)
 add_dependencies(hostile_input_test flexarm)
 
 

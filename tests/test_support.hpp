@@ -11,8 +11,6 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
-#include "flexarm/model/arm_params.hpp"
-
 namespace flexarm::testing {
 
 /// FLEXARM_SHARED_DATA, else the CMake cache variable's value.
@@ -42,18 +40,6 @@ inline std::filesystem::path scratch(const std::string& name) {
   std::filesystem::create_directories(root.path);
   std::filesystem::remove_all(d);
   return d;
-}
-
-/// The De Luca–Siciliano example arm (problems/deluca_siciliano.yaml): two 0.5 m links, EI = 1,
-/// 0.2 kg/m, two modes each, hubs (0, 0.1) and (1, 0.1), a 0.1 kg payload.
-inline ArmParams deluca() {
-  ArmParams p;
-  p.links[0] = {0.5, 0.2, 1.0, 2};
-  p.links[1] = {0.5, 0.2, 1.0, 2};
-  p.hubs[0] = {0.0, 0.1};
-  p.hubs[1] = {1.0, 0.1};
-  p.payload = {0.1, 0.0005};
-  return p;
 }
 
 /// EXPECT_PRED_FORMAT3 predicate: ||a - b||_F <= tol, with a, b and a - b printed on failure.

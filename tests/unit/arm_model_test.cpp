@@ -10,6 +10,7 @@
 #include "flexarm/core/quadrature.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
+#include "deluca_arm.hpp"
 #include "test_support.hpp"
 
 namespace flexarm {

@@ -11,6 +11,7 @@
 #include "flexarm/control/joint_pd.hpp"
 #include "flexarm/model/arm_dynamics.hpp"
 
+#include "deluca_arm.hpp"
 #include "test_support.hpp"
 
 namespace flexarm {
