@@ -111,6 +111,10 @@ flexarm_area(tuning_job  # the tuning job file, its evaluations over scenarios, 
           tuning_job/tune_search.cpp tuning_job/tune_output.cpp
   PUBLIC flexarm_schema flexarm_tuning)
 
+flexarm_area(simulation_job  # simulate / run: the controllers of a problem (or a torque profile) simulated
+  SOURCES simulation_job/simulate_job.cpp
+  PUBLIC flexarm_schema)
+
 flexarm_area(linearize_job  # the arm's linear model and its analysis (poles, zeros, PBH, Bode, loop margins)
   SOURCES linearize_job/linearize_job.cpp linearize_job/linearize_output.cpp
   PUBLIC flexarm_schema flexarm_analysis)
@@ -120,7 +124,7 @@ add_library(flexarm_flexarm INTERFACE)
 add_library(flexarm::flexarm ALIAS flexarm_flexarm)
 set_target_properties(flexarm_flexarm PROPERTIES EXPORT_NAME flexarm)
 target_link_libraries(flexarm_flexarm INTERFACE flexarm_identification_job flexarm_tuning_job flexarm_learning_job
-                      flexarm_riccati_job flexarm_linearize_job)
+                      flexarm_riccati_job flexarm_linearize_job flexarm_simulation_job)
 
 add_executable(flexarm
   cli/main.cpp

@@ -1,5 +1,6 @@
 #include "flexarm/core/error.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <utility>
 
@@ -20,7 +21,11 @@ OptionError::OptionError(std::vector<std::string> options, std::string detail)
       options_(std::move(options)),
       detail_(std::move(detail)) {}
 
-std::string OptionError::message_with(const std::string& prefix) const { return joined(options_, prefix) + detail_; }
+std::string OptionError::message_with(const std::string& prefix) const {
+  std::vector<std::string> flags = options_;
+  for (auto& f : flags) std::replace(f.begin(), f.end(), '_', '-');
+  return joined(flags, prefix) + detail_;
+}
 
 
 std::string printable(std::string_view text, std::size_t max_bytes, bool keep_newlines) {

@@ -104,6 +104,7 @@ const char* to_string(SimulationStatus s) {
     case SimulationStatus::kIntegratorFailure: return "integrator_failure";
     case SimulationStatus::kSingularInertia: return "singular_inertia";
     case SimulationStatus::kControllerFailure: return "controller_failure";
+    case SimulationStatus::kInterrupted: return "interrupted";
   }
   return "unknown";
 }
@@ -220,6 +221,10 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   for (long k = 0; k < n_samples && res.ok(); ++k) {
     const double tk = static_cast<double>(k) * dt;
     const double tnext = std::min(static_cast<double>(k + 1) * dt, t_end);
+    if (setup.stop && setup.stop->load(std::memory_order_relaxed)) {
+      fail(SimulationStatus::kInterrupted, fmt::format("interrupted at t = {}", tk), tk);
+      break;
+    }
     try {
       tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
     } catch (const std::exception& e) {  // a numerical failure inside a controller is a status, not a crash

@@ -28,7 +28,8 @@ class OptionError : public InputError {
   OptionError(const std::string& option, const std::string& detail) : OptionError(std::vector<std::string>{option}, detail) {}
   OptionError(std::vector<std::string> options, std::string detail);
   const std::vector<std::string>& options() const { return options_; }
-  /// The message with each option named `prefix` + name, without the word "option".
+  /// The message with each option named `prefix` + name (underscores as hyphens: t_end -> --t-end),
+  /// without the word "option".
   std::string message_with(const std::string& prefix) const;
 
  private:

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <atomic>
 #include <memory>
 
 #include "flexarm/simulation/controller.hpp"
@@ -65,7 +66,7 @@ const std::vector<std::string>& simulation_methods();
 /// the dense direct solver".
 std::string integrator_name(const SimulationOptions& options);
 
-enum class SimulationStatus { kOk, kIntegratorFailure, kSingularInertia, kControllerFailure };
+enum class SimulationStatus { kOk, kIntegratorFailure, kSingularInertia, kControllerFailure, kInterrupted };
 const char* to_string(SimulationStatus s);
 
 /// A table of logged signals, one row per output time.
@@ -78,7 +79,7 @@ struct IntegratorStats {
 
 struct SimulationResult {
   SimulationStatus status{SimulationStatus::kOk};
-  std::string message;   ///< CVODE's flag name and message on failure
+  std::string message;   ///< why, when not ok (an integrator failure: the SUNDIALS flag name and message)
   double t_reached{0.0};  ///< [s]
   IntegratorStats stats;
   double wall_time_s{0.0};
@@ -93,6 +94,9 @@ struct SimulationSetup {
   PayloadSchedule payload;
   std::shared_ptr<const ReferenceTrajectory> trajectory{std::make_shared<SineTrajectory>()};
   Vec x0;  ///< initial [q; qd]; empty means zero
+  /// Read before every control sample: once true, the run ends with status kInterrupted (a caller's
+  /// Ctrl-C; null: never).
+  const std::atomic<bool>* stop{nullptr};
 };
 
 /// Runs one simulation. Never throws for numerical failures: they are a status in the result.
