@@ -99,7 +99,7 @@ flexarm_area(riccati_job  # Riccati problems in JSON/YAML
   PUBLIC flexarm_io flexarm_riccati)
 
 flexarm_area(learning_job  # learning problems (files, or an arm problem's plant) and the learn run's files
-  SOURCES learning_job/learn_problem.cpp learning_job/learn_output.cpp
+  SOURCES learning_job/learn_problem.cpp learning_job/learn_output.cpp learning_job/learn_run.cpp
   PUBLIC flexarm_schema)
 
 flexarm_area(identification_job  # identify's files and the identified problem
