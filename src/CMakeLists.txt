@@ -108,7 +108,7 @@ flexarm_area(identification_job  # identify's files and the identified problem
 
 flexarm_area(tuning_job  # the tuning job file, its evaluations over scenarios, search, journal, result files
   SOURCES tuning_job/run_terms.cpp tuning_job/tune_job.cpp tuning_job/tune_evaluator.cpp tuning_job/tune_journal.cpp
-          tuning_job/tune_search.cpp tuning_job/tune_output.cpp
+          tuning_job/tune_search.cpp tuning_job/tune_output.cpp tuning_job/tune_run.cpp
   PUBLIC flexarm_schema flexarm_tuning)
 
 flexarm_area(simulation_job  # simulate / run: the controllers of a problem (or a torque profile) simulated

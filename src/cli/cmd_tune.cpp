@@ -26,6 +26,7 @@
 #include "flexarm/io/json.hpp"
 #include "flexarm/schema/run_output.hpp"
 #include "flexarm/tuning_job/tune_output.hpp"
+#include "flexarm/tuning_job/tune_run.hpp"
 #include "flexarm/io/versions.hpp"
 
 namespace flexarm::cli {
@@ -119,56 +120,27 @@ void print_result(const TuneJob& job, const TuneResult& r, const fs::path& dir, 
   fmt::print("results: {}\n", dir.string());
 }
 
-/// Runs (or continues) the search in `dir`; the directory is created only once the start point is
-/// known to be feasible, so a bad job leaves nothing behind.
+/// Runs (or continues) the search in `dir` (tuning_job/tune_run.hpp) with the progress line and the
+/// resume note of the command line.
 int run_in(const TuneJob& job, const fs::path& dir, TuneRunInfo info, std::vector<JournalEntry> replay,
            const TuneArgs& a) {
-  std::unique_ptr<JournalWriter> journal;
-  const bool fresh = replay.empty();
-  if (!fresh) journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), replay);
   // On SIGINT, SIGTERM or SIGHUP: this note, then the common cleanup (the lock, a staged comparison, the
   // gnuplots) and the signal's own exit status (io/interrupt_cleanup).
   set_interrupt_note(fmt::format("\nflexarm: interrupted; the journal keeps every finished evaluation: flexarm tune "
                                  "--resume {}\n",
                                  dir.string()));
-
-  TuneRunOptions opt;
-  opt.threads = info.threads;
-  opt.shard_index = info.shard_index;
-  opt.shard_count = info.shard_count;
-  opt.replay = std::move(replay);
-  auto printer = progress_printer(a.progress);
-  opt.on_evaluation = [&](const TuneProgress& p) {
-    if (!journal) {  // the first evaluation is the (feasible) start point: create the run directory now
-      try {
-        fs::create_directories(dir);
-        write_file_atomic(dir / "job.yaml", to_yaml(job));
-        write_file_atomic(dir / "run.json", tune_run_json(info));
-        write_file_atomic(dir / "versions.json", versions_json());
-        write_file_atomic(dir / "problem.resolved.yaml", to_yaml(job.base));
-        journal = std::make_unique<JournalWriter>((dir / "journal.jsonl").string(), std::vector<JournalEntry>{});
-      } catch (...) {  // a run directory without its journal cannot be resumed: leave nothing
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-        throw;
-      }
-    }
-    if (!p.entry->eval.replayed) journal->append(*p.entry);
-    printer(p);
-  };
-  const TuneResult r = [&] {
+  const TuneRun run = [&] {
     try {
-      return run_tune(job, opt);
+      return run_tune_in(job, dir, info, std::move(replay), !a.no_plots, progress_printer(a.progress));
     } catch (const OutputError& e) {
-      if (!journal) throw;
+      if (!fs::exists(dir / "journal.jsonl")) throw;
       throw OutputError(fmt::format("{}; the journal keeps every evaluation before it: free space, then flexarm tune "
                                     "--resume {}",
                                     e.what(), dir.string()));
     }
   }();
-  const TuneWritten w = write_tune_results(dir, job, r, info, !a.no_plots, info.threads);
-  print_result(job, r, dir, w, a.json, a.progress);
-  return r.status == TuneStatus::kOk ? kExitOk : kExitNotOk;
+  print_result(job, run.result, dir, run.written, a.json, a.progress);
+  return run.result.status == TuneStatus::kOk ? kExitOk : kExitNotOk;
 }
 
 int execute_tune(const TuneArgs& a) {
