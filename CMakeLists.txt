@@ -3,6 +3,7 @@ project(flexarm VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Design and validation of two-link flexible manipulator control")
 
 option(FLEXARM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(FLEXARM_BUILD_PYTHON "Build the Python module (pybind11, numpy; docs/PYTHON.md)" ON)
 option(FLEXARM_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(FLEXARM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 set(FLEXARM_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -40,6 +41,16 @@ include(cmake/flexarm_warnings.cmake)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 add_subdirectory(src)
+if(FLEXARM_BUILD_PYTHON)
+  # Debian's interpreter (its numpy and pytest), not a pyenv or venv python3 first on PATH.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 CONFIG REQUIRED)
+  add_subdirectory(python)
+endif()
 
 # ---- the installable package: find_package(flexarm) gives flexarm::flexarm and one target per area ----
 include(GNUInstallDirs)

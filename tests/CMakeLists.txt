@@ -68,6 +68,14 @@ flexarm_test(hostile_input_test LABEL cli LINKS flexarm::flexarm SOURCES regress
 add_dependencies(hostile_input_test flexarm)
 
 
+# The Python module (docs/PYTHON.md) with Debian's python3 and pytest: every function, against the CLI.
+if(FLEXARM_BUILD_PYTHON)
+  add_test(NAME python_module
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS cli-slow TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLEXARM_BINARY=$<TARGET_FILE:flexarm>;FLEXARM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()
+
 # The Slurm recipe of docs/TUNING.md on a single-node Slurm started by the test itself (needs root,
 # slurm-wlm and munge; skipped otherwise). `ctest -L slurm` runs it alone, `-LE slurm` leaves it out.
 add_test(NAME slurm_array_merge
