@@ -7,8 +7,8 @@ set_target_properties(flexarm_python PROPERTIES OUTPUT_NAME _flexarm LIBRARY_OUT
 target_link_libraries(flexarm_python PRIVATE flexarm::flexarm flexarm_options)
 target_compile_definitions(flexarm_python PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/flexarm/__init__.py ${_py}/__init__.py COPYONLY)
-# cmake --install: where Debian's python3 finds packages (/usr/local/lib/python3/dist-packages under /usr/local).
-set(FLEXARM_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
+# cmake --install: where Debian's python3 finds packages (/usr/local/lib/python3.11/dist-packages under /usr/local).
+set(FLEXARM_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages" CACHE STRING
     "Install folder of the flexarm Python package, relative to the prefix")
 install(TARGETS flexarm_python LIBRARY DESTINATION ${FLEXARM_PYTHON_INSTALL_DIR}/flexarm)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/flexarm/__init__.py DESTINATION ${FLEXARM_PYTHON_INSTALL_DIR}/flexarm)

@@ -21,6 +21,7 @@ packages=(
   clang libclang-rt-14-dev
   libslicot-dev
   slurm-wlm munge
+  python3-dev pybind11-dev python3-numpy python3-pytest
 )
 
 missing=()

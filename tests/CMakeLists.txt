@@ -74,6 +74,9 @@ if(FLEXARM_BUILD_PYTHON)
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_module PROPERTIES LABELS cli-slow TIMEOUT 900
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;FLEXARM_BINARY=$<TARGET_FILE:flexarm>;FLEXARM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  add_test(NAME python_example COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/engineer_loop.py)
+  set_tests_properties(python_example PROPERTIES LABELS cli-fast TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endif()
 
 # The Slurm recipe of docs/TUNING.md on a single-node Slurm started by the test itself (needs root,

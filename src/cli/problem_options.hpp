@@ -1,5 +1,5 @@
 #pragma once
-// The options every subcommand that reads a problem shares: --set KEY=VALUE (io/problem_keys.hpp) and
+// The options every subcommand that reads a problem shares: --set KEY=VALUE (schema/problem_keys.hpp) and
 // --q, the configuration (model: where B, h are evaluated; simulate: the initial q; riccati --plant and
 // linearize: the linearisation point).
 #include <string>

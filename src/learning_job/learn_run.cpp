@@ -69,7 +69,7 @@ LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
   p.controllers.given.insert("rl_modal");
   p.controllers.rl_modal.probing = src.probing;
   p.controllers.rl_modal.state = src.state;
-  p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (io/learn_problem)
+  p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (learning_job/learn_problem)
   p.seed = lp.seed;
   std::optional<ArmModel> design_storage;
   auto c = make_controller("rl_modal", p, design_model(p, model, design_storage));

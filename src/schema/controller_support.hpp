@@ -1,7 +1,7 @@
 #pragma once
-// Private to io: what the controller kinds of src/io/controllers/ share with the problem reader
-// (src/io/problem.cpp), the controller setup (src/io/problem_setup.cpp) and the run outputs
-// (src/io/run_output.cpp), where each of these is defined.
+// Private to schema: what the controller kinds of src/schema/controllers/ share with the problem reader
+// (src/schema/problem.cpp), the controller setup (src/schema/problem_setup.cpp) and the run outputs
+// (src/schema/run_output.cpp), where each of these is defined.
 #include <array>
 #include <initializer_list>
 #include <memory>
@@ -70,7 +70,7 @@ nlohmann::json modal_design(const ArmLqr& d, const StateEstimator& e);
 /// "Learned nothing" is not what an ok status suggests: a warning says it.
 void warn_if_nothing_accepted(ControllerRun& run);
 
-// the kinds (src/io/controllers/<name>.cpp), listed in controller_registry.cpp
+// the kinds (src/schema/controllers/<name>.cpp), listed in controller_registry.cpp
 ControllerKind pd_kind();
 ControllerKind ct_pid_kind();
 ControllerKind adaptive_kind();

@@ -15,3 +15,10 @@ if grep -rlF -e "$src/include" -e "$build" "$scratch"/prefix/lib*/cmake/flexarm 
   echo "the installed package refers to the source or build tree:"; grep -rnF -e "$src/include" -e "$build" "$scratch"/prefix/lib*/cmake/flexarm; exit 1
 fi
 "$scratch/build/consumer" "$src/problems/paper.yaml"
+# The installed Python package imports from the prefix's dist-packages (Debian's python3), with nothing
+# of the build tree on the path.
+if [ -d "$scratch"/prefix/lib/python3*/dist-packages/flexarm ]; then
+  (cd "$scratch" && PYTHONPATH=$(echo "$scratch"/prefix/lib/python3*/dist-packages) /usr/bin/python3 -c \
+    "import flexarm, sys; assert flexarm.__file__.startswith('$scratch'), flexarm.__file__; \
+     print('python', flexarm.__version__, flexarm.riccati([[0.0]], [[1.0]], [[1.0]], [[1.0]]).status)")
+fi

@@ -1,4 +1,4 @@
-// Learning problems (io/learn_problem.hpp): refused with an InputError or read.
+// Learning problems (learning_job/learn_problem.hpp): refused with an InputError or read.
 #include "flexarm/learning_job/learn_problem.hpp"
 
 #include "fuzz_support.hpp"

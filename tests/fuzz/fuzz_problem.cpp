@@ -1,4 +1,4 @@
-// Problem files (io/problem.hpp): refused with an InputError or read; a problem that is read writes a
+// Problem files (schema/problem.hpp): refused with an InputError or read; a problem that is read writes a
 // resolved YAML (to_yaml) that reads back to the same resolved values (the README's "resolved problems
 // always reload", which the run directories rely on).
 #include "flexarm/schema/problem.hpp"

@@ -1,4 +1,4 @@
-// Riccati inputs (io/riccati_input.hpp, JSON or YAML): refused with an InputError or read; a small
+// Riccati inputs (riccati_job/riccati_input.hpp, JSON or YAML): refused with an InputError or read; a small
 // problem that is read is solved, and the solver returns a status (it never throws), with a finite X
 // whenever it says ok.
 #include "flexarm/riccati_job/riccati_input.hpp"

@@ -1,4 +1,4 @@
-// --set KEY=VALUE (io/problem_keys.hpp) on the paper's problem: refused with an InputError or applied;
+// --set KEY=VALUE (schema/problem_keys.hpp) on the paper's problem: refused with an InputError or applied;
 // the changed problem's resolved YAML reloads.
 #include "flexarm/schema/problem.hpp"
 #include "flexarm/schema/problem_keys.hpp"

@@ -51,7 +51,7 @@ class ModalLqr final : public Controller {
   std::string name() const override { return "lqr"; }
   const ArmLqr& design() const { return design_; }
   const StateEstimator& estimator() const { return *estimator_; }
-  /// Filled by the caller (io/problem_setup): the loop at every payload of the schedule.
+  /// Filled by the caller (schema/problem_setup): the loop at every payload of the schedule.
   std::vector<PayloadStability> payload_stability;
 
  private:

@@ -77,7 +77,7 @@ struct RlModalSpec {
 };
 /// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
 struct ControllersSpec {
-  std::set<std::string> given;  ///< the kinds defined under `controllers:` (io/controller_registry.hpp)
+  std::set<std::string> given;  ///< the kinds defined under `controllers:` (schema/controller_registry.hpp)
   PdSpec pd;
   CtPidSpec ct_pid;
   AdaptiveSpec adaptive;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file What a run writes into its directory: one CSV log per controller (`<name>.csv`), the RL
 /// controller's policy updates (`rl_updates.csv`), `summary.json` with the metrics table,
-/// `problem.resolved.yaml`, `versions.json`, and (io/plots) the figures.
+/// `problem.resolved.yaml`, `versions.json`, and (schema/run_plots) the figures.
 #include <optional>
 #include <string>
 #include <vector>

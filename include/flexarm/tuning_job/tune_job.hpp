@@ -14,7 +14,7 @@
 
 namespace flexarm {
 
-/// A decision variable: a numeric key path of the problem (io/problem_keys.hpp).
+/// A decision variable: a numeric key path of the problem (schema/problem_keys.hpp).
 struct TuneVariable {
   std::string key;
   double lower{0.0}, upper{0.0}, initial{0.0};  ///< initial: the base problem's value unless given

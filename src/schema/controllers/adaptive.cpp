@@ -1,5 +1,5 @@
 // controllers.adaptive of a problem file: Slotine–Li direct adaptive control of the payload. Listed in
-// src/io/controller_registry.cpp.
+// src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

@@ -1,5 +1,5 @@
 // controllers.ct_pid of a problem file: feedback-linearisation (computed-torque) PID. Listed in
-// src/io/controller_registry.cpp.
+// src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

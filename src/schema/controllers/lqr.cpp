@@ -1,5 +1,5 @@
 // controllers.lqr of a problem file: sampled-data LQR on the modal state, with the sensors' estimator.
-// Listed in src/io/controller_registry.cpp.
+// Listed in src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

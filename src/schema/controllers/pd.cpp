@@ -1,4 +1,4 @@
-// controllers.pd of a problem file: joint PD on the joint angles. Listed in src/io/controller_registry.cpp.
+// controllers.pd of a problem file: joint PD on the joint angles. Listed in src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

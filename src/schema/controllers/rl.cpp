@@ -1,5 +1,5 @@
 // controllers.rl of a problem file: the paper's online actor–critic on the joint errors. Listed in
-// src/io/controller_registry.cpp.
+// src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>

@@ -1,5 +1,5 @@
 // controllers.rl_modal of a problem file: online learner on the modal state whose gain converges to the
-// arm's DARE. Listed in src/io/controller_registry.cpp.
+// arm's DARE. Listed in src/schema/controller_registry.cpp.
 #include <cmath>
 
 #include <fmt/format.h>
