@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <set>
 #include <mutex>
@@ -46,7 +47,60 @@ struct Interrupted : std::exception {
   const char* what() const noexcept override { return "interrupted"; }
 };
 
-/// Runs `f` in a worker thread with the GIL released; this thread checks for signals every 20 ms and,
+/// Worker threads kept for reuse: a thread's first LAPACK call costs ~0.2 ms of OpenBLAS buffer setup,
+/// which a fresh thread per call would pay every time. A worker is taken idle or created, and goes back
+/// to the idle list after its task. The pool is never destroyed (its threads are detached and blocked
+/// on their own condition variable at interpreter exit).
+class WorkerPool {
+ public:
+  static WorkerPool& instance() {
+    static WorkerPool* pool = new WorkerPool();  // never freed: no destructor races a blocked worker
+    return *pool;
+  }
+  /// Runs `task` on an idle worker and returns at once; `task` must not throw.
+  void post(std::function<void()> task) {
+    Worker* w = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      if (!idle_.empty()) {
+        w = idle_.back();
+        idle_.pop_back();
+      }
+    }
+    if (!w) {
+      w = new Worker();
+      std::thread([this, w] { loop(w); }).detach();
+    }
+    std::lock_guard<std::mutex> lock(w->m);
+    w->task = std::move(task);
+    w->cv.notify_one();
+  }
+
+ private:
+  struct Worker {
+    std::mutex m;
+    std::condition_variable cv;
+    std::function<void()> task;
+  };
+  void loop(Worker* w) {
+    for (;;) {
+      std::function<void()> task;
+      {
+        std::unique_lock<std::mutex> lock(w->m);
+        w->cv.wait(lock, [&] { return static_cast<bool>(w->task); });
+        task = std::move(w->task);
+        w->task = nullptr;
+      }
+      task();
+      std::lock_guard<std::mutex> lock(m_);
+      idle_.push_back(w);
+    }
+  }
+  std::mutex m_;
+  std::vector<Worker*> idle_;
+};
+
+/// Runs `f` on a worker thread with the GIL released; this thread checks for signals every 20 ms and,
 /// on Ctrl-C, sets `stop` (which the computation reads), waits for the worker and raises
 /// KeyboardInterrupt. Nothing half-written stays behind: the jobs write through staged folders and
 /// atomic files.
@@ -61,7 +115,7 @@ auto run_interruptibly(F&& f, std::atomic<bool>& stop) -> decltype(f()) {
     std::mutex m;
     std::condition_variable cv;
     bool done = false;
-    std::thread worker([&] {
+    WorkerPool::instance().post([&] {
       try {
         out.emplace(f());
       } catch (...) {
@@ -82,8 +136,6 @@ auto run_interruptibly(F&& f, std::atomic<bool>& stop) -> decltype(f()) {
       if (interrupted) stop = true;
       lock.lock();
     }
-    lock.unlock();
-    worker.join();
   }
   if (interrupted) throw py::error_already_set();
   if (error) {
@@ -191,7 +243,7 @@ struct LinearPy {
 struct RiccatiPy {
   std::string status, message, method;
   py::array_t<double> X, K;
-  double residual_rel{NAN}, forward_error_estimate{NAN}, condition{NAN};
+  double residual_rel{NAN}, forward_error_estimate{NAN}, condition{NAN}, time_s{NAN};
   bool stabilizing{false};
   py::array_t<std::complex<double>> closed_loop_eigenvalues;
 };
@@ -349,6 +401,7 @@ RiccatiPy riccati_py(const py::object& A, const py::object& B, const py::object&
   r.residual_rel = res.residual_rel;
   r.forward_error_estimate = res.forward_error;
   r.condition = res.condition;
+  r.time_s = res.time_s;
   r.stabilizing = res.stabilizing;
   r.closed_loop_eigenvalues = complex_numpy(res.closed_loop_eigenvalues);
   return r;
@@ -596,6 +649,7 @@ PYBIND11_MODULE(_flexarm, m) {
       .def_readonly("residual_rel", &RiccatiPy::residual_rel)
       .def_readonly("forward_error_estimate", &RiccatiPy::forward_error_estimate)
       .def_readonly("condition", &RiccatiPy::condition).def_readonly("stabilizing", &RiccatiPy::stabilizing)
+      .def_readonly("time_s", &RiccatiPy::time_s)
       .def_readonly("closed_loop_eigenvalues", &RiccatiPy::closed_loop_eigenvalues);
 
   py::class_<LearnedPy>(m, "LearnedGain")

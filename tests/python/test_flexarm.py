@@ -113,8 +113,8 @@ def test_riccati_equals_the_cli_and_satisfies_the_care(tmp_path):
     B = np.array([[0.0], [1.0]])
     Q = np.diag([4.0, 1.0])
     R = np.array([[0.5]])
-    r = flexarm.riccati(A, B, Q, R)
-    assert r.status == "ok" and r.stabilizing
+    r = flexarm.riccati(np.asfortranarray(A), B, Q, R)
+    assert r.status == "ok" and r.stabilizing and r.time_s > 0
     path = tmp_path / "care.json"
     path.write_text(json.dumps({"time_domain": "continuous", "A": A.tolist(), "B": B.tolist(), "Q": Q.tolist(), "R": R.tolist()}))
     code, out = cli("riccati", path, "--json")
@@ -161,7 +161,7 @@ def test_learn_from_a_dict_reaches_the_riccati_gain_and_a_file_equals_the_cli(tm
         flexarm.learn(problem, algorithm="nonesuch")
 
 
-def test_identify_recovers_the_payload_of_a_simulated_record():
+def test_identify_recovers_the_payload_of_a_simulated_record(tmp_path):
     deluca = os.path.join(SOURCE, "problems", "deluca_siciliano.yaml")
     truth = flexarm.load_problem(deluca, set={"plant.payload.mass": 0.13, "simulation.output_period": 0.002})
     rng = np.random.default_rng(7)
@@ -178,6 +178,22 @@ def test_identify_recovers_the_payload_of_a_simulated_record():
     assert abs(ident.values["plant.payload.mass"] - 0.13) < 0.01 * 0.13, (ident.status, ident.message, ident.values)
     assert set(ident.fit_percent) == {"theta1", "theta2", "tip_defl1", "tip_defl2"}
     assert "plant" in ident.identified_yaml
+    # The same record as a CSV file: the same fit as the CLI's on it.
+    csv = tmp_path / "record.csv"
+    names = list(log)
+    csv.write_text(",".join(names) + "\n" + "".join(",".join(repr(float(log[c][i])) for c in names) + "\n"
+                                                   for i in range(len(log["t"]))))
+    from_file = flexarm.identify(str(csv), deluca, ["plant.payload.mass"], starts=1)
+    code, out = cli("identify", csv, "--problem", deluca, "--estimate", "plant.payload.mass", "--starts", "1",
+                    "--json", "--no-plots", "--out", tmp_path / "id")
+    assert code in (0, 3), out
+    j = json.loads(out)
+    assert from_file.status == j["status"]
+    value = j["parameters"]["plant.payload.mass"]["value"]
+    # The Jacobian is summed over threads in any order and the fit stops at Ceres' tolerances: two runs of
+    # the same fit agree to about 1e-12, far inside sigma (about 1e-4 of the value here), not to the bit.
+    assert abs(from_file.values["plant.payload.mass"] - value) <= 1e-9 * value
+    assert abs(from_file.values["plant.payload.mass"] - ident.values["plant.payload.mass"]) <= 1e-9 * value
 
 
 def test_tune_equals_the_cli(tmp_path):

@@ -66,10 +66,10 @@ struct RiccatiResult {
   bool newton_refined{false};                  ///< a direct solution improved by Newton corrections
   Mat X, K;
   std::vector<std::complex<double>> closed_loop_eigenvalues;  ///< of A - B K (transformed problem)
-  double residual_rel{0.0};   ///< ||Res(X)||_F / ||X||_F, in double-double (core/dd_matrix)
-  double symmetry_error{0.0};  ///< ||X - X^T||_F / ||X||_F before symmetrisation
+  double residual_rel{NAN};   ///< ||Res(X)||_F / ||X||_F, in double-double (core/dd_matrix); NaN: no X
+  double symmetry_error{NAN};  ///< ||X - X^T||_F / ||X||_F before symmetrisation; NaN: no X
   bool stabilizing{false};
-  double boundary_distance{0.0};  ///< min |Re lambda| (continuous) or |1 - |lambda|| (discrete) of the closed loop
+  double boundary_distance{NAN};  ///< min |Re lambda| (continuous) or |1 - |lambda|| (discrete) of the closed loop
   /// The closed loop's distance from the imaginary axis / unit circle does not exceed the first-order
   /// uncertainty of its spectrum (forward error of X through the closed-loop Lyapunov operator): its
   /// stability is not certain at working precision. Then "ok" needs the existence of a stabilising
@@ -77,7 +77,7 @@ struct RiccatiResult {
   /// boundary): CAREX 2.8 passes, CAREX 2.5 with eps = 0 (indefinite Q, no stabilising solution) is
   /// refused with status boundary_eigenvalues.
   bool near_boundary{false};
-  double condition{0.0};      ///< cond(U11) of the invariant-subspace basis (direct methods), forward-error indicator
+  double condition{NAN};      ///< cond(U11) of the invariant-subspace basis (direct methods; NaN for the others)
   /// Estimated relative forward error ||L^-1(Res(X))||_F / ||X||_F: the size of one more Newton
   /// correction (L the closed-loop Lyapunov / Stein operator, Res in double-double); NaN if not computed.
   double forward_error{NAN};
