@@ -164,10 +164,10 @@ def test_learn_from_a_dict_reaches_the_riccati_gain_and_a_file_equals_the_cli(tm
 def test_identify_recovers_the_payload_of_a_simulated_record(tmp_path):
     deluca = os.path.join(SOURCE, "problems", "deluca_siciliano.yaml")
     truth = flexarm.load_problem(deluca, set={"plant.payload.mass": 0.13, "simulation.output_period": 0.002})
-    rng = np.random.default_rng(7)
-    t_steps = np.arange(0.0, 1.5, 0.05)
-    tau = np.column_stack([0.5 * rng.uniform(-1, 1, t_steps.size), 0.05 * rng.uniform(-1, 1, t_steps.size)])
-    rec = flexarm.simulate(truth, torque=(t_steps, tau), t_end=1.5)
+    # Two sines held every 10 ms (the example, examples/engineer_loop.py, uses random steps).
+    t_hold = np.arange(0.0, 1.5, 0.01)
+    rec = flexarm.simulate(truth, t_end=1.5, torque=(t_hold, np.column_stack(
+        [0.4 * np.sin(2 * np.pi * 1.3 * t_hold), 0.04 * np.sin(2 * np.pi * 3.1 * t_hold + 0.5)])))
     assert rec.status == "ok"
     log = {c: rec[c] for c in ["t", "tau1", "tau2", "theta1", "theta2", "tip_defl1", "tip_defl2"]}
     if np.diff(log["t"]).std() > 1e-12 * np.diff(log["t"]).mean():
