@@ -148,6 +148,19 @@ auto run_interruptibly(F&& f, std::atomic<bool>& stop) -> decltype(f()) {
   return std::move(*out);
 }
 
+/// A short call (milliseconds at most: nothing for Ctrl-C to stop): on this thread with the GIL released,
+/// without the worker hand-off; a Ctrl-C that came meanwhile is raised when it returns.
+template <class F>
+auto run_released(F&& f) -> decltype(f()) {
+  std::optional<decltype(f())> out;
+  {
+    py::gil_scoped_release release;
+    out.emplace(f());
+  }
+  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  return std::move(*out);
+}
+
 // ---- arrays ----
 
 Mat matrix_arg(const py::handle& obj, const char* name) {
@@ -390,8 +403,12 @@ RiccatiPy riccati_py(const py::object& A, const py::object& B, const py::object&
   if (!m) throw InputError(fmt::format("argument method: expected auto, schur, qz, newton, ipopt-p or ipopt-gain, got '{}'",
                                        printable(method)));
   opt.method = *m;
+  // The direct methods and Newton take milliseconds on the problems a caller solves by hand; Ipopt may
+  // take its CPU budget (30 s), so it runs where Ctrl-C is watched.
+  const bool ipopt = opt.method == RiccatiMethod::kIpoptP || opt.method == RiccatiMethod::kIpoptGain;
   std::atomic<bool> stop{false};
-  const RiccatiResult res = run_interruptibly([&] { return solve_riccati(prob, opt); }, stop);
+  const RiccatiResult res = ipopt ? run_interruptibly([&] { return solve_riccati(prob, opt); }, stop)
+                                  : run_released([&] { return solve_riccati(prob, opt); });
   RiccatiPy r;
   r.status = to_string(res.status);
   r.message = res.message;
