@@ -79,6 +79,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   opt.threads = job.threads;
   opt.linear_solver = job.linear_solver;
   opt.derivatives = job.derivatives;
+  opt.stop = job.stop;
   // Progress: every fit reports under its name (the starts from several threads: one at a time).
   std::mutex progress_mutex;
   auto progress = [&](std::string which) -> std::function<void(int, int, double)> {

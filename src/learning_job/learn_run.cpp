@@ -13,11 +13,12 @@ namespace flexarm {
 namespace {
 
 /// Records the TLFM's joint error dynamics (problem file, payload mismatch) and learns from them.
-LearnJob run_on_tlfm(const LearnProblem& lp) {
+LearnJob run_on_tlfm(const LearnProblem& lp, const std::atomic<bool>* stop) {
   const TlfmSource& src = *lp.tlfm;
   const Problem p = load_problem(src.problem);
   const ArmModel model(p.plant);
   SimulationSetup setup;
+  setup.stop = stop;
   setup.options = p.simulation;
   setup.options.t_end = src.duration;
   PayloadParams carried = p.plant.payload;
@@ -52,11 +53,12 @@ LearnJob run_on_tlfm(const LearnProblem& lp) {
 
 /// Records the TLFM's modal state (true or estimated) at rest under the joint PD plus probing, carrying
 /// the source's payload, and learns from it in the LQR's scaled coordinates.
-LearnJob run_on_tlfm_modal(const LearnProblem& lp) {
+LearnJob run_on_tlfm_modal(const LearnProblem& lp, const std::atomic<bool>* stop) {
   const TlfmModalSource& src = *lp.tlfm_modal;
   Problem p = load_problem(src.problem);
   const ArmModel model(p.plant);
   SimulationSetup setup = simulation_setup(p, model);
+  setup.stop = stop;
   setup.options.t_end = src.duration;
   PayloadParams carried = p.plant.payload;
   carried.mass = src.payload_mass;
@@ -114,7 +116,8 @@ LearnJob run_on_csv(const LearnProblem& lp) {
 
 }  // namespace
 
-LearnJob run_learn_problem(LearnProblem lp, const std::string& algorithm, std::optional<std::uint64_t> seed) {
+LearnJob run_learn_problem(LearnProblem lp, const std::string& algorithm, std::optional<std::uint64_t> seed,
+                           const std::atomic<bool>* stop) {
   if (!algorithm.empty()) {
     if (algorithm == "all") {
       lp.algorithms = all_learn_algorithms();
@@ -134,8 +137,8 @@ LearnJob run_learn_problem(LearnProblem lp, const std::string& algorithm, std::o
   if (seed) lp.seed = *seed;
   if ((lp.tlfm || lp.tlfm_modal || lp.csv) && (lp.algorithms.size() != 1 || lp.algorithms[0] != LearnAlgorithm::kQLearning))
     throw InputError("on recorded data (tlfm:, csv:) only q-learning runs (the others need to query the plant)");
-  return lp.tlfm         ? run_on_tlfm(lp)
-                       : lp.tlfm_modal ? run_on_tlfm_modal(lp)
+  return lp.tlfm         ? run_on_tlfm(lp, stop)
+                       : lp.tlfm_modal ? run_on_tlfm_modal(lp, stop)
                        : lp.csv        ? run_on_csv(lp)
                                        : run_learning(lp);
 }

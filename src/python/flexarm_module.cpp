@@ -466,7 +466,7 @@ LearnPy learn_py(const py::object& problem, const py::object& algorithm, const p
   const std::optional<std::uint64_t> s = seed.is_none() ? std::nullopt : std::optional<std::uint64_t>(seed.cast<std::uint64_t>());
   std::atomic<bool> stop{false};
   const auto t0 = std::chrono::steady_clock::now();
-  const LearnJob job = run_interruptibly([&] { return run_learn_problem(lp, alg, s); }, stop);
+  const LearnJob job = run_interruptibly([&] { return run_learn_problem(lp, alg, s, &stop); }, stop);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   LearnPy r;
   r.status = job.reports.empty() ? "no_learner" : "ok";
@@ -555,6 +555,7 @@ IdentifyPy identify_py(const py::object& log, const py::object& problem_obj, con
   job.seed = seed;
   job.threads = std::max(1u, std::thread::hardware_concurrency());
   std::atomic<bool> stop{false};
+  job.stop = &stop;
   const GreyBoxReport rep = run_interruptibly([&] { return run_greybox_identification(job); }, stop);
   IdentifyPy r;
   r.status = to_string(rep.status);

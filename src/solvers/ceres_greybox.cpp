@@ -403,14 +403,16 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
   struct Progress : ceres::IterationCallback {
     const std::function<void(int, int, double)>* report;
+    const std::atomic<bool>* stop;
     int stage{0};
     ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
-      (*report)(stage, it.iteration, it.cost);
-      return ceres::SOLVER_CONTINUE;
+      if (*report) (*report)(stage, it.iteration, it.cost);
+      return stop && stop->load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
     }
   } progress;
   progress.report = &opt.on_iteration;
-  if (opt.on_iteration) so.callbacks.push_back(&progress);
+  progress.stop = opt.stop;
+  if (opt.on_iteration || opt.stop) so.callbacks.push_back(&progress);
   // Continuation in the continuity weight: a small weight first (the segments follow their data, the
   // parameters move freely: wide convergence), then larger ones from there, until the segments join
   // into one trajectory and the estimate is the output-error one (#15: at weight 1 the gaps could

@@ -97,12 +97,27 @@ int none3(const double*, const double*, const double*) { return 0; }
 
 }  // namespace
 
+/// A NaN or an infinity is never handed to LAPACK: its routines then fail inside (DHSEQR's "illegal
+/// value"), through whichever XERBLA the process resolved first (in a Python process numpy's, which
+/// raises a Python exception from a thread without the GIL). The call is refused here the way XERBLA
+/// would refuse it: INFO = -1 and the message take_lapack_error() returns.
+namespace {
+int refuse_non_finite(const char* routine, Vec& wr, Vec& wi) {
+  lapack_error = fmt::format("LAPACK {} not called: its input has a NaN or an infinity", routine);
+  wr.setConstant(NAN);
+  wi.setConstant(NAN);
+  return -1;
+}
+}  // namespace
+
 int real_schur(Mat& A, Mat& U, Vec& wr, Vec& wi, Select sel, int& selected) {
   single_threaded_blas();
   const int n = static_cast<int>(A.rows());
   U.resize(n, n);
   wr.resize(n);
   wi.resize(n);
+  selected = 0;
+  if (!A.allFinite()) return refuse_non_finite("DGEES", wr, wi);
   const char jobvs = 'V', sort = sel == Select::kNone ? 'N' : 'S';
   lapack_select2 f = none2;
   switch (sel) {
@@ -134,6 +149,8 @@ int generalized_schur(Mat& A, Mat& B, Mat& Q, Mat& Z, Vec& alphar, Vec& alphai, 
   alphar.resize(n);
   alphai.resize(n);
   beta.resize(n);
+  selected = 0;
+  if (!A.allFinite() || !B.allFinite()) return refuse_non_finite("DGGES", alphar, alphai);
   const char v = 'V', sort = sel == Select::kNone ? 'N' : 'S';
   lapack_select3 f = sel == Select::kOpenLeftHalfPlane ? lhp3 : sel == Select::kOpenUnitDisk ? disk3 : none3;
   std::vector<int> bwork(static_cast<size_t>(n));
@@ -155,6 +172,7 @@ int eigenvalues(const Mat& A, Vec& wr, Vec& wi) {
   Mat a = A;
   wr.resize(n);
   wi.resize(n);
+  if (!A.allFinite()) return refuse_non_finite("DGEEV", wr, wi);
   const char no = 'N';
   double dummy = 0.0, wq = 0.0;
   int info = 0, lwork = -1;
@@ -170,6 +188,10 @@ int triangular_sylvester(bool t1, bool t2, int sign, const Mat& T1, const Mat& T
   single_threaded_blas();
   const int m = static_cast<int>(T1.rows()), n = static_cast<int>(T2.rows());
   const char a = t1 ? 'T' : 'N', b = t2 ? 'T' : 'N';
+  if (!T1.allFinite() || !T2.allFinite() || !C.allFinite()) {
+    Vec none;
+    return refuse_non_finite("DTRSYL", none, none);
+  }
   int info = 0;
   dtrsyl_(&a, &b, &sign, &m, &n, T1.data(), &m, T2.data(), &n, C.data(), &m, &scale, &info, 1, 1);
   return info;

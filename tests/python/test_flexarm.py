@@ -134,7 +134,10 @@ def test_riccati_equals_the_cli_and_satisfies_the_care(tmp_path):
     G = Bd.T @ d.X @ Bd + np.eye(1)
     res = Ad.T @ d.X @ Ad - d.X - Ad.T @ d.X @ Bd @ np.linalg.solve(G, Bd.T @ d.X @ Ad) + np.eye(2)
     assert d.status == "ok" and np.linalg.norm(res) <= 1e-10 * np.linalg.norm(d.X)
-    # No stabilising solution is a status, not an exception.
+    # No stabilising solution is a status, not an exception — also once numpy's LAPACK, whose XERBLA
+    # raises a Python error, is loaded in the process: flexarm never hands LAPACK a NaN (this case's
+    # Schur attempt has an infinite X).
+    np.linalg.eigvals(np.eye(2))
     u = flexarm.riccati(np.eye(2), np.zeros((2, 1)), np.eye(2), np.eye(1))
     assert u.status != "ok"
 
@@ -244,3 +247,20 @@ def test_ctrl_c_stops_a_long_simulate():
         long_simulation()
     timer.cancel()
     assert time.time() - t0 < 2.0  # the whole run takes several seconds
+
+
+def test_ctrl_c_stops_a_long_identification():
+    deluca = os.path.join(SOURCE, "problems", "deluca_siciliano.yaml")
+    truth = flexarm.load_problem(deluca, set={"plant.payload.mass": 0.13, "simulation.output_period": 0.001})
+    t_hold = np.arange(0.0, 3.0, 0.02)
+    rec = flexarm.simulate(truth, t_end=3.0, torque=(t_hold, np.column_stack(
+        [0.4 * np.sin(2 * np.pi * 0.9 * t_hold), 0.04 * np.sin(2 * np.pi * 2.3 * t_hold)])))
+    log = {c: rec[c] for c in ["t", "tau1", "tau2", "theta1", "theta2", "tip_defl1", "tip_defl2"]}
+    keys = ["plant.payload.mass", "plant.links[0].EI", "plant.links[1].EI"]
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    t0 = time.time()
+    with pytest.raises(KeyboardInterrupt):
+        flexarm.identify(log, deluca, keys, starts=4)
+    timer.cancel()
+    assert time.time() - t0 < 3.0  # the fit itself takes longer (about 10 s)

@@ -1,4 +1,5 @@
 #pragma once
+#include <atomic>
 #include <functional>
 /// @file Grey-box output-error fit of the arm's physical parameters (identification/greybox_model.hpp)
 /// with Ceres, by multiple shooting: the record is cut into segments of `segment_samples` samples, each
@@ -44,6 +45,8 @@ struct GreyBoxFitOptions {
   /// Called after every Levenberg–Marquardt iteration with the weight stage, the iteration's number in
   /// that stage (0: the stage's start) and its cost (a progress line; never changes the fit).
   std::function<void(int stage, int iteration, double cost)> on_iteration;
+  /// Read at every iteration: once true, Ceres stops (the fit ends not converged; a caller's Ctrl-C).
+  const std::atomic<bool>* stop{nullptr};
   /// analytic (sensitivities through RK4 from the model's analytic ∂f/∂x, ∂f/∂p) | jets (forward-mode
   /// Jets through the templated model: the reference the analytic ones are tested against).
   std::string derivatives{"analytic"};

@@ -6,6 +6,7 @@
 /// the estimation part fitted alone from the best estimate), validation by a free run over the
 /// held-out part from an initial state fitted by least squares, the identified model's clamped–mass
 /// and locked-joint frequencies, and the identified plant.
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -42,6 +43,7 @@ struct GreyBoxJob {
   /// Progress of the fits: which one ("start 2/4", "mode basis refit 1", "half 1/2"), its iteration and
   /// cost, the time since the job started (`identify --progress`).
   std::function<void(const GreyBoxProgress&)> on_progress;
+  const std::atomic<bool>* stop{nullptr};  ///< every fit stops at its next iteration once set (Ctrl-C)
 };
 
 struct GreyBoxStart {
