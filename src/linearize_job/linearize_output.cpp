@@ -1,5 +1,6 @@
 #include "flexarm/linearize_job/linearize_output.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -120,6 +121,19 @@ std::string bode_script(const std::string& data, const std::string& png, const s
 }
 
 std::vector<double> q_values(const LinearizeReport& r) { return {r.q.data(), r.q.data() + r.q.size()}; }
+
+/// A continuous root as s [rad/s] with its sign ("-154.9", "+22.2i", "-3.2+22.2i", "0"), "(RHP)" in the
+/// right half plane (a zero there: non-minimum phase). Parts below 1e-10 of |s| (or of 1) are zero.
+std::string signed_root(const Root& x) {
+  const double tiny = 1e-10 * std::max(1.0, std::abs(x.value));
+  const double re = std::abs(x.value.real()) <= tiny ? 0.0 : x.value.real();
+  const double im = std::abs(x.value.imag()) <= tiny ? 0.0 : x.value.imag();
+  const char* rhp = re > 0 ? " (RHP)" : "";
+  if (re == 0.0 && im == 0.0) return "0";
+  if (im == 0.0) return fmt::format("{:+.6g}{}", re, rhp);
+  if (re == 0.0) return fmt::format("{:+.6g}i", im);
+  return fmt::format("{:+.6g}{:+.6g}i{}", re, im, rhp);
+}
 
 nlohmann::json controller_json(const LinearizeReport& r) {
   nlohmann::json loops = nlohmann::json::array();
@@ -264,15 +278,16 @@ std::string linearize_table(const Problem& p, const LinearizeReport& r) {
                      it->controllability, it->observability);
   }
   if (r.transmission_zeros) {
-    s += fmt::format("\ntransmission zeros ({} -> {}):", fmt::join(sys.inputs, ", "), fmt::join(sys.outputs, ", "));
-    for (const Root& z : roots_of(*r.transmission_zeros, 0)) s += fmt::format(" {:.6g}{:+.6g}i", z.value.real(), z.value.imag());
+    s += fmt::format("\ntransmission zeros ({} -> {}) [rad/s]:", fmt::join(sys.inputs, ", "), fmt::join(sys.outputs, ", "));
+    for (const Root& z : roots_of(*r.transmission_zeros, 0)) s += fmt::format(" {}", signed_root(z));
     s += "\n";
   }
+  s += "zeros per input-output pair, s [rad/s]:\n";
   for (size_t k = 0; k < r.pairs.size(); ++k) {
-    s += fmt::format("zeros {:<18}", r.pair_names[k]);
+    s += fmt::format("  {:<18}", r.pair_names[k]);
     const auto z = roots_of(r.pair_zeros[k], 0);
     if (z.empty()) s += " none";
-    for (const Root& x : z) s += fmt::format(" {:.5g} Hz", x.freq_hz);
+    for (const Root& x : z) s += fmt::format(" {}", signed_root(x));
     s += "\n";
   }
   if (r.loop) {

@@ -129,6 +129,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
                                    {"gain_error_at_end", json_number(g.error_at_end)}});
     }
     c["warnings"] = run.warnings;
+    c["notes"] = run.notes;
     j["controllers"][run.name] = c;
   }
   return j.dump(2) + "\n";
@@ -175,9 +176,11 @@ void warn_if_nothing_accepted(ControllerRun& run) {
   if (col < 0) return;
   long accepted = 0;
   for (const auto& u : run.updates.rows) accepted += u[static_cast<size_t>(col)] > 0.5 ? 1 : 0;
-  if (accepted == 0)
+  if (accepted == 0) {
     run.warnings.push_back(fmt::format("the learner accepted none of its {} updates: the gain stayed the initial one",
                                        run.updates.rows.size()));
+    run.notes.push_back("learned nothing");
+  }
 }
 }  // namespace io::detail
 
@@ -205,17 +208,19 @@ void write_run_files(const StagedDirectory& dir, const Problem& problem, const s
 std::string comparison_table(const std::vector<ControllerRun>& runs) {
   size_t w = 10;  // the name column fits the longest name (tune's comparison: tuned_<scenario>)
   for (const auto& r : runs) w = std::max(w, r.name.size());
-  std::string out = fmt::format("{:<{}} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "controller", w,
-                                "status", "rms e1", "rms e2", "max |e1|", "max |e2|", "rms w1e", "rms w2e", "peak t1",
-                                "peak t2", "wall s");
+  std::string out = fmt::format("{:<{}} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}  {}\n",
+                                "controller", w, "status", "rms e1", "rms e2", "max |e1|", "max |e2|", "rms w1e", "rms w2e",
+                                "peak t1", "peak t2", "wall s", "notes (warnings below)");
   out += fmt::format("{:<{}} {:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>8}\n", "", w, "", "[rad]",
                      "[rad]", "[rad]", "[rad]", "[m]", "[m]", "[N m]", "[N m]", "");
   for (const auto& r : runs) {
     const auto& m = r.metrics;
-    out += fmt::format("{:<{}} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.4f} {:>9.4f} {:>8.3f}\n",
+    std::string notes;
+    for (const auto& n : r.notes) notes += (notes.empty() ? "" : "; ") + n;
+    out += fmt::format("{:<{}} {:>8} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.4f} {:>9.4f} {:>8.3f}  {}\n",
                        r.name, w, r.result.ok() ? "ok" : to_string(r.result.status), m.e1.rms, m.e2.rms, m.e1.max_abs,
                        m.e2.max_abs, m.tip_defl1.rms, m.tip_defl2.rms, m.tau1.max_abs, m.tau2.max_abs,
-                       r.result.wall_time_s);
+                       r.result.wall_time_s, notes.empty() ? "-" : notes);
   }
   for (const auto& r : runs) {
     if (!r.probing || r.probing->samples == 0) continue;

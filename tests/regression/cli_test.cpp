@@ -236,6 +236,66 @@ TEST(Cli, HelpAndVersion) {
   EXPECT_NE(run("frobnicate").code, 0);
 }
 
+// A learner that accepted nothing is said in the table's notes column, not only in a warning below it.
+TEST(Cli, TheRunTableNotesWhatOkDoesNotSay) {
+  const fs::path d = scratch("notes");
+  const CmdResult r = run("run " + kSource + "/problems/paper.yaml --set run.controllers=[rl,pd] --t-end 3 --no-plots --out " +
+                          (d / "run").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream in(d / "run" / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_FALSE(j["controllers"]["rl"]["warnings"].empty()) << r.out;
+  EXPECT_EQ(j["controllers"]["rl"]["notes"], nlohmann::json::array({"learned nothing"}));
+  EXPECT_TRUE(j["controllers"]["pd"]["notes"].empty());
+  std::istringstream lines(r.out);
+  std::string line, rl_row, pd_row;
+  while (std::getline(lines, line)) {
+    if (line.rfind("rl ", 0) == 0 && line.find(" ok ") != std::string::npos) rl_row = line;
+    if (line.rfind("pd ", 0) == 0 && line.find(" ok ") != std::string::npos) pd_row = line;
+  }
+  EXPECT_NE(rl_row.find("learned nothing"), std::string::npos) << r.out;
+  EXPECT_EQ(pd_row.substr(pd_row.size() - 3), "  -") << r.out;
+  EXPECT_NE(r.out.find("notes (warnings below)"), std::string::npos) << r.out;
+}
+
+// linearize's zeros are s in rad/s with their sign, right-half-plane ones marked (the tau1 -> tip pair is
+// non-minimum-phase: real zeros at +-154.9 and +-588.6 rad/s); the joint angles alone are a configuration.
+TEST(Cli, LinearizeZerosKeepTheirSignAndJointAnglesAloneAreAConfiguration) {
+  const fs::path d = scratch("linearize_zeros");
+  const CmdResult r = run("linearize " + kSource + "/problems/paper.yaml --q 0.3,-0.2 --no-plots --out " + (d / "z").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::istringstream lines(r.out);
+  std::string line, tip;
+  while (std::getline(lines, line))
+    if (line.find("tau1_tip_defl2") != std::string::npos) tip = line;
+  EXPECT_NE(tip.find(" (RHP)"), std::string::npos) << r.out;
+  EXPECT_NE(tip.find("+154.8"), std::string::npos) << tip;
+  EXPECT_NE(tip.find("-154.8"), std::string::npos) << tip;
+  EXPECT_EQ(tip.find(" Hz"), std::string::npos) << tip;
+  EXPECT_NE(r.out.find("zeros per input-output pair, s [rad/s]"), std::string::npos) << r.out;
+  const CmdResult far = run("linearize " + kSource + "/problems/paper.yaml --q 0,4 --no-plots --out " + (d / "far").string());
+  EXPECT_EQ(far.code, 2) << far.out;
+  EXPECT_NE(far.out.find("--q: the initial angle of joint 2"), std::string::npos) << far.out;
+}
+
+// A mistyped option or command gets the nearest real one (exit 2 as before); a word nothing is near
+// gets no guess.
+TEST(Cli, AMistypedOptionOrCommandGetsTheNearestOne) {
+  const std::string paper = kSource + "/problems/paper.yaml";
+  const CmdResult o = run("simulate " + paper + " --t-edn 1 --no-plots");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.out.find("did you mean --t-end? (flexarm simulate has no option --t-edn)"), std::string::npos) << o.out;
+  const CmdResult e = run("linearize " + paper + " --output=theta1");
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.out.find("did you mean --outputs?"), std::string::npos) << e.out;
+  const CmdResult c = run("simualte " + paper);
+  EXPECT_EQ(c.code, 2);
+  EXPECT_NE(c.out.find("did you mean 'simulate'?"), std::string::npos) << c.out;
+  const CmdResult n = run("simulate " + paper + " --frobnicate 3");
+  EXPECT_EQ(n.code, 2);
+  EXPECT_EQ(n.out.find("did you mean"), std::string::npos) << n.out;
+}
+
 }  // namespace
 
 namespace {

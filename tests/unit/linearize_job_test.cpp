@@ -48,6 +48,27 @@ TEST(LinearizeJob, TheModelIsTheArmsLinearisationAndItsZeroOrderHold) {
     EXPECT_NEAR(z[2 * static_cast<size_t>(k)].freq_hz, locked(k), 1e-8 * locked(k)) << k;
 }
 
+// The two joint angles alone mean zero deflections; a joint beyond its limit is refused as simulate's
+// initial configuration is.
+TEST(LinearizeJob, JointAnglesAloneAreTheUndeflectedArmWithinTheJointLimits) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  LinearizeOptions two, all;
+  two.q = {0.3, -0.2};
+  all.q = {0.3, -0.2, 0, 0, 0, 0};
+  two.points = all.points = 20;
+  const LinearizeReport a = linearize_problem(p, two), b = linearize_problem(p, all);
+  EXPECT_EQ(a.q, b.q);
+  EXPECT_EQ((a.continuous.A - b.continuous.A).norm(), 0.0);
+  LinearizeOptions far;
+  far.q = {0.0, 4.0};  // 229 degrees
+  try {
+    (void)linearize_problem(p, far);
+    ADD_FAILURE() << "a joint angle beyond its limit was linearised";
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("outside its limit"), std::string::npos) << e.what();
+  }
+}
+
 TEST(LinearizeJob, TheBrokenLoopIsTheDirectTransferAndTheRadiusTheClosedLoops) {
   const Problem p = load_problem(kSource + "/problems/paper.yaml");
   LinearizeOptions o;

@@ -19,8 +19,8 @@
 namespace flexarm {
 
 struct LinearizeOptions {
-  /// The configuration (nq values: joint angles, then zero deflections); empty: q = 0, or with a
-  /// controller the reference's start.
+  /// The configuration (nq values: joint angles, then zero deflections; or the 2 joint angles alone),
+  /// within the joint limits; empty: q = 0, or with a controller the reference's start.
   std::vector<double> q;
   /// y = C x: theta1, theta2, dtheta1, dtheta2, tip_defl1, tip_defl2, strain1, strain2.
   std::vector<std::string> outputs{"theta1", "theta2", "tip_defl1", "tip_defl2"};

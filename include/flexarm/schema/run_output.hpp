@@ -38,6 +38,7 @@ struct ControllerRun {
   std::string design_json;  ///< lqr / rl_modal: the design (K, P, Ad, Bd, weights, filter gain) as JSON text
   std::vector<double> payload_steps;  ///< times of the payload steps (figure marks)
   std::vector<std::string> warnings;  ///< what the run's status does not say (printed, in summary.json)
+  std::vector<std::string> notes;     ///< a few words per warning: the table's notes column (summary.json)
   std::optional<ProbingCost> probing;  ///< rl_modal: what its probing costs
   std::vector<GainTracking> adaptation;  ///< rl_modal: per payload segment
 };

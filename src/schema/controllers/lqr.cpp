@@ -79,6 +79,7 @@ void collect(const Controller& controller, ControllerRun& run) {
           "the design (at the nominal payload{}) is unstable on the linearised arm with a {} kg payload: spectral "
           "radius {:.9f}",
           l->estimator().ideal() ? "" : ", Kalman filter included", s.mass, s.radius));
+    if (!(s.radius < 1.0)) run.notes.push_back(fmt::format("unstable at {:g} kg", s.mass));
   }
   run.design_json = j.dump(2) + "\n";
 }
