@@ -394,9 +394,11 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
   }
   // The stability constraint linearises the controller's torque map by differences from its reset
   // state: a Kalman filter inside (with its own noise draws) is not such a map.
-  if (job.constraints.stability && job.controller == "lqr" && !job.base.sensors.ideal())
-    root.fail("constraints.stability: the linearised-loop check needs a static torque map, and lqr with the Kalman "
-              "filter is dynamic (set constraints.stability: false, or sensors.estimator: ideal)");
+  const ControllerKind* kind = find_controller_kind(job.controller);
+  if (job.constraints.stability && kind && kind->uses_state_estimator && !job.base.sensors.ideal())
+    root.fail(fmt::format("constraints.stability: the linearised-loop check needs a static torque map, and {} with the "
+                          "Kalman filter is dynamic (set constraints.stability: false, or sensors.estimator: ideal)",
+                          job.controller));
 
   if (root.has("search")) {
     read_search(root.child("search"), job);

@@ -534,3 +534,25 @@ TEST(TuneSearch, ReplayingPartOfTheJournalRetracesTheSameSearch) {
 
 }  // namespace
 }  // namespace flexarm
+
+namespace flexarm {
+namespace {
+
+// The linearised-loop constraint needs a static torque map: a controller that feeds back the Kalman
+// filter's state (its registry flag, not its name) is refused with the key; without the constraint
+// the same job is accepted.
+TEST(TuneJob, TheStabilityConstraintRefusesAControllerBehindAKalmanFilter) {
+  std::string text = read(kTuneDir + "/paper_lqr.yaml");
+  text = replaced(text, "problem: ../paper.yaml", "problem: ../paper_sensors.yaml");
+  try {
+    (void)load_tune_job_text(text, "paper_lqr.yaml", kTuneDir);
+    ADD_FAILURE() << "lqr through the Kalman filter accepted with the stability constraint";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("constraints.stability"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("lqr with the Kalman filter is dynamic"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW((void)load_tune_job_text(text + "constraints: {stability: false}\n", "paper_lqr.yaml", kTuneDir));
+}
+
+}  // namespace
+}  // namespace flexarm
