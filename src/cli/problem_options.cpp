@@ -74,13 +74,11 @@ Problem load_problem_with(const std::string& path, const std::vector<std::string
 }
 
 Vec configuration_arg(const std::vector<double>& q, int nq, const char* flag) {
-  if (q.empty()) return Vec::Zero(nq);
-  if (static_cast<int>(q.size()) != nq)
-    throw InputError(fmt::format("{} has {} values, the model has nq = {} (joint angles, then link deflections)", flag,
-                                 q.size(), nq));
-  for (size_t i = 0; i < q.size(); ++i)
-    if (!std::isfinite(q[i])) throw InputError(fmt::format("{}: value {} is {}; give finite numbers", flag, i + 1, q[i]));
-  return Eigen::Map<const Vec>(q.data(), nq);
+  try {
+    return configuration_option(std::string(flag).substr(2), q, nq);
+  } catch (const OptionError& e) {
+    throw InputError(e.message_with("--"));
+  }
 }
 
 }  // namespace flexarm::cli

@@ -73,24 +73,9 @@ std::vector<std::pair<int, int>> bode_pairs(const std::vector<std::string>& spec
 /// The configuration of the options (q = 0 when not given; the two joint angles alone mean zero
 /// deflections), checked against the joint limits as simulate's initial configuration is.
 Vec configuration(const Problem& p, const std::vector<double>& q, int nq) {
-  if (q.empty()) return Vec::Zero(nq);
-  if (static_cast<int>(q.size()) != nq && q.size() != 2)
-    throw OptionError("q", fmt::format(" has {} values, the model has nq = {} (joint angles, then link deflections; "
-                                       "or the 2 joint angles alone)",
-                                       q.size(), nq));
-  for (size_t i = 0; i < q.size(); ++i)
-    if (!std::isfinite(q[i])) throw OptionError("q", fmt::format(": value {} is {}; give finite numbers", i + 1, q[i]));
-  Vec v = Vec::Zero(nq);
-  v.head(static_cast<Eigen::Index>(q.size())) = Eigen::Map<const Vec>(q.data(), static_cast<Eigen::Index>(q.size()));
+  const Vec v = configuration_option("q", q, nq, /*joints_alone=*/true, &p);
   if (v.tail(nq - 2).norm() > 0)
     throw OptionError("q", ": deflections must be zero (the arm is only in equilibrium undeflected)");
-  Problem at = p;
-  at.q0.assign(v.data(), v.data() + nq);
-  try {
-    check_initial_configuration(at);
-  } catch (const InputError& e) {
-    throw OptionError("q", fmt::format(": {}", e.what()));
-  }
   return v;
 }
 

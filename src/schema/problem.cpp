@@ -460,6 +460,28 @@ void check_initial_configuration(const Problem& p) {
   }
 }
 
+Vec configuration_option(const std::string& option, const std::vector<double>& q, int nq, bool joints_alone,
+                         const Problem* problem) {
+  Vec v = Vec::Zero(nq);
+  if (q.empty()) return v;
+  if (static_cast<int>(q.size()) != nq && !(joints_alone && q.size() == 2))
+    throw OptionError(option, fmt::format(" has {} values, the model has nq = {} (joint angles, then link deflections{})",
+                                          q.size(), nq, joints_alone ? "; or the 2 joint angles alone" : ""));
+  for (size_t i = 0; i < q.size(); ++i)
+    if (!std::isfinite(q[i])) throw OptionError(option, fmt::format(": value {} is {}; give finite numbers", i + 1, q[i]));
+  v.head(static_cast<Eigen::Index>(q.size())) = Eigen::Map<const Vec>(q.data(), static_cast<Eigen::Index>(q.size()));
+  if (problem) {
+    Problem at = *problem;
+    at.q0.assign(v.data(), v.data() + nq);
+    try {
+      check_initial_configuration(at);
+    } catch (const InputError& e) {
+      throw OptionError(option, fmt::format(": {}", e.what()));
+    }
+  }
+  return v;
+}
+
 bool ControllersSpec::defines(const std::string& name) const { return name == "none" || given.count(name) > 0; }
 
 std::vector<std::string> ControllersSpec::defined() const {

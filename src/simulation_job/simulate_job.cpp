@@ -27,18 +27,8 @@ Problem with_overrides(Problem p, const SimulateOptions& o, int nq) {
       throw OptionError("t_end", fmt::format(" {}: simulation.{}", o.t_end, why));
   }
   if (!o.q0.empty()) {
-    if (static_cast<int>(o.q0.size()) != nq)
-      throw OptionError("q", fmt::format(" has {} values, the model has nq = {} (joint angles, then link deflections)",
-                                         o.q0.size(), nq));
-    for (size_t i = 0; i < o.q0.size(); ++i)
-      if (!std::isfinite(o.q0[i]))
-        throw OptionError("q", fmt::format(": value {} is {}; give finite numbers", i + 1, o.q0[i]));
+    (void)configuration_option("q", o.q0, nq, false, &p);
     p.q0 = o.q0;
-    try {
-      check_initial_configuration(p);
-    } catch (const InputError& e) {
-      throw OptionError("q", fmt::format(": {}", e.what()));
-    }
   }
   return p;
 }

@@ -147,6 +147,13 @@ Problem load_problem_text(const std::string& text, const std::string& source);
 /// @throws InputError naming the joint, its value and the limit.
 void check_initial_configuration(const Problem& problem);
 
+/// A configuration given as an option (`option`: its name in OptionError): nq finite values, or with
+/// `joints_alone` also the two joint angles alone (zero deflections); empty: q = 0. With `problem`, the
+/// joint angles within its joint limits (check_initial_configuration).
+/// @throws OptionError naming the option, the count or the value.
+Vec configuration_option(const std::string& option, const std::vector<double>& q, int nq, bool joints_alone = false,
+                         const Problem* problem = nullptr);
+
 /// The fully resolved problem (every default filled in) as YAML that load_problem() reads back.
 std::string to_yaml(const Problem& problem);
 
