@@ -27,12 +27,12 @@ flexarm_area(model
   PUBLIC flexarm_core)
 
 flexarm_area(analysis  # linear systems: poles, zeros, PBH, frequency response, loop margins
-  SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp
+  SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp analysis/frf.cpp
   PUBLIC flexarm_core)
 
 flexarm_area(simulation  # the controller interface, references, the ZOH closed loop, metrics, the sampled loop
   SOURCES simulation/controller.cpp simulation/trajectory.cpp simulation/simulator.cpp simulation/metrics.cpp
-          simulation/sampled_loop.cpp
+          simulation/sampled_loop.cpp simulation/excitation.cpp
   PUBLIC flexarm_model
   PRIVATE flexarm_ode)
 
@@ -116,7 +116,7 @@ flexarm_area(simulation_job  # simulate / run: the controllers of a problem (or 
   PUBLIC flexarm_schema)
 
 flexarm_area(linearize_job  # the arm's linear model and its analysis (poles, zeros, PBH, Bode, loop margins)
-  SOURCES linearize_job/linearize_job.cpp linearize_job/linearize_output.cpp
+  SOURCES linearize_job/linearize_job.cpp linearize_job/linearize_output.cpp linearize_job/frf_job.cpp
   PUBLIC flexarm_schema flexarm_analysis)
 
 # The umbrella: everything a consumer of the installed package links with flexarm::flexarm.
@@ -133,6 +133,7 @@ add_executable(flexarm
   cli/cmd_riccati.cpp
   cli/cmd_learn.cpp
   cli/cmd_identify.cpp
+  cli/cmd_frf.cpp
   cli/cmd_tune.cpp
   cli/cmd_linearize.cpp
   cli/problem_options.cpp

@@ -38,6 +38,7 @@ flexarm_test(problem_test LABEL unit LINKS flexarm::schema SOURCES unit/problem_
 flexarm_test(bad_input_test LABEL unit LINKS flexarm::learning_job flexarm::riccati_job SOURCES unit/bad_input_test.cpp)
 flexarm_test(analysis_test LABEL unit LINKS flexarm::analysis flexarm::schema SOURCES unit/analysis_test.cpp)
 flexarm_test(linearize_job_test LABEL unit LINKS flexarm::linearize_job SOURCES unit/linearize_job_test.cpp)
+flexarm_test(experiment_test LABEL unit LINKS flexarm::analysis flexarm::simulation SOURCES unit/experiment_test.cpp)
 flexarm_test(script_string_test LABEL unit LINKS flexarm::io SOURCES unit/script_string_test.cpp)
 flexarm_test(output_test LABEL unit LINKS flexarm::io SOURCES unit/output_test.cpp)
 flexarm_test(learning_test LABEL unit LINKS flexarm::learning SOURCES unit/learning_test.cpp)
@@ -65,6 +66,7 @@ flexarm_test(cli_test LABEL cli LINKS flexarm::flexarm SOURCES regression/cli_te
                   Cli.AFullDiskIsAnErrorThatLeavesNothingOrAResumableJournal)
 add_dependencies(cli_test flexarm)
 flexarm_test(hostile_input_test LABEL cli LINKS flexarm::flexarm SOURCES regression/hostile_input_test.cpp)
+flexarm_test(experiment_cli_test LABEL cli LINKS flexarm::io SOURCES regression/experiment_cli_test.cpp)
 add_dependencies(hostile_input_test flexarm)
 
 

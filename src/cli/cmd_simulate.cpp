@@ -72,6 +72,9 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
              runs.size(), p.simulation.t_end, p.simulation.control_period);
   if (!p.payload_schedule.empty()) fmt::print(", payload steps at");
   for (const auto& s : p.payload_schedule) fmt::print(" {} s ({} kg)", s.t, s.payload.mass);
+  if (p.excitation.active()) fmt::print("\nexcitation: {}", describe(p.excitation, p.simulation.control_period));
+  if (p.sensors.log)
+    fmt::print("\nlogged readings: {}", fmt::join(measurement_columns(make_sensor_model(ArmModel(p.plant), p.sensors)), ", "));
   fmt::print("\n\n{}\n", comparison_table(runs));
   bool ok = true;
   for (const auto& r : runs) {

@@ -17,5 +17,6 @@ void add_learn_command(CLI::App& app, int& exit_code);
 void add_identify_command(CLI::App& app, int& exit_code);
 void add_tune_command(CLI::App& app, int& exit_code);
 void add_linearize_command(CLI::App& app, int& exit_code);
+void add_frf_command(CLI::App& app, int& exit_code);
 
 }  // namespace flexarm::cli

@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   flexarm::cli::add_model_command(app, exit_code);
   flexarm::cli::add_simulate_command(app, exit_code, argv[0]);
   flexarm::cli::add_linearize_command(app, exit_code);
+  flexarm::cli::add_frf_command(app, exit_code);
   flexarm::cli::add_riccati_command(app, exit_code);
   flexarm::cli::add_learn_command(app, exit_code);
   flexarm::cli::add_identify_command(app, exit_code);

@@ -51,12 +51,18 @@ Vec2 ModalLqr::torque(double /*t*/, const Eigen::Ref<const Vec>& x, const JointR
   return tau;
 }
 
-std::vector<std::string> ModalLqr::internal_names() const { return {"est_tip1", "est_tip2", "est_err"}; }
+std::vector<std::string> ModalLqr::internal_names() const {
+  std::vector<std::string> names{"est_tip1", "est_tip2", "est_err"};
+  const auto meas = estimator_->measurement_names();
+  names.insert(names.end(), meas.begin(), meas.end());
+  return names;
+}
 
 void ModalLqr::internals(std::vector<double>& out) const {
   out.resize(3);
   if (xhat_.size() == 0) {
     out.assign(3, 0.0);
+    estimator_->append_measurement(out);
     return;
   }
   const Vec2 w = model_.tip_deflections(xhat_.head(model_.nq()));
@@ -65,6 +71,7 @@ void ModalLqr::internals(std::vector<double>& out) const {
   // RMS over states of the estimation error in LQR scales (0 for the ideal estimator).
   const Vec& e = estimator_->error();
   out[2] = std::sqrt(e.cwiseQuotient(design_.weights.x_scale).squaredNorm() / static_cast<double>(e.size()));
+  estimator_->append_measurement(out);
 }
 
 }  // namespace flexarm

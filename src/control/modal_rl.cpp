@@ -466,7 +466,10 @@ Mat ModalRL::recorded_inputs() const {
 }
 
 std::vector<std::string> ModalRL::internal_names() const {
-  return {"rl_updates", "rl_k_err", "rl_cost_gap", "est_tip1", "est_tip2"};
+  std::vector<std::string> names{"rl_updates", "rl_k_err", "rl_cost_gap", "est_tip1", "est_tip2"};
+  const auto meas = estimator_->measurement_names();
+  names.insert(names.end(), meas.begin(), meas.end());
+  return names;
 }
 
 void ModalRL::internals(std::vector<double>& out) const {
@@ -489,6 +492,7 @@ void ModalRL::internals(std::vector<double>& out) const {
     out[3] = w(0);
     out[4] = w(1);
   }
+  estimator_->append_measurement(out);
 }
 
 }  // namespace flexarm

@@ -38,7 +38,7 @@ bool StateEstimator::solve_filter(const Mat& Ad, Mat& P, Mat& L, Mat& S, std::st
   p.A = Ad.transpose();
   p.B = sensors_.C.transpose();
   p.Q = W_;
-  p.R = sensors_.noise_std.cwiseAbs2().asDiagonal();
+  p.R = sensors_.effective_std().cwiseAbs2().asDiagonal();
   const RiccatiResult r = solve_riccati(p);
   if (!r.ok()) {
     why = fmt::format("{}: {}", to_string(r.status), r.message);
@@ -78,8 +78,12 @@ const Vec& StateEstimator::update(const Eigen::Ref<const Vec>& x) {
     err_.setZero();
     return xhat_;
   }
-  y_ = sensors_.C * (x - x_lin_);
-  for (Eigen::Index i = 0; i < y_.size(); ++i) y_(i) += sensors_.noise_std(i) * normal_(rng_);
+  if (sensors_.quantised()) {  // the reading is rounded in absolute units, then taken about x_lin
+    y_ = measure(sensors_, x, [&] { return normal_(rng_); }) - sensors_.C * x_lin_;
+  } else {
+    y_ = sensors_.C * (x - x_lin_);
+    for (Eigen::Index i = 0; i < y_.size(); ++i) y_(i) += sensors_.noise_std(i) * normal_(rng_);
+  }
   const Vec dx = xprior_ + L_ * (y_ - sensors_.C * xprior_);
   xhat_ = x_lin_ + dx;
   err_ = xhat_ - x;
@@ -90,6 +94,21 @@ void StateEstimator::predict(const Vec2& tau) {
   if (spec_.ideal()) return;
   const Vec2 u = tau.cwiseMax(-limits_).cwiseMin(limits_);
   xprior_ = Ad_ * (xhat_ - x_lin_) + Bd_ * u;
+}
+
+std::vector<std::string> StateEstimator::measurement_names() const {
+  if (!logs_measurements()) return {};
+  return measurement_columns(sensors_);
+}
+
+void StateEstimator::append_measurement(std::vector<double>& out) const {
+  if (!logs_measurements()) return;
+  if (y_.size() == 0) {  // before the first sample
+    out.insert(out.end(), static_cast<size_t>(sensors_.size()), std::nan(""));
+    return;
+  }
+  const Vec y = y_ + sensors_.C * x_lin_;
+  out.insert(out.end(), y.data(), y.data() + y.size());
 }
 
 }  // namespace flexarm

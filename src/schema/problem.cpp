@@ -368,25 +368,54 @@ void read_controllers(const YamlReader& r, Problem& p) {
 }
 
 void read_sensors(const YamlReader& r, Problem& p) {
-  r.expect_map({"estimator", "encoders", "strain", "tip", "torque_noise", "state_noise_fraction"});
+  r.expect_map({"estimator", "encoders", "strain", "tip", "torque_noise", "state_noise_fraction", "log"});
   auto& s = p.sensors;
   s.estimator = r.get_string("estimator", s.estimator);
   if (s.estimator != "kalman" && s.estimator != "ideal")
     r.child("estimator").fail(fmt::format("must be 'kalman' or 'ideal', got '{}'", s.estimator));
-  auto sensor = [&](const char* key, bool& on, double& noise) {
+  auto sensor = [&](const char* key, bool& on, double& noise, double& resolution) {
     on = r.has(key);
     if (!on) return;
     const YamlReader k = r.child(key);
     if (k.node().IsNull()) return;
-    k.expect_map({"noise"});
-    noise = positive(k, "noise", noise);
+    k.expect_map({"noise", "resolution"});
+    noise = non_negative(k, "noise", noise);
+    resolution = non_negative(k, "resolution", resolution);
   };
-  sensor("encoders", s.encoders, s.encoder_noise);
-  sensor("strain", s.strain, s.strain_noise);
-  sensor("tip", s.tip, s.tip_noise);
+  sensor("encoders", s.encoders, s.encoder_noise, s.encoder_resolution);
+  sensor("strain", s.strain, s.strain_noise, s.strain_resolution);
+  sensor("tip", s.tip, s.tip_noise, s.tip_resolution);
   if (!s.ideal() && !s.encoders && !s.strain && !s.tip) r.fail("the kalman estimator needs at least one sensor (encoders, strain, tip)");
+  const bool any = s.encoders || s.strain || s.tip;
+  s.log = r.get_bool("log", any);
+  if (s.log && !any) r.child("log").fail("true needs a sensor to log (encoders, strain, tip)");
   s.torque_noise = pair_with(r, "torque_noise", s.torque_noise, false);
   s.state_noise_fraction = non_negative(r, "state_noise_fraction", s.state_noise_fraction);
+}
+
+void read_excitation(const YamlReader& r, Problem& p) {
+  r.expect_map({"type", "on", "amplitude", "t_start", "duration", "band_hz", "clock_period", "order", "period"});
+  auto& e = p.excitation;
+  const std::string type = r.get_string("type", "");
+  if (!parse_excitation_type(type, e.type) || e.type == ExcitationType::kNone)
+    r.child("type").fail(fmt::format("must be prbs, chirp or multisine, got '{}'", type));
+  const std::string on = r.get_string("on", "torque");
+  if (!parse_excitation_target(on, e.on)) r.child("on").fail(fmt::format("must be torque or reference, got '{}'", on));
+  e.amplitude = r.get_pair("amplitude");
+  e.t_start = non_negative(r, "t_start", e.t_start);
+  e.duration = non_negative(r, "duration", e.duration);
+  e.band_hz = r.get_pair("band_hz", e.band_hz);
+  e.clock_period = non_negative(r, "clock_period", e.clock_period);
+  const long order = r.get_integer("order", e.order);
+  if (order < ExcitationSpec::kMinOrder || order > ExcitationSpec::kMaxOrder)
+    r.child("order").fail(fmt::format("must be from {} to {}, got {}", ExcitationSpec::kMinOrder, ExcitationSpec::kMaxOrder, order));
+  e.order = static_cast<int>(order);
+  e.period = non_negative(r, "period", e.period);
+  e.seed = p.seed;
+  if (const auto why = e.invalid_reason(p.simulation.control_period, p.simulation.t_end); !why.empty()) {
+    const std::string key = why.substr(0, why.find(':'));
+    (r.has(key) ? r.child(key) : r).fail(why.substr(why.find(':') + 2));
+  }
 }
 
 void read_run(const YamlReader& r, Problem& p) {
@@ -504,7 +533,7 @@ Problem load_problem_text(const std::string& text, const std::string& source) {
 namespace {
 Problem load_problem_from(const YamlReader& root, const std::string& path) {
   root.expect_map({"name", "seed", "plant", "controller_model", "payload_schedule", "simulation", "trajectory", "controllers", "run",
-                   "initial_state", "metrics", "lqr", "sensors"});
+                   "initial_state", "metrics", "lqr", "sensors", "excitation"});
   Problem p;
   p.source = path;
   p.name = root.get_string("name", std::filesystem::path(path).stem().string());
@@ -520,6 +549,13 @@ Problem load_problem_from(const YamlReader& root, const std::string& path) {
   if (root.has("trajectory")) read_trajectory(root.child("trajectory"), p);
   if (root.has("controllers")) read_controllers(root.child("controllers"), p);
   if (root.has("sensors")) read_sensors(root.child("sensors"), p);
+  if (root.has("excitation")) {
+    read_excitation(root.child("excitation"), p);
+    // A log meant for identification holds the torque between its rows: at the control period unless
+    // the file says otherwise.
+    if (!(root.has("simulation") && root.child("simulation").has("output_period")))
+      p.simulation.output_period = p.simulation.control_period;
+  }
   if (root.has("run")) {
     read_run(root.child("run"), p);
   } else {
@@ -641,12 +677,35 @@ std::string to_yaml(const Problem& p) {
     const auto& ss = p.sensors;
     YAML::Node sn;
     sn["estimator"] = ss.estimator;
-    if (ss.encoders) sn["encoders"]["noise"] = ss.encoder_noise;
-    if (ss.strain) sn["strain"]["noise"] = ss.strain_noise;
-    if (ss.tip) sn["tip"]["noise"] = ss.tip_noise;
+    auto sensor = [&](bool on, const char* key, double noise, double resolution) {
+      if (!on) return;
+      sn[key]["noise"] = noise;
+      sn[key]["resolution"] = resolution;
+    };
+    sensor(ss.encoders, "encoders", ss.encoder_noise, ss.encoder_resolution);
+    sensor(ss.strain, "strain", ss.strain_noise, ss.strain_resolution);
+    sensor(ss.tip, "tip", ss.tip_noise, ss.tip_resolution);
+    sn["log"] = ss.log;
     sn["torque_noise"] = seq(ss.torque_noise);
     sn["state_noise_fraction"] = ss.state_noise_fraction;
     root["sensors"] = sn;
+  }
+  if (p.excitation.active()) {
+    const auto& e = p.excitation;
+    YAML::Node x;
+    x["type"] = to_string(e.type);
+    x["on"] = to_string(e.on);
+    x["amplitude"] = seq(e.amplitude);
+    x["t_start"] = e.t_start;
+    x["duration"] = e.duration;
+    if (e.type == ExcitationType::kPrbs) {
+      x["clock_period"] = e.clock_period;
+      x["order"] = e.order;
+    } else {
+      x["band_hz"] = seq(e.band_hz);
+    }
+    if (e.type == ExcitationType::kMultisine) x["period"] = e.period;
+    root["excitation"] = x;
   }
   root["run"]["controllers"] = seq(p.controllers.run);
   root["metrics"]["settling_band_rad"] = p.settling_band_rad;

@@ -108,6 +108,13 @@ SimulationSetup simulation_setup(const Problem& p, const ArmModel& model) {
   if (auto why = setup.options.invalid_reason(); !why.empty()) throw InputError("simulation." + why);
   setup.payload = p.schedule();
   setup.trajectory = p.reference();
+  if (p.excitation.active()) {
+    auto exc = std::make_shared<const Excitation>(p.excitation, p.simulation.control_period, p.simulation.t_end);
+    if (p.excitation.on == ExcitationTarget::kTorque)
+      setup.torque_excitation = exc;
+    else
+      setup.trajectory = std::make_shared<ExcitedReference>(setup.trajectory, exc);
+  }
   setup.x0 = Vec::Zero(2 * n);
   // A move starts from rest at its start point unless the file says where the arm starts.
   if (const auto move = setup.trajectory->move(); move && p.q0.empty()) setup.x0.head<2>() = move->from;

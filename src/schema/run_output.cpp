@@ -59,6 +59,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
   j["status"] = all_ok ? "ok" : "not_ok";
   j["wall_time_s"] = wall_time_s;
   j["settling_band_rad"] = problem.settling_band_rad;
+  if (problem.excitation.active()) j["excitation"] = describe(problem.excitation, problem.simulation.control_period);
   // What the columns tip_x, tip_y mean: the kinematics of the model's inertia expansion.
   j["inertia_expansion"] = to_string(problem.plant.inertia_expansion);
   j["tip_position"] = problem.plant.inertia_expansion == InertiaExpansion::kDeLucaSiciliano

@@ -227,6 +227,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
     }
     try {
       tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
+      if (setup.torque_excitation) tau_cmd += setup.torque_excitation->value(tk);
     } catch (const std::exception& e) {  // a numerical failure inside a controller is a status, not a crash
       fail(SimulationStatus::kControllerFailure, fmt::format("controller failed at t = {}: {}", tk, e.what()), tk);
       break;

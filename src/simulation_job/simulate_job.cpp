@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "flexarm/core/error.hpp"
+#include "flexarm/control/sensors.hpp"
 #include "flexarm/core/parallel.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/schema/controller_registry.hpp"
@@ -91,8 +92,21 @@ SimulateReport run_simulations(const Problem& problem, const SimulateOptions& o)
     run.metrics = compute_metrics(run.result.log, setup.payload, p.settling_band_rad, run.result.saturated_samples,
                                   p.simulation.control_period, setup.trajectory->move());
     collect_controller_outputs(*controllers[i], run);
+    // The rig's readings: those the controller's filter took, or (a controller that reads the true
+    // state) a draw of the problem's sensors at each logged row.
+    if (p.sensors.log && run.result.log.column("meas_theta1") < 0 && run.result.log.column("meas_strain1") < 0 &&
+        run.result.log.column("meas_tip1") < 0)
+      append_measurements(run.result.log, make_sensor_model(model, p.sensors), model.nq(),
+                          p.seed ^ 0x6d656173ULL);
     for (const auto& st : p.payload_schedule)
       if (st.t > 0) run.payload_steps.push_back(st.t);
+    if (p.excitation.active() && p.simulation.output_period > p.simulation.control_period * (1 + 1e-9)) {
+      run.warnings.push_back(fmt::format(
+          "the log is written every {} s while the torque changes every {} s hold: identification from it assumes "
+          "the torque held between rows, which does not hold (set simulation.output_period: {})",
+          p.simulation.output_period, p.simulation.control_period, p.simulation.control_period));
+      run.notes.push_back("log coarser than the hold");
+    }
   };
   // At most 2 at a time (this machine's cores): a slow run does not hold up the others. The costliest
   // first (longest-processing-time order): rl_modal started last ran alone at the end.

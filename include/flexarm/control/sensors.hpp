@@ -8,10 +8,12 @@
 ///    curvature, its noise is given in 1/m);
 ///  * tip sensor of link i: w_ie = sum_j phi_ij(l_i) delta_ij [m].
 /// Default: the Quanser rig — encoders and root strain gauges on both links.
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "flexarm/core/table.hpp"
 #include "flexarm/core/types.hpp"
 #include "flexarm/model/arm_model.hpp"
 
@@ -30,6 +32,12 @@ struct SensorSpec {
   /// scales per sample (model error; keeps every mode's covariance bounded).
   std::array<double, 2> torque_noise{0.05, 0.005};
   double state_noise_fraction{1e-3};
+  /// Quantisation steps (0: none), the reading rounded to a multiple: y = r round((C x + v) / r); the
+  /// filter's measurement variance is noise^2 + r^2 / 12.
+  double encoder_resolution{0.0}, strain_resolution{0.0}, tip_resolution{0.0};
+  /// Whether simulate logs the measured signals (meas_theta1, meas_strain1, ...; on when the problem
+  /// has a `sensors` key).
+  bool log{false};
   bool ideal() const { return estimator == "ideal"; }
 };
 
@@ -37,11 +45,34 @@ struct SensorSpec {
 struct SensorModel {
   Mat C;                           ///< p x 2nq
   Vec noise_std;                   ///< p
+  Vec resolution;                  ///< p, quantisation steps (0: none)
+  Vec offset;                      ///< p, C x_lin when measuring deviations from x_lin (else 0)
   std::vector<std::string> names;  ///< e.g. encoder1, strain2, tip1
   int size() const { return static_cast<int>(C.rows()); }
+  /// The standard deviation the filter assumes per channel: sqrt(noise^2 + resolution^2 / 12).
+  Vec effective_std() const;
+  bool quantised() const { return resolution.size() > 0 && resolution.maxCoeff() > 0; }
 };
-/// @throws InputError when the set is empty or a noise level is not positive.
+/// @throws InputError when the set is empty, or a channel has neither noise nor a resolution (or one
+///   is negative or not finite).
 SensorModel make_sensor_model(const ArmModel& model, const SensorSpec& spec);
+
+/// A reading of the sensors at state x (absolute, not a deviation): y = C x + v, each channel rounded
+/// to its resolution; `normal` draws the standard normal noise, one per channel in order.
+template <class Normal>
+Vec measure(const SensorModel& s, const Eigen::Ref<const Vec>& x, Normal&& normal) {
+  Vec y = s.C * x;
+  for (Eigen::Index i = 0; i < y.size(); ++i) {
+    y(i) += s.noise_std(i) * normal();
+    if (s.resolution(i) > 0) y(i) = s.resolution(i) * std::round(y(i) / s.resolution(i)) + 0.0;  // no -0
+  }
+  return y;
+}
+/// The log column of each channel: meas_theta1, meas_strain2, meas_tip1, ...
+std::vector<std::string> measurement_columns(const SensorModel& s);
+/// Appends the measurement columns to a simulation log (state [q; qd] in columns 1 .. 2 nq), one reading
+/// per row drawn from `seed` — for the logs of controllers that do not measure through these sensors.
+void append_measurements(Table& log, const SensorModel& s, int nq, std::uint64_t seed);
 
 /// PBH observability of (Ad, C) on the sampled model (states scaled by x_scale, outputs by their noise):
 /// empty if every mode is observable, else the first unobservable one in words (frequency, the state it

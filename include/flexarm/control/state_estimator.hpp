@@ -6,12 +6,13 @@
 ///   correct  x^_k|k   = x^_k|k-1 + L (y_k - C x^_k|k-1),     L = P C^T (C P C^T + V)^-1,
 ///   predict  x^_k+1|k = Ad x^_k|k + Bd u_k,
 /// P the prior covariance from the filter DARE (riccati area, the dual problem (Ad^T, C^T, W, V)),
-/// W = Bd diag(torque_noise^2) Bd^T + diag((state_noise_fraction x_scale)^2), V = diag(noise_std^2).
+/// W = Bd diag(torque_noise^2) Bd^T + diag((state_noise_fraction x_scale)^2), V = diag(effective_std^2) (noise and quantisation).
 /// The measurement noise is drawn from the run's seed. The torque used in the prediction is the one the
 /// actuator applies (clipped at its limit, as the simulator does).
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/riccati/riccati.hpp"
@@ -43,6 +44,12 @@ class StateEstimator {
   /// The last update's prior x^_k|k-1 (deviation from the expansion point), before the correction.
   const Vec& prior() const { return xprior_; }
   bool ideal() const { return spec_.ideal(); }
+  /// Whether the controller's log carries the readings (a filter with sensors.log on).
+  bool logs_measurements() const { return !spec_.ideal() && spec_.log; }
+  /// The log columns of the readings (measurement_columns; empty unless logs_measurements()).
+  std::vector<std::string> measurement_names() const;
+  /// Appends the last update's readings (absolute) to a log row, as many as measurement_names().
+  void append_measurement(std::vector<double>& out) const;
   const SensorModel& sensors() const { return sensors_; }
   const Mat& gain() const { return L_; }
   /// The filter's sampled model (empty when ideal).

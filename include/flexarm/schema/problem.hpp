@@ -11,6 +11,7 @@
 #include "flexarm/control/arm_lqr.hpp"
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/simulation/trajectory.hpp"
+#include "flexarm/simulation/excitation.hpp"
 #include "flexarm/model/arm_params.hpp"
 #include "flexarm/model/payload_schedule.hpp"
 #include "flexarm/simulation/simulator.hpp"
@@ -121,6 +122,7 @@ struct Problem {
   TrajectorySpec trajectory;
   ControllersSpec controllers;
   SensorSpec sensors;  ///< what lqr and rl_modal measure (the paper's controllers see the true state)
+  ExcitationSpec excitation;  ///< an experiment's signal on the torque or the reference (seed: the problem's)
   double settling_band_rad{1e-3};  ///< metrics.settling_band_rad: |e| band for settling after a step
   std::vector<double> q0, qdot0;  ///< empty = zero
   /// lqr: the weights of an LQR on the linearised arm (`flexarm riccati --plant`), state x = [q; qdot]

@@ -19,6 +19,7 @@
 #include <memory>
 
 #include "flexarm/simulation/controller.hpp"
+#include "flexarm/simulation/excitation.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/model/payload_schedule.hpp"
@@ -94,6 +95,8 @@ struct SimulationSetup {
   PayloadSchedule payload;
   std::shared_ptr<const ReferenceTrajectory> trajectory{std::make_shared<SineTrajectory>()};
   Vec x0;  ///< initial [q; qd]; empty means zero
+  /// Added to the controller's torque at every sample (tau_cmd in the log includes it); null: none.
+  std::shared_ptr<const Excitation> torque_excitation;
   /// Read before every control sample: once true, the run ends with status kInterrupted (a caller's
   /// Ctrl-C; null: never).
   const std::atomic<bool>* stop{nullptr};
