@@ -27,7 +27,7 @@ flexarm_area(model
   PUBLIC flexarm_core)
 
 flexarm_area(analysis  # linear systems: poles, zeros, PBH, frequency response, loop margins
-  SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp analysis/frf.cpp
+  SOURCES analysis/linear_system.cpp analysis/loop_margins.cpp analysis/frf.cpp analysis/feedback_loop.cpp
   PUBLIC flexarm_core)
 
 flexarm_area(simulation  # the controller interface, references, the ZOH closed loop, metrics, the sampled loop

@@ -96,6 +96,21 @@ void StateEstimator::predict(const Vec2& tau) {
   xprior_ = Ad_ * (xhat_ - x_lin_) + Bd_ * u;
 }
 
+std::optional<LinearCompensator> StateEstimator::compensator(const Mat& K) const {
+  if (spec_.ideal()) return std::nullopt;
+  const Mat& C = sensors_.C;
+  const Mat I_LC = Mat::Identity(Ad_.rows(), Ad_.cols()) - L_ * C;
+  const Mat Acl = Ad_ - Bd_ * K;
+  LinearCompensator c;
+  c.A = Acl * I_LC;
+  c.B = Acl * L_;
+  c.C = -K * I_LC;
+  c.D = -K * L_;
+  c.measurement = C;
+  c.names = sensors_.names;
+  return c;
+}
+
 std::vector<std::string> StateEstimator::measurement_names() const {
   if (!logs_measurements()) return {};
   return measurement_columns(sensors_);

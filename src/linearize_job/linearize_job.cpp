@@ -86,10 +86,6 @@ void analyse_loop(const Problem& p, const ArmModel& model, const SimulationSetup
   if (!kind || !p.controllers.defines(o.controller))
     throw OptionError("controller", fmt::format(" '{}': not defined in {} (defined: {})", printable(o.controller),
                                                 printable(p.source), controller_kind_names(", ")));
-  if (kind->uses_state_estimator && !p.sensors.ideal())
-    throw OptionError("controller", fmt::format(" {}: the loop's margins need a static torque map, and the Kalman filter "
-                                                "is dynamic (sensors.estimator=ideal analyses the state-feedback loop)",
-                                                o.controller));
   if (!o.q.empty())
     throw OptionError(std::vector<std::string>{"q", "controller"}, ": the loop is linearised at the reference's start; give one");
   std::optional<ArmModel> design_storage;
@@ -100,30 +96,59 @@ void analyse_loop(const Problem& p, const ArmModel& model, const SimulationSetup
   r.q = r.loop->x0.head(model.nq());
 }
 
+/// The plant and the compensator of the loop: through the compensator's readings, or (a static map) the
+/// state itself as the plant's output and Kc as a compensator without states.
+std::pair<StateSpace, StateSpace> loop_systems(const SampledLoop& loop) {
+  StateSpace P, K;
+  P.T = K.T = loop.T;
+  P.A = loop.Ad;
+  P.B = loop.Bd;
+  if (loop.compensator) {
+    const auto& c = *loop.compensator;
+    P.C = c.measurement;
+    K.A = c.A;
+    K.B = c.B;
+    K.C = c.C;
+    K.D = c.D;
+  } else {
+    const auto nx = loop.Ad.rows();
+    P.C = Mat::Identity(nx, nx);
+    K.A = Mat::Zero(0, 0);
+    K.B = Mat::Zero(0, nx);
+    K.C = Mat::Zero(2, 0);
+    K.D = loop.Kc;
+  }
+  P.D = Mat::Zero(P.C.rows(), 2);
+  return {P, K};
+}
+
 void broken_loops(LinearizeReport& r) {
   const SampledLoop& loop = *r.loop;
   const double T = r.T;
-  const Eigen::VectorXcd ev = loop.closed().eigenvalues();
+  const auto [P, K] = loop_systems(loop);
+  r.compensator_states = static_cast<int>(K.A.rows());
+  const bool readings = loop.compensator.has_value();
+  const FeedbackAnalysis a = analyse_feedback(P, K, readings);
+  const Eigen::VectorXcd ev = a.closed.eigenvalues();
   r.closed_loop_poles = roots_of({ev.data(), ev.data() + ev.size()}, T);
-  r.spectral_radius = ev.cwiseAbs().maxCoeff();
-  if (!(r.spectral_radius < 1.0)) {
+  r.spectral_radius = a.spectral_radius;
+  if (!a.stable()) {
     r.status = LinearizeStatus::kClosedLoopUnstable;
     r.message = "the sampled closed loop has a pole outside the unit circle: no margins (disk margin 0)";
   }
-  for (int i = 0; i < 2; ++i) {
-    const int o = 1 - i;
-    StateSpace L;
-    L.T = T;
-    L.A = loop.Ad + loop.Bd.col(o) * loop.Kc.row(o);
-    L.B = loop.Bd.col(i);
-    L.C = -loop.Kc.row(i);
-    L.D = Mat::Zero(1, 1);
+  auto broken = [&](const StateSpace& L, const LoopMargins& m, const std::string& name) {
     BrokenLoop b;
-    b.break_at = r.continuous.inputs[static_cast<size_t>(i)];
-    b.margins = loop_margins(L);
+    b.break_at = name;
+    b.margins = m;
     for (const double x : r.omega) b.response.push_back(x <= M_PI / T ? frequency_response(L, x)(0, 0) : Complex(NAN, NAN));
-    r.loops.push_back(std::move(b));
-  }
+    return b;
+  };
+  for (size_t i = 0; i < a.input_loops.size(); ++i)
+    r.loops.push_back(broken(a.input_loops[i], a.input_margins[i], r.continuous.inputs[i]));
+  for (size_t j = 0; j < a.output_loops.size(); ++j)
+    r.output_loops.push_back(broken(a.output_loops[j], a.output_margins[j], loop.compensator->names[j]));
+  r.mimo_inputs = a.inputs;
+  r.mimo_outputs = a.outputs;
 }
 
 void pbh_warnings(LinearizeReport& r) {

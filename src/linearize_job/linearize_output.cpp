@@ -135,21 +135,54 @@ std::string signed_root(const Root& x) {
   return fmt::format("{:+.6g}{:+.6g}i{}", re, im, rhp);
 }
 
-nlohmann::json controller_json(const LinearizeReport& r) {
-  nlohmann::json loops = nlohmann::json::array();
-  for (const BrokenLoop& b : r.loops) {
+nlohmann::json mimo_json(const MimoMargin& m) {
+  return {{"disk_alpha", m.alpha},
+          {"disk_freq_hz", m.omega / (2 * M_PI)},
+          {"disk_gain_factors", {m.gain_low, json_number(m.gain_high)}},
+          {"disk_phase_deg", m.phase_deg},
+          {"peak_sensitivity", json_number(m.peak_S)},
+          {"peak_sensitivity_freq_hz", json_number(m.omega_S / (2 * M_PI))},
+          {"peak_complementary_sensitivity", json_number(m.peak_T)},
+          {"peak_complementary_sensitivity_freq_hz", json_number(m.omega_T / (2 * M_PI))}};
+}
+
+nlohmann::json loops_json(const std::vector<BrokenLoop>& loops) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const BrokenLoop& b : loops) {
     nlohmann::json lj = margins_json(b.margins);
     lj["break_at"] = b.break_at;
-    loops.push_back(lj);
+    a.push_back(lj);
   }
-  return {{"name", r.controller},
-          {"Kc", json_rows(r.loop->Kc)},
-          {"tau0", {r.loop->tau0(0), r.loop->tau0(1)}},
-          {"linearised", "torque map by central differences from the reset state: integral, adaptation, "
-                         "learning states frozen (simulation/sampled_loop.hpp)"},
-          {"closed_loop_poles", roots_json(r.closed_loop_poles)},
-          {"spectral_radius", r.spectral_radius},
-          {"loops", loops}};
+  return a;
+}
+
+std::string linearised_how(const LinearizeReport& r) {
+  return r.compensator_states > 0
+             ? fmt::format("the controller's exact compensator from its readings ({}), {} states: the Kalman filter "
+                           "and the gain in force at reset (simulation/sampled_loop.hpp)",
+                           fmt::join(r.loop->compensator->names, ", "), r.compensator_states)
+             : "torque map by central differences from the reset state: integral, adaptation, learning states frozen "
+               "(simulation/sampled_loop.hpp)";
+}
+
+nlohmann::json controller_json(const LinearizeReport& r) {
+  nlohmann::json j = {{"name", r.controller},
+                      {"Kc", json_rows(r.loop->Kc)},
+                      {"tau0", {r.loop->tau0(0), r.loop->tau0(1)}},
+                      {"linearised", linearised_how(r)},
+                      {"compensator_states", r.compensator_states},
+                      {"closed_loop_poles", roots_json(r.closed_loop_poles)},
+                      {"spectral_radius", r.spectral_radius},
+                      {"loops", loops_json(r.loops)},
+                      {"mimo_inputs", mimo_json(r.mimo_inputs)}};
+  if (r.loop->compensator) {
+    j["output_loops"] = loops_json(r.output_loops);
+    j["mimo_outputs"] = mimo_json(r.mimo_outputs);
+    const auto& c = *r.loop->compensator;
+    j["compensator"] = {{"A", json_rows(c.A)}, {"B", json_rows(c.B)}, {"C", json_rows(c.C)}, {"D", json_rows(c.D)},
+                        {"readings", c.names}, {"measurement", json_rows(c.measurement)}};
+  }
+  return j;
 }
 
 std::string octave_model(const Problem& p, const LinearizeReport& r) {
@@ -291,12 +324,17 @@ std::string linearize_table(const Problem& p, const LinearizeReport& r) {
     s += "\n";
   }
   if (r.loop) {
-    s += fmt::format("\n{} linearised (Kc, states frozen), sampled at {} s: spectral radius {:.9g} ({})\n", r.controller,
+    s += fmt::format("\n{} linearised ({}), sampled at {} s: spectral radius {:.9g} ({})\n", r.controller,
+                     r.compensator_states > 0 ? fmt::format("through its Kalman filter: a {}-state compensator from {}",
+                                                            r.compensator_states, fmt::join(r.loop->compensator->names, ", "))
+                                              : std::string("Kc, states frozen"),
                      r.T, r.spectral_radius, r.ok() ? "stable" : "UNSTABLE");
     s += fmt::format("{:>10} {:>14} {:>12} {:>14} {:>12} {:>12} {:>20}\n", "break at", "gain margin dB", "at [Hz]",
                      "phase margin", "at [Hz]", "disk alpha", "disk gain / phase");
     auto num = [](const std::optional<double>& v) { return v ? fmt::format("{:.4g}", *v) : std::string("-"); };
-    for (const BrokenLoop& b : r.loops) {
+    std::vector<BrokenLoop> all = r.loops;
+    all.insert(all.end(), r.output_loops.begin(), r.output_loops.end());
+    for (const BrokenLoop& b : all) {
       const LoopMargins& m = b.margins;
       std::optional<double> gm, gf, pm, pf;
       if (m.gain_margin && std::isfinite(decibels(m.gain_margin->margin))) gm = decibels(m.gain_margin->margin);
@@ -306,6 +344,14 @@ std::string linearize_table(const Problem& p, const LinearizeReport& r) {
                        num(gf), num(pm), num(pf), m.disk_alpha, m.disk_gain_low,
                        std::isfinite(m.disk_gain_high) ? m.disk_gain_high : INFINITY, m.disk_phase_deg);
     }
+    auto mimo = [&](const char* where, const MimoMargin& m) {
+      s += fmt::format("  MIMO at the {:<7} disk alpha {:.4g} (every channel at once: gain {:.3g}-{:.3g}, phase {:.1f} deg; at "
+                       "{:.4g} Hz), |S| peak {:.4g} at {:.4g} Hz, |T| peak {:.4g} at {:.4g} Hz\n",
+                       where, m.alpha, m.gain_low, m.gain_high, m.phase_deg, m.omega / (2 * M_PI), m.peak_S,
+                       m.omega_S / (2 * M_PI), m.peak_T, m.omega_T / (2 * M_PI));
+    };
+    mimo("inputs:", r.mimo_inputs);
+    if (r.loop->compensator) mimo("outputs:", r.mimo_outputs);
   }
   for (const auto& w : r.warnings) s += fmt::format("warning: {}\n", w);
   return s;

@@ -30,12 +30,22 @@ SampledLoop sampled_loop(const ArmModel& model, const SimulationSetup& setup, Co
   controller.reset();
   s.tau0 = controller.torque(0.0, s.x0, ref, s.T);
   controller.reset();
+  s.compensator = controller.linear_compensator();
   const InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
   const Linearization lin = linearize(model, terms, s.x0.head(n), s.x0.tail(n), s.tau0);
   s.A = lin.A;
   s.B = lin.Bu;
   zoh_discretize(s.A, s.B, s.T, s.Ad, s.Bd);
   return s;
+}
+
+Mat SampledLoop::closed() const {
+  if (!compensator) return Ad + Bd * Kc;
+  const auto& k = *compensator;
+  const auto nx = Ad.rows(), nc = k.A.rows();
+  Mat M(nx + nc, nx + nc);
+  M << Ad + Bd * k.D * k.measurement, Bd * k.C, k.B * k.measurement, k.A;
+  return M;
 }
 
 }  // namespace flexarm

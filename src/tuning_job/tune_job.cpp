@@ -392,13 +392,6 @@ TuneJob load_from(const YamlReader& root, const std::string& source, const std::
     job.constraints.joint_range = cr.get_bool("joint_range", true);
     job.constraints.stability = cr.get_bool("stability", true);
   }
-  // The stability constraint linearises the controller's torque map by differences from its reset
-  // state: a Kalman filter inside (with its own noise draws) is not such a map.
-  const ControllerKind* kind = find_controller_kind(job.controller);
-  if (job.constraints.stability && kind && kind->uses_state_estimator && !job.base.sensors.ideal())
-    root.fail(fmt::format("constraints.stability: the linearised-loop check needs a static torque map, and {} with the "
-                          "Kalman filter is dynamic (set constraints.stability: false, or sensors.estimator: ideal)",
-                          job.controller));
 
   if (root.has("search")) {
     read_search(root.child("search"), job);

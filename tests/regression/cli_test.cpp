@@ -855,7 +855,7 @@ TEST(Cli, MovesAreSimulatedWithStepResponseMetricsAndTuned) {
   EXPECT_NE(late.out.find("the move ends at t_start + duration = 2 s"), std::string::npos) << late.out;
 }
 
-TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAndRefusesTheFilterWithTheStabilityCheck) {
+TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAlsoThroughTheFilterWithTheLqgStabilityCheck) {
   const fs::path d = scratch("tune_lqr");
   std::ifstream in(kSource + "/problems/tune/paper_lqr.yaml");
   std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -868,15 +868,17 @@ TEST(Cli, TuneTheModalLqrsScalesImprovesTheObjectiveAndRefusesTheFilterWithTheSt
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_LT(j["objective"].get<double>(), j["start_objective"].get<double>());
   EXPECT_TRUE(fs::exists(d / "run" / "best.problem.yaml"));
-  // Through the Kalman filter the torque map is dynamic: the linearised-loop constraint is refused.
+  // Through the Kalman filter: the linearised-loop constraint checks the LQG loop (the filter as the
+  // compensator), and the search runs.
   std::string kf = text;
   kf.replace(kf.find("problem: " + kSource + "/problems/paper.yaml"), 9 + kSource.size() + 20,
              "problem: " + kSource + "/problems/paper_sensors.yaml");
   std::ofstream(d / "job_kf.yaml") << kf;
-  const CmdResult b = run("tune " + (d / "job_kf.yaml").string() + " --progress none --no-plots --out " + (d / "kf").string());
-  EXPECT_EQ(b.code, 2) << b.out;
-  EXPECT_NE(b.out.find("constraints.stability"), std::string::npos) << b.out;
-  EXPECT_FALSE(fs::exists(d / "kf"));
+  const CmdResult b = run("tune " + (d / "job_kf.yaml").string() + " --json --progress none --no-plots --out " + (d / "kf").string());
+  ASSERT_EQ(b.code, 0) << b.out;
+  const auto k = nlohmann::json::parse(b.out);
+  EXPECT_LE(k["objective"].get<double>(), k["start_objective"].get<double>());
+  EXPECT_TRUE(fs::exists(d / "kf" / "best.problem.yaml"));
 }
 
 TEST(Cli, TuneProgressJsonIsOneLinePerEvaluation) {

@@ -4,11 +4,15 @@
 // collocated transmission zeros are the natural frequencies with the joints locked (an independent
 // eigenproblem of the constrained model).
 #include "flexarm/analysis/linear_system.hpp"
+#include "flexarm/analysis/feedback_loop.hpp"
 #include "flexarm/analysis/loop_margins.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+
+#include <Eigen/SVD>
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/schema/problem.hpp"
@@ -176,6 +180,85 @@ TEST(LinearSystem, CollocatedZerosOfTheArmAreItsLockedJointFrequencies) {
     EXPECT_GT(t.controllability, kPbhTolerance) << t.pole;
     EXPECT_GT(t.observability, kPbhTolerance) << t.pole;
   }
+}
+
+/// μ over diagonal complex perturbations directly: max over unitary diagonal Q of ρ(Q M) (equal to μ for
+/// complex structures), by a phase grid refined around its best point.
+double mu_by_phases(const CMat& M) {
+  const auto n = M.rows();
+  auto rho = [&](const std::vector<double>& ph) {
+    CMat Q = CMat::Identity(n, n);
+    for (Eigen::Index i = 1; i < n; ++i) Q(i, i) = std::exp(Complex(0, ph[static_cast<size_t>(i - 1)]));
+    return (Q * M).eigenvalues().cwiseAbs().maxCoeff();
+  };
+  std::vector<double> best(static_cast<size_t>(n - 1), 0.0);
+  double best_v = rho(best);
+  for (double width = M_PI; width > 1e-7; width /= 4) {
+    const std::vector<double> centre = best;
+    const int g = 24;
+    std::vector<int> idx(static_cast<size_t>(n - 1), 0);
+    for (;;) {
+      std::vector<double> ph(static_cast<size_t>(n - 1));
+      for (size_t i = 0; i < ph.size(); ++i) ph[i] = centre[i] + width * (2.0 * idx[i] / g - 1.0);
+      const double v = rho(ph);
+      if (v > best_v) {
+        best_v = v;
+        best = ph;
+      }
+      size_t i = 0;
+      while (i < idx.size() && ++idx[i] > g) idx[i++] = 0;
+      if (i == idx.size()) break;
+    }
+  }
+  return best_v;
+}
+
+TEST(Feedback, TheScaledBoundIsMuForTwoAndThreeChannels) {
+  std::mt19937_64 g(3);
+  std::normal_distribution<double> n01(0, 1);
+  for (int n : {2, 3})
+    for (int trial = 0; trial < 4; ++trial) {
+      CMat M(n, n);
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) M(i, j) = Complex(n01(g), n01(g)) * (i == j ? 1.0 : 3.0);
+      const double direct = mu_by_phases(M), bound = mu_upper_bound(M);
+      EXPECT_GE(bound, direct * (1 - 1e-9)) << n << " " << trial;  // an upper bound
+      EXPECT_NEAR(bound, direct, 1e-5 * direct) << n << " " << trial;  // and tight for <= 3 blocks (Doyle 1982)
+      EXPECT_LT(bound, Eigen::JacobiSVD<CMat>(M).singularValues()(0) + 1e-12);  // below the unscaled sigma_max
+    }
+}
+
+TEST(Feedback, TheMimoDiskMarginOfDecoupledLoopsIsTheSmallerOfTheirs) {
+  // Two sampled integrators x+ = x + u, y = x, under u = -k_i y: decoupled; each loop k/(z - 1) has the
+  // disk margin of analysis's closed form (alpha = 1.2 for k = 1/2), and all channels at once the smaller.
+  StateSpace P, K;
+  P.T = K.T = 1.0;
+  P.A = Mat::Identity(2, 2);
+  P.B = Mat::Identity(2, 2);
+  P.C = Mat::Identity(2, 2);
+  P.D = Mat::Zero(2, 2);
+  K.A = Mat::Zero(0, 0);
+  K.B = Mat::Zero(0, 2);
+  K.C = Mat::Zero(2, 0);
+  K.D = Mat::Zero(2, 2);
+  K.D(0, 0) = -0.5;
+  K.D(1, 1) = -0.8;
+  const FeedbackAnalysis a = analyse_feedback(P, K, true, 4000);
+  ASSERT_TRUE(a.stable());
+  ASSERT_EQ(a.input_margins.size(), 2u);
+  EXPECT_NEAR(a.input_margins[0].disk_alpha, 1.2, 1e-6);
+  const double smaller = std::min(a.input_margins[0].disk_alpha, a.input_margins[1].disk_alpha);
+  EXPECT_NEAR(a.inputs.alpha, smaller, 1e-4 * smaller);
+  EXPECT_NEAR(a.outputs.alpha, smaller, 1e-4 * smaller);
+  // Coupled by a rotation the loop-at-a-time margins stay, the MIMO one falls.
+  const double c = std::cos(0.6), s = std::sin(0.6);
+  Mat R(2, 2);
+  R << c, -s, s, c;
+  K.D = -0.5 * R;
+  const FeedbackAnalysis b = analyse_feedback(P, K, false, 4000);
+  ASSERT_TRUE(b.stable());
+  for (const auto& m : b.input_margins) EXPECT_GE(m.disk_alpha, b.inputs.alpha * (1 - 1e-3));
+  EXPECT_LT(b.inputs.alpha, 1.2);
 }
 
 }  // namespace

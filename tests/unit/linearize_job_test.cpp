@@ -11,6 +11,8 @@
 #include "flexarm/model/arm_dynamics.hpp"
 #include "flexarm/schema/problem.hpp"
 #include "flexarm/schema/problem_keys.hpp"
+#include "flexarm/schema/problem_setup.hpp"
+#include "flexarm/control/modal_lqr.hpp"
 #include "test_support.hpp"
 
 namespace flexarm {
@@ -117,15 +119,103 @@ TEST(LinearizeJob, BadOptionsAreOptionErrorsThatNameTheOption) {
   o = {};
   o.points = 3;
   EXPECT_EQ(error_of(o).message_with("--"), "--points 3: must be in [10, 100000]");
-  // A controller that feeds back the Kalman filter's state has no static torque map (its registry flag).
-  const Problem ps = load_problem(kSource + "/problems/paper_sensors.yaml");
-  o = {};
-  o.controller = "lqr";
-  try {
-    (void)linearize_problem(ps, o);
-    ADD_FAILURE() << "lqr through the filter linearised as a static map";
-  } catch (const OptionError& e) {
-    EXPECT_EQ(e.options(), std::vector<std::string>{"controller"});
+}
+
+/// The LQG loop of paper_sensors.yaml (lqr through encoders, strain gauges and the Kalman filter).
+struct LqgLoop {
+  Problem p = load_problem(kSource + "/problems/paper_sensors.yaml");
+  LinearizeReport r;
+  LqgLoop() {
+    LinearizeOptions o;
+    o.controller = "lqr";
+    o.points = 60;
+    r = linearize_problem(p, o);
+  }
+};
+
+TEST(LinearizeJob, TheLqgLoopsPolesAreTheRegulatorsAndTheFiltersSeparately) {
+  const LqgLoop l;
+  const LinearizeReport& r = l.r;
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_TRUE(r.loop && r.loop->compensator);
+  EXPECT_EQ(r.compensator_states, 12);
+  // The separation principle, from the controller's own design (not from the compensator): the closed
+  // loop's poles are those of Ad - Bd K and of (I - L C) Ad.
+  const ArmModel model(l.p.plant);
+  const auto c = make_controller("lqr", l.p, model);
+  const auto& lqr = dynamic_cast<const ModalLqr&>(*c);
+  const Mat& Ad = lqr.design().sampled.Ad;
+  const Mat& Bd = lqr.design().sampled.Bd;
+  const Mat& L = lqr.estimator().gain();
+  const Mat& C = lqr.estimator().sensors().C;
+  const Eigen::VectorXcd reg = (Ad - Bd * lqr.design().K).eigenvalues();
+  const Eigen::VectorXcd fil = ((Mat::Identity(12, 12) - L * C) * Ad).eigenvalues();
+  std::vector<Complex> expected(reg.data(), reg.data() + reg.size());
+  expected.insert(expected.end(), fil.data(), fil.data() + fil.size());
+  ASSERT_EQ(r.closed_loop_poles.size(), expected.size());
+  for (const Root& pole : r.closed_loop_poles) {
+    double nearest = INFINITY;
+    for (const Complex& e : expected) nearest = std::min(nearest, std::abs(pole.value - e));
+    EXPECT_LT(nearest, 1e-9) << pole.value;
+  }
+  // Margins at both inputs and at each of the four readings, finite and positive.
+  ASSERT_EQ(r.loops.size(), 2u);
+  ASSERT_EQ(r.output_loops.size(), 4u);
+  EXPECT_EQ(r.output_loops[2].break_at, "strain1");
+  for (const auto* loops : {&r.loops, &r.output_loops})
+    for (const BrokenLoop& b : *loops) {
+      EXPECT_TRUE(b.margins.closed_loop_stable) << b.break_at;
+      EXPECT_GT(b.margins.disk_alpha, 0.1) << b.break_at;
+    }
+  // The MIMO margin perturbs every channel at once: never above the loop-at-a-time ones.
+  for (const BrokenLoop& b : r.loops) EXPECT_LE(r.mimo_inputs.alpha, b.margins.disk_alpha * (1 + 1e-3)) << b.break_at;
+  for (const BrokenLoop& b : r.output_loops) EXPECT_LE(r.mimo_outputs.alpha, b.margins.disk_alpha * (1 + 1e-3)) << b.break_at;
+  EXPECT_GT(r.mimo_inputs.alpha, 0.0);
+  EXPECT_GE(r.mimo_inputs.peak_S, 1.0);
+}
+
+TEST(LinearizeJob, TheLqgLoopBrokenAtEachChannelIsTheTransferOfCompensatorAndPlant) {
+  const LqgLoop l;
+  const LinearizeReport& r = l.r;
+  ASSERT_TRUE(r.loop && r.loop->compensator);
+  const auto& k = *r.loop->compensator;
+  StateSpace P, K;
+  P.A = r.loop->Ad;
+  P.B = r.loop->Bd;
+  P.C = k.measurement;
+  P.D = Mat::Zero(4, 2);
+  K.A = k.A;
+  K.B = k.B;
+  K.C = k.C;
+  K.D = k.D;
+  P.T = K.T = r.T;
+  for (const size_t idx : {size_t{5}, size_t{25}, size_t{45}}) {
+    const double w = r.omega[idx];
+    if (w > M_PI / r.T) continue;
+    const CMat Pw = frequency_response(P, w), Kw = frequency_response(K, w);
+    // u = K y, y = P u. At input i with the other input closed: u_o = M_oi v + M_oo u_o.
+    const CMat M = Kw * Pw;
+    for (int i = 0; i < 2; ++i) {
+      const int o = 1 - i;
+      const Complex direct = -(M(i, i) + M(i, o) * M(o, i) / (1.0 - M(o, o)));
+      EXPECT_LT(std::abs(r.loops[static_cast<size_t>(i)].response[idx] - direct), 1e-7 * std::abs(direct)) << w << " " << i;
+    }
+    // At reading j with the others closed: y_o = N_oj v + N_oo y_o.
+    const CMat N = Pw * Kw;
+    for (int j = 0; j < 4; ++j) {
+      std::vector<int> others;
+      for (int x = 0; x < 4; ++x)
+        if (x != j) others.push_back(x);
+      CMat Noo(3, 3), Noj(3, 1), Njo(1, 3);
+      for (int a = 0; a < 3; ++a) {
+        Noj(a, 0) = N(others[a], j);
+        Njo(0, a) = N(j, others[a]);
+        for (int b = 0; b < 3; ++b) Noo(a, b) = N(others[a], others[b]);
+      }
+      const Complex direct = -(N(j, j) + (Njo * (CMat::Identity(3, 3) - Noo).inverse() * Noj)(0, 0));
+      EXPECT_LT(std::abs(r.output_loops[static_cast<size_t>(j)].response[idx] - direct), 1e-7 * std::abs(direct))
+          << w << " " << j;
+    }
   }
 }
 

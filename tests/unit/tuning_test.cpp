@@ -4,6 +4,8 @@
 // the journal replay that makes --resume and merge exact.
 #include <gtest/gtest.h>
 
+#include "flexarm/control/modal_lqr.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -538,20 +540,24 @@ TEST(TuneSearch, ReplayingPartOfTheJournalRetracesTheSameSearch) {
 namespace flexarm {
 namespace {
 
-// The linearised-loop constraint needs a static torque map: a controller that feeds back the Kalman
-// filter's state (its registry flag, not its name) is refused with the key; without the constraint
-// the same job is accepted.
-TEST(TuneJob, TheStabilityConstraintRefusesAControllerBehindAKalmanFilter) {
+// The linearised-loop constraint of a controller behind a Kalman filter: the loop with the filter as its
+// compensator (Controller::linear_compensator), whose spectral radius is the larger of the regulator's
+// and the filter's (the separation principle) — not that of a static map by differences.
+TEST(TuneJob, TheStabilityConstraintOfAControllerBehindAKalmanFilterIsTheLqgLoops) {
   std::string text = read(kTuneDir + "/paper_lqr.yaml");
   text = replaced(text, "problem: ../paper.yaml", "problem: ../paper_sensors.yaml");
-  try {
-    (void)load_tune_job_text(text, "paper_lqr.yaml", kTuneDir);
-    ADD_FAILURE() << "lqr through the Kalman filter accepted with the stability constraint";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("constraints.stability"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("lqr with the Kalman filter is dynamic"), std::string::npos) << e.what();
-  }
-  EXPECT_NO_THROW((void)load_tune_job_text(text + "constraints: {stability: false}\n", "paper_lqr.yaml", kTuneDir));
+  EXPECT_NO_THROW((void)load_tune_job_text(text, "paper_lqr.yaml", kTuneDir));
+  const Problem p = load_problem(std::string(FLEXARM_SOURCE_DIR) + "/problems/paper_sensors.yaml");
+  const ArmModel model(p.plant);
+  const auto c = make_controller("lqr", p, model);
+  const auto& lqr = dynamic_cast<const ModalLqr&>(*c);
+  const Mat& Ad = lqr.design().sampled.Ad;
+  const Mat I_LC = Mat::Identity(Ad.rows(), Ad.cols()) - lqr.estimator().gain() * lqr.estimator().sensors().C;
+  const double separated = std::max((Ad - lqr.design().sampled.Bd * lqr.design().K).eigenvalues().cwiseAbs().maxCoeff(),
+                                    (I_LC * Ad).eigenvalues().cwiseAbs().maxCoeff());
+  const double radius = closed_loop_spectral_radius(model, simulation_setup(p, model), *c);
+  EXPECT_NEAR(radius, separated, 1e-10);
+  EXPECT_LT(radius, 1.0);
 }
 
 }  // namespace

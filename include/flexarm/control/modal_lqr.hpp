@@ -49,6 +49,8 @@ class ModalLqr final : public Controller {
   std::vector<std::string> internal_names() const override;
   void internals(std::vector<double>& out) const override;
   std::string name() const override { return "lqr"; }
+  /// The Kalman filter with the gain in force (none on the true state).
+  std::optional<LinearCompensator> linear_compensator() const override { return estimator_->compensator(design_.K); }
   const ArmLqr& design() const { return design_; }
   const StateEstimator& estimator() const { return *estimator_; }
   /// Filled by the caller (schema/problem_setup): the loop at every payload of the schedule.

@@ -112,6 +112,8 @@ class ModalRL final : public Controller {
   std::vector<std::string> internal_names() const override;
   void internals(std::vector<double>& out) const override;
   std::string name() const override { return "rl_modal"; }
+  /// The Kalman filter with the gain in force (none on the true state).
+  std::optional<LinearCompensator> linear_compensator() const override { return estimator_->compensator(K_); }
   const Table& updates() const { return updates_; }
   /// Per row of updates(): why it was refused, in words (empty when accepted).
   const std::vector<std::string>& update_reasons() const { return reasons_; }

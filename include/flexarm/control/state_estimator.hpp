@@ -10,12 +10,14 @@
 /// The measurement noise is drawn from the run's seed. The torque used in the prediction is the one the
 /// actuator applies (clipped at its limit, as the simulator does).
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/riccati/riccati.hpp"
+#include "flexarm/simulation/controller.hpp"
 
 namespace flexarm {
 
@@ -44,6 +46,10 @@ class StateEstimator {
   /// The last update's prior x^_k|k-1 (deviation from the expansion point), before the correction.
   const Vec& prior() const { return xprior_; }
   bool ideal() const { return spec_.ideal(); }
+  /// The filter and the gain u = −K x̂ (deviations) as one compensator from the readings (empty when
+  /// ideal): with ξ the prior x̂⁻, x̂ = (I − L C) ξ + L y, u = −K x̂, ξ⁺ = Ad x̂ + Bd u:
+  ///   A = (Ad − Bd K)(I − L C), B = (Ad − Bd K) L, C = −K (I − L C), D = −K L.
+  std::optional<LinearCompensator> compensator(const Mat& K) const;
   /// Whether the controller's log carries the readings (a filter with sensors.log on).
   bool logs_measurements() const { return !spec_.ideal() && spec_.log; }
   /// The log columns of the readings (measurement_columns; empty unless logs_measurements()).

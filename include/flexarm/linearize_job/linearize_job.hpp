@@ -3,14 +3,17 @@
 /// configuration (continuous, and ZOH-sampled at the control period) with the outputs asked for, its
 /// poles, PBH tests, transmission zeros (square system, and per input–output pair), frequency
 /// responses over a range that shows every pole and zero; with a controller, the sampled closed loop
-/// (the controller's torque map linearised, simulation/sampled_loop.hpp) and the loop broken at each
-/// plant input with its gain, phase and disk margins (analysis/loop_margins.hpp).
+/// (the controller's torque map linearised, or its exact compensator — the LQG loop's Kalman filter —
+/// simulation/sampled_loop.hpp) and the loop broken at each plant input and (through sensors) each
+/// reading with its gain, phase and disk margins, the MIMO disk margins and the sensitivity peaks
+/// (analysis/feedback_loop.hpp).
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "flexarm/analysis/linear_system.hpp"
+#include "flexarm/analysis/feedback_loop.hpp"
 #include "flexarm/analysis/loop_margins.hpp"
 #include "flexarm/model/arm_params.hpp"
 #include "flexarm/schema/problem.hpp"
@@ -63,7 +66,11 @@ struct LinearizeReport {
   std::optional<SampledLoop> loop;
   std::vector<Root> closed_loop_poles;
   double spectral_radius{NAN};                             ///< of the sampled closed loop (NaN without one)
-  std::vector<BrokenLoop> loops;
+  std::vector<BrokenLoop> loops;                           ///< broken at each plant input
+  /// With a compensator that reads sensors (the Kalman filter): broken at each reading, the others closed.
+  std::vector<BrokenLoop> output_loops;
+  MimoMargin mimo_inputs, mimo_outputs;                    ///< MIMO disk margins and ‖S‖∞, ‖T‖∞ (outputs: with sensors)
+  int compensator_states{0};                               ///< the compensator's own states (0: a static map)
   std::vector<std::string> warnings;                       ///< uncontrollable / unobservable poles
   bool ok() const { return status == LinearizeStatus::kOk; }
 };

@@ -35,9 +35,6 @@ struct ControllerKind {
   /// Simulation cost relative to a fixed-gain controller on the same run (measured, bench_simulation):
   /// the main job hands the costliest out first so that two workers finish together.
   double relative_cost{1.0};
-  /// Feeds back the `sensors` estimator's state: with measured sensors its torque map is dynamic (a
-  /// Kalman filter), so a static linearisation (simulation/sampled_loop.hpp) does not describe it.
-  bool uses_state_estimator{false};
 };
 
 /// Every kind, in the canonical order (a problem without `run:` runs its controllers in this order).

@@ -1,6 +1,7 @@
 #pragma once
 /// @file The controller interface: (t, state, reference) -> joint torques, evaluated at every control
 /// sample and held (zero-order hold) until the next one; and the open-loop torque profile.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -8,6 +9,15 @@
 #include "flexarm/core/types.hpp"
 
 namespace flexarm {
+
+/// A controller's linear dynamics about its expansion point, when it has a state of its own (an
+/// observer): from the readings y = measurement · x of its sensors (deviations from the expansion point),
+///   ξ[k+1] = A ξ[k] + B y[k],   u[k] − τ0 = C ξ[k] + D y[k].
+struct LinearCompensator {
+  Mat A, B, C, D;
+  Mat measurement;                 ///< p × 2nq
+  std::vector<std::string> names;  ///< of the p readings
+};
 
 class Controller {
  public:
@@ -21,6 +31,9 @@ class Controller {
   /// Current values of those signals.
   virtual void internals(std::vector<double>& out) const { out.clear(); }
   virtual std::string name() const = 0;
+  /// Its linear dynamics when the torque is not a static map of the state (simulation/sampled_loop.hpp
+  /// linearises static maps by differences); none by default.
+  virtual std::optional<LinearCompensator> linear_compensator() const { return std::nullopt; }
 };
 
 /// Open loop: piecewise-constant torque from each row's time on (a CSV profile t, tau1, tau2).

@@ -88,7 +88,7 @@ void collect(const Controller& controller, ControllerRun& run) {
 
 ControllerKind lqr_kind() {
   return {"lqr", "sampled-data LQR on the modal state, with the sensors' estimator", true, read, write, make, collect,
-          1.0, true};
+          1.0};
 }
 
 }  // namespace flexarm::io::detail

@@ -175,7 +175,7 @@ void collect(const Controller& controller, ControllerRun& run) {
 
 ControllerKind rl_modal_kind() {
   return {"rl_modal", "online learner on the modal state whose gain converges to the arm's DARE", false, read, write, make, collect,
-          2.5, true};
+          2.5};
 }
 
 }  // namespace flexarm::io::detail
