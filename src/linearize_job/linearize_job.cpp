@@ -5,6 +5,7 @@
 #include <memory>
 #include <set>
 
+#include <Eigen/SVD>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -151,6 +152,67 @@ void broken_loops(LinearizeReport& r) {
   r.mimo_outputs = a.outputs;
 }
 
+/// σ of the plant on omega; with a loop the sensitivity peaks' curves.
+void singular_value_curves(LinearizeReport& r) {
+  for (const double x : r.omega) {
+    const Eigen::VectorXd sv = Eigen::JacobiSVD<CMat>(frequency_response(r.continuous, x)).singularValues();
+    r.plant_sigma.emplace_back(sv.data(), sv.data() + sv.size());
+  }
+  if (!r.loop) return;
+  const auto [P, K] = loop_systems(*r.loop);
+  auto smax = [](const CMat& M) { return Eigen::JacobiSVD<CMat>(M).singularValues()(0); };
+  for (const double x : r.omega) {
+    const bool below = x <= M_PI / r.T;
+    const CMat Si = below ? input_sensitivity(P, K, x) : CMat();
+    r.sigma_S_in.push_back(below ? smax(Si) : NAN);
+    r.sigma_T_in.push_back(below ? smax(CMat::Identity(Si.rows(), Si.cols()) - Si) : NAN);
+    if (!r.loop->compensator) continue;
+    const CMat So = below ? output_sensitivity(P, K, x) : CMat();
+    r.sigma_S_out.push_back(below ? smax(So) : NAN);
+    r.sigma_T_out.push_back(below ? smax(CMat::Identity(So.rows(), So.cols()) - So) : NAN);
+  }
+}
+
+/// Step and impulse responses of the sampled system (closed with the controller when there is one).
+void time_responses(LinearizeReport& r) {
+  const StateSpace& sys = r.sampled;
+  Mat A = sys.A, B = sys.B, C = sys.C;
+  if (r.loop) {
+    A = r.loop->closed();
+    const auto nx = sys.A.rows(), nc = A.rows() - nx;
+    B = Mat::Zero(A.rows(), 2);
+    B.topRows(nx) = r.loop->Bd;
+    C = Mat::Zero(sys.C.rows(), A.rows());
+    C.leftCols(nx) = sys.C;
+    (void)nc;
+  }
+  // Five times the closed loop's slowest time constant −T / ln ρ (within 0.5 .. 30 s); 2 s open loop.
+  r.response_time = 2.0;
+  if (r.loop && r.spectral_radius < 1.0)
+    r.response_time = std::clamp(-5.0 * r.T / std::log(r.spectral_radius), 0.5, 30.0);
+  const long n = static_cast<long>(std::llround(r.response_time / r.T));
+  for (Table* t : {&r.step, &r.impulse}) {
+    t->columns = {"t"};
+    for (const auto& [j, i] : r.pairs)
+      t->columns.push_back(sys.inputs[static_cast<size_t>(j)] + "_" + sys.outputs[static_cast<size_t>(i)]);
+    t->rows.assign(static_cast<size_t>(n + 1), std::vector<double>(t->columns.size(), 0.0));
+  }
+  for (int j = 0; j < 2; ++j) {
+    Vec xs = Vec::Zero(A.rows()), xi = B.col(j) / r.T;  // the impulse's state after its one hold
+    for (long k = 0; k <= n; ++k) {
+      const Vec ys = C * xs, yi = C * xi;
+      for (size_t c = 0; c < r.pairs.size(); ++c) {
+        if (r.pairs[c].first != j) continue;
+        r.step.rows[static_cast<size_t>(k)][c + 1] = ys(r.pairs[c].second);
+        r.impulse.rows[static_cast<size_t>(k) + 0][c + 1] = k == 0 ? 0.0 : yi(r.pairs[c].second);
+      }
+      r.step.rows[static_cast<size_t>(k)][0] = r.impulse.rows[static_cast<size_t>(k)][0] = static_cast<double>(k) * r.T;
+      xs = A * xs + B.col(j);
+      if (k > 0) xi = A * xi;
+    }
+  }
+}
+
 void pbh_warnings(LinearizeReport& r) {
   for (const auto& t : r.pbh) {
     if (t.controllability <= kPbhTolerance)
@@ -234,6 +296,8 @@ LinearizeReport linearize_problem(const Problem& p, const LinearizeOptions& o) {
     }
   }
   if (r.loop) broken_loops(r);
+  singular_value_curves(r);
+  time_responses(r);
   pbh_warnings(r);
   return r;
 }

@@ -65,15 +65,25 @@ std::string octave_names(const std::string& name, const std::vector<std::string>
   return s + "};\n";
 }
 
-/// Phase [deg] along a frequency grid, unwrapped (continuous across ±180°).
+/// Phase [deg] along a frequency grid, unwrapped (continuous across ±180°). A jump of 180° (an undamped
+/// resonance or anti-resonance between two grid points) is ambiguous: it is taken as the limit of light
+/// damping, −180° through a resonance (the magnitude peaks there) and +180° through an anti-resonance
+/// (it dips; a zero in the right half plane would turn the other way, which the magnitude cannot tell).
 std::vector<double> unwrapped_phase(const std::vector<Complex>& g) {
   std::vector<double> p(g.size());
   double offset = 0.0;
+  auto mag = [&](size_t k) { return std::abs(g[std::min(k, g.size() - 1)]); };
   for (size_t k = 0; k < g.size(); ++k) {
     double a = std::arg(g[k]) * 180.0 / M_PI;
     if (k > 0) {
       while (a + offset - p[k - 1] > 180.0) offset -= 360.0;
       while (a + offset - p[k - 1] < -180.0) offset += 360.0;
+      const double jump = a + offset - p[k - 1];
+      if (std::abs(std::abs(jump) - 180.0) < 5.0) {
+        const bool peak = mag(k - 1) + mag(k) > mag(k >= 2 ? k - 2 : 0) + mag(k + 1);
+        if (peak && jump > 0) offset -= 360.0;
+        if (!peak && jump < 0) offset += 360.0;
+      }
     }
     p[k] = a + offset;
   }
@@ -102,22 +112,93 @@ Table bode_table(const std::vector<double>& w, const std::vector<std::string>& n
   return t;
 }
 
-/// A two-panel Bode figure of the curves (name, magnitude column; the phase is the next column).
+/// The unit of an output name (theta1 -> rad, strain2 -> 1/m, ...).
+std::string unit_of(const std::string& output) {
+  if (output.rfind("dtheta", 0) == 0) return "rad/s";
+  if (output.rfind("theta", 0) == 0) return "rad";
+  if (output.rfind("tip", 0) == 0) return "m";
+  if (output.rfind("strain", 0) == 0) return "1/m";
+  return "-";
+}
+
+/// One panel pair (magnitude | phase) per curve: {title, magnitude column; the phase is the next column;
+/// a second curve (the ZOH model) drawn dashed when its column is > 0}.
+struct BodeCurve {
+  std::string title;
+  int column{0}, zoh_column{0};
+  std::string magnitude_unit;
+};
 std::string bode_script(const std::string& data, const std::string& png, const std::string& title,
-                        const std::vector<std::pair<std::string, int>>& curves) {
+                        const std::vector<BodeCurve>& curves) {
+  const int rows = static_cast<int>(curves.size());
   std::string s = fmt::format(
-      "set terminal pngcairo size 1000,800 noenhanced\nset output {}\nset datafile separator ','\n"
-      "set multiplot layout 2,1 title {}\nset logscale x\nset grid\nset key outside right\n"
-      "set ylabel 'magnitude [dB]'\nplot ",
+      "set terminal pngcairo size 1300,{} noenhanced\nset output {}\nset datafile separator ','\n"
+      "set multiplot layout {},2 title {}\nset logscale x\nset grid\nset key top right\n"
+      "set format x '%g'\n",
+      std::max(420, 230 * rows), script_string(png), rows, script_string(title));
+  for (size_t c = 0; c < curves.size(); ++c) {
+    const auto& b = curves[c];
+    const bool last = c + 1 == curves.size();
+    s += fmt::format("set title {}\nset ylabel {}\n{}", script_string(b.title),
+                     script_string("|G| [dB " + b.magnitude_unit + "]"), last ? "set xlabel 'frequency [Hz]'\n" : "unset xlabel\n");
+    s += fmt::format("plot {} skip 1 using 1:{} with lines lw 1.5 title 'continuous'", script_string(data), b.column);
+    if (b.zoh_column > 0) s += fmt::format(", '' skip 1 using 1:{} with lines dt 2 title 'ZOH'", b.zoh_column);
+    s += "\nset ylabel 'phase [deg] (unwrapped)'\n";
+    s += fmt::format("plot {} skip 1 using 1:{} with lines lw 1.5 title 'continuous'", script_string(data), b.column + 1);
+    if (b.zoh_column > 0) s += fmt::format(", '' skip 1 using 1:{} with lines dt 2 title 'ZOH'", b.zoh_column + 1);
+    s += "\n";
+  }
+  return s + "unset multiplot\n";
+}
+
+/// The Nyquist curves of the broken loops (columns of loops.csv), near the critical point -1.
+std::string nyquist_script(const std::string& png, const std::string& title, const std::vector<BodeCurve>& loops) {
+  std::string s = fmt::format(
+      "set terminal pngcairo size 900,850 noenhanced\nset output {}\nset datafile separator ','\nset title {}\n"
+      "set grid\nset size ratio -1\nset xrange [-3:2]\nset yrange [-2.5:2.5]\nset key outside right\n"
+      "set xlabel 'Re L(e^{{jwT}})'\nset ylabel 'Im L(e^{{jwT}})'\nset parametric\nset trange [0:2*pi]\n"
+      "set object 1 circle at -1,0 size 0.04 fc rgb 'red' fs solid front\nplot cos(t), sin(t) lc rgb 'gray' dt 3 title 'unit circle'",
       script_string(png), script_string(title));
-  for (size_t c = 0; c < curves.size(); ++c)
-    s += fmt::format("{}{} skip 1 using 1:{} with lines title {}", c ? ", " : "", script_string(data), curves[c].second,
-                     script_string(curves[c].first));
-  s += "\nset ylabel 'phase [deg]'\nset xlabel 'frequency [Hz]'\nplot ";
-  for (size_t c = 0; c < curves.size(); ++c)
-    s += fmt::format("{}{} skip 1 using 1:{} with lines title {}", c ? ", " : "", script_string(data),
-                     curves[c].second + 1, script_string(curves[c].first));
-  return s + "\nunset multiplot\n";
+  for (const auto& l : loops)
+    s += fmt::format(", '../loops.csv' skip 1 using (10**(${0}/20)*cos(${1}*pi/180)):(10**(${0}/20)*sin(${1}*pi/180)) "
+                     "with lines lw 1.5 title {2}",
+                     l.column, l.column + 1, script_string(l.title));
+  return s + "\n";
+}
+
+/// Panels of a table (t, then one column per pair): one per pair, in a grid of outputs x inputs.
+std::string response_script(const std::string& data, const std::string& png, const std::string& title,
+                             const LinearizeReport& r, const std::string& input_unit) {
+  const int ny = r.continuous.ny(), nu = r.continuous.nu();
+  std::string s = fmt::format(
+      "set terminal pngcairo size {},{} noenhanced\nset output {}\nset datafile separator ','\n"
+      "set multiplot layout {},{} title {}\nset grid\nunset key\nset xlabel 't [s]'\n",
+      std::max(900, 550 * nu), std::max(400, 260 * ny), script_string(png), ny, nu, script_string(title));
+  for (int i = 0; i < ny; ++i)
+    for (int j = 0; j < nu; ++j) {
+      int col = -1;
+      for (size_t k = 0; k < r.pairs.size(); ++k)
+        if (r.pairs[k].first == j && r.pairs[k].second == i) col = static_cast<int>(k) + 2;
+      const std::string out = r.continuous.outputs[static_cast<size_t>(i)], in = r.continuous.inputs[static_cast<size_t>(j)];
+      s += fmt::format("set title {}\nset ylabel {}\n", script_string(in + " -> " + out),
+                       script_string(out + " [" + unit_of(out) + "] per " + input_unit));
+      s += col > 0 ? fmt::format("plot {} skip 1 using 1:{} with lines lw 1.5\n", script_string(data), col)
+                   : "set multiplot next\n";
+    }
+  return s + "unset multiplot\n";
+}
+
+/// The singular values of the plant and the sensitivities (columns of sigma.csv).
+std::string sigma_script(const std::string& png, const std::string& title, const std::vector<std::string>& columns) {
+  std::string s = fmt::format(
+      "set terminal pngcairo size 1000,600 noenhanced\nset output {}\nset datafile separator ','\nset title {}\n"
+      "set logscale x\nset grid\nset key outside right\nset format x '%g'\nset xlabel 'frequency [Hz]'\n"
+      "set ylabel 'singular value [dB]'\nplot ",
+      script_string(png), script_string(title));
+  for (size_t c = 1; c < columns.size(); ++c)
+    s += fmt::format("{}'../sigma.csv' skip 1 using 1:{} with lines lw 1.5 title {}", c > 1 ? ", " : "", c + 1,
+                     script_string(columns[c]));
+  return s + "\n";
 }
 
 std::vector<double> q_values(const LinearizeReport& r) { return {r.q.data(), r.q.data() + r.q.size()}; }
@@ -197,25 +278,64 @@ std::string octave_model(const Problem& p, const LinearizeReport& r) {
          octave_names("output_names", sys.outputs);
 }
 
-/// bode.png, and loops.png with a controller; returns why a figure is missing ("" when drawn).
+std::vector<std::string> sigma_columns(const LinearizeReport& r) {
+  std::vector<std::string> c = {"freq_hz"};
+  const size_t n = r.plant_sigma.empty() ? 0 : r.plant_sigma.front().size();
+  for (size_t i = 0; i < n; ++i) c.push_back(fmt::format("plant_sigma{}_db", i + 1));
+  if (!r.sigma_S_in.empty()) c.insert(c.end(), {"S_in_db", "T_in_db"});
+  if (!r.sigma_S_out.empty()) c.insert(c.end(), {"S_out_db", "T_out_db"});
+  return c;
+}
+
+/// sigma.csv: the plant's singular values and the loop's sensitivity peaks per frequency [dB].
+Table sigma_table(const LinearizeReport& r) {
+  Table t;
+  t.columns = sigma_columns(r);
+  for (size_t k = 0; k < r.omega.size(); ++k) {
+    std::vector<double> row = {r.omega[k] / (2 * M_PI)};
+    for (const double v : r.plant_sigma[k]) row.push_back(decibels(v));
+    if (!r.sigma_S_in.empty()) row.insert(row.end(), {decibels(r.sigma_S_in[k]), decibels(r.sigma_T_in[k])});
+    if (!r.sigma_S_out.empty()) row.insert(row.end(), {decibels(r.sigma_S_out[k]), decibels(r.sigma_T_out[k])});
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+/// The figures; returns why one is missing ("" when every one is drawn).
 std::string draw(const std::filesystem::path& d, const Problem& p, const LinearizeReport& r) {
   std::filesystem::create_directories(d / "plots");
   // bode.csv: per pair the continuous magnitude and phase, then the sampled ones (4 columns a pair).
-  std::vector<std::pair<std::string, int>> continuous, gains;
-  for (size_t k = 0; k < r.pairs.size(); ++k) continuous.emplace_back(r.pair_names[k], static_cast<int>(2 + 4 * k));
-  std::string note = run_gnuplot(d / "plots", "bode",
-                                 bode_script("../bode.csv", "bode.png",
-                                             fmt::format("{} linearised at q = [{}] (continuous)", p.name,
-                                                         fmt::join(q_values(r), ", ")),
-                                             continuous));
-  for (size_t k = 0; k < r.loops.size(); ++k) gains.emplace_back("L_" + r.loops[k].break_at, static_cast<int>(2 + 2 * k));
-  if (r.loop && note.empty())
-    note = run_gnuplot(d / "plots", "loops",
-                       bode_script("../loops.csv", "loops.png",
-                                   fmt::format("{}: loop gains broken at each plant input (sampled, T = {} s)",
-                                               r.controller, r.T),
-                                   gains));
-  return note;
+  std::vector<BodeCurve> pairs, loops;
+  for (size_t k = 0; k < r.pairs.size(); ++k) {
+    const std::string out = r.continuous.outputs[static_cast<size_t>(r.pairs[k].second)];
+    pairs.push_back({r.continuous.inputs[static_cast<size_t>(r.pairs[k].first)] + " -> " + out, static_cast<int>(2 + 4 * k),
+                     static_cast<int>(4 + 4 * k), unit_of(out) + "/(N m)"});
+  }
+  const std::string where = fmt::format("{} linearised at q = [{:.4g}]", p.name, fmt::join(q_values(r), ", "));
+  std::vector<std::pair<std::string, std::string>> scripts = {
+      {"bode", bode_script("../bode.csv", "bode.png", where + ": one panel per input-output pair", pairs)},
+      {"sigma", sigma_script("sigma.png", where + (r.loop ? ": plant singular values, sensitivities of the loop with " + r.controller : ": plant singular values"),
+                             sigma_columns(r))},
+      {"step", response_script("../step.csv", "step.png",
+                               where + (r.loop ? ": closed loop with " + r.controller + ", unit torque step at each input"
+                                               : ": open loop, unit torque step at each input (rigid modes drift)"),
+                               r, "N m")},
+      {"impulse", response_script("../impulse.csv", "impulse.png",
+                                  where + (r.loop ? ": closed loop with " + r.controller + ", unit torque impulse (1 N m s)"
+                                                  : ": open loop, unit torque impulse (1 N m s)"),
+                                  r, "N m s")}};
+  if (r.loop) {
+    size_t k = 0;
+    for (const auto* v : {&r.loops, &r.output_loops})
+      for (const BrokenLoop& b : *v) loops.push_back({"L at " + b.break_at, static_cast<int>(2 + 2 * k++), 0, "-"});
+    const std::string title = fmt::format("{}: the loop broken at each plant input{} (sampled, T = {} s)", r.controller,
+                                          r.output_loops.empty() ? "" : " and each reading", r.T);
+    scripts.emplace_back("loops", bode_script("../loops.csv", "loops.png", title, loops));
+    scripts.emplace_back("nyquist", nyquist_script("nyquist.png", title, loops));
+  }
+  for (const auto& [name, script] : scripts)
+    if (auto note = run_gnuplot(d / "plots", name, script); !note.empty()) return note;
+  return {};
 }
 
 }  // namespace
@@ -277,12 +397,16 @@ nlohmann::json write_linearize_files(const StagedDirectory& dir, const Problem& 
   if (r.loop) {
     std::vector<std::string> loop_names;
     std::vector<const std::vector<Complex>*> loop_curves;
-    for (const BrokenLoop& b : r.loops) {
-      loop_names.push_back("L_" + b.break_at);
-      loop_curves.push_back(&b.response);
-    }
+    for (const auto* v : {&r.loops, &r.output_loops})
+      for (const BrokenLoop& b : *v) {
+        loop_names.push_back("L_" + b.break_at);
+        loop_curves.push_back(&b.response);
+      }
     write_file_atomic(d / "loops.csv", to_csv(bode_table(r.omega, loop_names, loop_curves)));
   }
+  write_file_atomic(d / "sigma.csv", to_csv(sigma_table(r)));
+  write_file_atomic(d / "step.csv", to_csv(r.step));
+  write_file_atomic(d / "impulse.csv", to_csv(r.impulse));
   write_file_atomic(d / "problem.resolved.yaml", to_yaml(p));
   write_file_atomic(d / "versions.json", versions_json());
   nlohmann::json j = linearize_summary(p, r);
@@ -292,7 +416,9 @@ nlohmann::json write_linearize_files(const StagedDirectory& dir, const Problem& 
   } else if (!note.empty()) {
     j["figures"] = note;
   } else {
-    j["figures"] = r.loop ? std::vector<std::string>{"plots/bode.png", "plots/loops.png"} : std::vector<std::string>{"plots/bode.png"};
+    std::vector<std::string> figures = {"plots/bode.png", "plots/sigma.png", "plots/step.png", "plots/impulse.png"};
+    if (r.loop) figures.insert(figures.end(), {"plots/loops.png", "plots/nyquist.png"});
+    j["figures"] = figures;
   }
   write_file_atomic(d / "summary.json", j.dump(2) + "\n");
   return j;

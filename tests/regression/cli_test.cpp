@@ -1693,7 +1693,9 @@ TEST(Cli, LearnOnAnArmProblemAndLinearizeFiguresSayWhatTheyAre) {
   const CmdResult r = run("linearize " + kSource + "/problems/paper.yaml --controller pd --out " + (d / "lin").string());
   EXPECT_TRUE(r.code == 0 || r.code == 3) << r.out;
   const auto j = nlohmann::json::parse(slurp(d / "lin" / "summary.json"));
-  EXPECT_EQ(j["figures"], nlohmann::json({"plots/bode.png", "plots/loops.png"})) << j["figures"];
+  EXPECT_EQ(j["figures"], nlohmann::json({"plots/bode.png", "plots/sigma.png", "plots/step.png", "plots/impulse.png",
+                                          "plots/loops.png", "plots/nyquist.png"}))
+      << j["figures"];
   for (const auto& f : j["figures"]) EXPECT_TRUE(fs::exists(d / "lin" / f.get<std::string>())) << f;
 }
 

@@ -121,6 +121,36 @@ TEST(LinearizeJob, BadOptionsAreOptionErrorsThatNameTheOption) {
   EXPECT_EQ(error_of(o).message_with("--"), "--points 3: must be in [10, 100000]");
 }
 
+TEST(LinearizeJob, StepAndImpulseAreTheSampledLoopsAndSettleToItsDcGain) {
+  const Problem p = load_problem(kSource + "/problems/paper.yaml");
+  LinearizeOptions o;
+  o.controller = "lqr";
+  o.points = 40;
+  const LinearizeReport r = linearize_problem(p, o);
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r.step.columns.size(), 1 + r.pairs.size());
+  EXPECT_NEAR(r.response_time, -5.0 * r.T / std::log(r.spectral_radius), 1e-12);
+  // The impulse (1 N m s over one hold) is the step's difference over T, sample by sample.
+  for (size_t k = 1; k < r.step.rows.size(); k += 97)
+    for (size_t c = 1; c < r.step.columns.size(); ++c)
+      EXPECT_NEAR(r.impulse.rows[k][c], (r.step.rows[k][c] - r.step.rows[k - 1][c]) / r.T,
+                  1e-9 * (1 + std::abs(r.impulse.rows[k][c])));
+  // After five time constants the step is within e^-5 of the closed loop's DC gain C (I - Acl)^-1 B.
+  const Mat Acl = r.loop->closed();
+  const Mat dc = r.sampled.C * (Mat::Identity(Acl.rows(), Acl.cols()) - Acl).partialPivLu().solve(r.loop->Bd);
+  for (size_t c = 0; c < r.pairs.size(); ++c) {
+    const auto [j, i] = r.pairs[c];
+    const double final = r.step.rows.back()[c + 1], expected = dc(i, j);
+    EXPECT_NEAR(final, expected, 0.01 * dc.col(j).cwiseAbs().maxCoeff() + 1e-12) << r.step.columns[c + 1];
+  }
+  // Singular values: as many as min(ny, nu), descending.
+  ASSERT_EQ(r.plant_sigma.size(), r.omega.size());
+  EXPECT_EQ(r.plant_sigma[3].size(), 2u);
+  EXPECT_GE(r.plant_sigma[3][0], r.plant_sigma[3][1]);
+  EXPECT_EQ(r.sigma_S_in.size(), r.omega.size());
+  EXPECT_TRUE(r.sigma_S_out.empty());  // a state feedback has no readings
+}
+
 /// The LQG loop of paper_sensors.yaml (lqr through encoders, strain gauges and the Kalman filter).
 struct LqgLoop {
   Problem p = load_problem(kSource + "/problems/paper_sensors.yaml");

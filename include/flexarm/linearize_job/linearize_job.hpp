@@ -15,6 +15,7 @@
 #include "flexarm/analysis/linear_system.hpp"
 #include "flexarm/analysis/feedback_loop.hpp"
 #include "flexarm/analysis/loop_margins.hpp"
+#include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_params.hpp"
 #include "flexarm/schema/problem.hpp"
 #include "flexarm/simulation/sampled_loop.hpp"
@@ -71,6 +72,16 @@ struct LinearizeReport {
   std::vector<BrokenLoop> output_loops;
   MimoMargin mimo_inputs, mimo_outputs;                    ///< MIMO disk margins and ‖S‖∞, ‖T‖∞ (outputs: with sensors)
   int compensator_states{0};                               ///< the compensator's own states (0: a static map)
+  /// On `omega`: the plant's singular values σ_i(G(jω)) (continuous, descending), and with a controller
+  /// σ̄ of the sampled S and T at the inputs and (through sensors) the outputs (NaN above π/T).
+  std::vector<std::vector<double>> plant_sigma;
+  std::vector<double> sigma_S_in, sigma_T_in, sigma_S_out, sigma_T_out;
+  /// The sampled system's responses over `response_time` s (five times the closed loop's slowest time
+  /// constant, within 0.5 .. 30 s; 2 s for the open-loop arm) to a unit torque step and to a unit impulse
+  /// (1 N m s: 1/T over one hold) at each input: the open-loop arm, or with a controller the closed loop
+  /// with the torque added to the controller's. Columns t, then <input>_<output> per pair.
+  Table step, impulse;
+  double response_time{0.0};
   std::vector<std::string> warnings;                       ///< uncontrollable / unobservable poles
   bool ok() const { return status == LinearizeStatus::kOk; }
 };
