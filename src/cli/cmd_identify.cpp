@@ -114,7 +114,7 @@ int publish(const IdentifyArgs& a, bool ok, Write&& write, Summary&& summary, Ta
     j["results"] = out_path.string();
     std::cout << j.dump(2) << "\n";
   } else {
-    fmt::print("{}\n{}", a.log, table());
+    fmt::print("log: {}\n{}", a.log, table());
     if (!plot_note.empty()) fmt::print("figure: {}\n", plot_note);
     fmt::print("results: {}\n", out_path.string());
   }
@@ -167,7 +167,8 @@ void run_greybox(IdentifyArgs a, int& exit_code) {
                   << std::flush;
       }
     };
-  const GreyBoxReport rep = run_greybox_identification(job);
+  GreyBoxReport rep = run_greybox_identification(job);
+  if (auto note = held_torque_note(problem, job.u, job.dt); !note.empty()) rep.notes.insert(rep.notes.begin(), note);
   if (line) std::cerr << "\n";
   exit_code = publish(a, rep.ok(), [&](const StagedDirectory& d) { return write_greybox_files(d, problem, job, rep, a.log, !a.no_plots); },
                       [&] { return greybox_summary(problem, job, rep, a.log); }, [&] { return greybox_table(problem, job, rep); });

@@ -338,7 +338,26 @@ nlohmann::json greybox_summary(const Problem& problem, const GreyBoxJob& job, co
   j["max_continuity_gap"] = r.fit.max_continuity_gap;
   j["notes"] = r.notes;
   j["time_s"] = r.time_s;
+  j["problem_file"] = greybox_problem_file(r);
   return j;
+}
+
+std::string held_torque_note(const Problem& p, const Mat& u, double dt) {
+  const double T = p.simulation.control_period;
+  if (!(dt > T * (1 + 1e-6)) || u.rows() < 3) return {};
+  long changed = 0;
+  for (Eigen::Index k = 1; k < u.rows(); ++k) changed += (u.row(k) - u.row(k - 1)).cwiseAbs().maxCoeff() > 0;
+  const double share = static_cast<double>(changed) / static_cast<double>(u.rows() - 1);
+  if (share < 0.5) return {};
+  return fmt::format("held torque: the log's rows are {} s apart, the problem's control period is {} s, and the torque "
+                     "changes between {:.0f} % of the rows — if a controller changed it every hold, it was not held "
+                     "between the rows as the fit assumes (its estimates are then biased): log at the control period "
+                     "(simulation.output_period: {})",
+                     dt, T, 100 * share, T);
+}
+
+std::string greybox_problem_file(const GreyBoxReport& r) {
+  return r.ok() ? "identified.problem.yaml" : "candidate.problem.yaml";
 }
 
 std::string write_greybox_files(const StagedDirectory& dir, const Problem& problem, const GreyBoxJob& job,
@@ -347,12 +366,17 @@ std::string write_greybox_files(const StagedDirectory& dir, const Problem& probl
   const fs::path d = dir.path();
   write_file_atomic(d / "summary.json", greybox_summary(problem, job, r, log_path).dump(2) + "\n");
   write_file_atomic(d / "versions.json", versions_json());
-  std::string head = fmt::format("# {} with the parameters identified by flexarm identify from {}:\n",
-                                 printable(problem.source), printable(log_path));
+  // Only an accepted fit is written as identified; any other is a candidate, for inspection.
+  std::string head = r.ok() ? fmt::format("# {} with the parameters identified by flexarm identify from {}:\n",
+                                          printable(problem.source), printable(log_path))
+                            : fmt::format("# NOT IDENTIFIED — status {}: {}\n# The estimates of a fit that failed its "
+                                          "checks, for inspection only: {} with them, from {}:\n",
+                                          to_string(r.status), printable(r.message), printable(problem.source),
+                                          printable(log_path));
   for (size_t i = 0; i < job.keys.size(); ++i)
     head += fmt::format("#   {} = {:.10g} +- {:.3g} (1 sigma, formal)\n", job.keys[i], r.fit.values(static_cast<Eigen::Index>(i)),
                         r.fit.sigma(static_cast<Eigen::Index>(i)));
-  write_file_atomic(d / "identified.problem.yaml", head + to_yaml(identified_problem(problem, job, r)));
+  write_file_atomic(d / greybox_problem_file(r), head + to_yaml(identified_problem(problem, job, r)));
   write_file_atomic(d / "job.yaml",
                     fmt::format("# Resolved options of this run\nlog: {}\nproblem: {}\nestimate: {}\ninputs: [tau1, tau2]\n"
                                 "outputs: {}\nsample_time: {}\nsplit: {}\nsegment_samples: {}\nstarts: {}\nseed: {}\n",

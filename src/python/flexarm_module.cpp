@@ -278,7 +278,8 @@ struct LearnPy {
 struct IdentifyPy {
   std::string status, message;
   std::map<std::string, double> values, sigma, fit_percent;
-  std::string identified_yaml;
+  std::string identified_yaml;  ///< the problem with the estimates of an accepted fit (status ok); else empty
+  std::string candidate_yaml;   ///< the same for a fit that failed its checks (for inspection); else empty
   py::object summary;
 };
 
@@ -567,7 +568,7 @@ IdentifyPy identify_py(const py::object& log, const py::object& problem_obj, con
   for (size_t k = 0; k < job.outputs.size(); ++k)
     r.fit_percent[job.outputs[k]] =
         rep.fit_validation.size() ? rep.fit_validation(static_cast<Eigen::Index>(k)) : NAN;
-  if (rep.fit.values.size()) r.identified_yaml = to_yaml(identified_problem(problem, job, rep));
+  if (rep.fit.values.size()) (rep.ok() ? r.identified_yaml : r.candidate_yaml) = to_yaml(identified_problem(problem, job, rep));
   r.summary = json_object(greybox_summary(problem, job, rep, "(python)").dump());
   return r;
 }
@@ -683,7 +684,8 @@ PYBIND11_MODULE(_flexarm, m) {
       .def_readonly("status", &IdentifyPy::status).def_readonly("message", &IdentifyPy::message)
       .def_readonly("values", &IdentifyPy::values).def_readonly("sigma", &IdentifyPy::sigma)
       .def_readonly("fit_percent", &IdentifyPy::fit_percent)
-      .def_readonly("identified_yaml", &IdentifyPy::identified_yaml).def_readonly("summary", &IdentifyPy::summary);
+      .def_readonly("identified_yaml", &IdentifyPy::identified_yaml).def_readonly("candidate_yaml", &IdentifyPy::candidate_yaml)
+      .def_readonly("summary", &IdentifyPy::summary);
 
   py::class_<TunePy>(m, "Tuning")
       .def_readonly("status", &TunePy::status).def_readonly("best", &TunePy::best).def_readonly("value", &TunePy::value)

@@ -180,7 +180,10 @@ def test_identify_recovers_the_payload_of_a_simulated_record(tmp_path):
                             "start_disagreement", "no_covariance")
     assert abs(ident.values["plant.payload.mass"] - 0.13) < 0.01 * 0.13, (ident.status, ident.message, ident.values)
     assert set(ident.fit_percent) == {"theta1", "theta2", "tip_defl1", "tip_defl2"}
-    assert "plant" in ident.identified_yaml
+    # Only an accepted fit is "identified"; another's estimates are a candidate.
+    kept, empty = (ident.identified_yaml, ident.candidate_yaml) if ident.status == "ok" else \
+        (ident.candidate_yaml, ident.identified_yaml)
+    assert "plant" in kept and empty == ""
     # The same record as a CSV file: the same fit as the CLI's on it.
     csv = tmp_path / "record.csv"
     names = list(log)

@@ -154,4 +154,33 @@ TEST(Experiment, FrfRefusesBadInputByName) {
   EXPECT_NE(r.out.find("status not_measured"), std::string::npos) << r.out;
 }
 
+TEST(Experiment, AGreyBoxFitOfACoarseLogIsACandidateWithItsCauseAndAtTheHoldIdentified) {
+  // The experiment's arm with a 0.4 kg payload, 3 s; logged every 10 ms while the PD changes the torque
+  // every 1 ms, and at the 1 ms hold (the true signals: no sensor noise).
+  const std::string arm = kExperiment + " --set plant.payload.mass=0.4 --set simulation.t_end=3 --set sensors.log=false";
+  const fs::path coarse = scratch("gb_coarse"), fine = scratch("gb_fine");
+  ASSERT_EQ(run("simulate " + arm + " --set simulation.output_period=0.01 --no-plots --out " + coarse.string()).code, 0);
+  ASSERT_EQ(run("simulate " + arm + " --no-plots --out " + fine.string()).code, 0);
+  const std::string fit = " --problem " + kExperiment + " --estimate plant.payload.mass --starts 1 --no-plots --progress none --out ";
+  const fs::path a = scratch("gb_coarse_id");
+  const auto c = run("identify " + (coarse / "pd.csv").string() + fit + a.string());
+  EXPECT_EQ(c.code, 3) << c.out;  // not ok: the fit does not hold, and says why
+  EXPECT_NE(c.out.find("held torque: the log's rows are 0.01 s apart, the problem's control period is 0.001 s"),
+            std::string::npos) << c.out;
+  EXPECT_FALSE(fs::exists(a / "identified.problem.yaml"));
+  const std::string candidate = slurp(a / "candidate.problem.yaml");
+  EXPECT_EQ(candidate.rfind("# NOT IDENTIFIED — status ", 0), 0u) << candidate.substr(0, 200);
+  const auto j = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_NE(j["status"], "ok");
+  EXPECT_EQ(j["problem_file"], "candidate.problem.yaml");
+  // At the hold: the payload recovered, written as identified, no held-torque note.
+  const fs::path b = scratch("gb_fine_id");
+  const auto f = run("identify " + (fine / "pd.csv").string() + fit + b.string());
+  ASSERT_EQ(f.code, 0) << f.out;
+  EXPECT_EQ(f.out.find("held torque"), std::string::npos) << f.out;
+  const auto k = nlohmann::json::parse(slurp(b / "summary.json"));
+  EXPECT_NEAR(k["parameters"]["plant.payload.mass"]["value"].get<double>(), 0.4, 1e-3) << k.dump();
+  EXPECT_TRUE(fs::exists(b / "identified.problem.yaml"));
+}
+
 }  // namespace

@@ -48,6 +48,15 @@ nlohmann::json greybox_summary(const Problem& problem, const GreyBoxJob& job, co
                                const std::string& log_path);
 /// summary.json, validation.csv/.png, identified.problem.yaml (the problem with the estimates, ready
 /// for simulate/tune), job.yaml, versions.json. Returns why the figure is missing.
+/// The file the problem with the estimates is written to: identified.problem.yaml for an accepted fit
+/// (status ok), candidate.problem.yaml (headed NOT IDENTIFIED with the status) for any other.
+std::string greybox_problem_file(const GreyBoxReport& report);
+
+/// A note when the log cannot hold the fit's held-torque assumption: its rows farther apart than the
+/// problem's control period while the torque changes between most rows (a controller's, every hold);
+/// empty otherwise.
+std::string held_torque_note(const Problem& problem, const Mat& u, double dt);
+
 std::string write_greybox_files(const StagedDirectory& dir, const Problem& problem, const GreyBoxJob& job,
                                 const GreyBoxReport& report,
                                 const std::string& log_path, bool plots);
