@@ -50,7 +50,7 @@ controllers:
   # Slotine-Li, eqs. (4)-(7), adapting the payload mass. Table II's "50": lambda = 1 /s and
   # kd = 50 /s (K_D = kd M(q0)), i.e. acceleration-level Kp = Kd = 50.
   adaptive: {lambda: [1, 1], kd: [50, 50], gamma: [50, 0]}
-  # Actor-critic RL, Section IV: Q = R = I, least-squares policy evaluation over 200-sample windows,
+  # Actor-critic RL, Section IV: Q = R = I, least-squares policy evaluation over 100-sample windows,
   # starting from Table II's 4.5 / 5.5, undiscounted (alpha = 0; the paper's gamma = 0.98 per 1 ms
   # sample would be alpha = 20.2 /s).
   rl: {period: 0.01, Q: [1, 1, 1, 1], R: [1, 1], discount_rate: 0.0, evaluation: least_squares, window: 100,

@@ -1,5 +1,7 @@
 // flexarm riccati INPUT | --plant PROBLEM [--linearize-at q] [--method M|all] [--discount V] [--json]
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <iostream>
 #include <optional>
 
@@ -9,7 +11,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/problem_options.hpp"
+#include "flexarm/io/atomic_output.hpp"
 #include "flexarm/io/json.hpp"
+#include "flexarm/io/versions.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/schema/problem.hpp"
 #include "flexarm/schema/problem_setup.hpp"
@@ -25,7 +29,8 @@ struct RiccatiArgs {
   std::vector<double> at;
   std::vector<std::string> sets;
   std::optional<double> discount;  ///< unset: the input's own
-  bool json{false};
+  std::string out;
+  bool json{false}, force{false};
 };
 
 
@@ -95,6 +100,7 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
 }
 
 void run_riccati(const RiccatiArgs& a, int& exit_code) {
+  if (!a.out.empty()) check_output_folder(a.out, a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse);
   if (a.input.empty() == a.plant.empty()) throw InputError("give either an INPUT file or --plant PROBLEM");
   if (a.plant.empty() && (!a.sets.empty() || !a.at.empty())) throw InputError("--set and --q need --plant PROBLEM");
   RiccatiInput in = a.plant.empty() ? load_riccati_input(a.input) : plant_input(a);
@@ -128,7 +134,15 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
     results.push_back(solve_riccati(in.problem, o));
   }
   const auto& first = results.front();
-  if (a.json) {
+  // The closed loop A - B K of the first method's gain (u = -K x).
+  std::vector<std::complex<double>> closed;
+  if (first.K.size() && first.K.cols() == in.problem.A.rows()) {
+    const Eigen::VectorXcd ev = (in.problem.A - in.problem.B * first.K).eigenvalues();
+    closed.assign(ev.data(), ev.data() + ev.size());
+    std::sort(closed.begin(), closed.end(), [](std::complex<double> x, std::complex<double> y) { return x.real() != y.real() ? x.real() > y.real() : x.imag() < y.imag(); });
+  }
+  const bool continuous = in.problem.domain == TimeDomain::kContinuous;
+  {
     nlohmann::json j = to_json(first);
     j["input"] = in.name;
     if (!in.note.empty()) j["weights"] = in.note;
@@ -142,8 +156,20 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
         m["agreement_rel"] = (results[i].X - first.X).norm() / std::max(first.X.norm(), 1e-300);
       j["methods"][methods[i]] = m;
     }
-    std::cout << j.dump(2) << "\n";
-  } else {
+    nlohmann::json ev = nlohmann::json::array();
+    for (const std::complex<double>& z : closed) ev.push_back({z.real(), z.imag()});
+    j["closed_loop_eigenvalues"] = ev;  // of A - B K, [re, im]
+    j["gain_convention"] = "u = -K x";
+    if (!a.out.empty()) {
+      StagedDirectory dir(a.out, a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse);
+      write_file_atomic(dir.path() / "summary.json", j.dump(2) + "\n");
+      write_file_atomic(dir.path() / "versions.json", versions_json());
+      dir.commit();
+      j["results"] = a.out;
+    }
+    if (a.json) std::cout << j.dump(2) << "\n";
+  }
+  if (!a.json) {
     fmt::print("{} ({}, n = {}, m = {})\n", in.name,
                in.problem.domain == TimeDomain::kContinuous ? "continuous" : "discrete", in.problem.A.rows(),
                in.problem.B.cols());
@@ -167,7 +193,22 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
         for (Eigen::Index k = 0; k < first.K.cols(); ++k) row.push_back(first.K(i, k));
         fmt::print("  [{:.10g}]\n", fmt::join(row, ", "));
       }
+      if (first.X.rows() <= 12) {
+        fmt::print("\nX of {}:\n", methods.front());
+        for (Eigen::Index i = 0; i < first.X.rows(); ++i) {
+          std::vector<double> row;
+          for (Eigen::Index k = 0; k < first.X.cols(); ++k) row.push_back(first.X(i, k));
+          fmt::print("  [{:.8g}]\n", fmt::join(row, ", "));
+        }
+      } else {
+        fmt::print("\nX: {} x {} (in --json and --out's summary.json)\n", first.X.rows(), first.X.cols());
+      }
+      fmt::print("\nclosed-loop eigenvalues of A - B K ({}):\n", continuous ? "stable: Re < 0" : "stable: |z| < 1");
+      for (const std::complex<double>& z : closed)
+        fmt::print("  {:+.8g}{:+.8g}i{}\n", z.real(), z.imag(),
+                   continuous ? "" : fmt::format("  |z| = {:.9g}", std::abs(z)));
     }
+    if (!a.out.empty()) fmt::print("results: {}\n", a.out);
   }
   exit_code = first.ok() ? kExitOk : kExitNotOk;
 }
@@ -186,7 +227,8 @@ void add_riccati_command(CLI::App& app, int& exit_code) {
   add_set_option(sub, a->sets, "the --plant problem");
   sub->add_option("--method", a->method, "auto | schur | qz | newton | ipopt-p | ipopt-gain | all");
   sub->add_option("--discount", a->discount, "continuous: rate alpha [1/s]; discrete: factor gamma");
-  add_output_options(sub, {.json = &a->json});
+  add_output_options(sub, {.out = &a->out, .force = &a->force, .json = &a->json, .no_plots = nullptr,
+                          .default_out = "none: without --out nothing is written"});
   sub->callback([a, &exit_code] { run_riccati(*a, exit_code); });
 }
 

@@ -1,5 +1,7 @@
 // flexarm simulate PROBLEM [...] and flexarm run [PROBLEM]: simulations written to a run directory.
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -8,6 +10,7 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/problem_options.hpp"
@@ -32,7 +35,7 @@ struct SimArgs {
   std::vector<std::string> sets;
   double t_end{0.0};
   long seed{-1};
-  bool no_plots{false}, force{false};
+  bool no_plots{false}, force{false}, json{false};
 };
 
 int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
@@ -67,6 +70,23 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
     plot_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   dir.commit();
+  bool ok = true;
+  for (const auto& r : runs) ok = ok && r.result.ok();
+  if (a.json) {  // the run's summary.json, with where it is
+    nlohmann::json j = nlohmann::json::parse(summary_json(p, runs, rep.wall_time_s));
+    j["results"] = dir.final_path().string();
+    if (a.no_plots || !plot_note.empty()) {
+      j["figures"] = a.no_plots ? "skipped (--no-plots)" : plot_note;
+    } else {
+      std::vector<std::string> figures;
+      for (const auto& e : std::filesystem::directory_iterator(dir.final_path() / "plots"))
+        if (e.path().extension() == ".png") figures.push_back("plots/" + e.path().filename().string());
+      std::sort(figures.begin(), figures.end());
+      j["figures"] = figures;
+    }
+    std::cout << j.dump(2) << "\n";
+    return ok ? kExitOk : kExitNotOk;
+  }
 
   fmt::print("{} {}: {} controller(s), t = 0..{} s at {} s hold", main_job ? "run" : "simulate", printable(p.name),
              runs.size(), p.simulation.t_end, p.simulation.control_period);
@@ -76,13 +96,11 @@ int execute(const SimArgs& a, const std::string& problem_path, bool main_job) {
   if (p.sensors.log)
     fmt::print("\nlogged readings: {}", fmt::join(measurement_columns(make_sensor_model(ArmModel(p.plant), p.sensors)), ", "));
   fmt::print("\n\n{}\n", comparison_table(runs));
-  bool ok = true;
   for (const auto& r : runs) {
     const auto& s = r.result.stats;
     fmt::print("  {:<10} {}: {} steps, {} RHS (+{} for Jacobians), {} Jacobians, {} restarts; {:.3f} s{}\n", r.name,
                integrator_name(p.simulation), s.steps, s.rhs_evals, s.rhs_evals_jacobian, s.jac_evals, s.reinits, r.result.wall_time_s,
                r.result.ok() ? "" : "  [" + std::string(to_string(r.result.status)) + ": " + r.result.message + "]");
-    ok = ok && r.result.ok();
     for (const auto& w : r.warnings) fmt::print("  {:<10} warning: {}\n", r.name, w);
   }
   fmt::print("  simulations {:.3f} s wall ({} in parallel), plots {:.3f} s{}\n", rep.wall_time_s, rep.workers, plot_wall,
@@ -105,7 +123,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
       ->delimiter(',');
   add_set_option(sim, sa->sets);
   sim->add_option("--t-end", sa->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  add_output_options(sim, {.out = &sa->out, .force = &sa->force, .no_plots = &sa->no_plots});
+  add_output_options(sim, {.out = &sa->out, .force = &sa->force, .json = &sa->json, .no_plots = &sa->no_plots});
   sim->add_option("--seed", sa->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   sim->callback([sa, &exit_code] { exit_code = execute(*sa, sa->problem, false); });
 
@@ -115,7 +133,7 @@ void add_simulate_command(CLI::App& app, int& exit_code, const std::string& argv
   run->add_option("problem", ra->problem, "Problem YAML file (default problems/paper.yaml)");
   add_set_option(run, ra->sets);
   run->add_option("--t-end", ra->t_end, "Override simulation.t_end [s]")->check(CLI::PositiveNumber);
-  add_output_options(run, {.out = &ra->out, .force = &ra->force, .no_plots = &ra->no_plots});
+  add_output_options(run, {.out = &ra->out, .force = &ra->force, .json = &ra->json, .no_plots = &ra->no_plots});
   run->add_option("--seed", ra->seed, "Override the problem's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   run->callback([ra, &exit_code, argv0] {
     exit_code = execute(*ra, ra->problem.empty() ? default_problem_path(argv0) : ra->problem, true);

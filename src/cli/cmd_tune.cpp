@@ -41,7 +41,7 @@ struct TuneArgs {
   double max_time{-1.0};
   unsigned threads{0};
   long seed{-1};
-  bool json{false}, no_plots{false};
+  bool json{false}, no_plots{false}, force{false};
 };
 
 struct MergeArgs {
@@ -150,9 +150,9 @@ int execute_tune(const TuneArgs& a) {
   info.threads = resolve_threads(a.threads);
   if (!a.resume.empty()) {
     if (!a.job.empty() || !a.shard.empty() || a.seed >= 0 || !a.out.empty() || !a.problem.empty() || !a.sets.empty() ||
-        a.max_evaluations > 0 || a.max_time >= 0)
-      throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed, --out, --problem, "
-                       "--set, --max-evaluations or --max-time");
+        a.max_evaluations > 0 || a.max_time >= 0 || a.force)
+      throw InputError("--resume DIR continues a run as it was started: give no JOB, --shard, --seed, --out, --force, "
+                       "--problem, --set, --max-evaluations or --max-time");
     const fs::path dir = output_path(a.resume, "--resume");
     if (!fs::is_regular_file(dir / "job.yaml") || !fs::is_regular_file(dir / "journal.jsonl"))
       throw InputError(fmt::format("--resume {}: not a flexarm tune run directory (no job.yaml and journal.jsonl)",
@@ -200,11 +200,17 @@ int execute_tune(const TuneArgs& a) {
     dir = new_run_path("results", name);
   } else if (fs::exists(dir) && !fs::is_directory(dir)) {
     throw InputError(fmt::format("--out {}: exists and is not a folder; give a folder that does not exist", dir.string()));
-  } else if (fs::exists(dir) && !fs::is_empty(dir)) {
-    throw InputError(fmt::format("--out {}: exists and is not empty (continue a run with --resume {})", dir.string(),
-                                 dir.string()));
+  } else if (fs::exists(dir) && !fs::is_empty(dir) && !a.force) {
+    throw InputError(fmt::format("--out {}: exists and is not empty (continue a run with --resume {}, or replace it "
+                                 "with --force)",
+                                 dir.string(), dir.string()));
   }
   const OutputLock lock(dir);  // held until the run ends: one writer per run directory
+  if (a.force && fs::exists(dir)) {  // under the lock: no other run is writing it
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir)) fs::remove_all(e.path(), ec);
+    if (ec) throw OutputError(fmt::format("--out {}: could not empty it for --force: {}", dir.string(), ec.message()));
+  }
   return run_in(job, dir, info, {}, a);
 }
 
@@ -292,7 +298,7 @@ void add_tune_command(CLI::App& app, int& exit_code) {
       ->check(decimal_integer(1, 1000000000));
   t->add_option("--max-time", a->max_time, "Wall-time budget per start [s] (replaces search.max_time_s; 0: none)")
       ->check(CLI::NonNegativeNumber);
-  add_output_options(t, {.out = &a->out, .json = &a->json, .no_plots = &a->no_plots});
+  add_output_options(t, {.out = &a->out, .force = &a->force, .json = &a->json, .no_plots = &a->no_plots});
   t->add_option("--threads", a->threads, "Scenarios simulated at once (default: the machine's cores)")->check(decimal_integer(0, 1024));
   t->add_option("--seed", a->seed, "Override the job's seed")->check(decimal_integer(0, std::numeric_limits<long>::max()));
   t->add_option("--shard", a->shard, "Run only the starts s = i, i+N, ... (i/N, 0 <= i < N); combine with flexarm merge");

@@ -22,7 +22,7 @@ void add_set_option(CLI::App* sub, std::vector<std::string>& sets, const std::st
 }
 
 void add_output_options(CLI::App* sub, const OutputFlags& f) {
-  if (f.out) add_out_option(sub, *f.out, "Run directory (default " + f.default_out + ")");
+  if (f.out) add_out_option(sub, *f.out, f.default_out.rfind("none", 0) == 0 ? "Write summary.json and versions.json here (" + f.default_out + ")" : "Run directory (default " + f.default_out + ")");
   if (f.force) sub->add_flag("--force", *f.force, "Replace --out if it exists and is not empty (its contents are deleted)");
   if (f.json) sub->add_flag("--json", *f.json, "Print the summary as one JSON object on stdout instead of the text");
   if (f.no_plots) sub->add_flag("--no-plots", *f.no_plots, "Do not draw " + f.figures);

@@ -617,6 +617,24 @@ YAML::Node plant_node(const ArmParams& a) {
 
 }  // namespace
 
+/// Every number of the tree in its shortest form that reads back to the same double (0.119, not the
+/// 17 digits 0.11899999999999999 yaml-cpp writes); strings (the name) are left as they are.
+void shortest_numbers(YAML::Node node) {
+  if (node.IsMap()) {
+    for (auto it = node.begin(); it != node.end(); ++it)
+      if (it->first.as<std::string>() != "name") shortest_numbers(it->second);
+  } else if (node.IsSequence()) {
+    for (auto it = node.begin(); it != node.end(); ++it) shortest_numbers(*it);
+  } else if (node.IsScalar()) {
+    const std::string& text = node.Scalar();
+    if (text.find_first_of(".eE") == std::string::npos) return;  // integers and words stay
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() + text.size() || !std::isfinite(v)) return;
+    node = fmt::format("{}", v);
+  }
+}
+
 std::string to_yaml(const Problem& p) {
   YAML::Node root;
   root["name"] = p.name;
@@ -715,6 +733,7 @@ std::string to_yaml(const Problem& p) {
     root["lqr"]["Q"] = rows(p.lqr_Q);
     root["lqr"]["R"] = rows(p.lqr_R);
   }
+  shortest_numbers(root);
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << root;

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -181,6 +182,51 @@ TEST(Experiment, AGreyBoxFitOfACoarseLogIsACandidateWithItsCauseAndAtTheHoldIden
   const auto k = nlohmann::json::parse(slurp(b / "summary.json"));
   EXPECT_NEAR(k["parameters"]["plant.payload.mass"]["value"].get<double>(), 0.4, 1e-3) << k.dump();
   EXPECT_TRUE(fs::exists(b / "identified.problem.yaml"));
+}
+
+TEST(Bench, TheConventionsEveryCommandShares) {
+  // simulate and run print their summary with --json, the results folder and the figures in it.
+  const fs::path sim = scratch("bench_sim");
+  auto r = run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 1 --json --out " + sim.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["results"], sim.string());
+  ASSERT_TRUE(j["figures"].is_array()) << j["figures"];
+  for (const auto& f : j["figures"]) EXPECT_TRUE(fs::exists(sim / f.get<std::string>())) << f;
+  // The resolved problem writes each number in its shortest exact form (0.119, not 0.11899999999999999).
+  const fs::path set = scratch("bench_set");
+  ASSERT_EQ(run("simulate " + kSource + "/problems/paper.yaml --controller pd --t-end 0.1 --set plant.payload.mass=0.119 "
+                "--no-plots --out " + set.string()).code, 0);
+  const std::string resolved = slurp(set / "problem.resolved.yaml");
+  EXPECT_NE(resolved.find("mass: 0.119\n"), std::string::npos);
+  EXPECT_EQ(resolved.find("0.11899999999999999"), std::string::npos);
+  EXPECT_NE(resolved.find("t_end: 0.1\n"), std::string::npos);
+  // riccati: u = -K x, X and the closed-loop eigenvalues in the text, --out writes the summary.
+  const fs::path ric = scratch("bench_riccati");
+  r = run("riccati --plant " + kSource + "/problems/paper.yaml --out " + ric.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("K (u = -K x)"), std::string::npos);
+  EXPECT_NE(r.out.find("X of auto:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("closed-loop eigenvalues of A - B K (stable: Re < 0):"), std::string::npos) << r.out;
+  const auto rj = nlohmann::json::parse(slurp(ric / "summary.json"));
+  ASSERT_EQ(rj["closed_loop_eigenvalues"].size(), 12u);
+  for (const auto& z : rj["closed_loop_eigenvalues"]) EXPECT_LT(z[0].get<double>(), 0.0);
+  EXPECT_TRUE(fs::exists(ric / "versions.json"));
+  EXPECT_EQ(run("riccati --plant " + kSource + "/problems/paper.yaml --out " + ric.string()).code, 2);  // not empty
+  // tune --force replaces a non-empty --out (without it: refused, pointing at --resume and --force).
+  const fs::path tune = scratch("bench_tune");
+  fs::create_directories(tune);
+  std::ofstream(tune / "stale.txt") << "old";
+  const std::string job = "tune " + kSource + "/problems/tune/paper_move_pd.yaml --max-evaluations 2 --progress none --no-plots --out " +
+                          tune.string();
+  r = run(job);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("or replace it with --force"), std::string::npos) << r.out;
+  r = run(job + " --force");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_FALSE(fs::exists(tune / "stale.txt"));
+  EXPECT_TRUE(fs::exists(tune / "journal.jsonl"));
 }
 
 }  // namespace
