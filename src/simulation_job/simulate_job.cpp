@@ -10,6 +10,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/control/sensors.hpp"
 #include "flexarm/core/parallel.hpp"
+#include "flexarm/simulation/sampled_loop.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/schema/controller_registry.hpp"
 #include "flexarm/schema/problem_setup.hpp"
@@ -88,6 +89,20 @@ SimulateReport run_simulations(const Problem& problem, const SimulateOptions& o)
   auto one = [&](size_t i) {
     ControllerRun& run = rep.runs[i];
     run.name = names[i];
+    // The loop linearised at the reference's start, before the run (sampled_loop resets the controller):
+    // a controller whose linear loop is unstable is said so beside its `ok`.
+    if (!o.torque && names[i] != "none") {
+      const Mat closed = sampled_loop(model, setup, *controllers[i]).closed();
+      const double rho = closed.allFinite() ? closed.eigenvalues().cwiseAbs().maxCoeff() : INFINITY;
+      if (!(rho < 1.0)) {
+        run.warnings.push_back(fmt::format(
+            "its sampled loop linearised at the reference's start has spectral radius {:.9g} (> 1){}: a mode of the "
+            "linear loop grows (flexarm linearize --controller {} shows which); the nonlinear run may hide it over t_end",
+            rho, rho > 1.0 && std::isfinite(rho) ? fmt::format(", by a factor e every {:.3g} s", p.simulation.control_period / std::log(rho)) : std::string(),
+            names[i]));
+        run.notes.push_back("linear loop unstable");
+      }
+    }
     run.result = simulate(model, setup, *controllers[i]);
     run.metrics = compute_metrics(run.result.log, setup.payload, p.settling_band_rad, run.result.saturated_samples,
                                   p.simulation.control_period, setup.trajectory->move());

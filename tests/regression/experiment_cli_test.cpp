@@ -229,4 +229,21 @@ TEST(Bench, TheConventionsEveryCommandShares) {
   EXPECT_TRUE(fs::exists(tune / "journal.jsonl"));
 }
 
+TEST(Bench, TheRunTableNotesALinearLoopThatIsUnstable) {
+  // Computed torque on the paper's undamped arm: its sampled loop has a 1.29 Hz flexible mode at -0.03 %
+  // damping (the ZOH's delay against an undamped mode). 0.1 % of modal damping makes it stable.
+  const std::string base = "run " + kSource + "/problems/paper.yaml --set run.controllers=[ct_pid,pd] --t-end 1 --no-plots";
+  const fs::path a = scratch("notes_undamped"), b = scratch("notes_damped");
+  auto r = run(base + " --out " + a.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto j = nlohmann::json::parse(slurp(a / "summary.json"));
+  EXPECT_EQ(j["controllers"]["ct_pid"]["notes"], nlohmann::json::array({"linear loop unstable"})) << r.out;
+  EXPECT_NE(r.out.find("spectral radius 1.0000023"), std::string::npos) << r.out;
+  EXPECT_TRUE(j["controllers"]["pd"]["notes"].empty());
+  r = run(base + " --set plant.damping.modal_zeta=0.001 --out " + b.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  j = nlohmann::json::parse(slurp(b / "summary.json"));
+  EXPECT_TRUE(j["controllers"]["ct_pid"]["notes"].empty()) << r.out;
+}
+
 }  // namespace
