@@ -27,6 +27,17 @@ simulation: {t_end: 30.0, control_period: 0.001, rtol: 1.0e-6, atol: 1.0e-9, met
 trajectory: {type: sine, amplitude_deg: [0, 0], omega: [0.05, 0.05]}   # regulation at rest
 controllers:
   pd: {kp: [8.0, 0.5], kd: [3.0, 0.2]}
+  # A compensator of the user's own on the readings (not in the run list): controllers.pd's gains as a PD
+  # on the encoders with the derivative filtered, u = kp e + kd (e - xi) / tau, xi+ = a xi + (1 - a) e,
+  # tau = 0.1 s, a = exp(-T / tau) = 0.9900498337491681 (e = theta_ref - encoder reading): the PD a rig
+  # without rate sensors runs. `flexarm linearize problems/experiment.yaml --controller statespace`
+  # (on the paper's undamped arm the filter's lag destabilises the 38.5 and 52.3 Hz modes: 1 % damping holds them).
+  statespace:
+    measurements: [encoder1, encoder2]
+    A: [[0.9900498337491681, 0], [0, 0.9900498337491681]]
+    B: [[0.009950166250831893, 0], [0, 0.009950166250831893]]
+    C: [[-30, 0], [0, -2]]
+    D: [[38, 0], [0, 2.5]]
 # A maximum-length PRBS of 1023 clocks of 10 ms (10.23 s; its power falls to half at 44 Hz and to 0 at
 # 100 Hz), 11 % of each joint's torque limit: a joint-1 motion of ~0.01 rad rms, a few tens of encoder
 # counts (a PRBS ten times smaller moves it by less than one count). Joint 2 runs the sequence half a

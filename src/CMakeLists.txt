@@ -52,6 +52,7 @@ flexarm_area(learning
 flexarm_area(control
   SOURCES control/joint_pd.cpp control/computed_torque.cpp control/slotine_li.cpp
           control/actor_critic.cpp control/arm_lqr.cpp control/sensors.cpp control/state_estimator.cpp
+          control/statespace_controller.cpp
           control/modal_lqr.cpp control/modal_rl.cpp control/payload_estimator.cpp control/error_dynamics.cpp
   PUBLIC flexarm_simulation flexarm_learning)
 
@@ -88,7 +89,7 @@ target_compile_definitions(flexarm_io PRIVATE
 
 flexarm_area(schema  # the problem file: schema, keys, setup, the controller registry, a run's outputs
   SOURCES schema/problem.cpp schema/problem_keys.cpp schema/problem_setup.cpp schema/run_output.cpp
-          schema/run_plots.cpp schema/controller_registry.cpp schema/controllers/pd.cpp schema/controllers/ct_pid.cpp
+          schema/run_plots.cpp schema/controller_registry.cpp schema/controllers/pd.cpp schema/controllers/statespace.cpp schema/controllers/ct_pid.cpp
           schema/controllers/adaptive.cpp schema/controllers/rl.cpp schema/controllers/lqr.cpp
           schema/controllers/rl_modal.cpp
   PRIVATE_HEADERS schema/controller_support.hpp

@@ -39,6 +39,7 @@ flexarm_test(bad_input_test LABEL unit LINKS flexarm::learning_job flexarm::ricc
 flexarm_test(analysis_test LABEL unit LINKS flexarm::analysis flexarm::schema SOURCES unit/analysis_test.cpp)
 flexarm_test(linearize_job_test LABEL unit LINKS flexarm::linearize_job SOURCES unit/linearize_job_test.cpp)
 flexarm_test(experiment_test LABEL unit LINKS flexarm::analysis flexarm::simulation SOURCES unit/experiment_test.cpp)
+flexarm_test(statespace_test LABEL unit LINKS flexarm::linearize_job SOURCES unit/statespace_test.cpp)
 flexarm_test(script_string_test LABEL unit LINKS flexarm::io SOURCES unit/script_string_test.cpp)
 flexarm_test(output_test LABEL unit LINKS flexarm::io SOURCES unit/output_test.cpp)
 flexarm_test(learning_test LABEL unit LINKS flexarm::learning SOURCES unit/learning_test.cpp)

@@ -68,6 +68,7 @@ bool StateEstimator::set_model(const Mat& Ad, const Mat& Bd) {
 
 void StateEstimator::reset() {
   rng_.seed(seed_);
+  normal_.reset();  // its cached second draw belongs to the old sequence
   xprior_ = Vec::Zero(x_lin_.size());  // the arm starts at rest at the expansion point
   xhat_ = x_lin_;
 }

@@ -239,8 +239,8 @@ nlohmann::json loops_json(const std::vector<BrokenLoop>& loops) {
 
 std::string linearised_how(const LinearizeReport& r) {
   return r.compensator_states > 0
-             ? fmt::format("the controller's exact compensator from its readings ({}), {} states: the Kalman filter "
-                           "and the gain in force at reset (simulation/sampled_loop.hpp)",
+             ? fmt::format("the controller's exact compensator from its readings ({}), {} states (the Kalman filter "
+                           "with the gain in force at reset, or a statespace law; simulation/sampled_loop.hpp)",
                            fmt::join(r.loop->compensator->names, ", "), r.compensator_states)
              : "torque map by central differences from the reset state: integral, adaptation, learning states frozen "
                "(simulation/sampled_loop.hpp)";
@@ -451,7 +451,7 @@ std::string linearize_table(const Problem& p, const LinearizeReport& r) {
   }
   if (r.loop) {
     s += fmt::format("\n{} linearised ({}), sampled at {} s: spectral radius {:.9g} ({})\n", r.controller,
-                     r.compensator_states > 0 ? fmt::format("through its Kalman filter: a {}-state compensator from {}",
+                     r.compensator_states > 0 ? fmt::format("its exact compensator: {} states, from the readings {}",
                                                             r.compensator_states, fmt::join(r.loop->compensator->names, ", "))
                                               : std::string("Kc, states frozen"),
                      r.T, r.spectral_radius, r.ok() ? "stable" : "UNSTABLE");

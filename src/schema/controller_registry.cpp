@@ -6,8 +6,8 @@ namespace flexarm {
 
 const std::vector<ControllerKind>& controller_kinds() {
   using namespace io::detail;
-  static const std::vector<ControllerKind> kinds{ct_pid_kind(), adaptive_kind(), rl_kind(),
-                                                 lqr_kind(),    rl_modal_kind(), pd_kind()};
+  static const std::vector<ControllerKind> kinds{ct_pid_kind(), adaptive_kind(), rl_kind(),       lqr_kind(),
+                                                 rl_modal_kind(), pd_kind(),     statespace_kind()};
   return kinds;
 }
 

@@ -77,5 +77,6 @@ ControllerKind adaptive_kind();
 ControllerKind rl_kind();
 ControllerKind lqr_kind();
 ControllerKind rl_modal_kind();
+ControllerKind statespace_kind();
 
 }  // namespace flexarm::io::detail

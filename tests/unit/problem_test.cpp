@@ -295,18 +295,25 @@ TEST(ControllerRegistry, EveryKindReadsBackWhatItWritesAndBuildsTheControllerOfI
   const std::string once = to_yaml(p);
   auto body = [](const std::string& yaml) { return yaml.substr(yaml.find("\nname:")); };  // past the # header
   EXPECT_EQ(body(to_yaml(load_problem_text(once, "resolved paper.yaml"))), body(once));
+  // The one kind that needs sensor readings is defined by the experiment (encoders, strain gauges).
+  const Problem experiment = load_problem(kSource + "/problems/experiment.yaml");
+  const ArmModel e_model(experiment.plant);
+  const std::string e_once = to_yaml(experiment);
+  EXPECT_EQ(body(to_yaml(load_problem_text(e_once, "resolved experiment.yaml"))), body(e_once));
   std::set<std::string> names;
   for (const auto& k : controller_kinds()) {
     SCOPED_TRACE(k.name);
+    const bool paper = std::string(k.name) != "statespace";
+    const Problem& q = paper ? p : experiment;
     EXPECT_TRUE(names.insert(k.name).second) << "twice";
-    EXPECT_TRUE(p.controllers.defines(k.name));
-    EXPECT_NE(once.find(std::string("  ") + k.name + ":"), std::string::npos);
+    EXPECT_TRUE(q.controllers.defines(k.name));
+    EXPECT_NE((paper ? once : e_once).find(std::string("  ") + k.name + ":"), std::string::npos);
     EXPECT_EQ(find_controller_kind(k.name), &k);
-    EXPECT_EQ(make_controller(k.name, p, model)->name(), k.name);
+    EXPECT_EQ(make_controller(k.name, q, paper ? model : e_model)->name(), k.name);
     EXPECT_NE(controller_kind_names(" | ").find(k.name), std::string::npos);
     EXPECT_EQ(controller_kind_names(", ", true).find(k.name) != std::string::npos, k.tunable);
   }
-  EXPECT_EQ(names.size(), 6u);
+  EXPECT_EQ(names.size(), 7u);
   EXPECT_EQ(find_controller_kind("none"), nullptr);
   EXPECT_EQ(p.controllers.defined().front(), controller_kinds().front().name);
   // a name that is no kind is refused where it is read, naming the kinds

@@ -76,6 +76,15 @@ struct RlModalSpec {
   std::array<double, 2> probing_weights{1.0, 1.0};  ///< per joint, multiplying probing
   double probing_frequency_hz{0.0};               ///< > 0: a sinusoidal probe at this frequency
 };
+/// A user's discrete compensator on sensor readings (control/statespace_controller.hpp).
+struct StateSpaceSpec {
+  std::vector<std::string> measurements;  ///< of the `sensors` (encoder1, strain2, ...); empty: all of them
+  Mat A, B, C, D;                          ///< on the error e = y_ref − y; A, B, C may be empty (a static law)
+  struct Notch {
+    double frequency_hz{0.0}, damping{0.1};
+  };
+  std::vector<Notch> notches;              ///< on each torque, in order
+};
 /// The controllers a job defines; `run` lists which `flexarm run` compares (in that order).
 struct ControllersSpec {
   std::set<std::string> given;  ///< the kinds defined under `controllers:` (schema/controller_registry.hpp)
@@ -85,6 +94,7 @@ struct ControllersSpec {
   RlSpec rl;
   LqrSpec lqr;
   RlModalSpec rl_modal;
+  StateSpaceSpec statespace;
   std::vector<std::string> run;  ///< names among pd, ct_pid, adaptive, rl, lqr, rl_modal, none
   /// Whether `name` is defined (none always is).
   bool defines(const std::string& name) const;
