@@ -42,14 +42,7 @@ void run_frf_command(FrfArgs a, int& exit_code) {
   nlohmann::json j = write_frf_files(dir, r, p ? &*p : nullptr, !a.no_plots);
   dir.commit();
   exit_code = r.ok() ? kExitOk : kExitNotOk;
-  if (a.json) {
-    j["results"] = out_path.string();
-    std::cout << j.dump(2) << "\n";
-    return;
-  }
-  std::cout << frf_summary_text(r);
-  if (!a.no_plots && !j["figures"].is_array()) fmt::print("figures: {}\n", j["figures"].get<std::string>());
-  fmt::print("results: {}\n", out_path.string());
+  print_outcome(j, a.json ? std::string() : frf_summary_text(r), out_path, a.json, a.no_plots);
 }
 
 }  // namespace

@@ -37,14 +37,7 @@ void run_linearize(const LinearizeArgs& a, int& exit_code) {
   nlohmann::json j = write_linearize_files(dir, p, r, !a.no_plots);
   dir.commit();
   exit_code = r.ok() ? kExitOk : kExitNotOk;
-  if (a.json) {
-    j["results"] = out_path.string();
-    std::cout << j.dump(2) << "\n";
-    return;
-  }
-  std::cout << linearize_table(p, r);
-  if (!a.no_plots && !j["figures"].is_array()) fmt::print("figures: {}\n", j["figures"].get<std::string>());
-  fmt::print("results: {}\n", out_path.string());
+  print_outcome(j, a.json ? std::string() : linearize_table(p, r), out_path, a.json, a.no_plots);
 }
 
 }  // namespace

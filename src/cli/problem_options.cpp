@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
 
 #include <fmt/format.h>
 
@@ -79,6 +80,19 @@ Vec configuration_arg(const std::vector<double>& q, int nq, const char* flag) {
   } catch (const OptionError& e) {
     throw InputError(e.message_with("--"));
   }
+}
+
+void print_outcome(nlohmann::json j, const std::string& text, const std::filesystem::path& results, bool json,
+                   bool no_plots) {
+  if (json) {
+    j["results"] = results.string();
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::cout << text;
+  if (!no_plots && j.contains("figures") && j["figures"].is_string())
+    fmt::print("figures: {}\n", j["figures"].get<std::string>());
+  fmt::print("results: {}\n", results.string());
 }
 
 }  // namespace flexarm::cli

@@ -2,10 +2,12 @@
 // The options every subcommand that reads a problem shares: --set KEY=VALUE (schema/problem_keys.hpp) and
 // --q, the configuration (model: where B, h are evaluated; simulate: the initial q; riccati --plant and
 // linearize: the linearisation point).
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "flexarm/core/types.hpp"
 #include "flexarm/schema/problem.hpp"
@@ -32,6 +34,11 @@ struct OutputFlags {
   std::string figures{"the figures"};
 };
 void add_output_options(CLI::App* sub, const OutputFlags& flags);
+
+/// A job's outcome on stdout: with --json its summary with "results" (the folder), else its text, why a
+/// figure is missing (a summary whose "figures" is a string) and the folder.
+void print_outcome(nlohmann::json summary, const std::string& text, const std::filesystem::path& results, bool json,
+                   bool no_plots);
 
 /// A validator for the items of a comma-separated list of names (--estimate, --inputs, --outputs, ...):
 /// each non-empty and not an option (`--estimate ,` or `--estimate --json` is an error, not a name).
