@@ -63,11 +63,21 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
   const int p = static_cast<int>(outputs.size());
   std::string s = fmt::format(
       "set terminal pngcairo noenhanced size 1200,{} font 'Sans,9'\nset output 'validation.png'\n"
-      "set datafile separator ','\nset grid\nset key top right\nset multiplot layout {},2 title {}\n",
+      "set datafile separator ','\nset grid\nset key outside right top\nset multiplot layout {},2 title {}\n",
       300 * p, p, script_string(fmt::format("Validation ({}): measured vs simulated, and the residual", title)));
+  // The unit of an arm signal (a DaISy or other column: its own, unknown here).
+  auto unit = [](const std::string& o) -> std::string {
+    const std::string b = o.rfind("meas_", 0) == 0 ? o.substr(5) : o;
+    if (b.rfind("dtheta", 0) == 0) return "rad/s";
+    if (b.rfind("theta", 0) == 0) return "rad";
+    if (b.rfind("tip", 0) == 0) return "m";
+    if (b.rfind("strain", 0) == 0) return "1/m";
+    return "the log's unit";
+  };
   for (int i = 0; i < p; ++i) {
     const int c = 2 + 2 * i;
     const std::string& o = outputs[static_cast<size_t>(i)];
+    s += fmt::format("set ylabel {}\n", script_string(o + " [" + unit(o) + "]"));
     s += fmt::format(
         "set title {0}\nset xlabel '{1}'\nplot '../validation.csv' every ::1 using 1:{2} with lines lw 1.5 title "
         "'measured', '' every ::1 using 1:{3} with lines lw 1.2 dt 2 title 'simulated'\n"

@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 
 struct Series {
   std::string file, column, title;
+  std::string style{"lw 1.5"};  ///< after `with lines`
 };
 
 /// The columns of each drawing table by its file: the scripts name columns by number, since gnuplot
@@ -38,8 +39,8 @@ std::string plot_cmd(const std::vector<Series>& s, const TableColumns& tables) {
   };
   std::string out = "plot ";
   for (size_t i = 0; i < s.size(); ++i)
-    out += fmt::format("{}{} using {}:{} with lines lw 1.5 title {}", i ? ", " : "", script_string(s[i].file),
-                       number(s[i], "t"), number(s[i], s[i].column), script_string(s[i].title));
+    out += fmt::format("{}{} using {}:{} with lines {} title {}", i ? ", " : "", script_string(s[i].file),
+                       number(s[i], "t"), number(s[i], s[i].column), s[i].style, script_string(s[i].title));
   return out + "\n";
 }
 
@@ -113,7 +114,8 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     add(r.name, s);
     if (has(r, "mass_hat")) {
       add(r.name + "_estimate", gnuplot_header(png(r.name + "_estimate"), 900, 450) +
-                                     "set title 'adaptive payload-mass estimate [kg]'\nset xlabel 't [s]'\n" +
+                                     "set title 'adaptive payload-mass estimate'\nset xlabel 't [s]'\nset ylabel 'tip mass [kg]'\n"
+                                     "set key outside right\n" +
                                      plot({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
     }
     if (has(r, "rl_k_err")) {
@@ -123,15 +125,19 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       const std::string title =
           r.name + ": scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)";
       add(r.name + "_convergence", gnuplot_header(png(r.name + "_convergence"), 900, 450) + "set title " +
-                                        script_string(title) + "\nset xlabel 't [s]'\nset logscale y\nset format y '%.0e'\n" + marks +
+                                        script_string(title) + "\nset xlabel 't [s]'\nset ylabel 'relative error [-]'\nset key outside right\n"
+                                        "set logscale y\nset format y '%.0e'\n" + marks +
                                         plot({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
                                         "unset logscale y\nset format y\nunset arrow\n");
     }
     if (has(r, "rl_kp1")) {
+      // Joint 2 dashed and thinner over joint 1: with equal gains (Table II's 4.5 / 5.5 on both joints)
+      // the two lines coincide, and both stay visible.
       add(r.name + "_gains", gnuplot_header(png(r.name + "_gains"), 900, 450) +
-                                  "set title 'RL policy gains u = -K x'\nset xlabel 't [s]'\n" +
-                                  plot({{f, "rl_kp1", "K_p1"}, {f, "rl_kp2", "K_p2"}, {f, "rl_kd1", "K_d1"},
-                                            {f, "rl_kd2", "K_d2"}}));
+                                  "set title 'RL policy gains u = -K x (joint 2 dashed: it lies on joint 1 where they are equal)'\n"
+                                  "set xlabel 't [s]'\nset ylabel 'gain [1/s^2, 1/s]'\nset key outside right\n" +
+                                  plot({{f, "rl_kp1", "K_p1", "lw 3"}, {f, "rl_kp2", "K_p2", "lw 1.5 dt 2"},
+                                        {f, "rl_kd1", "K_d1", "lw 3"}, {f, "rl_kd2", "K_d2", "lw 1.5 dt 2"}}));
     }
   }
   if (!runs.empty()) {
@@ -139,12 +145,17 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     add("payload", gnuplot_header(png("payload"), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
                        plot({{f0, "payload", "tip mass"}}));
-    for (const char* q : {"e1", "e2", "tip_defl1", "tip_defl2", "tau1", "tau2"}) {
+    const std::vector<std::pair<const char*, const char*>> overlays = {
+        {"e1", "joint 1 error e1 [rad]"}, {"e2", "joint 2 error e2 [rad]"},   {"tip_defl1", "link 1 tip deflection [m]"},
+        {"tip_defl2", "link 2 tip deflection [m]"}, {"tau1", "joint 1 torque [N m]"}, {"tau2", "joint 2 torque [N m]"}};
+    for (const auto& [q, label] : overlays) {
       std::vector<Series> s;
       for (const auto& r : runs) s.push_back({data(r.name), q, r.name});
-      add(std::string("overlay_") + q, gnuplot_header(png(std::string("overlay_") + q), 1000, 450) +
-                                           fmt::format("set title {}\nset xlabel 't [s]'\n", script_string(std::string(q) + ": all controllers")) +
-                                           plot(s));
+      add(std::string("overlay_") + q,
+          gnuplot_header(png(std::string("overlay_") + q), 1100, 450) +
+              fmt::format("set title {}\nset xlabel 't [s]'\nset ylabel {}\nset key outside right\n",
+                          script_string(std::string(label) + ": all controllers"), script_string(label)) +
+              plot(s));
     }
   }
   for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(dir.path() / data(runs[i].name), to_csv(tables[i]));

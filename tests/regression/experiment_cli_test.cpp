@@ -240,6 +240,13 @@ TEST(Bench, TheRunTableNotesALinearLoopThatIsUnstable) {
   EXPECT_EQ(j["controllers"]["ct_pid"]["notes"], nlohmann::json::array({"linear loop unstable"})) << r.out;
   EXPECT_NE(r.out.find("spectral radius 1.0000023"), std::string::npos) << r.out;
   EXPECT_TRUE(j["controllers"]["pd"]["notes"].empty());
+  // The adaptive law's payload estimate does not follow the pick-up at 15 s (0.158 kg against 0.357 kg).
+  const fs::path c = scratch("notes_adaptive");
+  r = run("run " + kSource + "/problems/paper.yaml --set run.controllers=[adaptive] --t-end 20 --no-plots --out " + c.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  j = nlohmann::json::parse(slurp(c / "summary.json"));
+  EXPECT_EQ(j["controllers"]["adaptive"]["notes"], nlohmann::json::array({"estimate not tracking"})) << r.out;
+  EXPECT_NE(r.out.find("of the +0.2 kg step at 15 s by 20 s"), std::string::npos) << r.out;
   r = run(base + " --set plant.damping.modal_zeta=0.001 --out " + b.string());
   ASSERT_EQ(r.code, 0) << r.out;
   j = nlohmann::json::parse(slurp(b / "summary.json"));
