@@ -14,7 +14,8 @@ from ._flexarm import (  # noqa: F401
     learn,
     identify,
     tune,
+    frf,
 )
 
 __all__ = ["__version__", "InputError", "Problem", "load_problem", "simulate", "linearize", "riccati", "learn",
-           "identify", "tune"]
+           "identify", "tune", "frf"]

@@ -18,18 +18,12 @@ struct SpdFactor::Impl {
 namespace {
 
 // The square-root-free Cholesky factor A = L D Lᵀ (L unit lower triangular) and its solves with the size a
-// compile-time constant, so that the compiler unrolls them. Eigen's LLT, even of a fixed-size matrix, runs
-// its generic column loop and triangular-solve kernel. Measured for the paper arm's 6 × 6 B, factor and
-// one solve (bench_dynamics BM_SpdFactor*, medians of 7): Eigen's dynamic LLT 207 ns; through this class
-// Eigen's fixed-size LLT took 204 ns (136 ns called directly, without the class's virtual call and
-// copies), this class's L Lᵀ 161 ns; the whole right-hand side (BM_ForwardDynamics/2) 541 ns with the
-// dynamic LLT, ≈ 490 ns with the fixed-size one, 412 ns with this. In `flexarm simulate --controller
-// rl_modal` the fixed-size LLT's solve alone was 14 % of the run. L D Lᵀ instead of L Lᵀ (issue #16, a
-// later session) takes the square roots off the factor's critical path — a column's pivot waited for a
-// square root and a division, now for the division only: 145 → 115 ns, the right-hand side 376 → 334 ns
-// (medians of 3, the two binaries alternately). Golub & Van Loan's Alg. 4.1.2 (inner products accumulated
-// left to right through w_k = l_jk d_k, the reciprocal of each pivot kept); tested against Eigen's LLT
-// for every size (tests/unit/arm_model_test.cpp). A NaN is not positive definite.
+// compile-time constant, so that the compiler unrolls them (Eigen's LLT, even of a fixed-size matrix, runs
+// its generic column loop and triangular-solve kernel). Without square roots a column's pivot waits for a
+// division only. Golub & Van Loan's Alg. 4.1.2 (inner products accumulated left to right through
+// w_k = l_jk d_k, the reciprocal of each pivot kept); tested against Eigen's LLT for every size
+// (tests/unit/arm_model_test.cpp), timed by bench_dynamics BM_SpdFactor* (docs/MODEL.md). A NaN is not
+// positive definite.
 template <int N>
 struct FixedFactor final : SpdFactor::Impl {
   double L[N][N]{};  // strictly lower triangle of the unit L

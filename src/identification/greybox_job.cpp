@@ -137,7 +137,7 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
   }
   // A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
   // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
-  // payload, and the difference is traded against the other parameters (biased EI and damping, #15).
+  // payload, and the difference is traded against the other parameters (biased EI and damping).
   // So the basis payload b is solved for: g(b) = the payload the fit estimates with the modes of b, and
   // b = g(b) (to 1e-6 relative or σ/100) is the consistent estimate (the model that would simulate it). g is a contraction with slope
   // about 0.5 here (plain iteration gains one bit per refit), so the fixed point is found by the secant

@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 
+#include "flexarm/analysis/frf.hpp"
 #include "flexarm/core/error.hpp"
 #include "flexarm/identification/greybox_job.hpp"
 #include "flexarm/identification_job/identify_output.hpp"
@@ -261,6 +262,13 @@ struct RiccatiPy {
   py::array_t<std::complex<double>> closed_loop_eigenvalues;
 };
 
+struct FrfPy {
+  py::array_t<double> frequency_hz, coherence, relative_error;
+  py::array_t<std::complex<double>> H;
+  long segment{0}, segments{0};
+  double dt{NAN};
+};
+
 struct LearnedPy {
   std::string status, message;
   py::object K, P;
@@ -422,6 +430,44 @@ RiccatiPy riccati_py(const py::object& A, const py::object& B, const py::object&
   r.time_s = res.time_s;
   r.stabilizing = res.stabilizing;
   r.closed_loop_eigenvalues = complex_numpy(res.closed_loop_eigenvalues);
+  return r;
+}
+
+/// flexarm.frf: the numerical core (analysis/frf.hpp) on arrays: u samples x nu, y samples x ny.
+FrfPy frf_py(const py::object& u, const py::object& y, double dt, const std::string& method, const std::string& window,
+             long segment, double overlap) {
+  FrfOptions o;
+  if (!parse_frf_method(method, o.method))
+    throw InputError(fmt::format("argument method: expected 'welch' or 'etfe', got '{}'", printable(method)));
+  if (!parse_frf_window(window, o.window))
+    throw InputError(fmt::format("argument window: expected 'hann' or 'rectangular', got '{}'", printable(window)));
+  o.segment = segment;
+  o.overlap = overlap;
+  Mat U = matrix_arg(u, "u"), Y = matrix_arg(y, "y");
+  if (U.cols() > U.rows()) U.transposeInPlace();  // a row per input given: samples along the rows
+  if (Y.cols() > Y.rows()) Y.transposeInPlace();
+  const FrfEstimate e = run_released([&] { return estimate_frf(U, Y, dt, o); });
+  FrfPy r;
+  const auto nf = static_cast<py::ssize_t>(e.frequency_hz.size()), ny = static_cast<py::ssize_t>(Y.cols()),
+             nu = static_cast<py::ssize_t>(U.cols());
+  r.frequency_hz = py::array_t<double>(nf);
+  r.H = py::array_t<std::complex<double>>({nf, ny, nu});
+  r.relative_error = py::array_t<double>({nf, ny, nu});
+  r.coherence = to_numpy(e.coherence);
+  auto f = r.frequency_hz.mutable_unchecked<1>();
+  auto h = r.H.mutable_unchecked<3>();
+  auto eps = r.relative_error.mutable_unchecked<3>();
+  for (py::ssize_t k = 0; k < nf; ++k) {
+    f(k) = e.frequency_hz[static_cast<size_t>(k)];
+    for (py::ssize_t i = 0; i < ny; ++i)
+      for (py::ssize_t j = 0; j < nu; ++j) {
+        h(k, i, j) = e.H[static_cast<size_t>(k)](i, j);
+        eps(k, i, j) = e.relative_error[static_cast<size_t>(k)](i, j);
+      }
+  }
+  r.segment = e.segment;
+  r.segments = e.segments;
+  r.dt = e.dt;
   return r;
 }
 
@@ -703,6 +749,14 @@ PYBIND11_MODULE(_flexarm, m) {
         "The stabilising solution of the CARE / DARE and its gain u = -K x");
   m.def("learn", &learn_py, py::arg("problem"), py::arg("algorithm") = py::none(), py::arg("seed") = py::none(),
         "Policy iteration from data, each learner checked against the Riccati solution");
+  py::class_<FrfPy>(m, "FrequencyResponse")
+      .def_readonly("frequency_hz", &FrfPy::frequency_hz).def_readonly("H", &FrfPy::H)
+      .def_readonly("coherence", &FrfPy::coherence).def_readonly("relative_error", &FrfPy::relative_error)
+      .def_readonly("segment", &FrfPy::segment).def_readonly("segments", &FrfPy::segments).def_readonly("dt", &FrfPy::dt);
+  m.def("frf", &frf_py, py::arg("u"), py::arg("y"), py::arg("dt"), py::arg("method") = "welch", py::arg("window") = "hann",
+        py::arg("segment") = 0, py::arg("overlap") = 0.5,
+        "The frequency response from data (Welch H1 or ETFE): .frequency_hz, .H[f, output, input] (NaN where an input "
+        "does not excite f), .coherence[f, output], .relative_error[f, output, input] (docs/ANALYSIS.md)");
   m.def("identify", &identify_py, py::arg("log"), py::arg("problem"), py::arg("estimate"), py::arg("set") = py::none(),
         py::arg("starts") = py::none(), py::arg("outputs") = py::none(), py::arg("split") = 0.5, py::arg("seed") = 1,
         "Grey-box identification of the named plant parameters from a record");

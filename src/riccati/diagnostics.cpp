@@ -50,8 +50,8 @@ std::vector<std::string> diagnose(const RiccatiProblem& p, RiccatiStatus& status
 /// staircase of the non-decaying part (T22, U2^T B) by column-pivoted Householder QR (AB01OD's
 /// algorithm). Left eigenvectors of T22's eigenvalues are [0, w2], so (A, B) is stabilisable exactly when
 /// (T22, U2^T B) is controllable; a block whose rank falls to 0 (pivots <= 1e-12 (||A|| + ||B||), the old
-/// per-eigenvalue PBH test's threshold) leaves the modes of the trailing block unreachable. The PBH test
-/// it replaces made one complex SVD per mode: 1293 s at n = 400 (issue #14).
+/// per-eigenvalue PBH test's threshold) leaves the modes of the trailing block unreachable — one QR
+/// staircase instead of a complex SVD per mode (O(n³), not O(n⁴)).
 std::vector<std::string> stabilizability(const RiccatiProblem& p, RiccatiStatus& status, std::string& message) {
   std::vector<std::string> d;
   status = RiccatiStatus::kOk;

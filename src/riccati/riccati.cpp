@@ -137,7 +137,7 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
       r.diagnostics.push_back("the sufficient conditions for a stabilising solution fail: " + *why_not);
     } else if (r.status == RiccatiStatus::kNoStabilizingSolution || r.status == RiccatiStatus::kBoundaryEigenvalues) {
       // Theory guarantees a stabilising solution: not finding it is a numerical failure, never
-      // "no stabilising solution" (a random CARE of n = 400 said so; issue #14).
+      // "no stabilising solution".
       r.status = RiccatiStatus::kNumericalFailure;
       r.message = fmt::format("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
                               "unobservable mode on the boundary) but {} did not compute it ({}){}",

@@ -415,8 +415,8 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   if (opt.on_iteration || opt.stop) so.callbacks.push_back(&progress);
   // Continuation in the continuity weight: a small weight first (the segments follow their data, the
   // parameters move freely: wide convergence), then larger ones from there, until the segments join
-  // into one trajectory and the estimate is the output-error one (#15: at weight 1 the gaps could
-  // absorb the rigid-body inertia and the payload slid along the EI2-payload valley by 4 sigma).
+  // into one trajectory and the estimate is the output-error one (at weight 1 alone the gaps absorb the
+  // rigid-body inertia and the payload slides along the EI2-payload valley).
   int iterations = 0;
   // Levenberg–Marquardt crawls along an active bound (a payload the data want beyond the box took 200
   // iterations without converging, in every stage and refit): a parameter at its bound after a stage

@@ -267,3 +267,39 @@ def test_ctrl_c_stops_a_long_identification():
         flexarm.identify(log, deluca, keys, starts=4)
     timer.cancel()
     assert time.time() - t0 < 3.0  # the fit itself takes longer (about 10 s)
+
+
+def test_frf_of_a_sampled_resonance_is_its_exact_response():
+    """The numerical core on arrays: a periodic PRBS through x'' + 2 zeta wn x' + wn^2 x = u, ZOH-sampled,
+    with a rectangular window over whole periods, gives the sampled resonance's own response."""
+    dt, fn, zeta = 0.001, 5.0, 0.2
+    wn = 2 * np.pi * fn
+    A = np.array([[0.0, 1.0], [-wn * wn, -2 * zeta * wn]])
+    B = np.array([[0.0], [1.0]])
+    # ZOH by the block exponential (numpy only: a truncated series of the 3 x 3 block is enough at dt)
+    M = np.zeros((3, 3))
+    M[:2, :2], M[:2, 2:] = A * dt, B * dt
+    E, term = np.eye(3), np.eye(3)
+    for k in range(1, 30):
+        term = term @ M / k
+        E = E + term
+    Ad, Bd = E[:2, :2], E[:2, 2:]
+    rng = np.random.default_rng(3)
+    period = 1023
+    bits = np.where(rng.random(period) < 0.5, -1.0, 1.0)
+    u = np.tile(bits, 14)
+    x, y = np.zeros(2), np.zeros(u.size)
+    for k in range(u.size):
+        y[k] = x[0]
+        x = Ad @ x + Bd[:, 0] * u[k]
+    skip = 6 * period
+    r = flexarm.frf(u[skip:, None], y[skip:, None], dt, window="rectangular", segment=period, overlap=0.0)
+    assert r.segments == 8 and r.H.shape == (period // 2, 1, 1)
+    z = np.exp(1j * 2 * np.pi * r.frequency_hz * dt)
+    exact = np.array([(np.array([1.0, 0.0]) @ np.linalg.solve(zk * np.eye(2) - Ad, Bd[:, 0])) for zk in z])
+    ok = np.isfinite(r.H[:, 0, 0])
+    assert ok.sum() > 0.9 * ok.size  # a random +-1 sequence leaves few frequencies without power
+    assert np.max(np.abs(r.H[ok, 0, 0] - exact[ok]) / np.abs(exact[ok])) < 1e-8
+    assert np.all(r.coherence[ok, 0] > 1 - 1e-8)
+    with pytest.raises(flexarm.InputError, match="method"):
+        flexarm.frf(u[:, None], y[:, None], dt, method="fft")

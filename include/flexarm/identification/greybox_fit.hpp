@@ -38,9 +38,8 @@ struct GreyBoxFitOptions {
   unsigned threads{1};
   bool covariance{true};
   /// Ceres's linear solver: dense_qr | dense_schur | sparse_schur (the segment states are eliminable
-  /// blocks). bench_greybox, issue #15's 3 s / 1 ms De Luca job (4 starts, 2 threads): 28.6 / 6.95 /
-  /// 6.91 s, the same estimates to 3e-13 (at 1 ms the dense QR of the 6000 x 363 Jacobian dominates;
-  /// ITERATIVE_SCHUR with SCHUR_JACOBI, measured before, did not converge in 200 iterations).
+  /// blocks): the Schur variants eliminate the segment states, the dense QR factors the whole Jacobian
+  /// (bench_greybox times the three on the same estimates; docs/IDENTIFICATION.md).
   std::string linear_solver{"sparse_schur"};
   /// Called after every Levenberg–Marquardt iteration with the weight stage, the iteration's number in
   /// that stage (0: the stage's start) and its cost (a progress line; never changes the fit).
