@@ -45,7 +45,7 @@ double golden_min(F f, double a, double b, int iterations = 60) {
 /// The loop broken at channel `k` of the plant inputs (at_input) or outputs, the others closed: the
 /// injected signal enters channel k, the loop returns minus what channel k would carry.
 StateSpace broken(const StateSpace& P, const StateSpace& K, int k, bool at_input) {
-  const auto nx = P.A.rows(), nc = K.A.rows(), ny = P.C.rows(), nu = P.B.cols();
+  const auto nx = P.A.rows(), nc = K.A.rows();
   StateSpace L;
   L.T = P.T;
   L.A.resize(nx + nc, nx + nc);
@@ -59,7 +59,6 @@ StateSpace broken(const StateSpace& P, const StateSpace& K, int k, bool at_input
     L.A << P.A + Bo * K.D * P.C, Bo * K.C, K.B * P.C, K.A;
     L.B.topRows(nx) = P.B.col(k);
     L.C << -K.D.row(k) * P.C, -K.C.row(k);
-    (void)nu;
   } else {
     // y_o = C_o x (o != k), y_k = v; returns −C_k x.
     Mat Co = P.C;
@@ -68,7 +67,6 @@ StateSpace broken(const StateSpace& P, const StateSpace& K, int k, bool at_input
     L.B.topRows(nx) = P.B * K.D.col(k);
     L.B.bottomRows(nc) = K.B.col(k);
     L.C.leftCols(nx) = -P.C.row(k);
-    (void)ny;
   }
   return L;
 }
@@ -76,9 +74,8 @@ StateSpace broken(const StateSpace& P, const StateSpace& K, int k, bool at_input
 MimoMargin mimo_margin(const StateSpace& P, const StateSpace& K, bool at_inputs, bool stable, int points) {
   MimoMargin m;
   const double hi = M_PI / P.T;
-  const auto [lo0, hi0] = frequency_range(P);
-  (void)hi0;
-  const std::vector<double> w = log_frequencies(std::min(lo0, hi / 1e4), hi, points);
+  const double lo = frequency_range(P).first;
+  const std::vector<double> w = log_frequencies(std::min(lo, hi / 1e4), hi, points);
   double worst_mu = 0.0;
   m.peak_S = m.peak_T = 0.0;
   Eigen::VectorXd logd;  // the scaling of the last frequency starts the next

@@ -146,11 +146,12 @@ FrfEstimate estimate_frf(const Mat& u, const Mat& y, double dt, const FrfOptions
       est.H.push_back(Hk);
       continue;
     }
-    const CMat He = see.ldlt().solve(sye.adjoint()).adjoint();  // S_ye S_ee^-1 (S_ee Hermitian)
+    const Eigen::LDLT<CMat> factor(see);
+    const CMat He = factor.solve(sye.adjoint()).adjoint();  // S_ye S_ee^-1 (S_ee Hermitian)
     for (Eigen::Index a = 0; a < ne; ++a) Hk.col(on[static_cast<size_t>(a)]) = He.col(a);
     est.H.push_back(Hk);
     if (!averaged) continue;
-    const CMat see_inv = see.ldlt().solve(CMat::Identity(ne, ne));
+    const CMat see_inv = factor.solve(CMat::Identity(ne, ne));
     const double dof = static_cast<double>(est.segments - ne + 1);
     for (int i = 0; i < ny; ++i) {
       const double explained = (He.row(i) * sye.row(i).adjoint())(0).real();

@@ -99,6 +99,15 @@ RiccatiInput plant_input(const RiccatiArgs& a) {
   return in;
 }
 
+/// A matrix a row per line, "[a, b, ...]" with `digits` significant digits.
+void print_matrix_rows(const Mat& M, int digits) {
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    std::string row;
+    for (Eigen::Index k = 0; k < M.cols(); ++k) row += fmt::format("{}{:.{}g}", k ? ", " : "", M(i, k), digits);
+    fmt::print("  [{}]\n", row);
+  }
+}
+
 void run_riccati(const RiccatiArgs& a, int& exit_code) {
   if (!a.out.empty()) check_output_folder(a.out, a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse);
   if (a.input.empty() == a.plant.empty()) throw InputError("give either an INPUT file or --plant PROBLEM");
@@ -134,13 +143,11 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
     results.push_back(solve_riccati(in.problem, o));
   }
   const auto& first = results.front();
-  // The closed loop A - B K of the first method's gain (u = -K x).
-  std::vector<std::complex<double>> closed;
-  if (first.K.size() && first.K.cols() == in.problem.A.rows()) {
-    const Eigen::VectorXcd ev = (in.problem.A - in.problem.B * first.K).eigenvalues();
-    closed.assign(ev.data(), ev.data() + ev.size());
-    std::sort(closed.begin(), closed.end(), [](std::complex<double> x, std::complex<double> y) { return x.real() != y.real() ? x.real() > y.real() : x.imag() < y.imag(); });
-  }
+  // The certified closed loop of the first method (RiccatiResult::closed_loop_eigenvalues), least stable first.
+  std::vector<std::complex<double>> closed = first.closed_loop_eigenvalues;
+  std::sort(closed.begin(), closed.end(), [](std::complex<double> x, std::complex<double> y) {
+    return x.real() != y.real() ? x.real() > y.real() : x.imag() < y.imag();
+  });
   const bool continuous = in.problem.domain == TimeDomain::kContinuous;
   {
     nlohmann::json j = to_json(first);
@@ -156,9 +163,6 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
         m["agreement_rel"] = (results[i].X - first.X).norm() / std::max(first.X.norm(), 1e-300);
       j["methods"][methods[i]] = m;
     }
-    nlohmann::json ev = nlohmann::json::array();
-    for (const std::complex<double>& z : closed) ev.push_back({z.real(), z.imag()});
-    j["closed_loop_eigenvalues"] = ev;  // of A - B K, [re, im]
     j["gain_convention"] = "u = -K x";
     if (!a.out.empty()) {
       StagedDirectory dir(a.out, a.force ? ExistingOutput::kReplace : ExistingOutput::kRefuse);
@@ -188,22 +192,16 @@ void run_riccati(const RiccatiArgs& a, int& exit_code) {
     }
     if (first.X.size()) {
       fmt::print("\nK (u = -K x) of {}:\n", methods.front());
-      for (Eigen::Index i = 0; i < first.K.rows(); ++i) {
-        std::vector<double> row;
-        for (Eigen::Index k = 0; k < first.K.cols(); ++k) row.push_back(first.K(i, k));
-        fmt::print("  [{:.10g}]\n", fmt::join(row, ", "));
-      }
+      print_matrix_rows(first.K, 10);
       if (first.X.rows() <= 12) {
         fmt::print("\nX of {}:\n", methods.front());
-        for (Eigen::Index i = 0; i < first.X.rows(); ++i) {
-          std::vector<double> row;
-          for (Eigen::Index k = 0; k < first.X.cols(); ++k) row.push_back(first.X(i, k));
-          fmt::print("  [{:.8g}]\n", fmt::join(row, ", "));
-        }
+        print_matrix_rows(first.X, 8);
       } else {
         fmt::print("\nX: {} x {} (in --json and --out's summary.json)\n", first.X.rows(), first.X.cols());
       }
       fmt::print("\nclosed-loop eigenvalues of A - B K ({}):\n", continuous ? "stable: Re < 0" : "stable: |z| < 1");
+      if (in.problem.discount_rate > 0 || in.problem.discount < 1)
+        fmt::print("  (of the discounted problem the solver certifies)\n");
       for (const std::complex<double>& z : closed)
         fmt::print("  {:+.8g}{:+.8g}i{}\n", z.real(), z.imag(),
                    continuous ? "" : fmt::format("  |z| = {:.9g}", std::abs(z)));

@@ -141,6 +141,11 @@ FrfReport run_frf(const std::string& log, const FrfJobOptions& o, const Problem*
   for (const auto& n : o.outputs) out_col.push_back(index(n));
   const bool has_joints = std::count(header.begin(), header.end(), "theta1") && std::count(header.begin(), header.end(), "theta2");
   if (has_joints) joint_col = {index("theta1"), index("theta2")};
+  // The joint torques that are not inputs, read in the same pass (a warning if they move).
+  std::vector<std::pair<std::string, Eigen::Index>> other_torques;
+  for (const char* tau : {"tau1", "tau2"})
+    if (std::count(header.begin(), header.end(), tau) && !std::count(o.inputs.begin(), o.inputs.end(), tau))
+      other_torques.emplace_back(tau, index(tau));
   const Mat data = read_csv_columns(log, names);
   r.dt = uniform_sample_time(log, data.col(0));
   if (!(o.t_start >= 0) || !std::isfinite(o.t_start)) throw OptionError("t_start", fmt::format(" {}: must be >= 0", o.t_start));
@@ -164,15 +169,14 @@ FrfReport run_frf(const std::string& log, const FrfJobOptions& o, const Problem*
   r.estimate = estimate_frf(U, Y, r.dt, o.frf);
   // A joint torque that moves in the log but is not an input is an input the estimate leaves out: in a
   // closed loop it is a feedback correlated with the inputs, and the estimate is not the arm's G.
-  for (const char* tau : {"tau1", "tau2"})
-    if (std::count(header.begin(), header.end(), tau) && !std::count(o.inputs.begin(), o.inputs.end(), tau)) {
-      const Mat col = read_csv_columns(log, {tau});
-      if (col.rows() > 1 && col.maxCoeff() - col.minCoeff() > 1e-9 * std::max(1.0, col.cwiseAbs().maxCoeff()))
-        r.warnings.push_back(fmt::format(
-            "{} varies in the log but is not an input: the estimate from {} is the arm's response only where {} is "
-            "uncorrelated with the inputs (in a closed loop it is feedback: excite it too and add it to --inputs)",
-            tau, fmt::join(o.inputs, ", "), tau));
-    }
+  for (const auto& [tau, c] : other_torques) {
+    const auto col = data.col(c);
+    if (col.rows() > 1 && col.maxCoeff() - col.minCoeff() > 1e-9 * std::max(1.0, col.cwiseAbs().maxCoeff()))
+      r.warnings.push_back(fmt::format(
+          "{} varies in the log but is not an input: the estimate from {} is the arm's response only where {} is "
+          "uncorrelated with the inputs (in a closed loop it is feedback: excite it too and add it to --inputs)",
+          tau, fmt::join(o.inputs, ", "), tau));
+  }
   if (problem) {
     Vec q = Vec::Zero(2);
     if (!o.q.empty()) {

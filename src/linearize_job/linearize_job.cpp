@@ -179,12 +179,11 @@ void time_responses(LinearizeReport& r) {
   Mat A = sys.A, B = sys.B, C = sys.C;
   if (r.loop) {
     A = r.loop->closed();
-    const auto nx = sys.A.rows(), nc = A.rows() - nx;
+    const auto nx = sys.A.rows();
     B = Mat::Zero(A.rows(), 2);
     B.topRows(nx) = r.loop->Bd;
     C = Mat::Zero(sys.C.rows(), A.rows());
     C.leftCols(nx) = sys.C;
-    (void)nc;
   }
   // Five times the closed loop's slowest time constant −T / ln ρ (within 0.5 .. 30 s); 2 s open loop.
   r.response_time = 2.0;

@@ -15,8 +15,12 @@ SampledLoop sampled_loop(const ArmModel& model, const SimulationSetup& setup, Co
   s.x0 = Vec::Zero(2 * n);
   s.x0.head<2>() = ref.pos;
   s.T = setup.options.control_period;
+  controller.reset();
+  s.compensator = controller.linear_compensator();
   s.Kc.resize(2, 2 * n);
-  for (int j = 0; j < 2 * n; ++j) {
+  // With a compensator the instantaneous map is its feedthrough from the readings; else by differences.
+  if (s.compensator) s.Kc = s.compensator->D * s.compensator->measurement;
+  for (int j = 0; j < 2 * n && !s.compensator; ++j) {
     const double h = 1e-6 * std::max(1.0, std::abs(s.x0(j)));
     Vec xp = s.x0, xm = s.x0;
     xp(j) += h;
@@ -30,7 +34,6 @@ SampledLoop sampled_loop(const ArmModel& model, const SimulationSetup& setup, Co
   controller.reset();
   s.tau0 = controller.torque(0.0, s.x0, ref, s.T);
   controller.reset();
-  s.compensator = controller.linear_compensator();
   const InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
   const Linearization lin = linearize(model, terms, s.x0.head(n), s.x0.tail(n), s.tau0);
   s.A = lin.A;

@@ -109,8 +109,10 @@ SimulateReport run_simulations(const Problem& problem, const SimulateOptions& o)
     collect_controller_outputs(*controllers[i], run);
     // The rig's readings: those the controller's filter took, or (a controller that reads the true
     // state) a draw of the problem's sensors at each logged row.
-    if (p.sensors.log && run.result.log.column("meas_theta1") < 0 && run.result.log.column("meas_strain1") < 0 &&
-        run.result.log.column("meas_tip1") < 0)
+    const auto& cols = run.result.log.columns;
+    const bool has_readings =
+        std::any_of(cols.begin(), cols.end(), [](const std::string& c) { return c.rfind("meas_", 0) == 0; });
+    if (p.sensors.log && !has_readings)
       append_measurements(run.result.log, make_sensor_model(model, p.sensors), model.nq(),
                           p.seed ^ 0x6d656173ULL);
     for (const auto& st : p.payload_schedule)

@@ -18,7 +18,7 @@ struct SampledLoop {
   Vec2 tau0;  ///< the controller's torque there
   Mat A, B;   ///< the arm linearised at x0 (continuous)
   Mat Ad, Bd; ///< ZOH-sampled at T
-  Mat Kc;     ///< 2 x 2nq: ∂τ/∂x of the controller (a static map)
+  Mat Kc;     ///< 2 x 2nq: ∂τ/∂x of the controller (a static map; with a compensator its feedthrough D · measurement)
   double T{0.0};
   /// A controller with a state of its own (the Kalman filter): its exact linear dynamics from its
   /// readings instead of Kc.
