@@ -35,7 +35,7 @@ payload_schedule:
   - {t: 15.0, mass: 0.357}
   - {t: 35.0, mass: 0.157}
 # flexarm's per-hold Dormand-Prince 5(4) (ARKODE's table) at rtol 1e-6, atol 1e-9: one step per 1 ms
-# hold (two on rl_modal, whose probing excites the 38 Hz mode), metrics within 3e-6 of a BDF rtol 1e-10
+# hold, metrics within 3e-6 of a BDF rtol 1e-10
 # reference for the fixed-gain controllers (rl_modal's learner decisions make its error 4e-6 ... 2e-4
 # from one rounding change to the next), 0.4-0.6x the time of ARKODE's own dopri5 at the same tolerance
 # (bench_simulation, docs/MODEL.md "Simulation cost").
@@ -65,11 +65,15 @@ controllers:
   # The same cost learned online on the true modal state (rl_modal: docs/LEARNING.md), starting from the
   # LQR above (K0: lqr) so that what it does in this scenario is the paper's claim, adapting to the
   # payload: every 0.5 s it identifies (Ad, Bd) from the last 3 s by least squares, solves the DARE,
-  # and switches the gain in if that is safe and significant; probing 0.2 % of the torque limits.
+  # and switches the gain in if that is safe and significant. Probing (input design, by measurement:
+  # docs/LEARNING.md "The main job's probe"): 0.05 % of joint 1's torque limit and 0.015 % of joint 2's,
+  # through a 1 Hz first-order low-pass — white probing of 0.2 % learned no better, shook link 2's tip
+  # more and, by keeping the 38-52 Hz modes ringing, made the integrator take two steps per hold.
   # Learning from the joint PD instead (K0: pd) is the test LearnsTheArmsDare... and in the docs. On the
   # Kalman filter's estimate (state: estimate, problems/paper_sensors.yaml) it is noise-limited.
-  rl_modal: {learner: identify_dare, window: 3.0, update_period: 0.5, probing: 0.002, K0: lqr, state: true,
-             instruments: regressors}
+  rl_modal: {learner: identify_dare, window: 3.0, update_period: 0.5, probing: 0.0005, probing_cutoff_hz: 1.0,
+             probing_weights: [1, 0.3],
+             K0: lqr, state: true, instruments: regressors}
 # Every controller of the main job sees the true state, as the paper's do (a like-for-like comparison).
 # problems/paper_sensors.yaml runs lqr and rl_modal from encoders and root strain gauges through the
 # Kalman filter instead (the default of the `sensors` key: the Quanser rig).

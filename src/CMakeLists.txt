@@ -45,7 +45,7 @@ flexarm_area(riccati
 
 flexarm_area(learning
   SOURCES learning/quadratic_critic.cpp learning/policy_iteration.cpp learning/regression.cpp
-          learning/linear_plant.cpp learning/learners.cpp learning/transition_fit.cpp learning/learn_job.cpp
+          learning/linear_plant.cpp learning/learners.cpp learning/transition_fit.cpp learning/q_critic.cpp learning/learn_job.cpp
   PUBLIC flexarm_riccati
   PRIVATE flexarm_ode)
 

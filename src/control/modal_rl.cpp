@@ -8,6 +8,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/learning/learners.hpp"
+#include "flexarm/learning/q_critic.hpp"
 
 namespace flexarm {
 
@@ -15,6 +16,7 @@ const char* to_string(ModalLearner l) {
   switch (l) {
     case ModalLearner::kIdentifyDare: return "identify_dare";
     case ModalLearner::kQLearning: return "q_learning";
+    case ModalLearner::kActorCritic: return "actor_critic";
     case ModalLearner::kPayload: return "payload";
   }
   return "?";
@@ -225,6 +227,16 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   ++cost_samples_;
   probe_x_ = design_.sampled.Ad * probe_x_ + design_.sampled.Bd * probe_tau;
   if (payload_) payload_->add(estimator_->measurement(), estimator_->prior(), applied);
+  if (opt_.learner == ModalLearner::kActorCritic) {
+    // The critic's coordinates: the tracking error and the torque beside the feedforward, in which the
+    // behaviour is the gain in force plus the probe (v = -K e + n), whatever the reference does.
+    xs_.push_back(xhat_ - x_ref_);
+    us_.push_back(applied - tau_ff);
+    if (xs_.size() > static_cast<size_t>(per_block_ * blocks_) + 1) {
+      xs_.pop_front();
+      us_.pop_front();
+    }
+  }
   estimator_->predict(applied);
   if (opt_.record) {
     rec_x_.push_back(dx);
@@ -354,34 +366,43 @@ void ModalRL::propose(double t) {
     K_new = r.K;
     P_new = r.X;
   } else {
-    // Model-free: Q-learning on the window's transitions, in the LQR scales (x~ = x / x_scale,
-    // u~ = u / u_scale), from the current gain.
+    // q_learning and actor_critic, in the LQR scales (x~ = x / x_scale, u~ = u / u_scale), from the current gain.
     const Vec& xs = design_.weights.x_scale;
     const Vec& us = design_.weights.u_scale;
-    const long N = static_cast<long>(xs_.size()) - 1;
-    Mat X(nx, N), U(2, N), Xn(nx, N);
-    QInstruments iv{Mat(nx, N), Mat(2, N), Mat(nx, N)};
-    for (long k = 0; k < N; ++k) {
-      const auto i = static_cast<size_t>(k);
-      X.col(k) = xs_[i].cwiseQuotient(xs);
-      U.col(k) = us_[i].cwiseQuotient(us);
-      Xn.col(k) = xs_[i + 1].cwiseQuotient(xs);
-      iv.X.col(k) = aux_xs_[i].cwiseQuotient(xs);
-      iv.U.col(k) = aux_us_[i].cwiseQuotient(us);
-      iv.Xn.col(k) = aux_xs_[i + 1].cwiseQuotient(xs);
-    }
+    ScaledWindow w = scaled_window();
     const Mat Qs = xs.asDiagonal() * design_.sampled.Qd * xs.asDiagonal();
     const Mat Rs = us.asDiagonal() * design_.sampled.Rd * us.asDiagonal();
     const Mat Ks = us.cwiseInverse().asDiagonal() * K_ * xs.asDiagonal();
-    LearnSettings s;
-    s.max_iterations = opt_.q_iterations;
-    s.tol = 1e-9;
-    s.rank_tol = 1e-12;
-    const LearnTrace tr = learn_q_batch(X, U, Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &iv : nullptr);
-    if (tr.iterates.empty() || !tr.ok())
-      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status_text());
-    K_new = us.asDiagonal() * tr.iterates.back().K * xs.cwiseInverse().asDiagonal();
-    P_new = xs.cwiseInverse().asDiagonal() * tr.iterates.back().P * xs.cwiseInverse().asDiagonal();
+    Mat Kn, Pn;
+    if (opt_.learner == ModalLearner::kActorCritic) {
+      // Critic: the Q-function of the gain in force by least-squares TD; actor: one Gauss-Newton step.
+      if (opt_.critic_model_targets) {
+        // The window model's prediction, in the scaled coordinates: x~' = S^-1 A^ S x~ + S^-1 B^ Su u~.
+        const Mat As = xs.cwiseInverse().asDiagonal() * fit.Ad * xs.asDiagonal();
+        const Mat Bs = xs.cwiseInverse().asDiagonal() * fit.Bd * us.asDiagonal();
+        w.Xn = As * w.X + Bs * w.U;
+      }
+      QCriticOptions co;
+      co.affine = opt_.critic_affine;
+      co.horizon = opt_.critic_horizon;
+      const QCritic critic = evaluate_q_function(w.X, w.U, w.Xn, Qs, Rs, Ks, co);
+      if (!critic.ok)
+        return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "critic: " + critic.reason);
+      Kn = actor_step(Ks, critic, opt_.actor_step);
+      Pn = critic.P;
+    } else {
+      LearnSettings s;
+      s.max_iterations = opt_.q_iterations;
+      s.tol = 1e-9;
+      s.rank_tol = 1e-12;
+      const LearnTrace tr = learn_q_batch(w.X, w.U, w.Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &w.iv : nullptr);
+      if (tr.iterates.empty() || !tr.ok())
+        return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status_text());
+      Kn = tr.iterates.back().K;
+      Pn = tr.iterates.back().P;
+    }
+    K_new = us.asDiagonal() * Kn * xs.cwiseInverse().asDiagonal();
+    P_new = xs.cwiseInverse().asDiagonal() * Pn * xs.cwiseInverse().asDiagonal();
   }
   // Safety: the proposal must stabilise every identified model of the window.
   // Every cost below is +inf when the gain does not stabilise the model (the Stein equation's own check),
@@ -408,12 +429,17 @@ void ModalRL::propose(double t) {
   // Predicted improvement on the whole window's model against its spread between the halves.
   const double improvement = J_cur - J_new;
   double spread = std::numeric_limits<double>::infinity();
+  bool both_halves = true;
   if (halves) {
     const double da = cost_or_inf(ma, K_, Sigma_) - J_new_a;
     const double db = cost_or_inf(mb, K_, Sigma_) - J_new_b;
     spread = std::isinf(da) && std::isinf(db) ? 0.0 : std::abs(da - db);
+    both_halves = da > 0 && db > 0;
   }
-  const bool accept = improvement > 0 && improvement > spread;
+  // The actor's step is local to the gain in force: it is trusted only where each half's model agrees
+  // that it descends (a window across a payload step otherwise proposes steps far from either optimum).
+  const bool local_step = opt_.learner == ModalLearner::kActorCritic;
+  const bool accept = improvement > 0 && improvement > spread && (!local_step || both_halves);
   log(t, accept ? 0 : 4, all.count, fit.condition, K_new, P_new, rho, improvement, spread, ref,
       accept ? std::string() : std::string("the predicted improvement does not exceed its split-window spread"));
   if (accept) {
@@ -424,6 +450,27 @@ void ModalRL::propose(double t) {
       aux_Bd_ = fit.Bd;
     }
   }
+}
+
+ModalRL::ScaledWindow ModalRL::scaled_window() const {
+  const Vec& xs = design_.weights.x_scale;
+  const Vec& us = design_.weights.u_scale;
+  const auto nx = static_cast<Eigen::Index>(xs.size());
+  const long N = static_cast<long>(xs_.size()) - 1;
+  const bool iv = aux_xs_.size() == xs_.size();
+  const long Ni = iv ? N : 0;
+  ScaledWindow w{Mat(nx, N), Mat(2, N), Mat(nx, N), QInstruments{Mat(nx, Ni), Mat(2, Ni), Mat(nx, Ni)}};
+  for (long k = 0; k < N; ++k) {
+    const auto i = static_cast<size_t>(k);
+    w.X.col(k) = xs_[i].cwiseQuotient(xs);
+    w.U.col(k) = us_[i].cwiseQuotient(us);
+    w.Xn.col(k) = xs_[i + 1].cwiseQuotient(xs);
+    if (!iv) continue;
+    w.iv.X.col(k) = aux_xs_[i].cwiseQuotient(xs);
+    w.iv.U.col(k) = aux_us_[i].cwiseQuotient(us);
+    w.iv.Xn.col(k) = aux_xs_[i + 1].cwiseQuotient(xs);
+  }
+  return w;
 }
 
 void ModalRL::log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new,

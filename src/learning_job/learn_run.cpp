@@ -70,6 +70,10 @@ LearnJob run_on_tlfm_modal(const LearnProblem& lp, const std::atomic<bool>* stop
   // rl_modal with learning off is exactly "K0 + probing, recorded".
   p.controllers.given.insert("rl_modal");
   p.controllers.rl_modal.probing = src.probing;
+  // White and alike on both joints, whatever probe the problem's own rl_modal uses.
+  p.controllers.rl_modal.probing_cutoff_hz = 0.0;
+  p.controllers.rl_modal.probing_frequency_hz = 0.0;
+  p.controllers.rl_modal.probing_weights = {1.0, 1.0};
   p.controllers.rl_modal.state = src.state;
   p.controllers.rl_modal.K0 = "pd";  // as the learn problem's K0 (learning_job/learn_problem)
   p.seed = lp.seed;

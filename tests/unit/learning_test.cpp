@@ -8,6 +8,7 @@
 #include <random>
 
 #include "flexarm/riccati/matrix_equations.hpp"
+#include "flexarm/learning/q_critic.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 
 #include "test_support.hpp"
@@ -125,6 +126,134 @@ TEST(PolicyIteration, NonStabilisingPolicyHasNoValue) {
   Mat K = table2_gain();
   K *= -1.0;
   EXPECT_FALSE(evaluate_policy(A, B, Mat::Identity(4, 4), Mat::Identity(2, 2), K, 1.0).has_value());
+}
+
+}  // namespace
+}  // namespace flexarm
+
+namespace flexarm {
+namespace {
+
+/// Transitions of x+ = A x + B u + c under u = -Kb x + n (n white), from x0.
+struct Batch {
+  Mat X, U, Xn;
+};
+Batch record(const Mat& A, const Mat& B, const Vec& c, const Mat& Kb, int N, double probe, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise;
+  const auto n = A.rows(), m = B.cols();
+  Batch b{Mat(n, N), Mat(m, N), Mat(n, N)};
+  Vec x = Vec::Constant(n, 0.1);
+  for (int k = 0; k < N; ++k) {
+    const Vec u = -Kb * x + probe * Vec::NullaryExpr(m, [&] { return noise(rng); });
+    b.X.col(k) = x;
+    b.U.col(k) = u;
+    x = A * x + B * u + c;
+    b.Xn.col(k) = x;
+  }
+  return b;
+}
+
+double rel(const Mat& a, const Mat& b) { return (a - b).norm() / b.norm(); }
+
+TEST(QCritic, ExactLinearDataGiveHewersValueAndGreedyGainForEveryHorizon) {
+  const double T = 0.01;
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  // Hewer's first step from Table II's gain: P_1 the value of K0, K_1 its improvement (an independent method).
+  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 1);
+  ASSERT_EQ(hewer.size(), 1u);
+  // Off-policy: the data come from another gain than the one evaluated.
+  const Batch b = record(A, B, Vec::Zero(4), 0.5 * table2_gain(), 400, 0.5, 3);
+  for (int horizon : {1, 20}) {
+    for (bool affine : {false, true}) {
+      QCriticOptions o;
+      o.horizon = horizon;
+      o.affine = affine;
+      const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+      ASSERT_TRUE(c.ok) << c.reason;
+      EXPECT_EQ(c.unknowns, affine ? 21 + 7 : 21);
+      EXPECT_LT(rel(c.P, hewer[0].P), 1e-8) << horizon << affine;
+      EXPECT_LT(rel(c.K_greedy, hewer[0].K), 1e-8) << horizon << affine;
+      if (affine) {
+        EXPECT_LT(c.h.norm(), 1e-8 * c.H.norm());  // no offset in the data: no linear term
+      }
+    }
+  }
+}
+
+TEST(QCritic, AnAffinePlantBiasesTheQuadraticCriticAndNotTheAffineOne) {
+  const double T = 0.01;
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 1);
+  // A constant acceleration bias (gravity, a feedforward error): x+ = A x + B u + c.
+  const Vec c = B * Vec::Constant(2, 0.3);
+  const Batch b = record(A, B, c, table2_gain(), 600, 0.5, 5);
+  QCriticOptions o;
+  o.affine = false;
+  const QCritic quadratic = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  o.affine = true;
+  const QCritic affine = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  ASSERT_TRUE(affine.ok) << affine.reason;
+  EXPECT_LT(rel(affine.K_greedy, hewer[0].K), 1e-8);
+  EXPECT_LT(rel(affine.P, hewer[0].P), 1e-8);
+  // Under u = -K x + n the bias shifts the average cost: rho = E[x^T (Qd + K^T Rd K) x] - ... > 0.
+  EXPECT_GT(affine.offset, 0.0);
+  EXPECT_TRUE(!quadratic.ok || rel(quadratic.K_greedy, hewer[0].K) > 1e-4) << rel(quadratic.K_greedy, hewer[0].K);
+}
+
+TEST(QCritic, DiscountedMultiStepEquationsAreExactToo) {
+  const double T = 0.01, gamma = std::exp(-0.5 * T);
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), gamma, 1);
+  const Batch b = record(A, B, Vec::Zero(4), table2_gain(), 400, 0.5, 11);
+  QCriticOptions o;
+  o.gamma = gamma;
+  o.horizon = 10;
+  const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  ASSERT_TRUE(c.ok) << c.reason;
+  EXPECT_LT(rel(c.K_greedy, hewer[0].K), 1e-8);
+}
+
+TEST(QCritic, TheActorsStepIsGaussNewtonTowardTheGreedyGain) {
+  const double T = 0.01;
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const Batch b = record(A, B, Vec::Zero(4), table2_gain(), 200, 0.5, 13);
+  const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), QCriticOptions{});
+  ASSERT_TRUE(c.ok) << c.reason;
+  FLEXARM_EXPECT_MATRIX_NEAR(actor_step(table2_gain(), c, 1.0), c.K_greedy, 1e-14 * c.K_greedy.norm());
+  FLEXARM_EXPECT_MATRIX_NEAR(actor_step(table2_gain(), c, 0.5), 0.5 * (table2_gain() + c.K_greedy), 1e-14 * c.K_greedy.norm());
+  // Repeated steps of 1 are policy iteration: converge to the DARE's gain.
+  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 12);
+  Mat K = table2_gain();
+  for (int l = 0; l < 12; ++l) {
+    const Batch d = record(A, B, Vec::Zero(4), K, 200, 0.5, 17 + static_cast<std::uint64_t>(l));
+    const QCritic cl = evaluate_q_function(d.X, d.U, d.Xn, Qd, Rd, K, QCriticOptions{});
+    ASSERT_TRUE(cl.ok) << cl.reason;
+    K = actor_step(K, cl, 1.0);
+  }
+  EXPECT_LT(rel(K, hewer.back().K), 1e-8);
+}
+
+TEST(QCritic, AnInputWithoutExplorationIsRefusedAsRankDeficient) {
+  const double T = 0.01;
+  Mat A, B;
+  double_integrator(T, A, B);
+  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  Batch b = record(A, B, Vec::Zero(4), table2_gain(), 200, 0.5, 19);
+  // Input 1 follows the gain exactly: its products with the state are combinations of the state's.
+  b.U.row(0) = -table2_gain().row(0) * b.X;
+  for (int k = 0; k < 200; ++k) b.Xn.col(k) = A * b.X.col(k) + B * b.U.col(k);
+  const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), QCriticOptions{});
+  EXPECT_FALSE(c.ok);
+  EXPECT_NE(c.reason.find("rank"), std::string::npos) << c.reason;
 }
 
 }  // namespace

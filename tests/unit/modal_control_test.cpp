@@ -302,6 +302,50 @@ TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
   EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
 }
 
+/// The actor-critic (critic: the Q-function of the gain in force by least-squares TD on the window's model
+/// predictions; actor: Gauss-Newton steps) on the same scenario: within 1e-3 (scaled) of K* in the first
+/// segment, where the arm stays within 7 deg of the rest configuration K* is designed at (the local
+/// optimum moves 1.4e-3 from it at 10 deg: docs/LEARNING.md), within 1 % at the end of every segment,
+/// never a destabilising gain.
+TEST(ModalRl, ActorCriticConvergesToTheArmsDareOnTheNonlinearPaperScenario) {
+  Problem p = with("rl_modal: {learner: identify_dare", "rl_modal: {learner: actor_critic");
+  ASSERT_EQ(p.controllers.rl_modal.learner, "actor_critic");
+  const ArmModel model(p.plant);
+  auto c = make_controller("rl_modal", p, model);
+  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto t = r.log.values("t"), err = r.log.values("rl_k_err");
+  ASSERT_FALSE(err.empty());
+  double best = INFINITY;
+  for (size_t k = 0; k < t.size(); ++k)
+    if (t[k] >= 3.0 && t[k] < 15.0) best = std::min(best, err[k]);
+  EXPECT_LT(best, 1e-3);
+  for (double probe : {14.99, 34.99, 49.99}) {
+    size_t k = 0;
+    while (k + 1 < t.size() && t[k + 1] <= probe) ++k;
+    EXPECT_LT(err[k], 0.01) << "at t = " << t[k];
+  }
+  EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
+}
+
+TEST(ModalBadInput, TheActorCriticsKeysAreCheckedWhereTheyAreRead) {
+  const std::string line = "rl_modal: {learner: identify_dare,";
+  for (const auto& [edit, key] : std::vector<std::pair<std::string, std::string>>{
+           {"rl_modal: {learner: actor_critic, actor_step: 1.5,", "actor_step"},
+           {"rl_modal: {learner: actor_critic, critic_targets: replay,", "critic_targets"},
+           {"rl_modal: {learner: actor_critic, critic: cubic,", "critic"},
+           {"rl_modal: {learner: actor_critic, critic_horizon: 1000,", "critic_horizon"},
+           {"rl_modal: {learner: actor_critics,", "learner"}}) {
+    std::string msg;
+    try {
+      with(line, edit);
+    } catch (const InputError& e) {
+      msg = e.what();
+    }
+    EXPECT_NE(msg.find("controllers.rl_modal." + key), std::string::npos) << edit << ": " << msg;
+  }
+}
+
 Problem with(const std::string& edit_from, const std::string& edit_to, const std::string& file) {
   std::string text;
   {

@@ -12,6 +12,12 @@
 ///    z^T H z, learning/learners.hpp) in the scaled coordinates of the LQR weights, from the current gain;
 ///    with model instruments, each evaluation is solved with the instrument model's TD rows as
 ///    instrumental variables;
+///  * actor_critic: the paper's structure on the modal state — the critic is the Q-function of the gain in
+///    force, evaluated once per proposal by least-squares TD (learning/q_critic.hpp) over the window's
+///    tracking errors e = x^ - x_ref and torques v = u - tau_ff, the actor one Gauss-Newton step on K
+///    toward the critic's greedy gain. The TD equations' next states are the window model's prediction
+///    (A^ e + B^ v, the fit identify_dare uses: a Dyna-style critic) or the measured ones (model-free;
+///    docs/LEARNING.md measures why that is ill-conditioned at a 1 ms sampling period);
 ///  * payload: the indirect adaptive LQG — the tip mass estimated from the Kalman filter's innovations
 ///    over the window (control/payload_estimator.hpp, with its Cramér–Rao bound), then the DARE and the
 ///    Kalman filter at the estimate. A gain is switched in when its 1-sigma uncertainty (the gain at
@@ -42,12 +48,13 @@
 #include "flexarm/control/payload_estimator.hpp"
 #include "flexarm/control/state_estimator.hpp"
 #include "flexarm/core/table.hpp"
+#include "flexarm/learning/learners.hpp"
 #include "flexarm/learning/transition_fit.hpp"
 #include "flexarm/model/payload_schedule.hpp"
 
 namespace flexarm {
 
-enum class ModalLearner { kIdentifyDare, kQLearning, kPayload };
+enum class ModalLearner { kIdentifyDare, kQLearning, kActorCritic, kPayload };
 const char* to_string(ModalLearner l);
 /// The kind of refusal of updates()'s `refusal` code (1..5), in words without numbers.
 const char* modal_refusal_name(int code);
@@ -66,6 +73,12 @@ struct ModalRlOptions {
   bool model_instruments{true};
   double max_condition{1e7};  ///< identification refused above this regression condition
   int q_iterations{10};       ///< q_learning: policy iterations per proposal
+  double actor_step{1.0};     ///< actor_critic: the Gauss-Newton step toward the critic's greedy gain, (0, 1]
+  bool critic_affine{false};  ///< actor_critic: linear and constant terms in the Q-function
+  int critic_horizon{1};       ///< actor_critic: steps per TD equation of the critic (QCriticOptions::horizon)
+  /// actor_critic: the next states of the critic's TD equations — the window's least-squares model's
+  /// prediction A^ e_k + B^ v_k (true), or the measured ones (false: model-free).
+  bool critic_model_targets{true};
   double payload_min{0.0};    ///< payload: the mass range searched [kg]
   double payload_max{2.0};
   double max_gain_sigma{0.05};  ///< payload: the largest 1-sigma gain uncertainty (scaled) switched in
@@ -138,6 +151,12 @@ class ModalRL final : public Controller {
  private:
   void propose(double t);
   void propose_payload(double t);
+  /// q_learning / actor_critic: the window's transitions in the LQR's scaled coordinates.
+  struct ScaledWindow {
+    Mat X, U, Xn;
+    QInstruments iv;
+  };
+  ScaledWindow scaled_window() const;
   void record_transition(const Vec& dx);
   Vec2 draw_probe();
   void log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new, double rho_id,

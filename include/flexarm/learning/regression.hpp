@@ -16,6 +16,7 @@ struct Regression {
   double condition{0};  ///< of the column-scaled matrix
 };
 
-Regression solve_regression(const Mat& Phi, const Vec& y, double rank_tol);
+/// @param large Eigen's divide-and-conquer SVD (for thousands of rows; the same rank test) instead of Jacobi's.
+Regression solve_regression(const Mat& Phi, const Vec& y, double rank_tol, bool large = false);
 
 }  // namespace flexarm

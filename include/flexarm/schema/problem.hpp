@@ -60,7 +60,7 @@ struct LqrSpec {
 };
 /// The online learner on the modal state (control/modal_rl.hpp).
 struct RlModalSpec {
-  std::string learner{"identify_dare"};  ///< identify_dare | q_learning | payload
+  std::string learner{"identify_dare"};  ///< identify_dare | q_learning | actor_critic | payload
   double window{3.0};                    ///< [s]
   double update_period{0.5};             ///< [s]
   double probing{0.02};                  ///< probing std / torque limit
@@ -69,6 +69,10 @@ struct RlModalSpec {
   std::string state{"estimate"};         ///< estimate (the `sensors` estimator) | true (the true state)
   std::string K0{"pd"};                  ///< pd (controllers.pd's gains as a 2 x 2nq joint PD) | paper (LQR of the paper weights)
   long q_iterations{10};
+  double actor_step{1.0};
+  std::string critic{"quadratic"};        ///< actor_critic: quadratic | affine (linear and constant terms)
+  long critic_horizon{1};                 ///< actor_critic: steps per TD equation
+  std::string critic_targets{"model"};    ///< actor_critic: model (the window fit's prediction) | measured
   double max_condition{1e7};
   std::array<double, 2> payload_range{0.0, 2.0};  ///< payload: the tip masses searched [kg]
   double max_gain_sigma{0.05};                    ///< payload: largest 1-sigma gain uncertainty switched in

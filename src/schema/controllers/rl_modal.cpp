@@ -15,11 +15,12 @@ void read(const YamlReader& s, Problem& p) {
   auto& c = p.controllers;
   s.expect_map({"learner", "window", "update_period", "probing", "adapt_filter", "instruments", "state", "K0", "q_iterations",
                 "max_condition", "payload_range", "max_gain_sigma", "probing_cutoff_hz", "probing_weights",
-                "probing_frequency_hz"});
+                "probing_frequency_hz", "actor_step", "critic", "critic_horizon", "critic_targets"});
   auto& l = c.rl_modal;
   l.learner = s.get_string("learner", l.learner);
-  if (l.learner != "identify_dare" && l.learner != "q_learning" && l.learner != "payload")
-    s.child("learner").fail(fmt::format("must be 'identify_dare', 'q_learning' or 'payload', got '{}'", l.learner));
+  if (l.learner != "identify_dare" && l.learner != "q_learning" && l.learner != "actor_critic" && l.learner != "payload")
+    s.child("learner").fail(
+        fmt::format("must be 'identify_dare', 'q_learning', 'actor_critic' or 'payload', got '{}'", l.learner));
   l.update_period = positive(s, "update_period", l.update_period);
   l.window = positive(s, "window", l.window);
   if (l.window < 2 * l.update_period)
@@ -44,6 +45,20 @@ void read(const YamlReader& s, Problem& p) {
   if (l.q_iterations < 1 || l.q_iterations > 100)
     s.child("q_iterations").fail(fmt::format("must be from 1 to 100, got {}", l.q_iterations));
   l.max_condition = positive(s, "max_condition", l.max_condition);
+  l.actor_step = positive(s, "actor_step", l.actor_step);
+  if (l.actor_step > 1.0)
+    s.child("actor_step").fail(fmt::format("is a Gauss-Newton step toward the greedy gain, in (0, 1], got {}", l.actor_step));
+  l.critic_horizon = s.get_integer("critic_horizon", l.critic_horizon);
+  if (l.critic_horizon < 1 || static_cast<double>(l.critic_horizon) * p.simulation.control_period > l.window / 4)
+    s.child("critic_horizon").fail(fmt::format("must be from 1 to a quarter of the window ({} steps), got {}",
+                                               std::floor(l.window / 4 / p.simulation.control_period), l.critic_horizon));
+  l.critic_targets = s.get_string("critic_targets", l.critic_targets);
+  if (l.critic_targets != "model" && l.critic_targets != "measured")
+    s.child("critic_targets").fail(fmt::format("must be 'model' (the window fit's prediction) or 'measured', got '{}'",
+                                               l.critic_targets));
+  l.critic = s.get_string("critic", l.critic);
+  if (l.critic != "affine" && l.critic != "quadratic")
+    s.child("critic").fail(fmt::format("must be 'affine' (linear and constant terms) or 'quadratic', got '{}'", l.critic));
   l.payload_range = s.get_pair("payload_range", l.payload_range);
   if (!(l.payload_range[0] >= 0.0 && l.payload_range[1] > l.payload_range[0] + 1e-3 && l.payload_range[1] <= 1e4))
     s.child("payload_range").fail(fmt::format("must be [min, max] kg with 0 <= min < max - 0.001 and max <= 1e4 (the "
@@ -83,6 +98,10 @@ YAML::Node write(const Problem& p) {
   l["K0"] = m.K0;
   l["q_iterations"] = m.q_iterations;
   l["max_condition"] = m.max_condition;
+  l["actor_step"] = m.actor_step;
+  l["critic"] = m.critic;
+  l["critic_horizon"] = m.critic_horizon;
+  l["critic_targets"] = m.critic_targets;
   l["payload_range"] = std::vector<double>{m.payload_range[0], m.payload_range[1]};
   l["max_gain_sigma"] = m.max_gain_sigma;
   l["probing_cutoff_hz"] = m.probing_cutoff_hz;
@@ -102,9 +121,14 @@ std::unique_ptr<Controller> make(const Problem& p, const ArmModel& model) {
                                  "sampled linearisation (spectral radius {:.9g})",
                                  p.source, s.K0, rho));
   ModalRlOptions o;
-  o.learner = s.learner == "q_learning" ? ModalLearner::kQLearning
-              : s.learner == "payload"  ? ModalLearner::kPayload
-                                        : ModalLearner::kIdentifyDare;
+  o.learner = s.learner == "q_learning"     ? ModalLearner::kQLearning
+              : s.learner == "actor_critic" ? ModalLearner::kActorCritic
+              : s.learner == "payload"      ? ModalLearner::kPayload
+                                            : ModalLearner::kIdentifyDare;
+  o.actor_step = s.actor_step;
+  o.critic_affine = s.critic == "affine";
+  o.critic_horizon = static_cast<int>(s.critic_horizon);
+  o.critic_model_targets = s.critic_targets == "model";
   o.payload_min = s.payload_range[0];
   o.payload_max = s.payload_range[1];
   o.max_gain_sigma = s.max_gain_sigma;
