@@ -36,7 +36,7 @@ struct RiccatiArgs {
 
 nlohmann::json to_json(const RiccatiResult& r) {
   nlohmann::json j;
-  j["status"] = r.ok() ? std::string("ok") : std::string(to_string(r.status)) + ": " + r.message;
+  put_status(j, status_of(r.status, r.ok() ? std::string() : r.message));
   j["method"] = method_label(r);
   j["X"] = json_rows(r.X);
   j["K"] = json_rows(r.K);

@@ -366,43 +366,9 @@ void ModalRL::propose(double t) {
     K_new = r.K;
     P_new = r.X;
   } else {
-    // q_learning and actor_critic, in the LQR scales (x~ = x / x_scale, u~ = u / u_scale), from the current gain.
-    const Vec& xs = design_.weights.x_scale;
-    const Vec& us = design_.weights.u_scale;
-    ScaledWindow w = scaled_window();
-    const Mat Qs = xs.asDiagonal() * design_.sampled.Qd * xs.asDiagonal();
-    const Mat Rs = us.asDiagonal() * design_.sampled.Rd * us.asDiagonal();
-    const Mat Ks = us.cwiseInverse().asDiagonal() * K_ * xs.asDiagonal();
-    Mat Kn, Pn;
-    if (opt_.learner == ModalLearner::kActorCritic) {
-      // Critic: the Q-function of the gain in force by least-squares TD; actor: one Gauss-Newton step.
-      if (opt_.critic_model_targets) {
-        // The window model's prediction, in the scaled coordinates: x~' = S^-1 A^ S x~ + S^-1 B^ Su u~.
-        const Mat As = xs.cwiseInverse().asDiagonal() * fit.Ad * xs.asDiagonal();
-        const Mat Bs = xs.cwiseInverse().asDiagonal() * fit.Bd * us.asDiagonal();
-        w.Xn = As * w.X + Bs * w.U;
-      }
-      QCriticOptions co;
-      co.affine = opt_.critic_affine;
-      co.horizon = opt_.critic_horizon;
-      const QCritic critic = evaluate_q_function(w.X, w.U, w.Xn, Qs, Rs, Ks, co);
-      if (!critic.ok)
-        return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "critic: " + critic.reason);
-      Kn = actor_step(Ks, critic, opt_.actor_step);
-      Pn = critic.P;
-    } else {
-      LearnSettings s;
-      s.max_iterations = opt_.q_iterations;
-      s.tol = 1e-9;
-      s.rank_tol = 1e-12;
-      const LearnTrace tr = learn_q_batch(w.X, w.U, w.Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &w.iv : nullptr);
-      if (tr.iterates.empty() || !tr.ok())
-        return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, "q-learning: " + tr.status_text());
-      Kn = tr.iterates.back().K;
-      Pn = tr.iterates.back().P;
-    }
-    K_new = us.asDiagonal() * Kn * xs.cwiseInverse().asDiagonal();
-    P_new = xs.cwiseInverse().asDiagonal() * Pn * xs.cwiseInverse().asDiagonal();
+    std::string why;
+    if (!propose_model_free(fit, K_new, P_new, why))
+      return log(t, 2, all.count, fit.condition, none, none, kNaN, kNaN, kNaN, ref, why);
   }
   // Safety: the proposal must stabilise every identified model of the window.
   // Every cost below is +inf when the gain does not stabilise the model (the Stein equation's own check),
@@ -450,6 +416,49 @@ void ModalRL::propose(double t) {
       aux_Bd_ = fit.Bd;
     }
   }
+}
+
+bool ModalRL::propose_model_free(const TransitionFit& fit, Mat& K_new, Mat& P_new, std::string& why) const {
+  auto fail = [&](std::string reason) {
+    why = std::move(reason);
+    return false;
+  };
+  // q_learning and actor_critic, in the LQR scales (x~ = x / x_scale, u~ = u / u_scale), from the current gain.
+  const Vec& xs = design_.weights.x_scale;
+  const Vec& us = design_.weights.u_scale;
+  ScaledWindow w = scaled_window();
+  const Mat Qs = xs.asDiagonal() * design_.sampled.Qd * xs.asDiagonal();
+  const Mat Rs = us.asDiagonal() * design_.sampled.Rd * us.asDiagonal();
+  const Mat Ks = us.cwiseInverse().asDiagonal() * K_ * xs.asDiagonal();
+  Mat Kn, Pn;
+  if (opt_.learner == ModalLearner::kActorCritic) {
+    // Critic: the Q-function of the gain in force by least-squares TD; actor: one Gauss-Newton step.
+    if (opt_.critic_model_targets) {
+      // The window model's prediction, in the scaled coordinates: x~' = S^-1 A^ S x~ + S^-1 B^ Su u~.
+      const Mat As = xs.cwiseInverse().asDiagonal() * fit.Ad * xs.asDiagonal();
+      const Mat Bs = xs.cwiseInverse().asDiagonal() * fit.Bd * us.asDiagonal();
+      w.Xn = As * w.X + Bs * w.U;
+    }
+    QCriticOptions co;
+    co.affine = opt_.critic_affine;
+    co.horizon = opt_.critic_horizon;
+    const QCritic critic = evaluate_q_function(w.X, w.U, w.Xn, Qs, Rs, Ks, co);
+    if (!critic.ok) return fail("critic: " + critic.reason);
+    Kn = actor_step(Ks, critic, opt_.actor_step);
+    Pn = critic.P;
+  } else {
+    LearnSettings s;
+    s.max_iterations = opt_.q_iterations;
+    s.tol = 1e-9;
+    s.rank_tol = 1e-12;
+    const LearnTrace tr = learn_q_batch(w.X, w.U, w.Xn, Qs, Rs, 1.0, Ks, s, opt_.model_instruments ? &w.iv : nullptr);
+    if (tr.iterates.empty() || !tr.ok()) return fail("q-learning: " + tr.status_text());
+    Kn = tr.iterates.back().K;
+    Pn = tr.iterates.back().P;
+  }
+  K_new = us.asDiagonal() * Kn * xs.cwiseInverse().asDiagonal();
+  P_new = xs.cwiseInverse().asDiagonal() * Pn * xs.cwiseInverse().asDiagonal();
+  return true;
 }
 
 ModalRL::ScaledWindow ModalRL::scaled_window() const {

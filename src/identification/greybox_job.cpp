@@ -53,127 +53,144 @@ std::vector<Vec> start_design(const GreyBoxModel& m, std::uint64_t seed, int K) 
   return out;
 }
 
-}  // namespace
+/// One identification run: the estimation and validation parts, the fit options, the model (rebuilt at
+/// each mode-basis refit) and the progress reports.
+class GreyBoxRun {
+ public:
+  explicit GreyBoxRun(const GreyBoxJob& job) : job_(job), t0_(std::chrono::steady_clock::now()) {
+    if (!(job.dt > 0)) throw InputError("grey-box identification needs the sample time in seconds (a time column t, or the option dt)");
+    if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("option split must be in (0, 1), got {}", job.split));
+    if (job.u.cols() != 2) throw InputError(fmt::format("option inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
+    if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
+    model_ = std::make_unique<GreyBoxModel>(job.plant, job.keys);
+    (void)model_->output_matrix(job.outputs);  // unknown outputs are refused here
+    user_params_ = model_->parameters();      // the bounds the user's plant sets
+    N_ = job.y.rows();
+    ne_ = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N_)));
+    if (ne_ < 2 * job.segment_samples || N_ - ne_ < job.segment_samples)
+      throw InputError(fmt::format("the record has {} samples: with split {} the estimation part ({}) needs at least two "
+                                   "segments of {} and the validation part ({}) one",
+                                   N_, job.split, ne_, job.segment_samples, N_ - ne_));
+    est_ = slice(job, 0, ne_);
+    val_ = slice(job, ne_, N_);
+    opt_.segment_samples = job.segment_samples;
+    opt_.threads = job.threads;
+    opt_.linear_solver = job.linear_solver;
+    opt_.derivatives = job.derivatives;
+    opt_.stop = job.stop;
+  }
 
-GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!(job.dt > 0)) throw InputError("grey-box identification needs the sample time in seconds (a time column t, or the option dt)");
-  if (!(job.split > 0 && job.split < 1)) throw InputError(fmt::format("option split must be in (0, 1), got {}", job.split));
-  if (job.u.cols() != 2) throw InputError(fmt::format("option inputs: the grey-box model has the two joint torques as inputs, got {} column(s)", job.u.cols()));
-  if (job.starts < 1) throw InputError(fmt::format("option starts must be >= 1, got {}", job.starts));
-  auto model_ptr = std::make_unique<GreyBoxModel>(job.plant, job.keys);
-  (void)model_ptr->output_matrix(job.outputs);  // unknown outputs are refused here
-  const std::vector<GreyParameter> user_params = model_ptr->parameters();  // the bounds the user's plant sets
-  const auto N = job.y.rows();
-  const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(N)));
-  if (ne < 2 * job.segment_samples || N - ne < job.segment_samples)
-    throw InputError(fmt::format("the record has {} samples: with split {} the estimation part ({}) needs at least two "
-                                 "segments of {} and the validation part ({}) one",
-                                 N, job.split, ne, job.segment_samples, N - ne));
-  GreyBoxReport rep;
-  rep.n_estimation = static_cast<int>(ne);
-  rep.n_validation = static_cast<int>(N - ne);
-  const GreyBoxData est = slice(job, 0, ne), val = slice(job, ne, N);
-  GreyBoxFitOptions opt;
-  opt.segment_samples = job.segment_samples;
-  opt.threads = job.threads;
-  opt.linear_solver = job.linear_solver;
-  opt.derivatives = job.derivatives;
-  opt.stop = job.stop;
-  // Progress: every fit reports under its name (the starts from several threads: one at a time).
-  std::mutex progress_mutex;
-  auto progress = [&](std::string which) -> std::function<void(int, int, double)> {
-    if (!job.on_progress) return {};
-    return [&job, &progress_mutex, t0, which = std::move(which)](int stage, int it, double cost) {
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      job.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+  GreyBoxReport run() {
+    rep_.n_estimation = static_cast<int>(ne_);
+    rep_.n_validation = static_cast<int>(N_ - ne_);
+    fit_from_starts();
+    solve_mode_basis();
+    rep_.protocol = fmt::format(
+        "estimation on samples 1-{} ({} s), validation on {}-{}; multiple shooting over segments of {} samples with "
+        "their initial states estimated; RK4 with {} substeps per {} s sample (torques held); outputs scaled by their "
+        "standard deviation; {} start(s) (1: the problem's values; the others a Latin hypercube over [value / 3, "
+        "3 value]); continuity weight in stages {}; validation: free run from an initial state fitted by least "
+        "squares on the validation part",
+        ne_, static_cast<double>(ne_) * job_.dt, ne_ + 1, N_, job_.segment_samples, rep_.fit.substeps, job_.dt, job_.starts,
+        fmt::join(opt_.continuity_weights, ", "));
+    fit_halves();
+    validate_held_out();
+    describe_identified();
+    rep_.reasons = greybox_reasons(rep_, job_.keys, user_params_, job_.acceptance);
+    rep_.status = rep_.reasons.empty() ? IdentifyStatus::kOk : rep_.reasons.front().status;
+    rep_.message = rep_.reasons.empty() ? std::string() : rep_.reasons.front().message;
+    rep_.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    return std::move(rep_);
+  }
+
+ private:
+  /// Every fit reports under its name (the starts from several threads: one at a time).
+  std::function<void(int, int, double)> progress(std::string which) {
+    if (!job_.on_progress) return {};
+    return [this, which = std::move(which)](int stage, int it, double cost) {
+      const std::lock_guard<std::mutex> lock(progress_mutex_);
+      job_.on_progress({which, stage, it, cost, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count()});
     };
-  };
-  // A warm fit: from a fit of the same record's states (all of them, or a run of them), at the same
-  // scales, at the last weight only (the segments are joined already).
-  auto warm_from = [&](const GreyBoxFit& f, std::vector<Vec> states, std::string which) {
-    GreyBoxFitOptions warm = opt;
+  }
+
+  /// A warm fit: from a fit of the same record's states (all of them, or a run of them), at the same
+  /// scales, at the last weight only (the segments are joined already).
+  GreyBoxFitOptions warm_from(const GreyBoxFit& f, std::vector<Vec> states, std::string which) {
+    GreyBoxFitOptions warm = opt_;
     warm.segment_states = std::move(states);
     warm.state_scale = f.state_scale;
-    warm.continuity_weights = {opt.continuity_weights.back()};
+    warm.continuity_weights = {opt_.continuity_weights.back()};
     warm.on_iteration = progress(std::move(which));
     return warm;
-  };
+  }
 
-  // Multi-start, the starts in parallel (each fit on its share of the threads): start 0 at the problem's
-  // values, the others a space-filling design. The best start: the lowest cost among the converged ones
-  // (any if none converged).
-  std::vector<Vec> start_values{model_ptr->nominal_values()};
-  for (auto& v : start_design(*model_ptr, job.seed, job.starts)) start_values.push_back(std::move(v));
-  std::vector<GreyBoxFit> start_fits(start_values.size());
-  {
-    const unsigned threads = std::max(1u, job.threads);
+  /// Multi-start, the starts in parallel (each fit on its share of the threads): start 0 at the problem's
+  /// values, the others a space-filling design. The best start: the lowest cost among the converged ones
+  /// (any if none converged); the spread of the best starts (compared with sigma by greybox_reasons).
+  void fit_from_starts() {
+    std::vector<Vec> start_values{model_->nominal_values()};
+    for (auto& v : start_design(*model_, job_.seed, job_.starts)) start_values.push_back(std::move(v));
+    std::vector<GreyBoxFit> start_fits(start_values.size());
+    const unsigned threads = std::max(1u, job_.threads);
     const unsigned workers = std::min<unsigned>(threads, static_cast<unsigned>(start_values.size()));
     parallel_for(start_values.size(), workers, [&](std::size_t s) {
-      GreyBoxFitOptions o = opt;
+      GreyBoxFitOptions o = opt_;
       o.threads = std::max(1u, threads / workers);
-      o.on_iteration = progress(fmt::format("start {}/{}", s + 1, job.starts));
-      start_fits[s] = fit_greybox(*model_ptr, est, start_values[s], o);
+      o.on_iteration = progress(fmt::format("start {}/{}", s + 1, job_.starts));
+      start_fits[s] = fit_greybox(*model_, est_, start_values[s], o);
     });
-  }
-  auto rank = [](const GreyBoxFit& f) { return std::make_pair(!f.converged, f.cost); };
-  for (size_t s = 0; s < start_fits.size(); ++s) {
-    const GreyBoxFit& f = start_fits[s];
-    rep.starts.push_back({start_values[s], f.values, f.cost, f.converged, f.iterations});
-    if (s == 0 || rank(f) < rank(rep.fit)) rep.fit = f;
-  }
-  // The best starts and their spread (compared with sigma by greybox_reasons).
-  rep.start_spread = Vec::Constant(model_ptr->np(), std::nan(""));  // unknown unless the best start converged
-  if (rep.fit.converged) {
-    Vec lo = rep.fit.values, hi = rep.fit.values;
-    for (size_t s = 0; s < rep.starts.size(); ++s) {
-      const auto& st = rep.starts[s];
-      if (!st.converged || st.cost > rep.fit.cost * (1 + job.acceptance.start_cost_rel)) continue;
-      rep.best_starts.push_back(static_cast<int>(s));
+    auto rank = [](const GreyBoxFit& f) { return std::make_pair(!f.converged, f.cost); };
+    for (size_t s = 0; s < start_fits.size(); ++s) {
+      const GreyBoxFit& f = start_fits[s];
+      rep_.starts.push_back({start_values[s], f.values, f.cost, f.converged, f.iterations});
+      if (s == 0 || rank(f) < rank(rep_.fit)) rep_.fit = f;
+    }
+    rep_.start_spread = Vec::Constant(model_->np(), std::nan(""));  // unknown unless the best start converged
+    if (!rep_.fit.converged) return;
+    Vec lo = rep_.fit.values, hi = rep_.fit.values;
+    for (size_t s = 0; s < rep_.starts.size(); ++s) {
+      const auto& st = rep_.starts[s];
+      if (!st.converged || st.cost > rep_.fit.cost * (1 + job_.acceptance.start_cost_rel)) continue;
+      rep_.best_starts.push_back(static_cast<int>(s));
       lo = lo.cwiseMin(st.values);
       hi = hi.cwiseMax(st.values);
     }
-    rep.start_spread = hi - lo;
+    rep_.start_spread = hi - lo;
   }
-  // A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
-  // the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
-  // payload, and the difference is traded against the other parameters (biased EI and damping).
-  // So the basis payload b is solved for: g(b) = the payload the fit estimates with the modes of b, and
-  // b = g(b) (to 1e-6 relative or σ/100) is the consistent estimate (the model that would simulate it). g is a contraction with slope
-  // about 0.5 here (plain iteration gains one bit per refit), so the fixed point is found by the secant
-  // method on r(b) = g(b) - b, per payload parameter, from b0 = the problem's value, b1 = g(b0).
-  std::vector<int> payload_index;
-  for (int i = 0; i < model_ptr->np(); ++i)
-    if (job.keys[static_cast<size_t>(i)].rfind("plant.payload.", 0) == 0) payload_index.push_back(i);
-  if (!payload_index.empty()) {
-    Vec b_prev = model_ptr->nominal_values(), r_prev = rep.fit.values - b_prev;
-    Vec b = rep.fit.values;
+
+  /// A consistent mode basis. The model's clamped-mass modes are those of the problem's payload; when
+  /// the payload is estimated, the fit at a fixed basis describes an arm whose modes belong to another
+  /// payload, and the difference is traded against the other parameters (biased EI and damping). So the
+  /// basis payload b is solved for: g(b) = the payload the fit estimates with the modes of b, and
+  /// b = g(b) (to 1e-6 relative or sigma/100) is the consistent estimate (the model that would simulate
+  /// it). g is a contraction with slope about 0.5 here (plain iteration gains one bit per refit), so the
+  /// fixed point is found by the secant method on r(b) = g(b) - b, per payload parameter, from b0 = the
+  /// problem's value, b1 = g(b0).
+  void solve_mode_basis() {
+    std::vector<int> payload_index;
+    for (int i = 0; i < model_->np(); ++i)
+      if (job_.keys[static_cast<size_t>(i)].rfind("plant.payload.", 0) == 0) payload_index.push_back(i);
+    if (payload_index.empty()) return;
+    Vec b_prev = model_->nominal_values(), r_prev = rep_.fit.values - b_prev;
+    Vec b = rep_.fit.values;
     std::string path = fmt::format("{:.6g} -> {:.6g}", b_prev(payload_index[0]), b(payload_index[0]));
     int refits = 0;
     bool settled = false;
     while (refits < 8 && !settled) {
-      Vec at = rep.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
+      Vec at = rep_.fit.values;  // the other parameters at their latest estimate, the payload at the basis b
       for (const int i : payload_index) at(i) = b(i);
-      model_ptr = std::make_unique<GreyBoxModel>(model_ptr->plant_with(at), job.keys, user_params);  // the user's box
+      model_ = std::make_unique<GreyBoxModel>(model_->plant_with(at), job_.keys, user_params_);  // the user's box
       // From the latest fit's segment states: the refit only moves them a little.
-      GreyBoxFit f = fit_greybox(*model_ptr, est, at,
-                                 warm_from(rep.fit, rep.fit.segment_states, fmt::format("mode basis refit {}", refits + 1)));
+      GreyBoxFit f = fit_greybox(*model_, est_, at,
+                                 warm_from(rep_.fit, rep_.fit.segment_states, fmt::format("mode basis refit {}", refits + 1)));
       ++refits;
       settled = f.converged;
-      // A payload pinned at a bound of the box with the basis at that bound is a fixed point too: the
-      // data want it beyond the box (at_bound says so); no further refit can move it.
-      bool pinned = true;
-      for (const int i : payload_index) {
-        const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
-        const double tol = job.acceptance.bound_rel * g.scale;
-        const bool low = f.values(i) <= g.lower + tol && b(i) <= g.lower + tol, high = f.values(i) >= g.upper - tol && b(i) >= g.upper - tol;
-        pinned = pinned && (low || high);
-      }
+      const bool pinned = payload_pinned(f.values, b, payload_index);
       Vec b_next = b;
       for (const int i : payload_index) {
-        const auto& g = model_ptr->parameters()[static_cast<size_t>(i)];
+        const auto& g = model_->parameters()[static_cast<size_t>(i)];
         const double r = f.values(i) - b(i);
-        // Settled when the basis is off by 1e-6 relative, or by a hundredth of the estimate's own σ
+        // Settled when the basis is off by 1e-6 relative, or by a hundredth of the estimate's own sigma
         // (beyond that the refit's convergence tolerance, not the basis, moves the estimate).
         const double sigma = f.sigma.size() > i && std::isfinite(f.sigma(i)) ? f.sigma(i) : 0.0;
         settled = settled && std::abs(r) <= std::max(1e-6 * std::max(std::abs(b(i)), g.scale), 1e-2 * sigma);
@@ -186,80 +203,100 @@ GreyBoxReport run_greybox_identification(const GreyBoxJob& job) {
       path += fmt::format(" | basis {:.6g}: {:.6g}", b(payload_index[0]), f.values(payload_index[0]));
       b_prev = b;
       b = b_next;
-      rep.fit = std::move(f);
+      rep_.fit = std::move(f);
       if (pinned) {
         path += " (at its bound)";
         settled = true;
       }
     }
-    rep.notes.push_back(fmt::format("mode basis solved for the estimated {} ({} refit(s){}): {}", job.keys[static_cast<size_t>(payload_index[0])],
-                                    refits, settled ? "" : ", NOT settled", path));
+    rep_.notes.push_back(fmt::format("mode basis solved for the estimated {} ({} refit(s){}): {}",
+                                     job_.keys[static_cast<size_t>(payload_index[0])], refits, settled ? "" : ", NOT settled", path));
     if (!settled) {
-      rep.fit.converged = false;
-      rep.fit.message = "the mode basis did not settle at the estimated payload in 8 refits";
+      rep_.fit.converged = false;
+      rep_.fit.message = "the mode basis did not settle at the estimated payload in 8 refits";
     }
   }
-  const GreyBoxModel& model = *model_ptr;
-  rep.protocol = fmt::format(
-      "estimation on samples 1-{} ({} s), validation on {}-{}; multiple shooting over segments of {} samples with "
-      "their initial states estimated; RK4 with {} substeps per {} s sample (torques held); outputs scaled by their "
-      "standard deviation; {} start(s) (1: the problem's values; the others a Latin hypercube over [value / 3, "
-      "3 value]); continuity weight in stages {}; validation: free run from an initial state fitted by least "
-      "squares on the validation part",
-      ne, static_cast<double>(ne) * job.dt, ne + 1, N, job.segment_samples, rep.fit.substeps, job.dt, job.starts,
-      fmt::join(opt.continuity_weights, ", "));
 
-  // Split-record check: each half of the estimation part alone, from the best estimate. The cut is on a
-  // segment boundary, so each half's segments are the full fit's and start from its states.
-  const Eigen::Index L = job.segment_samples, h = (ne / 2 / L) * L;
-  if (h >= 2 * L && ne - h >= 2 * L) {
+  /// A payload pinned at a bound of the box with the basis at that bound is a fixed point too: the data
+  /// want it beyond the box (at_bound says so); no further refit can move it.
+  bool payload_pinned(const Vec& values, const Vec& basis, const std::vector<int>& payload_index) const {
+    bool pinned = true;
+    for (const int i : payload_index) {
+      const auto& g = model_->parameters()[static_cast<size_t>(i)];
+      const double tol = job_.acceptance.bound_rel * g.scale;
+      const bool low = values(i) <= g.lower + tol && basis(i) <= g.lower + tol;
+      const bool high = values(i) >= g.upper - tol && basis(i) >= g.upper - tol;
+      pinned = pinned && (low || high);
+    }
+    return pinned;
+  }
+
+  /// Split-record check: each half of the estimation part alone, from the best estimate. The cut is on a
+  /// segment boundary, so each half's segments are the full fit's and start from its states.
+  void fit_halves() {
+    const Eigen::Index L = job_.segment_samples, h = (ne_ / 2 / L) * L;
+    if (!(h >= 2 * L && ne_ - h >= 2 * L)) {
+      rep_.notes.push_back("estimation part too short for the split-record check (each half needs two segments)");
+      return;
+    }
     const auto first_of_second = static_cast<std::ptrdiff_t>(h / L);
     for (int k = 0; k < 2; ++k) {
-      const auto& all = rep.fit.segment_states;
+      const auto& all = rep_.fit.segment_states;
       std::vector<Vec> states = k == 0 ? std::vector<Vec>(all.begin(), all.begin() + first_of_second)
                                        : std::vector<Vec>(all.begin() + first_of_second, all.end());
-      rep.halves.push_back(fit_greybox(model, slice(job, k * h, k == 0 ? h : ne), rep.fit.values,
-                                       warm_from(rep.fit, std::move(states), fmt::format("half {}/2", k + 1))));
+      rep_.halves.push_back(fit_greybox(*model_, slice(job_, k * h, k == 0 ? h : ne_), rep_.fit.values,
+                                        warm_from(rep_.fit, std::move(states), fmt::format("half {}/2", k + 1))));
     }
-  } else {
-    rep.notes.push_back("estimation part too short for the split-record check (each half needs two segments)");
   }
 
-  // Validation: free run over the held-out part.
-  // From the estimation fit's trajectory continued to the first held-out sample (its last segment
-  // run to the end of the estimation part), refined by least squares on the held-out part.
-  Vec x_end = rep.fit.segment_states.back();
-  const Eigen::Index last_cut = (static_cast<Eigen::Index>(rep.fit.segment_states.size()) - 1) * job.segment_samples;
-  bool continued = true;
-  for (Eigen::Index k = last_cut; k < ne && continued; ++k)
-    continued = model.step(rep.fit.values.data(), x_end, Vec2(job.u(k, 0), job.u(k, 1)), job.dt, rep.fit.substeps);
-  rep.x0_validation = fit_greybox_initial_state(model, rep.fit.values, val, rep.fit.substeps, continued ? x_end : Vec());
-  const Mat C = model.output_matrix(job.outputs);
-  const auto sim = simulate_greybox(model, rep.fit.values, rep.x0_validation, val.u, job.dt, rep.fit.substeps, C);
-  rep.y_validation = val.y;
-  if (sim) {
-    rep.yhat_validation = *sim;
-    rep.fit_validation = fit_percent(val.y, *sim);
-    rep.vaf_validation = vaf_percent(val.y, *sim);
-  } else {
-    rep.notes.push_back("the validation free run left the model's range (inertia not positive definite)");
+  /// Validation: free run over the held-out part, from the estimation fit's trajectory continued to the
+  /// first held-out sample (its last segment run to the end of the estimation part), refined by least
+  /// squares on the held-out part.
+  void validate_held_out() {
+    const GreyBoxModel& model = *model_;
+    Vec x_end = rep_.fit.segment_states.back();
+    const Eigen::Index last_cut = (static_cast<Eigen::Index>(rep_.fit.segment_states.size()) - 1) * job_.segment_samples;
+    bool continued = true;
+    for (Eigen::Index k = last_cut; k < ne_ && continued; ++k)
+      continued = model.step(rep_.fit.values.data(), x_end, Vec2(job_.u(k, 0), job_.u(k, 1)), job_.dt, rep_.fit.substeps);
+    rep_.x0_validation = fit_greybox_initial_state(model, rep_.fit.values, val_, rep_.fit.substeps, continued ? x_end : Vec());
+    const Mat C = model.output_matrix(job_.outputs);
+    const auto sim = simulate_greybox(model, rep_.fit.values, rep_.x0_validation, val_.u, job_.dt, rep_.fit.substeps, C);
+    rep_.y_validation = val_.y;
+    if (sim) {
+      rep_.yhat_validation = *sim;
+      rep_.fit_validation = fit_percent(val_.y, *sim);
+      rep_.vaf_validation = vaf_percent(val_.y, *sim);
+    } else {
+      rep_.notes.push_back("the validation free run left the model's range (inertia not positive definite)");
+    }
   }
 
-  // The identified model.
-  rep.identified = model.plant_with(rep.fit.values);
-  const ArmModel idm(rep.identified);
-  rep.clamped_hz.resize(2);
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < idm.n_modes(i); ++j)
-      rep.clamped_hz[static_cast<size_t>(i)].push_back(idm.modes(i).omega[static_cast<size_t>(j)] / (2 * M_PI));
-  rep.locked_hz = locked_joint_frequencies_hz(idm, idm.nominal_inertia(), Vec::Zero(idm.nq()));
+  /// The identified plant and its clamped-mass and locked-joint frequencies.
+  void describe_identified() {
+    rep_.identified = model_->plant_with(rep_.fit.values);
+    const ArmModel idm(rep_.identified);
+    rep_.clamped_hz.resize(2);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < idm.n_modes(i); ++j)
+        rep_.clamped_hz[static_cast<size_t>(i)].push_back(idm.modes(i).omega[static_cast<size_t>(j)] / (2 * M_PI));
+    rep_.locked_hz = locked_joint_frequencies_hz(idm, idm.nominal_inertia(), Vec::Zero(idm.nq()));
+  }
 
-  rep.reasons = greybox_reasons(rep, job.keys, user_params, job.acceptance);
-  rep.status = rep.reasons.empty() ? IdentifyStatus::kOk : rep.reasons.front().status;
-  rep.message = rep.reasons.empty() ? std::string() : rep.reasons.front().message;
-  rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return rep;
-}
+  const GreyBoxJob& job_;
+  const std::chrono::steady_clock::time_point t0_;
+  std::unique_ptr<GreyBoxModel> model_;
+  std::vector<GreyParameter> user_params_;
+  Eigen::Index N_{0}, ne_{0};
+  GreyBoxData est_, val_;
+  GreyBoxFitOptions opt_;
+  std::mutex progress_mutex_;
+  GreyBoxReport rep_;
+};
+
+}  // namespace
+
+GreyBoxReport run_greybox_identification(const GreyBoxJob& job) { return GreyBoxRun(job).run(); }
 
 std::vector<IdentifyReason> greybox_reasons(const GreyBoxReport& r, const std::vector<std::string>& keys,
                                             const std::vector<GreyParameter>& params, const IdentifyAcceptance& a) {

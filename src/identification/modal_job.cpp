@@ -70,6 +70,94 @@ Mat stack(const std::vector<Mat>& parts, Eigen::Index cols) {
   return M;
 }
 
+/// The kept pieces of the record (the job's segments, or all of it), split in order: the first `split`
+/// of the kept samples estimate, the rest validate.
+struct PieceSplit {
+  std::vector<Piece> est, val;
+  Eigen::Index ne{0}, total{0};
+};
+PieceSplit split_pieces(const ModalJob& job, Eigen::Index N) {
+  std::vector<Piece> pieces;
+  if (job.segments.empty()) pieces.push_back({0, N});
+  for (const auto& [b, e] : job.segments) {
+    if (!(b >= 0 && e <= N && b < e))
+      throw InputError(fmt::format("identify: segment {}-{} is empty or not within the record's rows 1-{}", b + 1, e, N));
+    if (!pieces.empty() && b < pieces.back().end)
+      throw InputError(fmt::format("identify: segment {}-{} overlaps or precedes the one before", b + 1, e));
+    pieces.push_back({b, e});
+  }
+  PieceSplit sp;
+  for (const auto& pc : pieces) sp.total += pc.end - pc.begin;
+  sp.ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(sp.total)));
+  Eigen::Index seen = 0;
+  for (const auto& pc : pieces) {
+    const Eigen::Index len = pc.end - pc.begin, cut = std::clamp<Eigen::Index>(sp.ne - seen, 0, len);
+    if (cut > 0) sp.est.push_back({pc.begin, pc.begin + cut});
+    if (cut < len) sp.val.push_back({pc.begin + cut, pc.end});
+    seen += len;
+  }
+  if (sp.est.empty() || sp.val.empty()) throw InputError("identify: the split leaves no estimation or no validation samples");
+  return sp;
+}
+
+std::string piece_ranges(const std::vector<Piece>& v) {
+  std::string out;
+  for (const auto& pc : v) out += fmt::format("{}{}-{}", out.empty() ? "" : ", ", pc.begin + 1, pc.end);
+  return out;
+}
+
+/// Split-record consistency: each estimation piece alone, or the two halves of a single one, refitted
+/// from the estimate with its own least-squares initial state.
+void split_record_check(const ModalJob& job, const std::vector<Experiment>& ex, Eigen::Index ne, ModalReport& rep) {
+  const ModalLayout& L = rep.layout;
+  const int n = 2 * job.modes;
+  std::vector<Experiment> checks;
+  if (ex.size() >= 2) {
+    checks = ex;
+  } else {
+    const auto h = ne / 2;
+    checks.push_back({ex[0].u.topRows(h), ex[0].y.topRows(h)});
+    checks.push_back({ex[0].u.bottomRows(ne - h), ex[0].y.bottomRows(ne - h)});
+  }
+  for (const auto& c : checks) {
+    if (L.size() >= c.y.size()) {
+      rep.notes.push_back("a piece is too short for the split-record check");
+      rep.halves.clear();
+      return;
+    }
+    Vec th = rep.fit.theta;
+    th.segment(L.x0_offset(), n) = fit_initial_state(rep.model, c.u, c.y);
+    ModalFitOptions o;
+    o.covariance = false;
+    rep.halves.push_back(sorted_modes(L, fit_modal_output_error(L, c.u, c.y, th, o).theta, Mat(), job.sample_time));
+  }
+}
+
+/// Why the result is not ok: not converged, no finite held-out FIT, a mode without uncertainty, or a
+/// validation worse than the outputs' mean or than the subspace model the output-error fit started from.
+void modal_reasons(const ModalJob& job, ModalReport& rep) {
+  if (!rep.fit.converged) rep.reasons.push_back({IdentifyStatus::kNotConverged, rep.fit.message});
+  if (!rep.fit_validation.allFinite()) rep.reasons.push_back({IdentifyStatus::kValidationFailed, "the held-out FIT is not finite"});
+  for (const auto& mode : rep.modes)
+    if (!std::isfinite(mode.frequency_sigma) || !std::isfinite(mode.damping_sigma)) {
+      rep.reasons.push_back({IdentifyStatus::kNoCovariance,
+                             rep.fit.covariance_note.empty() ? "a mode's frequency or damping has no uncertainty" : rep.fit.covariance_note});
+      break;
+    }
+  if (!(rep.fit_validation.allFinite() && rep.fit_validation.size() > 0)) return;
+  for (Eigen::Index i = 0; i < rep.fit_validation.size(); ++i)
+    if (rep.fit_validation(i) < 0.0)
+      rep.reasons.push_back({IdentifyStatus::kPoorValidation,
+                             fmt::format("output {} ({}): held-out FIT {:.3g} % is negative (worse than its mean)", i + 1,
+                                         i < static_cast<Eigen::Index>(job.outputs.size()) ? job.outputs[static_cast<size_t>(i)] : "?",
+                                         rep.fit_validation(i))});
+  if (rep.subspace_fit_validation.size() == rep.fit_validation.size() && rep.subspace_fit_validation.allFinite() &&
+      rep.fit_validation.mean() < rep.subspace_fit_validation.mean() - 1e-9)
+    rep.reasons.push_back({IdentifyStatus::kPoorValidation,
+                           fmt::format("the fit's mean held-out FIT {:.4g} % is below its own subspace start's {:.4g} %",
+                                       rep.fit_validation.mean(), rep.subspace_fit_validation.mean())});
+}
+
 }  // namespace
 
 ModalReport run_modal_identification(const ModalJob& job) {
@@ -83,37 +171,17 @@ ModalReport run_modal_identification(const ModalJob& job) {
   rep.layout = ModalLayout{job.modes, static_cast<int>(m), static_cast<int>(p)};
   const ModalLayout& L = rep.layout;
   const int n = 2 * job.modes;
-  // The kept pieces, then the split over the kept samples in order.
-  std::vector<Piece> pieces;
-  if (job.segments.empty()) pieces.push_back({0, N});
-  for (const auto& [b, e] : job.segments) {
-    if (!(b >= 0 && e <= N && b < e))
-      throw InputError(fmt::format("identify: segment {}-{} is empty or not within the record's rows 1-{}", b + 1, e, N));
-    if (!pieces.empty() && b < pieces.back().end)
-      throw InputError(fmt::format("identify: segment {}-{} overlaps or precedes the one before", b + 1, e));
-    pieces.push_back({b, e});
-  }
-  Eigen::Index total = 0;
-  for (const auto& pc : pieces) total += pc.end - pc.begin;
-  const auto ne = static_cast<Eigen::Index>(std::floor(job.split * static_cast<double>(total)));
-  std::vector<Piece> est, val;
-  Eigen::Index seen = 0;
-  for (const auto& pc : pieces) {
-    const Eigen::Index len = pc.end - pc.begin, cut = std::clamp<Eigen::Index>(ne - seen, 0, len);
-    if (cut > 0) est.push_back({pc.begin, pc.begin + cut});
-    if (cut < len) val.push_back({pc.begin + cut, pc.end});
-    seen += len;
-  }
+  const PieceSplit sp = split_pieces(job, N);
+  const Eigen::Index ne = sp.ne;
   rep.n_estimation = static_cast<int>(ne);
-  rep.n_validation = static_cast<int>(total - ne);
-  rep.estimation_pieces = static_cast<int>(est.size());
-  rep.validation_pieces = static_cast<int>(val.size());
-  if (est.empty() || val.empty()) throw InputError("identify: the split leaves no estimation or no validation samples");
+  rep.n_validation = static_cast<int>(sp.total - ne);
+  rep.estimation_pieces = static_cast<int>(sp.est.size());
+  rep.validation_pieces = static_cast<int>(sp.val.size());
   Mat u = job.u, y = job.y;
   rep.u_mean = Vec::Zero(m);
   rep.y_mean = Vec::Zero(p);
   if (job.detrend) {
-    for (const auto& pc : est) {
+    for (const auto& pc : sp.est) {
       rep.u_mean += u.middleRows(pc.begin, pc.end - pc.begin).colwise().sum().transpose();
       rep.y_mean += y.middleRows(pc.begin, pc.end - pc.begin).colwise().sum().transpose();
     }
@@ -126,7 +194,7 @@ ModalReport run_modal_identification(const ModalJob& job) {
     return Experiment{u.middleRows(pc.begin, pc.end - pc.begin), y.middleRows(pc.begin, pc.end - pc.begin)};
   };
   std::vector<Experiment> ex;
-  for (const auto& pc : est) ex.push_back(experiment(pc));
+  for (const auto& pc : sp.est) ex.push_back(experiment(pc));
   if (L.size() >= ne * p)
     throw InputError(fmt::format("identify: {} estimation samples cannot determine {} parameters ({} modes)", ne,
                                  L.size(), job.modes));
@@ -151,27 +219,7 @@ ModalReport run_modal_identification(const ModalJob& job) {
   rep.model = modal_to_state_space(L, rep.fit.theta);
   rep.modes = sorted_modes(L, rep.fit.theta, rep.fit.covariance, job.sample_time);
   if (!rep.fit.covariance_note.empty()) rep.notes.push_back(rep.fit.covariance_note);
-  // Split-record consistency: each estimation piece alone, or the two halves of a single one.
-  std::vector<Experiment> checks;
-  if (ex.size() >= 2) {
-    checks = ex;
-  } else {
-    const auto h = ne / 2;
-    checks.push_back({ex[0].u.topRows(h), ex[0].y.topRows(h)});
-    checks.push_back({ex[0].u.bottomRows(ne - h), ex[0].y.bottomRows(ne - h)});
-  }
-  for (const auto& c : checks) {
-    if (L.size() >= c.y.size()) {
-      rep.notes.push_back("a piece is too short for the split-record check");
-      rep.halves.clear();
-      break;
-    }
-    Vec th = rep.fit.theta;
-    th.segment(L.x0_offset(), n) = fit_initial_state(rep.model, c.u, c.y);
-    ModalFitOptions o;
-    o.covariance = false;
-    rep.halves.push_back(sorted_modes(L, fit_modal_output_error(L, c.u, c.y, th, o).theta, Mat(), job.sample_time));
-  }
+  split_record_check(job, ex, ne, rep);
   // Estimation fit, and validation: each validation piece a free run from its least-squares x0.
   std::vector<Mat> ye_parts, yhe_parts, yv_parts, yhv_parts, ysv_parts;
   for (size_t i = 0; i < ex.size(); ++i) {
@@ -180,7 +228,7 @@ ModalReport run_modal_identification(const ModalJob& job) {
     ye_parts.push_back(ex[i].y);
     yhe_parts.push_back(simulate(me, ex[i].u));
   }
-  for (const auto& pc : val) {
+  for (const auto& pc : sp.val) {
     const Experiment e = experiment(pc);
     StateSpaceModel mv = rep.model, sv = sub.model;
     mv.x0 = fit_initial_state(mv, e.u, e.y);
@@ -196,40 +244,13 @@ ModalReport run_modal_identification(const ModalJob& job) {
   rep.fit_validation = fit_percent(rep.y_validation, rep.yhat_validation);
   rep.vaf_validation = vaf_percent(rep.y_validation, rep.yhat_validation);
   rep.subspace_fit_validation = fit_percent(rep.y_validation, stack(ysv_parts, p));
-  auto ranges = [](const std::vector<Piece>& v) {
-    std::string out;
-    for (const auto& pc : v) out += fmt::format("{}{}-{}", out.empty() ? "" : ", ", pc.begin + 1, pc.end);
-    return out;
-  };
   rep.protocol = fmt::format(
       "estimation samples {} ({} of {} kept; x0 of each piece estimated with the parameters), validation samples {} "
       "by free-run simulation with each piece's initial state fitted by least squares{}; PO-MOESP with {} block rows "
       "on samples {} initialises the output-error fit",
-      ranges(est), job.split, total, ranges(val), job.detrend ? "; estimation means removed from u and y" : "", s,
-      ranges({est[longest]}));
-  if (!rep.fit.converged) rep.reasons.push_back({IdentifyStatus::kNotConverged, rep.fit.message});
-  if (!rep.fit_validation.allFinite()) rep.reasons.push_back({IdentifyStatus::kValidationFailed, "the held-out FIT is not finite"});
-  for (const auto& mode : rep.modes)
-    if (!std::isfinite(mode.frequency_sigma) || !std::isfinite(mode.damping_sigma)) {
-      rep.reasons.push_back({IdentifyStatus::kNoCovariance,
-                             rep.fit.covariance_note.empty() ? "a mode's frequency or damping has no uncertainty" : rep.fit.covariance_note});
-      break;
-    }
-  // The output-error fit starts from the subspace model: ending worse on the held-out part than where
-  // it started, or with a negative FIT (worse than the outputs' mean), is not a model to trust.
-  if (rep.fit_validation.allFinite() && rep.fit_validation.size() > 0) {
-    for (Eigen::Index i = 0; i < rep.fit_validation.size(); ++i)
-      if (rep.fit_validation(i) < 0.0)
-        rep.reasons.push_back({IdentifyStatus::kPoorValidation,
-                               fmt::format("output {} ({}): held-out FIT {:.3g} % is negative (worse than its mean)", i + 1,
-                                           i < static_cast<Eigen::Index>(job.outputs.size()) ? job.outputs[static_cast<size_t>(i)] : "?",
-                                           rep.fit_validation(i))});
-    if (rep.subspace_fit_validation.size() == rep.fit_validation.size() && rep.subspace_fit_validation.allFinite() &&
-        rep.fit_validation.mean() < rep.subspace_fit_validation.mean() - 1e-9)
-      rep.reasons.push_back({IdentifyStatus::kPoorValidation,
-                             fmt::format("the fit's mean held-out FIT {:.4g} % is below its own subspace start's {:.4g} %",
-                                         rep.fit_validation.mean(), rep.subspace_fit_validation.mean())});
-  }
+      piece_ranges(sp.est), job.split, sp.total, piece_ranges(sp.val), job.detrend ? "; estimation means removed from u and y" : "", s,
+      piece_ranges({sp.est[longest]}));
+  modal_reasons(job, rep);
   rep.status = rep.reasons.empty() ? IdentifyStatus::kOk : rep.reasons.front().status;
   rep.message = rep.reasons.empty() ? std::string() : rep.reasons.front().message;
   rep.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

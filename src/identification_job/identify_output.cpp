@@ -92,8 +92,8 @@ std::string write_validation(const fs::path& d, const std::vector<std::string>& 
 
 nlohmann::json modal_summary(const ModalJob& job, const ModalReport& r, const std::string& log_path) {
   nlohmann::json j;
-  j["status"] = to_string(r.status);
-  if (!r.message.empty()) j["status_message"] = r.message;
+  put_status(j, status_of(r.status, r.message));
+  if (!r.message.empty()) j["status_message"] = r.message;  // the earlier name
   j["reasons"] = reasons_json(r.reasons);
   j["log"] = log_path;
   j["inputs"] = job.inputs;
@@ -262,8 +262,8 @@ Problem identified_problem(const Problem& problem, const GreyBoxJob& job, const 
 nlohmann::json greybox_summary(const Problem& problem, const GreyBoxJob& job, const GreyBoxReport& r,
                                const std::string& log_path) {
   nlohmann::json j;
-  j["status"] = to_string(r.status);
-  if (!r.message.empty()) j["status_message"] = r.message;
+  put_status(j, status_of(r.status, r.message));
+  if (!r.message.empty()) j["status_message"] = r.message;  // the earlier name
   j["reasons"] = reasons_json(r.reasons);
   const auto& a = job.acceptance;
   j["acceptance"] = {{"bound_rel", a.bound_rel},           {"split_sigmas", a.split_sigmas},

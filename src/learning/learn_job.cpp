@@ -12,6 +12,16 @@
 
 namespace flexarm {
 
+const char* to_string(LearnOutcome o) {
+  switch (o) {
+    case LearnOutcome::kOk: return "ok";
+    case LearnOutcome::kReferenceFailed: return "reference_failed";
+    case LearnOutcome::kNoIterate: return "no_iterate";
+    case LearnOutcome::kNotReached: return "not_reached";
+  }
+  return "?";
+}
+
 LearnAlgorithm default_learn_algorithm(TimeDomain d) {
   return d == TimeDomain::kContinuous ? LearnAlgorithm::kOffPolicy : LearnAlgorithm::kQLearning;
 }
@@ -223,12 +233,15 @@ LearnJob run_learning(const LearnProblem& lp) {
       rep.rel_err_K = rep.checks.back().rel_err_K;
     }
     if (!have_ref) {
+      rep.outcome = LearnOutcome::kReferenceFailed;
       rep.verdict = fmt::format("no reference: the Riccati solution failed ({}: {})", to_string(rep.reference.status),
                                 rep.reference.message);
     } else if (rep.trace.iterates.empty()) {
+      rep.outcome = LearnOutcome::kNoIterate;
       rep.verdict = fmt::format("no iterate: {}", rep.trace.status_text());
     } else if (rep.rel_err_P <= 1e-8 && rep.rel_err_K <= 1e-8) {
       rep.ok = true;
+      rep.outcome = LearnOutcome::kOk;
       rep.verdict = fmt::format("reached the Riccati solution: |P - P*|/|P*| = {:.2e}, |K - K*|/|K*| = {:.2e} after "
                                 "{} iterations and {} samples",
                                 rep.rel_err_P, rep.rel_err_K, rep.trace.iterates.size(), rep.trace.samples);
@@ -239,6 +252,7 @@ LearnJob run_learning(const LearnProblem& lp) {
     }
     if (!rep.trace.ok()) {
       rep.ok = false;
+      if (rep.outcome == LearnOutcome::kOk) rep.outcome = LearnOutcome::kNotReached;
       rep.verdict += fmt::format("; the learner stopped: {}", rep.trace.status_text());
     }
     job.reports.push_back(std::move(rep));
@@ -314,12 +328,15 @@ LearnJob run_learning_on_data(const LearnProblem& lp, const RecordedData& d) {
     }
   }
   if (rep.trace.iterates.empty()) {
+    rep.outcome = LearnOutcome::kNoIterate;
     rep.verdict = fmt::format("no iterate: {}", rep.trace.status_text());
   } else if (!rep.identified_reference.ok()) {
+    rep.outcome = LearnOutcome::kReferenceFailed;
     rep.verdict = fmt::format("the identified model has no stabilising Riccati solution ({})",
                               rep.identified_reference.message);
   } else {
     rep.ok = rep.trace.ok() && rep.rel_err_K_identified <= 1e-3;
+    rep.outcome = rep.ok ? LearnOutcome::kOk : LearnOutcome::kNotReached;
     rep.verdict = fmt::format(
         "learned K vs the identified model's K*: {:.2e} (P: {:.2e}); vs the nominal model's: {:.2e} (P: {:.2e}); "
         "the identified model has a one-step residual {:.3g} % of the increments",

@@ -30,9 +30,11 @@ nlohmann::json count_or_null(const std::optional<long>& v) { return v ? nlohmann
 
 nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, double wall_time_s) {
   nlohmann::json j;
-  bool all_ok = !job.reports.empty();
-  for (const auto& r : job.reports) all_ok = all_ok && r.ok;
-  j["status"] = all_ok ? std::string("ok") : std::string("not ok: see algorithms.*.verdict");
+  // The job's status: ok when every learner is, else the first learner's that is not.
+  Status status = job.reports.empty() ? Status{"no_learner", "no learner ran"} : Status{};
+  for (const auto& r : job.reports)
+    if (status.ok() && !r.ok) status = {r.status().code, fmt::format("{}: {}", to_string(r.algorithm), r.verdict)};
+  put_status(j, status);
   j["problem"] = problem.name;
   j["time_domain"] = problem.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete";
   j["notes"] = job.notes;
@@ -40,7 +42,7 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
   j["algorithms"] = nlohmann::json::object();
   for (const auto& r : job.reports) {
     nlohmann::json a;
-    a["status"] = r.ok ? std::string("ok") : r.verdict;
+    put_status(a, r.status());
     a["learner_status"] = r.trace.status_text();
     a["verdict"] = r.verdict;
     a["checked_against"] = r.problem_label;
@@ -99,7 +101,7 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
       id["A"] = json_rows(r.A_id);
       id["B"] = json_rows(r.B_id);
       id["one_step_residual_rel"] = number_or_null(r.id_residual_rel);
-      id["status"] = r.identified_reference.ok() ? std::string("ok") : r.identified_reference.message;
+      put_status(id, status_of(r.identified_reference.status, r.identified_reference.message));
       id["P_star"] = json_rows(r.identified_reference.X);
       id["K_star"] = json_rows(r.identified_reference.K);
       id["rel_err_P"] = number_or_null(r.rel_err_P_identified);

@@ -8,6 +8,7 @@
 #include "flexarm/core/error.hpp"
 #include "flexarm/io/csv.hpp"
 #include "flexarm/io/gnuplot.hpp"
+#include "flexarm/io/json.hpp"
 #include "flexarm/io/script_string.hpp"
 #include "flexarm/io/versions.hpp"
 #include "flexarm/linearize_job/linearize_job.hpp"
@@ -238,8 +239,7 @@ namespace {
 
 nlohmann::json summary(const FrfReport& r, const Problem* p) {
   nlohmann::json j;
-  j["status"] = r.status;
-  if (!r.ok()) j["message"] = r.message;
+  put_status(j, Status{r.status, r.ok() ? std::string() : r.message});
   j["log"] = r.log;
   j["sample_time"] = r.dt;
   j["samples"] = r.samples;

@@ -343,8 +343,8 @@ std::string draw(const std::filesystem::path& d, const Problem& p, const Lineari
 nlohmann::json linearize_summary(const Problem& p, const LinearizeReport& r) {
   const StateSpace& sys = r.continuous;
   nlohmann::json j;
-  j["status"] = to_string(r.status);
-  if (!r.ok()) j["status_message"] = r.message;
+  put_status(j, status_of(r.status, r.ok() ? std::string() : r.message));
+  if (!r.ok()) j["status_message"] = r.message;  // the earlier name
   j["problem"] = p.source;
   j["q"] = q_values(r);
   j["payload"] = {{"mass", r.payload.mass}, {"inertia", r.payload.inertia}};

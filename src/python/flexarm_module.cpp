@@ -519,10 +519,7 @@ LearnPy learn_py(const py::object& problem, const py::object& algorithm, const p
   r.status = job.reports.empty() ? "no_learner" : "ok";
   for (const LearnReport& rep : job.reports) {
     LearnedPy a;
-    a.status = rep.ok                       ? "ok"
-               : !rep.reference.ok()        ? "reference_failed"
-               : rep.trace.iterates.empty() ? "no_iterate"
-                                            : "not_reached";
+    a.status = rep.status().code;
     a.message = rep.verdict;
     if (!rep.trace.iterates.empty()) {
       a.K = to_numpy(rep.trace.iterates.back().K);

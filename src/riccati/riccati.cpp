@@ -101,6 +101,131 @@ std::string invalid_riccati_problem(const RiccatiProblem& in) {
   return {};
 }
 
+namespace {
+
+/// Why no stabilising solution was found: not stabilisable, a sufficient condition that fails (an
+/// indefinite Q, or a mode on the boundary that Q does not see), or — where theory guarantees a
+/// stabilising solution — a numerical failure, never "no stabilising solution".
+void explain_failure(const RiccatiProblem& p, RiccatiResult& r) {
+  RiccatiStatus s2;
+  std::string w2;
+  const auto d2 = stabilizability(p, s2, w2);
+  r.diagnostics.insert(r.diagnostics.end(), d2.begin(), d2.end());
+  if (s2 != RiccatiStatus::kOk) {
+    r.status = s2;
+    r.message = w2;
+  } else if (const auto why_not = existence_not_guaranteed(p)) {
+    r.diagnostics.push_back("the sufficient conditions for a stabilising solution fail: " + *why_not);
+  } else if (r.status == RiccatiStatus::kNoStabilizingSolution || r.status == RiccatiStatus::kBoundaryEigenvalues) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
+                            "unobservable mode on the boundary) but {} did not compute it ({}){}",
+                            method_label(r), r.message.empty() ? to_string(r.status) : r.message,
+                            r.condition > 0 ? fmt::format("; the subspace basis U11 has condition {:.3g}: too "
+                                                          "ill-conditioned for this method in double precision",
+                                                          r.condition)
+                                            : std::string());
+  }
+}
+
+/// Newton (Kleinman / Hewer) from the given K0 or a computed stabilising one, certified.
+RiccatiResult solve_newton(const RiccatiProblem& p, const RiccatiOptions& opt) {
+  RiccatiResult r;
+  r.method = RiccatiMethod::kNewton;
+  std::string why;
+  std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : stabilizing_gain(p, why);
+  if (!K0) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = why;
+    return r;
+  }
+  if (!clearly_stable(p, p.A - p.B * *K0)) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = "K0 does not stabilise A - B K0";
+    return r;
+  }
+  const auto it = newton_iterates(p, *K0, opt.max_newton);
+  if (it.empty()) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = "the first Lyapunov/Stein equation could not be solved";
+    return r;
+  }
+  certify_solution(p, it.back().X, r, opt.residual_tol);
+  estimate_forward_error(p, r);
+  r.iterations = static_cast<int>(it.size());
+  // Not converged (the gain still moving after max_newton steps) is the diagnosis, whatever the last
+  // iterate certifies as (CAREX 2.8: margin 5e-13, Kleinman stalls on near-singular Lyapunov equations).
+  if (static_cast<int>(it.size()) == opt.max_newton && it.size() >= 2 &&
+      (it.back().K - it[it.size() - 2].K).norm() > 1e-10 * it.back().K.norm()) {
+    r.status = RiccatiStatus::kNotConverged;
+    r.message = fmt::format("Newton did not converge in {} iterations (last iterate: residual {:.3g}, {})",
+                            opt.max_newton, r.residual_rel, r.stabilizing ? "stabilising" : "not stabilising");
+  }
+  return r;
+}
+
+/// The candidates of the method asked for. The direct methods run on the cost-scaled problem (SB02MD's
+/// SCAL = 'G' idea, exact for both equations): Q, R, S divided by s = sqrt(||Q|| ||R||) / ||B|| balance
+/// the Hamiltonian's Q and G blocks; X = s X_s, K unchanged; then refined and certified on the problem.
+std::vector<RiccatiResult> candidates(const RiccatiProblem& p, const RiccatiOptions& opt) {
+  const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
+  std::vector<RiccatiResult> out;
+  RiccatiProblem ps = p;
+  double cost_scale = 1.0;
+  if (opt.scale) {
+    const double nq = p.Q.norm(), nr = p.R.norm(), nb = p.B.norm();
+    if (nq > 0 && nr > 0 && nb > 0) cost_scale = std::sqrt(nq * nr) / nb;
+    ps.Q /= cost_scale;
+    ps.R /= cost_scale;
+    ps.S /= cost_scale;
+  }
+  auto run_direct = [&](DirectSolution d) {
+    if (d.X.size()) d.X *= cost_scale;
+    out.push_back(refine_and_certify(p, std::move(d), refine_steps, opt.residual_tol));
+  };
+  switch (opt.method) {
+    case RiccatiMethod::kSchur: run_direct(schur_method(ps)); break;
+    case RiccatiMethod::kQz: run_direct(qz_method(ps)); break;
+    case RiccatiMethod::kNewton: out.push_back(solve_newton(p, opt)); break;
+    case RiccatiMethod::kIpoptP: out.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kP)); break;
+    case RiccatiMethod::kIpoptGain: out.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kGain)); break;
+    case RiccatiMethod::kAuto:
+      // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
+      // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
+      // time) or its result is not certified.
+      run_direct(schur_method(ps));
+      if (!out.back().ok()) run_direct(qz_method(ps));
+      break;
+  }
+  return out;
+}
+
+/// Existence is said only of a certified X (or by the sufficient conditions): a stabilising but
+/// uncertified X proves nothing (a Hamiltonian with every eigenvalue on the axis has no stabilising
+/// solution, yet its computed X can be stabilising with a large residual).
+void judge_existence(const RiccatiProblem& p, RiccatiResult& best, std::vector<std::string>& diag) {
+  if (best.ok()) diag.push_back("(A, B) stabilisable, and X certified: a stabilising solution exists");
+  if (best.ok() && best.near_boundary) {
+    if (const auto why_not = existence_not_guaranteed(p)) {
+      best.status = RiccatiStatus::kBoundaryEigenvalues;
+      best.message = fmt::format(
+          "stabilising solution not certified: the closed loop has an eigenvalue {:.2g} from the {}, within the "
+          "first-order uncertainty of the computed X, and nothing guarantees that a stabilising solution exists ({}); the computed X may be the "
+          "marginally stabilising one",
+          best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle", *why_not);
+    } else {
+      diag.push_back("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
+                     "unobservable mode on the boundary): the small stability margin is genuine");
+    }
+  }
+  if (best.near_boundary)
+    diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
+                               "working precision",
+                               best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle"));
+}
+
+}  // namespace
+
 RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   RiccatiResult best;
@@ -123,133 +248,23 @@ RiccatiResult solve_riccati(const RiccatiProblem& in, const RiccatiOptions& opt)
     best.diagnostics = diag;
     return finish(best);
   }
-  auto explain_failure = [&](RiccatiResult& r) {
-    RiccatiStatus s2;
-    std::string w2;
-    const auto d2 = stabilizability(p, s2, w2);
-    r.diagnostics.insert(r.diagnostics.end(), d2.begin(), d2.end());
-    if (s2 != RiccatiStatus::kOk) {
-      r.status = s2;
-      r.message = w2;
-    } else if (const auto why_not = existence_not_guaranteed(p)) {
-      // Stabilisable, yet no stabilising solution found: say which sufficient condition fails
-      // (an indefinite Q, or a mode on the boundary that Q does not see).
-      r.diagnostics.push_back("the sufficient conditions for a stabilising solution fail: " + *why_not);
-    } else if (r.status == RiccatiStatus::kNoStabilizingSolution || r.status == RiccatiStatus::kBoundaryEigenvalues) {
-      // Theory guarantees a stabilising solution: not finding it is a numerical failure, never
-      // "no stabilising solution".
-      r.status = RiccatiStatus::kNumericalFailure;
-      r.message = fmt::format("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
-                              "unobservable mode on the boundary) but {} did not compute it ({}){}",
-                              method_label(r), r.message.empty() ? to_string(r.status) : r.message,
-                              r.condition > 0 ? fmt::format("; the subspace basis U11 has condition {:.3g}: too "
-                                                            "ill-conditioned for this method in double precision",
-                                                            r.condition)
-                                              : std::string());
-    }
-  };
-  const int refine_steps = opt.refine ? std::min(opt.max_newton, 6) : 0;
-  std::vector<RiccatiResult> candidates;
-  // Cost scaling (SB02MD's SCAL = 'G' idea, exact for both equations): Q, R, S divided by
-  // s = sqrt(||Q|| ||R||) / ||B|| balance the Hamiltonian's Q and G blocks; X = s X_s, K unchanged.
-  RiccatiProblem ps = p;
-  double cost_scale = 1.0;
-  if (opt.scale) {
-    const double nq = p.Q.norm(), nr = p.R.norm(), nb = p.B.norm();
-    if (nq > 0 && nr > 0 && nb > 0) cost_scale = std::sqrt(nq * nr) / nb;
-    ps.Q /= cost_scale;
-    ps.R /= cost_scale;
-    ps.S /= cost_scale;
-  }
-  auto scaled = [&](DirectSolution d) {
-    if (d.X.size()) d.X *= cost_scale;
-    return d;
-  };
-  auto run_direct = [&](DirectSolution d) {
-    candidates.push_back(refine_and_certify(p, std::move(d), refine_steps, opt.residual_tol));
-  };
-  switch (opt.method) {
-    case RiccatiMethod::kSchur: run_direct(scaled(schur_method(ps))); break;
-    case RiccatiMethod::kQz: run_direct(scaled(qz_method(ps))); break;
-    case RiccatiMethod::kNewton: {
-      RiccatiResult r;
-      r.method = RiccatiMethod::kNewton;
-      std::optional<Mat> K0 = opt.K0.size() ? std::optional<Mat>(opt.K0) : stabilizing_gain(p, why);
-      if (!K0) {
-        r.status = RiccatiStatus::kInvalidInput;
-        r.message = why;
-      } else if (!clearly_stable(p, p.A - p.B * *K0)) {
-        r.status = RiccatiStatus::kInvalidInput;
-        r.message = "K0 does not stabilise A - B K0";
-      } else {
-        const auto it = newton_iterates(p, *K0, opt.max_newton);
-        if (it.empty()) {
-          r.status = RiccatiStatus::kNumericalFailure;
-          r.message = "the first Lyapunov/Stein equation could not be solved";
-        } else {
-          certify_solution(p, it.back().X, r, opt.residual_tol);
-          estimate_forward_error(p, r);
-          r.iterations = static_cast<int>(it.size());
-          // Not converged (the gain still moving after max_newton steps) is the diagnosis, whatever the
-          // last iterate certifies as (CAREX 2.8: margin 5e-13, Kleinman stalls on near-singular Lyapunov
-          // equations).
-          if (static_cast<int>(it.size()) == opt.max_newton && it.size() >= 2 &&
-              (it.back().K - it[it.size() - 2].K).norm() > 1e-10 * it.back().K.norm()) {
-            r.status = RiccatiStatus::kNotConverged;
-            r.message = fmt::format("Newton did not converge in {} iterations (last iterate: residual {:.3g}, {})",
-                                    opt.max_newton, r.residual_rel, r.stabilizing ? "stabilising" : "not stabilising");
-          }
-        }
-      }
-      candidates.push_back(r);
-      break;
-    }
-    case RiccatiMethod::kIpoptP: candidates.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kP)); break;
-    case RiccatiMethod::kIpoptGain: candidates.push_back(solve_lqr_ipopt(p, opt, IpoptForm::kGain)); break;
-    case RiccatiMethod::kAuto:
-      // Measured on CAREX/DAREX: the refined Schur solution meets the accuracy goal wherever it applies
-      // and is the faster one; QZ runs when Schur does not apply (singular R, singular A in discrete
-      // time) or its result is not certified.
-      run_direct(scaled(schur_method(ps)));
-      if (!candidates.back().ok()) run_direct(scaled(qz_method(ps)));
-      break;
-  }
+  const std::vector<RiccatiResult> tried = candidates(p, opt);
   // Keep the best certified candidate: ok first, then stabilising, then the smallest residual.
   auto rank = [](const RiccatiResult& r) { return r.ok() ? 0 : r.stabilizing ? 1 : 2; };
-  best = candidates.front();
-  for (const auto& c : candidates)
+  best = tried.front();
+  for (const auto& c : tried)
     if (rank(c) < rank(best) || (rank(c) == rank(best) && c.residual_rel < best.residual_rel)) best = c;
   if (opt.method == RiccatiMethod::kAuto) {
-    std::string tried;
-    for (const auto& c : candidates)
-      tried += fmt::format("{}{}: {} (residual {:.2g})", tried.empty() ? "" : "; ", method_label(c), to_string(c.status),
-                           c.residual_rel);
-    diag.push_back("auto tried " + tried);
+    std::string list;
+    for (const auto& c : tried)
+      list += fmt::format("{}{}: {} (residual {:.2g})", list.empty() ? "" : "; ", method_label(c), to_string(c.status),
+                          c.residual_rel);
+    diag.push_back("auto tried " + list);
   }
-  // Existence is said only of a certified X (or, below, by the sufficient conditions): a stabilising but
-  // uncertified X proves nothing (a Hamiltonian with every eigenvalue on the axis has no stabilising
-  // solution, yet its computed X can be stabilising with a large residual).
-  if (best.ok()) diag.push_back("(A, B) stabilisable, and X certified: a stabilising solution exists");
-  if (best.ok() && best.near_boundary) {
-    if (const auto why_not = existence_not_guaranteed(p)) {
-      best.status = RiccatiStatus::kBoundaryEigenvalues;
-      best.message = fmt::format(
-          "stabilising solution not certified: the closed loop has an eigenvalue {:.2g} from the {}, within the "
-          "first-order uncertainty of the computed X, and nothing guarantees that a stabilising solution exists ({}); the computed X may be the "
-          "marginally stabilising one",
-          best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle", *why_not);
-    } else {
-      diag.push_back("a stabilising solution exists (R > 0, Q - S R^-1 S^T >= 0, (A, B) stabilisable, no "
-                     "unobservable mode on the boundary): the small stability margin is genuine");
-    }
-  }
-  if (best.near_boundary)
-    diag.push_back(fmt::format("warning: a closed-loop eigenvalue lies {:.2g} from the {}: stability not certain at "
-                               "working precision",
-                               best.boundary_distance, is_continuous(p) ? "imaginary axis" : "unit circle"));
+  judge_existence(p, best, diag);
   diag.insert(diag.end(), best.diagnostics.begin(), best.diagnostics.end());  // the method's own
   best.diagnostics = diag;
-  if (!best.ok() && !best.stabilizing) explain_failure(best);
+  if (!best.ok() && !best.stabilizing) explain_failure(p, best);
   return finish(best);
 }
 

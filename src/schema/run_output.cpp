@@ -54,9 +54,10 @@ nlohmann::json to_json(const RunMetrics& m) {
 std::string summary_json(const Problem& problem, const std::vector<ControllerRun>& runs, double wall_time_s) {
   nlohmann::json j;
   j["problem"] = problem.name;
-  bool all_ok = true;
-  for (const auto& r : runs) all_ok = all_ok && r.result.ok();
-  j["status"] = all_ok ? "ok" : "not_ok";
+  std::string not_ok;
+  for (const auto& r : runs)
+    if (!r.result.ok()) not_ok += fmt::format("{}{}: {}", not_ok.empty() ? "" : "; ", r.name, to_string(r.result.status));
+  put_status(j, not_ok.empty() ? Status{} : Status{"not_ok", not_ok});
   j["wall_time_s"] = wall_time_s;
   j["settling_band_rad"] = problem.settling_band_rad;
   if (problem.excitation.active()) j["excitation"] = describe(problem.excitation, problem.simulation.control_period);
@@ -139,7 +140,7 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
 namespace io::detail {
 nlohmann::json modal_design(const ArmLqr& d, const StateEstimator& e) {
   nlohmann::json j;
-  j["status"] = d.ok() ? std::string("ok") : std::string(to_string(d.status)) + ": " + d.message;
+  put_status(j, status_of(d.status, d.ok() ? std::string() : d.message));
   j["sample_period"] = d.T;
   j["cost"] = d.hold_integrated ? "integrated over the hold (Van Loan)" : "sampled: Qd = Q T, Rd = R T";
   j["x_lin"] = std::vector<double>(d.x_lin.data(), d.x_lin.data() + d.x_lin.size());

@@ -46,18 +46,21 @@ std::string plot_cmd(const std::vector<Series>& s, const TableColumns& tables) {
 
 bool has(const ControllerRun& r, const std::string& c) { return r.result.log.column(c) >= 0; }
 
-}  // namespace
+std::string data_file(const std::string& run) { return "plots/" + run + ".dat"; }
+std::string png_file(const std::string& figure) { return "plots/" + figure + ".png"; }
 
-std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs) {
-  if (!program_on_path("gnuplot")) return "gnuplot not found: no figures";
-  const fs::path pd = dir.path() / "plots";
-  fs::create_directories(pd);
+/// The figures' scripts as they are written, with their outputs and estimated cost (seconds: 0.1 per
+/// figure, 0.015 per drawn series). Paths in the scripts are relative to the run directory and gnuplot
+/// runs there, so that the scripts still work after the staged directory is renamed into place.
+struct FigureSet {
+  const StagedDirectory& dir;
+  fs::path pd;
+  TableColumns columns;
   std::vector<std::string> scripts;
-  // Paths in the scripts are relative to the run directory and gnuplot runs there, so that the scripts
-  // still work after the staged directory is renamed into place.
   std::vector<fs::path> pngs;
-  std::vector<double> costs;  // estimated seconds: 0.1 per figure, 0.015 per drawn series
-  auto add = [&](const std::string& name, const std::string& script) {
+  std::vector<double> costs;
+
+  void add(const std::string& name, const std::string& script) {
     write_file_atomic(pd / (name + ".gp"), script);
     scripts.push_back("plots/" + name + ".gp");
     double cost = 0.0;
@@ -66,32 +69,13 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       cost += 0.015;
     costs.push_back(cost);
     for (auto& png : script_outputs(script, dir.path())) pngs.push_back(std::move(png));
-  };
-  // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
-  // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
-  // curve, and the 50 s logs have ~40 columns.
-  // 400 buckets: 1.5 px each in a panel (~600 px wide), 2.2 px in an overlay (~900 px); the min–max
-  // envelope of each bucket is exact, only detail inside a bucket's 1–2 px is not drawn. Measured: a
-  // 4 x 2 panel figure 0.42 s with 700 buckets, 0.34 s with 350.
-  constexpr size_t kDrawRows = 800;
-  std::vector<std::string> drawn = {"e1",       "e2",       "theta1_ref", "theta1",      "theta2_ref", "theta2",
-                                    "tip_defl1", "tip_defl2", "tau1",       "tau1_cmd",    "tau2",       "tau2_cmd",
-                                    "payload",  "mass_hat", "rl_k_err",   "rl_cost_gap", "rl_kp1",     "rl_kp2",
-                                    "rl_kd1",   "rl_kd2"};  // those a run lacks are left out of its table
-  for (int link = 1; link <= 2; ++link)
-    for (int j = 1; j <= 4; ++j) drawn.push_back(fmt::format("delta{}_{}", link, j));
-  auto data = [](const std::string& run) { return "plots/" + run + ".dat"; };
-  auto png = [](const std::string& figure) { return "plots/" + figure + ".png"; };
-  std::vector<Table> tables;
-  TableColumns columns;
-  for (const auto& r : runs) {
-    tables.push_back(drawing_table(r.result.log, drawn, kDrawRows));
-    columns[data(r.name)] = tables.back().columns;
   }
-  auto plot = [&](const std::vector<Series>& s) { return plot_cmd(s, columns); };
-  for (const auto& r : runs) {
-    const std::string f = data(r.name);
-    std::string s = gnuplot_header(png(r.name), 1400, 1500);
+  std::string plot(const std::vector<Series>& s) const { return plot_cmd(s, columns); }
+
+  /// The paper's Fig. 5-7 panels of one controller, and its estimate, convergence and gains figures.
+  void controller_figures(const ControllerRun& r) {
+    const std::string f = data_file(r.name);
+    std::string s = gnuplot_header(png_file(r.name), 1400, 1500);
     s += fmt::format("set multiplot layout 4,2 title {}\nset xlabel 't [s]'\n",
                      script_string(r.name + ": the paper's Fig. 5-7 panels"));
     s += "set title '(a) joint tracking errors [rad]'\n" + plot({{f, "e1", "e1"}, {f, "e2", "e2"}});
@@ -113,7 +97,7 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     s += "unset multiplot\n";
     add(r.name, s);
     if (has(r, "mass_hat")) {
-      add(r.name + "_estimate", gnuplot_header(png(r.name + "_estimate"), 900, 450) +
+      add(r.name + "_estimate", gnuplot_header(png_file(r.name + "_estimate"), 900, 450) +
                                      "set title 'adaptive payload-mass estimate'\nset xlabel 't [s]'\nset ylabel 'tip mass [kg]'\n"
                                      "set key outside right\n" +
                                      plot({{f, "payload", "true tip mass"}, {f, "mass_hat", "estimate"}}));
@@ -122,9 +106,8 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
       // The learned gain's distance to the optimum of the current payload; the payload steps marked.
       std::string marks;
       for (const auto& step : r.payload_steps) marks += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2\n", step);
-      const std::string title =
-          r.name + ": scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)";
-      add(r.name + "_convergence", gnuplot_header(png(r.name + "_convergence"), 900, 450) + "set title " +
+      const std::string title = r.name + ": scaled ||K - K*|| / ||K*|| (K* of the current payload; steps dashed)";
+      add(r.name + "_convergence", gnuplot_header(png_file(r.name + "_convergence"), 900, 450) + "set title " +
                                         script_string(title) + "\nset xlabel 't [s]'\nset ylabel 'relative error [-]'\nset key outside right\n"
                                         "set logscale y\nset format y '%.0e'\n" + marks +
                                         plot({{f, "rl_k_err", "||K - K*|| / ||K*||"}, {f, "rl_cost_gap", "J(K)/J* - 1"}}) +
@@ -133,49 +116,84 @@ std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerR
     if (has(r, "rl_kp1")) {
       // Joint 2 dashed and thinner over joint 1: with equal gains (Table II's 4.5 / 5.5 on both joints)
       // the two lines coincide, and both stay visible.
-      add(r.name + "_gains", gnuplot_header(png(r.name + "_gains"), 900, 450) +
+      add(r.name + "_gains", gnuplot_header(png_file(r.name + "_gains"), 900, 450) +
                                   "set title 'RL policy gains u = -K x (joint 2 dashed: it lies on joint 1 where they are equal)'\n"
                                   "set xlabel 't [s]'\nset ylabel 'gain [1/s^2, 1/s]'\nset key outside right\n" +
                                   plot({{f, "rl_kp1", "K_p1", "lw 3"}, {f, "rl_kp2", "K_p2", "lw 1.5 dt 2"},
                                         {f, "rl_kd1", "K_d1", "lw 3"}, {f, "rl_kd2", "K_d2", "lw 1.5 dt 2"}}));
     }
   }
-  if (!runs.empty()) {
-    const std::string f0 = data(runs.front().name);
-    add("payload", gnuplot_header(png("payload"), 900, 400) +
+
+  /// The payload (Fig. 8) and one overlay of every controller per quantity.
+  void overlays(const std::vector<ControllerRun>& runs) {
+    if (runs.empty()) return;
+    const std::string f0 = data_file(runs.front().name);
+    add("payload", gnuplot_header(png_file("payload"), 900, 400) +
                        "set title 'tip payload (Fig. 8) [kg]'\nset xlabel 't [s]'\nset yrange [0:*]\n" +
                        plot({{f0, "payload", "tip mass"}}));
-    const std::vector<std::pair<const char*, const char*>> overlays = {
+    const std::vector<std::pair<const char*, const char*>> quantities = {
         {"e1", "joint 1 error e1 [rad]"}, {"e2", "joint 2 error e2 [rad]"},   {"tip_defl1", "link 1 tip deflection [m]"},
         {"tip_defl2", "link 2 tip deflection [m]"}, {"tau1", "joint 1 torque [N m]"}, {"tau2", "joint 2 torque [N m]"}};
-    for (const auto& [q, label] : overlays) {
+    for (const auto& [q, label] : quantities) {
       std::vector<Series> s;
-      for (const auto& r : runs) s.push_back({data(r.name), q, r.name});
+      for (const auto& r : runs) s.push_back({data_file(r.name), q, r.name});
       add(std::string("overlay_") + q,
-          gnuplot_header(png(std::string("overlay_") + q), 1100, 450) +
+          gnuplot_header(png_file(std::string("overlay_") + q), 1100, 450) +
               fmt::format("set title {}\nset xlabel 't [s]'\nset ylabel {}\nset key outside right\n",
                           script_string(std::string(label) + ": all controllers"), script_string(label)) +
               plot(s));
     }
   }
-  for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(dir.path() / data(runs[i].name), to_csv(tables[i]));
-  // Two gnuplot processes (2 cores), the scripts shared by their estimated cost (longest first onto the
-  // less loaded: the 4 x 2 panel figures cost ~4x an overlay; measured, per figure ~0.1 s of surface and
-  // PNG encoding plus ~15 ms per drawn series); no shell (the paths come from problem names and --out),
-  // the run directory as the working directory, one log.
-  std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
-  double load[2] = {0.0, 0.0};
-  for (const size_t i : costliest_first(costs)) {
-    const int k = load[0] <= load[1] ? 0 : 1;
-    half[k].push_back(scripts[i]);
-    load[k] += costs[i];
+
+  /// Two gnuplot processes (2 cores), the scripts shared by their estimated cost (longest first onto the
+  /// less loaded: the 4 x 2 panel figures cost ~4x an overlay; measured, per figure ~0.1 s of surface and
+  /// PNG encoding plus ~15 ms per drawn series); no shell (the paths come from problem names and --out),
+  /// the run directory as the working directory, one log.
+  std::string draw() const {
+    std::vector<std::string> half[2] = {{"gnuplot"}, {"gnuplot"}};
+    double load[2] = {0.0, 0.0};
+    for (const size_t i : costliest_first(costs)) {
+      const int k = load[0] <= load[1] ? 0 : 1;
+      half[k].push_back(scripts[i]);
+      load[k] += costs[i];
+    }
+    const fs::path log = dir.path() / "plots" / "gnuplot.log";
+    const ChildProcess a = start_program(half[0], dir.path(), log), b = start_program(half[1], dir.path(), log);
+    const int sa = wait_program(a), sb = wait_program(b);
+    require_figures(pngs, log);
+    if (sa != 0 || sb != 0) return "gnuplot failed (see plots/gnuplot.log)";
+    return {};
   }
-  const fs::path log = dir.path() / "plots" / "gnuplot.log";
-  const ChildProcess a = start_program(half[0], dir.path(), log), b = start_program(half[1], dir.path(), log);
-  const int sa = wait_program(a), sb = wait_program(b);
-  require_figures(pngs, log);
-  if (sa != 0 || sb != 0) return "gnuplot failed (see plots/gnuplot.log)";
-  return {};
+};
+
+}  // namespace
+
+std::string make_plots(const StagedDirectory& dir, const std::vector<ControllerRun>& runs) {
+  if (!program_on_path("gnuplot")) return "gnuplot not found: no figures";
+  FigureSet figures{dir, dir.path() / "plots", {}, {}, {}, {}};
+  fs::create_directories(figures.pd);
+  // Each figure reads a drawing table beside the scripts (plots/<controller>.dat: the drawn columns,
+  // min–max decimated to kDrawRows rows) instead of the whole log: gnuplot parses a file once per
+  // curve, and the 50 s logs have ~40 columns.
+  // 400 buckets: 1.5 px each in a panel (~600 px wide), 2.2 px in an overlay (~900 px); the min–max
+  // envelope of each bucket is exact, only detail inside a bucket's 1–2 px is not drawn. Measured: a
+  // 4 x 2 panel figure 0.42 s with 700 buckets, 0.34 s with 350.
+  constexpr size_t kDrawRows = 800;
+  std::vector<std::string> drawn = {"e1",       "e2",       "theta1_ref", "theta1",      "theta2_ref", "theta2",
+                                    "tip_defl1", "tip_defl2", "tau1",       "tau1_cmd",    "tau2",       "tau2_cmd",
+                                    "payload",  "mass_hat", "rl_k_err",   "rl_cost_gap", "rl_kp1",     "rl_kp2",
+                                    "rl_kd1",   "rl_kd2"};  // those a run lacks are left out of its table
+  for (int link = 1; link <= 2; ++link)
+    for (int j = 1; j <= 4; ++j) drawn.push_back(fmt::format("delta{}_{}", link, j));
+  std::vector<Table> tables;
+  for (const auto& r : runs) {
+    tables.push_back(drawing_table(r.result.log, drawn, kDrawRows));
+    figures.columns[data_file(r.name)] = tables.back().columns;
+  }
+  for (const auto& r : runs) figures.controller_figures(r);
+  figures.overlays(runs);
+  for (size_t i = 0; i < runs.size(); ++i) write_file_atomic(dir.path() / data_file(runs[i].name), to_csv(tables[i]));
+  return figures.draw();
 }
 
 }  // namespace flexarm

@@ -153,6 +153,198 @@ double log_bytes(const SimulationOptions& opt, std::size_t columns) {
   return rows * (8.0 * static_cast<double>(columns) + 40.0);
 }
 
+namespace {
+
+/// One closed-loop run: the integrator over each hold, the controller at each sample, the log.
+class SimulationRun {
+ public:
+  SimulationRun(const ArmModel& model, const SimulationSetup& setup, Controller& controller, Vec x0)
+      : model_(model), setup_(setup), opt_(setup.options), controller_(controller), n_(model.nq()), x_(std::move(x0)),
+        ode_(model, opt_.analytic_jacobian), terms_(model.inertia_terms(setup.payload.at(0.0))),
+        integrator_(make_integrator(opt_, ode_, 2 * n_)),
+        // A one-step method restarts at every change of the held torque (cheap: no history to lose, and
+        // its first stage must see the new torque); a multistep method only at jumps above reinit_torque_jump.
+        reinit_jump_(is_multistep(opt_.method) ? opt_.reinit_torque_jump : 0.0), dt_(opt_.control_period),
+        out_dt_(opt_.output_period), eps_(1e-9 * std::min(dt_, out_dt_)),
+        n_out_(static_cast<long>(std::floor(opt_.t_end / out_dt_ + 1e-9))),
+        limit_(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1)), log_ws_(model) {
+    ode_.terms = &terms_;
+    res_.log.columns = log_columns(model, controller);
+  }
+
+  SimulationResult run() {
+    const auto start = std::chrono::steady_clock::now();
+    controller_.reset();
+    auto st = integrator_->reinit(0.0, x_);
+    if (!st.ok()) fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, 0.0);
+    const long n_samples = static_cast<long>(std::ceil(opt_.t_end / dt_ - 1e-9));
+    for (long k = 0; k < n_samples && res_.ok(); ++k) {
+      const double tk = static_cast<double>(k) * dt_;
+      const double tnext = std::min(static_cast<double>(k + 1) * dt_, opt_.t_end);
+      if (setup_.stop && setup_.stop->load(std::memory_order_relaxed)) {
+        fail(SimulationStatus::kInterrupted, fmt::format("interrupted at t = {}", tk), tk);
+        break;
+      }
+      if (!command(tk) || !hold(tk)) break;
+      flush_outputs(tk);
+      ++res_.stats.samples;
+      if (!integrate_to(tnext)) break;
+      t_ = tnext;
+    }
+    if (res_.ok()) {
+      flush_outputs(opt_.t_end);
+      res_.t_reached = opt_.t_end;
+    }
+    copy_stats();
+    res_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return std::move(res_);
+  }
+
+ private:
+  void fail(SimulationStatus s, const std::string& msg, double t) {
+    res_.status = s;
+    res_.message = msg;
+    res_.t_reached = t;
+  }
+
+  void log_row(double t) {
+    const auto ref = setup_.trajectory->at(t);
+    std::vector<double> row;
+    row.reserve(res_.log.columns.size());
+    row.push_back(t);
+    for (int i = 0; i < 2 * n_; ++i) row.push_back(x_(i));
+    const auto q = x_.head(n_), qd = x_.tail(n_);
+    mass_matrix(terms_, q, log_ws_.B);
+    const double energy = 0.5 * qd.dot(log_ws_.B * qd) + 0.5 * q.dot(model_.stiffness().diagonal().cwiseProduct(q));
+    const Vec2 tip = model_.tip_position(q), w = model_.tip_deflections(q);
+    row.insert(row.end(), {tau_(0), tau_(1), terms_.payload.mass, tip(0), tip(1), w(0), w(1), energy, ref.pos(0),
+                           ref.pos(1), ref.pos(0) - x_(0), ref.pos(1) - x_(1), tau_cmd_(0), tau_cmd_(1)});
+    controller_.internals(internals_);
+    row.insert(row.end(), internals_.begin(), internals_.end());
+    res_.log.rows.push_back(std::move(row));
+  }
+
+  void flush_outputs(double t) {
+    while (j_out_ <= n_out_ && static_cast<double>(j_out_) * out_dt_ <= t + eps_) {
+      log_row(t);
+      ++j_out_;
+    }
+  }
+
+  /// The controller's torque at sample time tk (plus the torque excitation); false on its failure.
+  bool command(double tk) {
+    try {
+      tau_cmd_ = controller_.torque(tk, x_, setup_.trajectory->at(tk), dt_);
+      if (setup_.torque_excitation) tau_cmd_ += setup_.torque_excitation->value(tk);
+    } catch (const std::exception& e) {  // a numerical failure inside a controller is a status, not a crash
+      fail(SimulationStatus::kControllerFailure, fmt::format("controller failed at t = {}: {}", tk, e.what()), tk);
+      return false;
+    }
+    if (!tau_cmd_.allFinite()) {
+      fail(SimulationStatus::kControllerFailure, fmt::format("controller returned a non-finite torque at t = {}", tk), tk);
+      return false;
+    }
+    return true;
+  }
+
+  /// The held torque (saturated), and the integrator told when it changed (k = 0 too: the integrator
+  /// was started with the zero torque); false on the integrator's failure.
+  bool hold(double tk) {
+    Vec2 new_tau = tau_cmd_;
+    if (opt_.saturate) new_tau = tau_cmd_.cwiseMax(-limit_).cwiseMin(limit_);
+    if ((new_tau - tau_cmd_).cwiseAbs().maxCoeff() > 0.0) ++res_.saturated_samples;
+    if (((new_tau - tau_).cwiseAbs().array() > reinit_jump_ * limit_.array()).any()) {
+      ode_.tau = new_tau;
+      const auto st = integrator_->input_changed(tk, x_);  // CVODE and ARKODE restart; hold_dp5 updates its first stage
+      if (!st.ok()) {
+        fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
+        return false;
+      }
+    }
+    tau_ = new_tau;
+    ode_.tau = tau_;
+    return true;
+  }
+
+  /// Integrates the hold to tnext, stopping at output times and payload steps; false on a failure.
+  bool integrate_to(double tnext) {
+    while (t_ < tnext - eps_) {
+      const double tev = setup_.payload.next_change_after(t_ + eps_);
+      const double tstop = std::min(tnext, tev);
+      const double tout_log = static_cast<double>(j_out_) * out_dt_;
+      const double tout = (j_out_ <= n_out_ && tout_log < tstop - eps_) ? tout_log : tstop;
+      ode_.singular = false;
+      auto st = integrator_->advance(tout, tstop, t_, x_);
+      if (!st.ok()) {
+        advance_failed(st);
+        return false;
+      }
+      if (std::abs(t_ - tev) <= eps_) {  // payload step: new mass data, restart from the same state
+        t_ = tev;
+        terms_ = model_.inertia_terms(setup_.payload.at(tev + eps_));
+        st = integrator_->reinit(t_, x_);
+        if (!st.ok()) {
+          fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, t_);
+          return false;
+        }
+      }
+      if (t_ < tnext - eps_) flush_outputs(t_);
+    }
+    return true;
+  }
+
+  template <class Status>
+  void advance_failed(const Status& st) {
+    const bool stiff_hint =
+        !ode_.singular && !is_multistep(opt_.method) &&
+        (st.name.find("TOO_MUCH_WORK") != std::string::npos || st.name.find("STEP_TOO_SMALL") != std::string::npos);
+    fail(ode_.singular ? SimulationStatus::kSingularInertia : SimulationStatus::kIntegratorFailure,
+         st.name + (st.message.empty() ? "" : ": " + st.message) +
+             (ode_.singular ? " (the inertia matrix lost positive definiteness: deflections far beyond the "
+                              "first-order model's range)"
+                            : "") +
+             (stiff_hint ? " (an explicit method's stable step became tiny: the system is stiff here; "
+                           "simulation.method: bdf handles that)"
+                         : ""),
+         t_);
+  }
+
+  void copy_stats() {
+    const auto s = integrator_->stats();
+    res_.stats.steps = s.steps;
+    res_.stats.rhs_evals = s.rhs_evals;
+    res_.stats.rhs_evals_jacobian = s.rhs_evals_jacobian;
+    res_.stats.jac_evals = s.jac_evals;
+    res_.stats.lin_setups = s.lin_setups;
+    res_.stats.nonlin_iters = s.nonlin_iters;
+    res_.stats.nonlin_conv_fails = s.nonlin_conv_fails;
+    res_.stats.err_test_fails = s.err_test_fails;
+    res_.stats.reinits = s.reinits;
+    res_.stats.input_updates = s.input_updates;
+  }
+
+  const ArmModel& model_;
+  const SimulationSetup& setup_;
+  const SimulationOptions& opt_;
+  Controller& controller_;
+  const int n_;
+  Vec x_;
+  ArmOde ode_;
+  InertiaTerms terms_;
+  std::unique_ptr<solvers::OdeIntegrator> integrator_;
+  const double reinit_jump_, dt_, out_dt_, eps_;
+  const long n_out_;
+  const Vec2 limit_;
+  ArmWorkspace log_ws_;
+  SimulationResult res_;
+  std::vector<double> internals_;
+  long j_out_{0};
+  double t_{0.0};
+  Vec2 tau_{Vec2::Zero()}, tau_cmd_{Vec2::Zero()};
+};
+
+}  // namespace
+
 SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, Controller& controller) {
   const auto& opt = setup.options;
   if (auto why = opt.invalid_reason(); !why.empty()) throw InputError("simulation." + why);
@@ -160,151 +352,7 @@ SimulationResult simulate(const ArmModel& model, const SimulationSetup& setup, C
   Vec x = setup.x0.size() == 0 ? Vec::Zero(2 * n) : setup.x0;
   if (x.size() != 2 * n)
     throw InputError(fmt::format("initial state has {} entries, the model needs {}", x.size(), 2 * n));
-
-  const auto start = std::chrono::steady_clock::now();
-  SimulationResult res;
-  ArmOde ode(model, opt.analytic_jacobian);
-  InertiaTerms terms = model.inertia_terms(setup.payload.at(0.0));
-  ode.terms = &terms;
-  const auto integrator = make_integrator(opt, ode, 2 * n);
-  auto& integ = *integrator;
-  // A one-step method restarts at every change of the held torque (cheap: no history to lose, and its
-  // first stage must see the new torque); a multistep method only at jumps above reinit_torque_jump.
-  const double reinit_jump = is_multistep(opt.method) ? opt.reinit_torque_jump : 0.0;
-
-  auto& cols = res.log.columns;
-  cols = log_columns(model, controller);
-  std::vector<double> internals;
-
-  const double dt = opt.control_period, out_dt = opt.output_period, t_end = opt.t_end;
-  const double eps = 1e-9 * std::min(dt, out_dt);
-  const long n_out = static_cast<long>(std::floor(t_end / out_dt + 1e-9));
-  long j_out = 0;
-  Vec2 tau = Vec2::Zero(), tau_cmd = Vec2::Zero();
-  const Vec2 limit(model.params().actuators.torque_limit(0), model.params().actuators.torque_limit(1));
-  ArmWorkspace log_ws(model);
-
-  auto log_row = [&](double t) {
-    const auto ref = setup.trajectory->at(t);
-    std::vector<double> row;
-    row.reserve(cols.size());
-    row.push_back(t);
-    for (int i = 0; i < 2 * n; ++i) row.push_back(x(i));
-    const auto q = x.head(n), qd = x.tail(n);
-    mass_matrix(terms, q, log_ws.B);
-    const double energy =
-        0.5 * qd.dot(log_ws.B * qd) + 0.5 * q.dot(model.stiffness().diagonal().cwiseProduct(q));
-    const Vec2 tip = model.tip_position(q), w = model.tip_deflections(q);
-    row.insert(row.end(), {tau(0), tau(1), terms.payload.mass, tip(0), tip(1), w(0), w(1), energy, ref.pos(0),
-                           ref.pos(1), ref.pos(0) - x(0), ref.pos(1) - x(1), tau_cmd(0), tau_cmd(1)});
-    controller.internals(internals);
-    row.insert(row.end(), internals.begin(), internals.end());
-    res.log.rows.push_back(std::move(row));
-  };
-  auto flush_outputs = [&](double t) {
-    while (j_out <= n_out && static_cast<double>(j_out) * out_dt <= t + eps) {
-      log_row(t);
-      ++j_out;
-    }
-  };
-  auto fail = [&](SimulationStatus s, const std::string& msg, double t) {
-    res.status = s;
-    res.message = msg;
-    res.t_reached = t;
-  };
-
-  controller.reset();
-  double t = 0.0;
-  auto st = integ.reinit(0.0, x);
-  if (!st.ok()) fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, 0.0);
-  const long n_samples = static_cast<long>(std::ceil(t_end / dt - 1e-9));
-  for (long k = 0; k < n_samples && res.ok(); ++k) {
-    const double tk = static_cast<double>(k) * dt;
-    const double tnext = std::min(static_cast<double>(k + 1) * dt, t_end);
-    if (setup.stop && setup.stop->load(std::memory_order_relaxed)) {
-      fail(SimulationStatus::kInterrupted, fmt::format("interrupted at t = {}", tk), tk);
-      break;
-    }
-    try {
-      tau_cmd = controller.torque(tk, x, setup.trajectory->at(tk), dt);
-      if (setup.torque_excitation) tau_cmd += setup.torque_excitation->value(tk);
-    } catch (const std::exception& e) {  // a numerical failure inside a controller is a status, not a crash
-      fail(SimulationStatus::kControllerFailure, fmt::format("controller failed at t = {}: {}", tk, e.what()), tk);
-      break;
-    }
-    if (!tau_cmd.allFinite()) {
-      fail(SimulationStatus::kControllerFailure, fmt::format("controller returned a non-finite torque at t = {}", tk),
-           tk);
-      break;
-    }
-    Vec2 new_tau = tau_cmd;
-    if (opt.saturate) new_tau = tau_cmd.cwiseMax(-limit).cwiseMin(limit);
-    if ((new_tau - tau_cmd).cwiseAbs().maxCoeff() > 0.0) ++res.saturated_samples;
-    // (k = 0 too: the integrator was started with the zero torque.)
-    if (((new_tau - tau).cwiseAbs().array() > reinit_jump * limit.array()).any()) {
-      ode.tau = new_tau;
-      st = integ.input_changed(tk, x);  // CVODE and ARKODE restart; hold_dp5 updates its first stage
-      if (!st.ok()) {
-        fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, tk);
-        break;
-      }
-    }
-    tau = new_tau;
-    ode.tau = tau;
-    flush_outputs(tk);
-    ++res.stats.samples;
-    while (t < tnext - eps) {
-      const double tev = setup.payload.next_change_after(t + eps);
-      const double tstop = std::min(tnext, tev);
-      const double tout_log = static_cast<double>(j_out) * out_dt;
-      const double tout = (j_out <= n_out && tout_log < tstop - eps) ? tout_log : tstop;
-      ode.singular = false;
-      st = integ.advance(tout, tstop, t, x);
-      if (!st.ok()) {
-        const bool stiff_hint =
-            !ode.singular && !is_multistep(opt.method) &&
-            (st.name.find("TOO_MUCH_WORK") != std::string::npos || st.name.find("STEP_TOO_SMALL") != std::string::npos);
-        fail(ode.singular ? SimulationStatus::kSingularInertia : SimulationStatus::kIntegratorFailure,
-             st.name + (st.message.empty() ? "" : ": " + st.message) +
-                 (ode.singular ? " (the inertia matrix lost positive definiteness: deflections far beyond the "
-                                 "first-order model's range)"
-                               : "") +
-                 (stiff_hint ? " (an explicit method's stable step became tiny: the system is stiff here; "
-                               "simulation.method: bdf handles that)"
-                             : ""),
-             t);
-        break;
-      }
-      if (std::abs(t - tev) <= eps) {  // payload step: new mass data, restart from the same state
-        t = tev;
-        terms = model.inertia_terms(setup.payload.at(tev + eps));
-        st = integ.reinit(t, x);
-        if (!st.ok()) {
-          fail(SimulationStatus::kIntegratorFailure, st.name + " " + st.message, t);
-          break;
-        }
-      }
-      if (t < tnext - eps) flush_outputs(t);
-    }
-    t = tnext;
-  }
-  if (res.ok()) {
-    flush_outputs(t_end);
-    res.t_reached = t_end;
-  }
-  const auto s = integ.stats();
-  res.stats.steps = s.steps;
-  res.stats.rhs_evals = s.rhs_evals;
-  res.stats.rhs_evals_jacobian = s.rhs_evals_jacobian;
-  res.stats.jac_evals = s.jac_evals;
-  res.stats.lin_setups = s.lin_setups;
-  res.stats.nonlin_iters = s.nonlin_iters;
-  res.stats.nonlin_conv_fails = s.nonlin_conv_fails;
-  res.stats.err_test_fails = s.err_test_fails;
-  res.stats.reinits = s.reinits;
-  res.stats.input_updates = s.input_updates;
-  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return res;
+  return SimulationRun(model, setup, controller, std::move(x)).run();
 }
 
 }  // namespace flexarm

@@ -288,56 +288,105 @@ Vec fit_greybox_initial_state(const GreyBoxModel& model, const Vec& values, cons
   return x0;
 }
 
-GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const Vec& start,
-                       const GreyBoxFitOptions& opt) {
-  quiet();
-  const auto t0 = std::chrono::steady_clock::now();
-  const int np = model.np(), nx = model.nx();
-  const auto N = static_cast<int>(data.y.rows());
-  FLEXARM_CHECK(start.size() == np, "fit_greybox: start has the wrong size");
-  FLEXARM_CHECK(data.u.rows() == N && data.u.cols() == 2, "fit_greybox: u must be N x 2");
-  const int L = std::max(2, opt.segment_samples);
-  if (N < L) throw InputError(fmt::format("the record has {} samples, fewer than one segment ({})", N, L));
-  if (opt.derivatives != "analytic" && opt.derivatives != "jets")
-    throw InputError(fmt::format("option derivatives: '{}' is not analytic or jets", opt.derivatives));
-  GreyBoxFit out;
-  out.substeps = opt.substeps > 0 ? opt.substeps : greybox_substeps(model, data.dt);
-  const Mat C = model.output_matrix(data.outputs);
-  out.output_scale = output_scales(data.y);
+namespace {
 
-  // Segments: [k0, k0 + L), the last one takes the remainder.
+/// Segment starts [k0, k0 + L), the last one taking the remainder; the last entry is N.
+std::vector<int> segment_cuts(int N, int L) {
   std::vector<int> cuts;
   for (int k = 0; k + L <= N; k += L) cuts.push_back(k);
-  const int S = static_cast<int>(cuts.size());
   cuts.push_back(N);
-  const bool warm = !opt.segment_states.empty();
-  if (warm) {
-    FLEXARM_CHECK(static_cast<int>(opt.segment_states.size()) == S, "fit_greybox: segment_states has the wrong size");
-    out.segment_states = opt.segment_states;
+  return cuts;
+}
+
+/// Spread of each state component over the segments' states; positions, then rates, floored at 1e-3
+/// of their group's largest (joints, deflections).
+Vec spread_state_scales(const std::vector<Vec>& states, int nq) {
+  const auto nx = states.front().size();
+  const double S = static_cast<double>(states.size());
+  Vec scale(nx);
+  for (Eigen::Index i = 0; i < nx; ++i) {
+    double m = 0.0, m2 = 0.0;
+    for (const auto& x : states) {
+      m += x(i);
+      m2 += x(i) * x(i);
+    }
+    m /= S;
+    scale(i) = std::sqrt(std::max(0.0, m2 / S - m * m));
+  }
+  for (int half = 0; half < 2; ++half) {
+    const double joints = scale.segment(half * nq, 2).maxCoeff();
+    const double defl = nq > 2 ? scale.segment(half * nq + 2, nq - 2).maxCoeff() : 0.0;
+    for (int i = 0; i < nq; ++i) {
+      const int k = half * nq + i;
+      const double group = i < 2 ? joints : defl;
+      scale(k) = std::max(scale(k), std::max(1e-3 * group, 1e-12));
+    }
+  }
+  return scale;
+}
+
+/// The stages' solver: the linear solver asked for (Schur solvers: Ceres picks the eliminated blocks,
+/// an independent set of segment states — every other segment, as neighbours share a continuity
+/// residual), threads, gradient tolerance.
+ceres::Solver::Options stage_options(const GreyBoxFitOptions& opt) {
+  ceres::Solver::Options so;
+  if (opt.linear_solver == "dense_qr") {
+    so.linear_solver_type = ceres::DENSE_QR;
+  } else if (opt.linear_solver == "dense_schur") {
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+  } else if (opt.linear_solver == "sparse_schur") {
+    so.linear_solver_type = ceres::SPARSE_SCHUR;
   } else {
-    out.segment_states.resize(static_cast<size_t>(S));
-    for (int s = 0; s < S; ++s) out.segment_states[static_cast<size_t>(s)] = guess_greybox_state(model, data, cuts[static_cast<size_t>(s)]);
+    throw InputError(fmt::format("option linear_solver: '{}' is not dense_qr, dense_schur or sparse_schur", opt.linear_solver));
   }
-  Vec state_scale = Vec::Ones(nx);  // set below, from the states the joint fit starts at
-  Vec param_scale(np), z(np);
-  for (int i = 0; i < np; ++i) {
-    param_scale(i) = model.parameters()[static_cast<size_t>(i)].scale;
-    z(i) = start(i) / param_scale(i);
+  so.gradient_tolerance = 1e-14;
+  so.num_threads = static_cast<int>(std::max(1u, opt.threads));
+  return so;
+}
+
+/// Reports each iteration (stage, iteration, cost) and aborts the solve when asked to stop.
+struct Progress : ceres::IterationCallback {
+  const std::function<void(int, int, double)>* report{nullptr};
+  const std::atomic<bool>* stop{nullptr};
+  int stage{0};
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    if (*report) (*report)(stage, it.iteration, it.cost);
+    return stop && stop->load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
-  FLEXARM_CHECK(!opt.continuity_weights.empty(), "fit_greybox: no continuity weights");
-  double weight = opt.continuity_weights.front();
-  auto segment = [&](int s, bool cont) {
+};
+
+/// The multiple-shooting problem of one fit: its segments, scales and the parameters held at a bound.
+struct ShootingFit {
+  ShootingFit(const GreyBoxModel& m, const GreyBoxData& d, const GreyBoxFitOptions& o, std::vector<int> segment_starts)
+      : model(m), data(d), opt(o), C(m.output_matrix(d.outputs)), cuts(std::move(segment_starts)),
+        S(static_cast<int>(cuts.size()) - 1), np(m.np()), nx(m.nx()) {}
+  const GreyBoxModel& model;
+  const GreyBoxData& data;
+  const GreyBoxFitOptions& opt;
+  Mat C;
+  std::vector<int> cuts;
+  int S{0}, np{0}, nx{0};
+  Vec param_scale, state_scale, z;
+  double weight{1.0};
+  std::vector<int> pinned;
+  ceres::Problem problem;
+
+  SegmentCost* segment(GreyBoxFit& out, int s, bool cont) {
     return new SegmentCost({&model, &data, &C, &out.output_scale, &state_scale, &param_scale, cuts[static_cast<size_t>(s)],
                             cuts[static_cast<size_t>(s) + 1], out.substeps, cont, &weight, opt.derivatives == "jets"});
-  };
-  if (!warm) {
-    // The guessed states (rates by differences of noisy samples) are far from any trajectory: each
-    // segment's initial state is first fitted to its own samples with the parameters held at the start
-    // (independent small problems, nearly linear), so that the joint fit begins where every segment
-    // follows its data and the continuity gaps are the start parameters' error alone.
+  }
+  int output_rows(int s) const {
+    return (cuts[static_cast<size_t>(s) + 1] - cuts[static_cast<size_t>(s)]) * static_cast<int>(C.rows());
+  }
+
+  /// The guessed states (rates by differences of noisy samples) are far from any trajectory: each
+  /// segment's initial state is first fitted to its own samples with the parameters held at the start
+  /// (independent small problems, nearly linear), so that the joint fit begins where every segment
+  /// follows its data and the continuity gaps are the start parameters' error alone.
+  void fit_segment_states_alone(GreyBoxFit& out) {
     ceres::Problem pre;
     for (int s = 0; s < S; ++s)
-      pre.AddResidualBlock(segment(s, false), nullptr, z.data(), out.segment_states[static_cast<size_t>(s)].data());
+      pre.AddResidualBlock(segment(out, s, false), nullptr, z.data(), out.segment_states[static_cast<size_t>(s)].data());
     pre.SetParameterBlockConstant(z.data());
     ceres::Solver::Options po;
     po.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -347,83 +396,25 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     ceres::Solver::Summary ps;
     ceres::Solve(po, &pre, &ps);
   }
-  const int n = model.nq();
-  // Spread of each state component over the segments' states (joint and deflection groups floored),
-  // or the given one (the same objective as the fit the warm start comes from).
-  for (int i = 0; i < nx && opt.state_scale.size() == 0; ++i) {
-    double m = 0.0, m2 = 0.0;
-    for (const auto& x : out.segment_states) {
-      m += x(i);
-      m2 += x(i) * x(i);
-    }
-    m /= S;
-    state_scale(i) = std::sqrt(std::max(0.0, m2 / S - m * m));
-  }
-  for (int half = 0; half < 2 && opt.state_scale.size() == 0; ++half) {  // positions, then rates: floor each at 1e-3 of its group's largest
-    const double joints = state_scale.segment(half * n, 2).maxCoeff();
-    const double defl = n > 2 ? state_scale.segment(half * n + 2, n - 2).maxCoeff() : 0.0;
-    for (int i = 0; i < n; ++i) {
-      const int k = half * n + i;
-      const double group = i < 2 ? joints : defl;
-      state_scale(k) = std::max(state_scale(k), std::max(1e-3 * group, 1e-12));
-    }
-  }
-  if (opt.state_scale.size() != 0) {
-    FLEXARM_CHECK(opt.state_scale.size() == nx, "fit_greybox: state_scale has the wrong size");
-    state_scale = opt.state_scale;
-  }
-  out.state_scale = state_scale;
 
-  ceres::Problem problem;
-  for (int s = 0; s < S; ++s) {
-    const bool cont = s + 1 < S;
-    std::vector<double*> blocks{z.data(), out.segment_states[static_cast<size_t>(s)].data()};
-    if (cont) blocks.push_back(out.segment_states[static_cast<size_t>(s) + 1].data());
-    problem.AddResidualBlock(segment(s, cont), nullptr, blocks);
-  }
-  for (int i = 0; i < np; ++i) {
-    const auto& g = model.parameters()[static_cast<size_t>(i)];
-    problem.SetParameterLowerBound(z.data(), i, g.lower / param_scale(i));
-    problem.SetParameterUpperBound(z.data(), i, g.upper / param_scale(i));
-  }
-  ceres::Solver::Options so;
-  if (opt.linear_solver == "dense_qr") {
-    so.linear_solver_type = ceres::DENSE_QR;
-  } else if (opt.linear_solver == "dense_schur") {
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-  } else if (opt.linear_solver == "sparse_schur") {
-    so.linear_solver_type = ceres::SPARSE_SCHUR;
-  } else {
-    // (ITERATIVE_SCHUR with SCHUR_JACOBI was measured too: 200 iterations without converging, 5 % off.)
-    throw InputError(fmt::format("option linear_solver: '{}' is not dense_qr, dense_schur or sparse_schur", opt.linear_solver));
-  }
-  // Schur solvers: Ceres picks the eliminated blocks (an independent set of segment states: every other
-  // segment, as neighbours share a continuity residual); the parameters and the rest form the reduced system.
-  so.gradient_tolerance = 1e-14;
-  so.num_threads = static_cast<int>(std::max(1u, opt.threads));
-  struct Progress : ceres::IterationCallback {
-    const std::function<void(int, int, double)>* report;
-    const std::atomic<bool>* stop;
-    int stage{0};
-    ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
-      if (*report) (*report)(stage, it.iteration, it.cost);
-      return stop && stop->load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  void build(GreyBoxFit& out) {
+    for (int s = 0; s < S; ++s) {
+      const bool cont = s + 1 < S;
+      std::vector<double*> blocks{z.data(), out.segment_states[static_cast<size_t>(s)].data()};
+      if (cont) blocks.push_back(out.segment_states[static_cast<size_t>(s) + 1].data());
+      problem.AddResidualBlock(segment(out, s, cont), nullptr, blocks);
     }
-  } progress;
-  progress.report = &opt.on_iteration;
-  progress.stop = opt.stop;
-  if (opt.on_iteration || opt.stop) so.callbacks.push_back(&progress);
-  // Continuation in the continuity weight: a small weight first (the segments follow their data, the
-  // parameters move freely: wide convergence), then larger ones from there, until the segments join
-  // into one trajectory and the estimate is the output-error one (at weight 1 alone the gaps absorb the
-  // rigid-body inertia and the payload slides along the EI2-payload valley).
-  int iterations = 0;
-  // Levenberg–Marquardt crawls along an active bound (a payload the data want beyond the box took 200
-  // iterations without converging, in every stage and refit): a parameter at its bound after a stage
-  // (or at the start of a warm fit) is held there for the rest of the fit; at_bound reports it and its
-  // sigma is not computed.
-  std::vector<int> pinned;
-  auto pin = [&] {
+    for (int i = 0; i < np; ++i) {
+      const auto& g = model.parameters()[static_cast<size_t>(i)];
+      problem.SetParameterLowerBound(z.data(), i, g.lower / param_scale(i));
+      problem.SetParameterUpperBound(z.data(), i, g.upper / param_scale(i));
+    }
+  }
+
+  /// Levenberg–Marquardt crawls along an active bound: a parameter at its bound after a stage (or at
+  /// the start of a warm fit) is held there for the rest of the fit; at_bound reports it and its sigma
+  /// is not computed.
+  void pin_parameters_at_bounds() {
     const std::vector<int> before = pinned;
     for (int i = 0; i < np; ++i) {
       const auto& g = model.parameters()[static_cast<size_t>(i)];
@@ -437,43 +428,47 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
     } else {
       problem.SetManifold(z.data(), new ceres::SubsetManifold(np, pinned));
     }
-  };
-  if (warm) pin();
-  for (size_t stage = 0; stage < opt.continuity_weights.size(); ++stage) {
-    weight = opt.continuity_weights[stage];
-    progress.stage = static_cast<int>(stage);
-    // A stage before the last only has to bring the next one near its optimum: a looser tolerance.
-    const bool last = stage + 1 == opt.continuity_weights.size();
-    so.function_tolerance = last ? 1e-10 : 1e-6;
-    so.parameter_tolerance = last ? 1e-10 : 1e-6;
-    so.max_num_iterations = std::max(1, opt.max_iterations - iterations);  // the budget is the whole fit's
-    solvers::solve_silently(so, problem, out);
-    iterations += out.iterations;
-    if (!last) pin();
   }
-  out.iterations = iterations;
-  out.continuity_weight = weight;
-  if (!pinned.empty()) {  // the Jacobian below is of every parameter (the held ones' columns dropped there)
-    problem.SetParameterBlockVariable(z.data());
-    problem.SetManifold(z.data(), nullptr);
-  }
-  out.values = z.cwiseProduct(param_scale);
-  out.sigma = Vec::Constant(np, std::nan(""));
 
-  // Jacobian at the solution: residual statistics, continuity, covariance, identifiability.
-  std::vector<double> res;
-  ceres::CRSMatrix crs;
-  ceres::Problem::EvaluateOptions eo;
-  eo.num_threads = so.num_threads;
-  if (!problem.Evaluate(eo, nullptr, &res, nullptr, &crs)) {
-    out.covariance_note = "the Jacobian could not be evaluated at the solution: no covariance";
-  } else {
-    const int R = crs.num_rows, P = crs.num_cols;
-    // Output residuals vs continuity residuals: the last nx rows of every segment but the last.
+  /// Continuation in the continuity weight: a small weight first (the segments follow their data, the
+  /// parameters move freely: wide convergence), then larger ones from there, until the segments join
+  /// into one trajectory and the estimate is the output-error one (at weight 1 alone the gaps absorb the
+  /// rigid-body inertia and the payload slides along the EI2-payload valley). The iteration budget is
+  /// the whole fit's; a stage before the last only has to bring the next near its optimum.
+  void solve_stages(GreyBoxFit& out) {
+    ceres::Solver::Options so = stage_options(opt);
+    Progress progress;
+    progress.report = &opt.on_iteration;
+    progress.stop = opt.stop;
+    if (opt.on_iteration || opt.stop) so.callbacks.push_back(&progress);
+    int iterations = 0;
+    for (size_t stage = 0; stage < opt.continuity_weights.size(); ++stage) {
+      weight = opt.continuity_weights[stage];
+      progress.stage = static_cast<int>(stage);
+      const bool last = stage + 1 == opt.continuity_weights.size();
+      so.function_tolerance = last ? 1e-10 : 1e-6;
+      so.parameter_tolerance = last ? 1e-10 : 1e-6;
+      so.max_num_iterations = std::max(1, opt.max_iterations - iterations);
+      solvers::solve_silently(so, problem, out);
+      iterations += out.iterations;
+      if (!last) pin_parameters_at_bounds();
+    }
+    out.iterations = iterations;
+    out.continuity_weight = weight;
+    if (!pinned.empty()) {  // the Jacobian at the solution is of every parameter (the held ones' columns dropped there)
+      problem.SetParameterBlockVariable(z.data());
+      problem.SetManifold(z.data(), nullptr);
+    }
+  }
+
+  /// The output residuals' sum of squares and the largest continuity gap (the last nx rows of every
+  /// segment but the last), from the residuals at the solution.
+  double output_sum_of_squares(const std::vector<double>& res, GreyBoxFit& out, int& rows) const {
     double ssr = 0.0;
-    int rows = 0, at = 0;
+    int at = 0;
+    rows = 0;
     for (int s = 0; s < S; ++s) {
-      const int m = (cuts[static_cast<size_t>(s) + 1] - cuts[static_cast<size_t>(s)]) * static_cast<int>(C.rows());
+      const int m = output_rows(s);
       for (int i = 0; i < m; ++i) ssr += res[static_cast<size_t>(at + i)] * res[static_cast<size_t>(at + i)];
       rows += m;
       at += m;
@@ -482,86 +477,160 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
         at += nx;
       }
     }
-    // The estimate is that of one trajectory (the gaps are closed by the last weight): its covariance is
-    // that of the output error with the segments joined, the free quantities being z and the first
-    // state. The joined Jacobian follows from the multiple-shooting one by the chain rule through the
-    // continuity blocks, x_{s+1} = Φ(x_s, z) with dΦ = (scale / w) (J^c_x dx_s + J^c_z dz):
-    //   D_0 = [0 I],  D_{s+1} = Φ_x D_s + [Φ_z 0],  rows of segment s: J^o_z [I 0] + J^o_x D_s.
-    // (The penalty's own Jacobian would count the gaps as measurements: its σ shrank with the weight,
-    // 1.65e-3 at 1e3 and 1.27e-3 at 3e4 for EI2 of the De Luca arm; this is the limit.)
+    return ssr;
+  }
+
+  /// The estimate is that of one trajectory (the gaps are closed by the last weight): its covariance is
+  /// that of the output error with the segments joined, the free quantities being z and the first
+  /// state. The joined Jacobian follows from the multiple-shooting one J by the chain rule through the
+  /// continuity blocks, x_{s+1} = Φ(x_s, z) with dΦ = (scale / w) (J^c_x dx_s + J^c_z dz):
+  ///   D_0 = [0 I],  D_{s+1} = Φ_x D_s + [Φ_z 0],  rows of segment s: J^o_z [I 0] + J^o_x D_s.
+  /// (The penalty's own Jacobian would count the gaps as measurements: its sigma shrinks with the weight.)
+  /// Ceres orders J's columns by parameter block as added: z, then x_0, x_1, …
+  Mat joined_jacobian(const Mat& J, int rows) const {
     const int nf = np + nx;
-    const int dof = rows - nf;
-    out.residual_sigma = dof > 0 ? std::sqrt(ssr / dof) : std::nan("");
-    if (opt.covariance && dof > 0) {
-      Mat J = Mat::Zero(R, P);
-      for (int r = 0; r < R; ++r)
-        for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k)
-          J(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
-      // Ceres orders the columns by parameter block as added: z, then x_0, x_1, … (the segments' order).
-      Mat Jo(rows, nf), D = Mat::Zero(nx, nf), next(nx, nf);
-      D.rightCols(nx).setIdentity();
-      int r0 = 0, o0 = 0;
-      for (int s = 0; s < S; ++s) {
-        const int m = (cuts[static_cast<size_t>(s) + 1] - cuts[static_cast<size_t>(s)]) * static_cast<int>(C.rows());
-        const int xc = np + s * nx;
-        Jo.middleRows(o0, m).noalias() = J.block(r0, xc, m, nx) * D;
-        Jo.block(o0, 0, m, np) += J.block(r0, 0, m, np);
-        o0 += m;
-        r0 += m;
-        if (s + 1 < S) {
-          const Vec back = state_scale / weight;
-          next.noalias() = back.asDiagonal() * J.block(r0, xc, nx, nx) * D;
-          next.leftCols(np) += back.asDiagonal() * J.block(r0, 0, nx, np);
-          D = next;
-          r0 += nx;
-        }
-      }
-      // The parameters held at a bound are not free: their columns are dropped (no sigma for them).
-      std::vector<int> free_p, cols;
-      for (int i = 0; i < np; ++i)
-        if (std::find(pinned.begin(), pinned.end(), i) == pinned.end()) free_p.push_back(i);
-      for (const int i : free_p) cols.push_back(i);
-      for (int i = 0; i < nx; ++i) cols.push_back(np + i);
-      const int nfree = static_cast<int>(free_p.size()), nc = static_cast<int>(cols.size());
-      const solvers::ScaledJacobian a = solvers::analyse_jacobian(Jo(Eigen::all, cols));
-      const Vec& sv = a.singular;
-      const Mat& V = a.V;
-      out.scaled_condition = a.condition;
-      // The parameter combinations the data determine worst: the smallest singular directions whose
-      // parameter part is not negligible.
-      for (int k = nc - 1; k >= 0 && out.weak_directions.size() < 2 && nfree > 0; --k) {
-        const Vec v = V.col(k);
-        const double pn = v.head(nfree).norm();
-        if (pn < 0.3) continue;
-        std::string combo;
-        for (int j = 0; j < nfree; ++j)
-          if (std::abs(v(j)) >= 0.1 * pn)
-            combo += fmt::format("{}{:+.2f} {}", combo.empty() ? "" : " ", v(j) / pn,
-                                 model.parameters()[static_cast<size_t>(free_p[static_cast<size_t>(j)])].key);
-        out.weak_directions.push_back(fmt::format("{} (scaled singular value {:.3g} of {:.3g}{})", combo, sv(k), sv(0),
-                                                  sv(k) <= 1e-8 * sv(0) ? ": not identifiable from these data" : ""));
-      }
-      if (a.deficiency(1e-10) == 0) {
-        const Mat cf = a.covariance(out.residual_sigma).topLeftCorner(nfree, nfree);
-        Mat cov = Mat::Constant(np, np, std::nan(""));
-        for (int j = 0; j < nfree; ++j)
-          for (int k = 0; k < nfree; ++k)
-            cov(free_p[static_cast<size_t>(j)], free_p[static_cast<size_t>(k)]) = cf(j, k);
-        cov = param_scale.asDiagonal() * cov * param_scale.asDiagonal();  // z -> values
-        out.sigma = cov.diagonal().cwiseSqrt();
-        out.correlation = cov.array() / (out.sigma * out.sigma.transpose()).array();
-        if (!pinned.empty()) {
-          std::string held;
-          for (const int i : pinned) held += (held.empty() ? "" : ", ") + model.parameters()[static_cast<size_t>(i)].key;
-          out.covariance_note = fmt::format("{} held at a bound: no sigma (the others' are conditional on it)", held);
-        }
-      } else {
-        out.covariance_note = fmt::format(
-            "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}): no "
-            "covariance", a.deficiency(1e-10), nc, out.scaled_condition);
+    Mat Jo(rows, nf), D = Mat::Zero(nx, nf), next(nx, nf);
+    D.rightCols(nx).setIdentity();
+    int r0 = 0, o0 = 0;
+    for (int s = 0; s < S; ++s) {
+      const int m = output_rows(s);
+      const int xc = np + s * nx;
+      Jo.middleRows(o0, m).noalias() = J.block(r0, xc, m, nx) * D;
+      Jo.block(o0, 0, m, np) += J.block(r0, 0, m, np);
+      o0 += m;
+      r0 += m;
+      if (s + 1 < S) {
+        const Vec back = state_scale / weight;
+        next.noalias() = back.asDiagonal() * J.block(r0, xc, nx, nx) * D;
+        next.leftCols(np) += back.asDiagonal() * J.block(r0, 0, nx, np);
+        D = next;
+        r0 += nx;
       }
     }
+    return Jo;
   }
+
+  /// Covariance of the free parameters (those held at a bound dropped: no sigma for them), their
+  /// correlation, and the two parameter combinations the data determine worst.
+  void covariance(const Mat& Jo, GreyBoxFit& out) const {
+    std::vector<int> free_p, cols;
+    for (int i = 0; i < np; ++i)
+      if (std::find(pinned.begin(), pinned.end(), i) == pinned.end()) free_p.push_back(i);
+    for (const int i : free_p) cols.push_back(i);
+    for (int i = 0; i < nx; ++i) cols.push_back(np + i);
+    const int nfree = static_cast<int>(free_p.size()), nc = static_cast<int>(cols.size());
+    const solvers::ScaledJacobian a = solvers::analyse_jacobian(Jo(Eigen::all, cols));
+    const Vec& sv = a.singular;
+    const Mat& V = a.V;
+    out.scaled_condition = a.condition;
+    // The smallest singular directions whose parameter part is not negligible.
+    for (int k = nc - 1; k >= 0 && out.weak_directions.size() < 2 && nfree > 0; --k) {
+      const Vec v = V.col(k);
+      const double pn = v.head(nfree).norm();
+      if (pn < 0.3) continue;
+      std::string combo;
+      for (int j = 0; j < nfree; ++j)
+        if (std::abs(v(j)) >= 0.1 * pn)
+          combo += fmt::format("{}{:+.2f} {}", combo.empty() ? "" : " ", v(j) / pn,
+                               model.parameters()[static_cast<size_t>(free_p[static_cast<size_t>(j)])].key);
+      out.weak_directions.push_back(fmt::format("{} (scaled singular value {:.3g} of {:.3g}{})", combo, sv(k), sv(0),
+                                                sv(k) <= 1e-8 * sv(0) ? ": not identifiable from these data" : ""));
+    }
+    if (a.deficiency(1e-10) != 0) {
+      out.covariance_note = fmt::format(
+          "the Jacobian is rank deficient ({} of {} directions undetermined, column-scaled condition {:.3g}): no "
+          "covariance", a.deficiency(1e-10), nc, out.scaled_condition);
+      return;
+    }
+    const Mat cf = a.covariance(out.residual_sigma).topLeftCorner(nfree, nfree);
+    Mat cov = Mat::Constant(np, np, std::nan(""));
+    for (int j = 0; j < nfree; ++j)
+      for (int k = 0; k < nfree; ++k) cov(free_p[static_cast<size_t>(j)], free_p[static_cast<size_t>(k)]) = cf(j, k);
+    cov = param_scale.asDiagonal() * cov * param_scale.asDiagonal();  // z -> values
+    out.sigma = cov.diagonal().cwiseSqrt();
+    out.correlation = cov.array() / (out.sigma * out.sigma.transpose()).array();
+    if (!pinned.empty()) {
+      std::string held;
+      for (const int i : pinned) held += (held.empty() ? "" : ", ") + model.parameters()[static_cast<size_t>(i)].key;
+      out.covariance_note = fmt::format("{} held at a bound: no sigma (the others' are conditional on it)", held);
+    }
+  }
+
+  /// Residual statistics, continuity, covariance and identifiability from the Jacobian at the solution.
+  void analyse_solution(GreyBoxFit& out) {
+    std::vector<double> res;
+    ceres::CRSMatrix crs;
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = static_cast<int>(std::max(1u, opt.threads));
+    if (!problem.Evaluate(eo, nullptr, &res, nullptr, &crs)) {
+      out.covariance_note = "the Jacobian could not be evaluated at the solution: no covariance";
+      return;
+    }
+    int rows = 0;
+    const double ssr = output_sum_of_squares(res, out, rows);
+    const int dof = rows - (np + nx);
+    out.residual_sigma = dof > 0 ? std::sqrt(ssr / dof) : std::nan("");
+    if (!opt.covariance || dof <= 0) return;
+    Mat J = Mat::Zero(crs.num_rows, crs.num_cols);
+    for (int r = 0; r < crs.num_rows; ++r)
+      for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k)
+        J(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
+    covariance(joined_jacobian(J, rows), out);
+  }
+};
+
+}  // namespace
+
+GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const Vec& start,
+                       const GreyBoxFitOptions& opt) {
+  quiet();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int np = model.np(), nx = model.nx();
+  const auto N = static_cast<int>(data.y.rows());
+  FLEXARM_CHECK(start.size() == np, "fit_greybox: start has the wrong size");
+  FLEXARM_CHECK(data.u.rows() == N && data.u.cols() == 2, "fit_greybox: u must be N x 2");
+  FLEXARM_CHECK(!opt.continuity_weights.empty(), "fit_greybox: no continuity weights");
+  const int L = std::max(2, opt.segment_samples);
+  if (N < L) throw InputError(fmt::format("the record has {} samples, fewer than one segment ({})", N, L));
+  if (opt.derivatives != "analytic" && opt.derivatives != "jets")
+    throw InputError(fmt::format("option derivatives: '{}' is not analytic or jets", opt.derivatives));
+  (void)stage_options(opt);  // an unknown linear solver is refused before any work
+  GreyBoxFit out;
+  out.substeps = opt.substeps > 0 ? opt.substeps : greybox_substeps(model, data.dt);
+  out.output_scale = output_scales(data.y);
+  ShootingFit f(model, data, opt, segment_cuts(N, L));
+  f.weight = opt.continuity_weights.front();
+  f.state_scale = Vec::Ones(nx);
+  f.param_scale.resize(np);
+  f.z.resize(np);
+  for (int i = 0; i < np; ++i) {
+    f.param_scale(i) = model.parameters()[static_cast<size_t>(i)].scale;
+    f.z(i) = start(i) / f.param_scale(i);
+  }
+  const bool warm = !opt.segment_states.empty();
+  if (warm) {
+    FLEXARM_CHECK(static_cast<int>(opt.segment_states.size()) == f.S, "fit_greybox: segment_states has the wrong size");
+    out.segment_states = opt.segment_states;
+  } else {
+    out.segment_states.resize(static_cast<size_t>(f.S));
+    for (int s = 0; s < f.S; ++s)
+      out.segment_states[static_cast<size_t>(s)] = guess_greybox_state(model, data, f.cuts[static_cast<size_t>(s)]);
+    f.fit_segment_states_alone(out);
+  }
+  // The spread over the segments' states, or the given one (the same objective as the fit the warm start comes from).
+  if (opt.state_scale.size() != 0) {
+    FLEXARM_CHECK(opt.state_scale.size() == nx, "fit_greybox: state_scale has the wrong size");
+    f.state_scale = opt.state_scale;
+  } else {
+    f.state_scale = spread_state_scales(out.segment_states, model.nq());
+  }
+  out.state_scale = f.state_scale;
+  f.build(out);
+  if (warm) f.pin_parameters_at_bounds();
+  f.solve_stages(out);
+  out.values = f.z.cwiseProduct(f.param_scale);
+  out.sigma = Vec::Constant(np, std::nan(""));
+  f.analyse_solution(out);
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

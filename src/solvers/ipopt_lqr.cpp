@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -410,27 +411,10 @@ Ipopt::ApplicationReturnStatus run_ipopt(Ipopt::TNLP* nlp, int& iterations, bool
   return st;
 }
 
-}  // namespace
-
-RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& opt, IpoptForm form) {
-  const auto start = std::chrono::steady_clock::now();
-  const RiccatiProblem p = normalized(in);
-  RiccatiResult r;
-  const RiccatiMethod method = form == IpoptForm::kP ? RiccatiMethod::kIpoptP : RiccatiMethod::kIpoptGain;
-  r.method = method;
-  const std::string name = to_string(method);
-  const int n = static_cast<int>(p.A.rows());
-  auto done = [&] {
-    r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return r;
-  };
-  const int unknowns = form == IpoptForm::kP ? n * (n + 1) / 2 : n * (n + 1) / 2 + n * static_cast<int>(p.B.cols());
-  if (n > 40) {
-    r.status = RiccatiStatus::kInvalidInput;
-    r.message = fmt::format("{} uses dense derivatives of {} unknowns; refused for n = {} > 40", name, unknowns, n);
-    return done();
-  }
-  // A stabilising K0 and its value P0.
+/// A stabilising K0 (the given one or Bass / discount continuation), checked beyond rounding; empty with
+/// r's status and message set when there is none.
+std::optional<Mat> stabilising_start(const RiccatiProblem& p, const RiccatiOptions& opt, const std::string& name,
+                                     RiccatiResult& r) {
   Mat K0 = opt.K0;
   const bool cont = p.domain == TimeDomain::kContinuous;
   if (K0.size() == 0) {
@@ -439,91 +423,59 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
     if (!K) {
       r.status = RiccatiStatus::kInvalidInput;
       r.message = name + ": " + why;
-      return done();
+      return std::nullopt;
     }
     K0 = *K;
   }
-  {
-    const Mat Ac0 = p.A - p.B * K0;
-    Eigen::EigenSolver<Mat> es(Ac0, false);
-    const double tol = 1e-10 * (cont ? std::max(1.0, Ac0.norm()) : 1.0);  // stable beyond rounding
-    const bool ok = cont ? (es.eigenvalues().real().array() < -tol).all()
-                         : (es.eigenvalues().cwiseAbs().array() < 1 - tol).all();
-    if (!ok) {
-      r.status = RiccatiStatus::kInvalidInput;
-      r.message = name + " needs a stabilising K0: the given K0 does not stabilise A - B K0";
-      return done();
+  const Mat Ac0 = p.A - p.B * K0;
+  Eigen::EigenSolver<Mat> es(Ac0, false);
+  const double tol = 1e-10 * (cont ? std::max(1.0, Ac0.norm()) : 1.0);  // stable beyond rounding
+  const bool ok = cont ? (es.eigenvalues().real().array() < -tol).all() : (es.eigenvalues().cwiseAbs().array() < 1 - tol).all();
+  if (!ok) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = name + " needs a stabilising K0: the given K0 does not stabilise A - B K0";
+    return std::nullopt;
+  }
+  return K0;
+}
+
+bool ipopt_solved(Ipopt::ApplicationReturnStatus st) {
+  return st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
+}
+
+/// The gain form from (K0, L0 = chol(P0)). The problem is non-convex in (K, L): from a far K0 the
+/// exact-Hessian steps can leave the set of stabilising gains, where P = L L^T >= 0 is infeasible, and
+/// Ipopt ends in local infeasibility (the double integrator from Bass's K0: status 2 after 111
+/// iterations). Then a second run from the same start with Ipopt's limited-memory (positive-definite)
+/// Hessian, whose shorter steps stay inside (the double integrator: 12 iterations; docs/RICCATI.md).
+Mat solve_gain_form(const RiccatiProblem& p, const Mat& K0, const Eigen::LLT<Mat>& llt, const RiccatiOptions& opt,
+                    RiccatiResult& r, Ipopt::ApplicationReturnStatus& st, bool& initialised) {
+  const auto n = p.A.rows();
+  Ipopt::SmartPtr<GainNlp> nlp = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
+  st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, true, opt.ipopt_max_cpu_s);
+  Mat X = nlp->P;
+  if (initialised && !ipopt_solved(st)) {
+    int it2 = 0;
+    bool init2 = false;
+    Ipopt::SmartPtr<GainNlp> nlp2 = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
+    const auto st2 = run_ipopt(GetRawPtr(nlp2), it2, init2, true, opt.ipopt_max_cpu_s, false);
+    r.diagnostics.push_back(fmt::format("Ipopt with the exact Hessian: status {} after {} iterations; rerun with "
+                                        "the limited-memory Hessian: status {} after {} iterations",
+                                        static_cast<int>(st), r.iterations, static_cast<int>(st2), it2));
+    r.iterations += it2;
+    if (init2 && ipopt_solved(st2)) {
+      st = st2;
+      X = nlp2->P;
     }
   }
-  const Mat Ac = p.A - p.B * K0;
-  const Mat C = p.Q - p.S * K0 - K0.transpose() * p.S.transpose() + K0.transpose() * p.R * K0;
-  const auto P0 = solve_closed_loop_equation(p, Ac, C);
-  if (!P0) {
-    r.status = RiccatiStatus::kNumericalFailure;
-    r.message = "the Lyapunov/Stein equation of K0 could not be solved";
-    return done();
-  }
-  bool initialised = false;
-  Ipopt::ApplicationReturnStatus st;
-  Mat X;
-  if (form == IpoptForm::kP) {
-    Ipopt::SmartPtr<AreNlp> nlp = new AreNlp(p, *P0);
-    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, false, opt.ipopt_max_cpu_s);
-    X = nlp->solution;
-  } else {
-    // L0 = chol(P0), with a jitter of 1e-12 ||P0|| where Q is only semi-definite and P0 singular.
-    Eigen::LLT<Mat> llt(*P0);
-    if (llt.info() != Eigen::Success) llt.compute(*P0 + 1e-12 * P0->norm() * Mat::Identity(n, n));
-    if (llt.info() != Eigen::Success) {
-      r.status = RiccatiStatus::kInvalidInput;
-      r.message = "ipopt-gain: the value P0 of K0 is not positive semi-definite (is Q - S R^-1 S^T >= 0?)";
-      return done();
-    }
-    Ipopt::SmartPtr<GainNlp> nlp = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
-    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, true, opt.ipopt_max_cpu_s);
-    X = nlp->P;
-    // The problem is non-convex in (K, L): from a far K0 the exact-Hessian steps can leave the set of
-    // stabilising gains, where P = L L^T >= 0 is infeasible, and Ipopt ends in local infeasibility (the
-    // double integrator from Bass's K0: status 2 after 111 iterations). Then a second run from the same
-    // start with Ipopt's limited-memory (positive-definite) Hessian, whose shorter steps stay inside
-    // (the double integrator: 12 iterations). Measured on CAREX/DAREX: see docs/RICCATI.md.
-    if (initialised && !(st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level)) {
-      int it2 = 0;
-      bool init2 = false;
-      Ipopt::SmartPtr<GainNlp> nlp2 = new GainNlp(p, K0, llt.matrixL(), Mat::Identity(n, n));
-      const auto st2 = run_ipopt(GetRawPtr(nlp2), it2, init2, true, opt.ipopt_max_cpu_s, false);
-      r.diagnostics.push_back(fmt::format("Ipopt with the exact Hessian: status {} after {} iterations; rerun with "
-                                          "the limited-memory Hessian: status {} after {} iterations",
-                                          static_cast<int>(st), r.iterations, static_cast<int>(st2), it2));
-      r.iterations += it2;
-      if (init2 && (st2 == Ipopt::Solve_Succeeded || st2 == Ipopt::Solved_To_Acceptable_Level)) {
-        st = st2;
-        X = nlp2->P;
-      }
-    }
-  }
-  if (!initialised) {
-    r.status = RiccatiStatus::kNumericalFailure;
-    r.message = "Ipopt could not be initialised";
-    return done();
-  }
-  if (X.size() == 0) {
-    r.status = RiccatiStatus::kNumericalFailure;
-    r.message = fmt::format("Ipopt returned status {} without a solution", static_cast<int>(st));
-    return done();
-  }
-  // Certify exactly as the direct methods do (with the stricter residual bound of an unrefined solution).
-  // Gain form: X = L L^T of the optimal gain, checked against the ARE (not only the Lyapunov constraint),
-  // and K recomputed from X as for every method.
-  const int iterations = r.iterations;
-  certify_solution(p, X, r, std::min(opt.residual_tol, 1e-12));
-  r.method = method;
-  r.iterations = iterations;
-  estimate_forward_error(p, r);
-  // "Search direction too small" means Ipopt's own test cannot be met at working precision; the
-  // certification below (residual <= 1e-12, stabilising, forward error <= 1e-10) decides instead.
-  const bool solved = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level ||
-                      st == Ipopt::Search_Direction_Becomes_Too_Small;
+  return X;
+}
+
+/// The status of a certified interior-point X. "Search direction too small" means Ipopt's own test
+/// cannot be met at working precision; the certification (residual <= 1e-12, stabilising, forward error
+/// <= 1e-10) decides instead.
+void judge_ipopt_solution(Ipopt::ApplicationReturnStatus st, const RiccatiOptions& opt, RiccatiResult& r) {
+  const bool solved = ipopt_solved(st) || st == Ipopt::Search_Direction_Becomes_Too_Small;
   if (!solved) {
     r.status = RiccatiStatus::kNotConverged;
     r.message = fmt::format("Ipopt status {} after {} iterations{}", static_cast<int>(st), r.iterations,
@@ -548,6 +500,76 @@ RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& op
                             r.residual_rel, r.forward_error);
   }
   r.diagnostics.push_back(fmt::format("Ipopt: {} iterations, status {}", r.iterations, static_cast<int>(st)));
+}
+
+}  // namespace
+
+RiccatiResult solve_lqr_ipopt(const RiccatiProblem& in, const RiccatiOptions& opt, IpoptForm form) {
+  const auto start = std::chrono::steady_clock::now();
+  const RiccatiProblem p = normalized(in);
+  RiccatiResult r;
+  const RiccatiMethod method = form == IpoptForm::kP ? RiccatiMethod::kIpoptP : RiccatiMethod::kIpoptGain;
+  r.method = method;
+  const std::string name = to_string(method);
+  const int n = static_cast<int>(p.A.rows());
+  auto done = [&] {
+    r.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+  };
+  const int unknowns = form == IpoptForm::kP ? n * (n + 1) / 2 : n * (n + 1) / 2 + n * static_cast<int>(p.B.cols());
+  if (n > 40) {
+    r.status = RiccatiStatus::kInvalidInput;
+    r.message = fmt::format("{} uses dense derivatives of {} unknowns; refused for n = {} > 40", name, unknowns, n);
+    return done();
+  }
+  const auto K0 = stabilising_start(p, opt, name, r);
+  if (!K0) return done();
+  // Its value P0.
+  const Mat Ac = p.A - p.B * *K0;
+  const Mat C = p.Q - p.S * *K0 - K0->transpose() * p.S.transpose() + K0->transpose() * p.R * *K0;
+  const auto P0 = solve_closed_loop_equation(p, Ac, C);
+  if (!P0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = "the Lyapunov/Stein equation of K0 could not be solved";
+    return done();
+  }
+  bool initialised = false;
+  Ipopt::ApplicationReturnStatus st;
+  Mat X;
+  if (form == IpoptForm::kP) {
+    Ipopt::SmartPtr<AreNlp> nlp = new AreNlp(p, *P0);
+    st = run_ipopt(GetRawPtr(nlp), r.iterations, initialised, false, opt.ipopt_max_cpu_s);
+    X = nlp->solution;
+  } else {
+    // L0 = chol(P0), with a jitter of 1e-12 ||P0|| where Q is only semi-definite and P0 singular.
+    Eigen::LLT<Mat> llt(*P0);
+    if (llt.info() != Eigen::Success) llt.compute(*P0 + 1e-12 * P0->norm() * Mat::Identity(n, n));
+    if (llt.info() != Eigen::Success) {
+      r.status = RiccatiStatus::kInvalidInput;
+      r.message = "ipopt-gain: the value P0 of K0 is not positive semi-definite (is Q - S R^-1 S^T >= 0?)";
+      return done();
+    }
+    X = solve_gain_form(p, *K0, llt, opt, r, st, initialised);
+  }
+  if (!initialised) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = "Ipopt could not be initialised";
+    return done();
+  }
+  if (X.size() == 0) {
+    r.status = RiccatiStatus::kNumericalFailure;
+    r.message = fmt::format("Ipopt returned status {} without a solution", static_cast<int>(st));
+    return done();
+  }
+  // Certify exactly as the direct methods do (with the stricter residual bound of an unrefined solution).
+  // Gain form: X = L L^T of the optimal gain, checked against the ARE (not only the Lyapunov constraint),
+  // and K recomputed from X as for every method.
+  const int iterations = r.iterations;
+  certify_solution(p, X, r, std::min(opt.residual_tol, 1e-12));
+  r.method = method;
+  r.iterations = iterations;
+  estimate_forward_error(p, r);
+  judge_ipopt_solution(st, opt, r);
   return done();
 }
 

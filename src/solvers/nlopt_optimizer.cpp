@@ -1,6 +1,7 @@
 // NLopt adapter (C API: the C++ wrapper turns an exception in the objective into a stop). The only
 // file with NLopt headers.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -206,6 +207,15 @@ std::vector<std::string> search_algorithm_names() {
   return out;
 }
 
+Status OptimizeResult::outcome() const {
+  if (!found) return {"no_successful_evaluation", nlopt_result};
+  for (const char* normal : {"SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED", "MAXEVAL_REACHED", "MAXTIME_REACHED"})
+    if (nlopt_result == normal) return {"ok", nlopt_result};
+  std::string code = "nlopt_" + nlopt_result;
+  for (auto& c : code) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return {code, nlopt_result};
+}
+
 void validate_settings(const OptimizerSettings& s) {
   const nlopt_algorithm a = parse(s.algorithm, "algorithm");
   if (is_mlsl(a)) (void)parse_local(s.local_algorithm);
@@ -266,7 +276,7 @@ OptimizeResult minimize(const Objective& f, const Vec& x0, const SearchSpace& sp
   }
   double fz = 0.0;
   const nlopt_result r = nlopt_optimize(o, z.data(), &fz);
-  out.status = ctx.budget_spent && r == NLOPT_FORCED_STOP ? "MAXEVAL_REACHED" : result_name(r);
+  out.nlopt_result = ctx.budget_spent && r == NLOPT_FORCED_STOP ? "MAXEVAL_REACHED" : result_name(r);
   nlopt_destroy(o);
   if (local) nlopt_destroy(local);
   if (ctx.abort) std::rethrow_exception(ctx.abort);

@@ -46,7 +46,7 @@ json outcome(const ScenarioOutcome& o) {
 std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const TuneRunInfo& info,
                               const std::vector<ControllerRun>& comparison) {
   json j;
-  j["status"] = to_string(r.status);
+  put_status(j, r.outcome());
   j["job"] = job.name;
   j["controller"] = job.controller;
   j["best"] = values(job, r.best.x);
@@ -66,7 +66,7 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
   j["infeasible"] = r.infeasible;
   j["time_s"] = r.time_s;
   j["evaluations_per_s"] = r.time_s > 0 ? r.simulated / r.time_s : 0.0;
-  j["simulation_s_mean"] = r.simulations > 0 ? r.simulation_time_s / r.simulations : 0.0;
+  j["simulation_s_mean"] = json_number(r.simulations > 0 ? r.simulation_time_s / r.simulations : NAN);  // null: none simulated (all replayed)
   j["shard"] = fmt::format("{}/{}", info.shard_index, info.shard_count);
   j["starts_in_shard"] = shard_starts(job.starts, info.shard_index, info.shard_count);
   if (r.starts.empty())
@@ -79,7 +79,9 @@ std::string tune_summary_json(const TuneJob& job, const TuneResult& r, const Tun
   for (const auto& s : r.starts)
     starts.push_back({{"start", s.start},
                       {"x0", values(job, s.x0)},
-                      {"status", s.status},
+                      {"status", s.outcome.code},
+                      {"message", s.outcome.message},
+                      {"nlopt_result", s.nlopt_result},
                       {"evaluations", s.evaluations},
                       {"best_value", json_number(s.best.value)},
                       {"best_status", to_string(s.best.status)},
@@ -247,7 +249,7 @@ std::string tune_report(const TuneJob& job, const TuneResult& r) {
                      r.start_point.objective, r.best.objective);
   out += fmt::format("\nstarts:");
   if (r.starts.empty()) out += " none in this shard (only the start point was evaluated)";
-  for (const auto& s : r.starts) out += fmt::format(" {} ({} evaluations, {}, best {:.6g})", s.start, s.evaluations, s.status, s.best.value);
+  for (const auto& s : r.starts) out += fmt::format(" {} ({} evaluations, {}, best {:.6g})", s.start, s.evaluations, s.nlopt_result, s.best.value);
   out += fmt::format("\n{} evaluations ({} simulated, {} reused from the journal or the start point; {} infeasible, {} failed) in {:.2f} s",
                      r.evaluations, r.simulated, r.replayed, r.infeasible, r.failed, r.time_s);
   if (r.simulations > 0)

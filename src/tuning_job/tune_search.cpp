@@ -157,7 +157,8 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
     const OptimizeResult r = minimize(objective, so.x0, job.space(), settings);
     if (!missing.empty())
       throw InputError(fmt::format("merge: {} is in no journal (a shard is missing or did not finish)", missing));
-    so.status = so.evaluations > 0 ? r.status : r.status + " (no point evaluated)";
+    so.nlopt_result = r.nlopt_result;
+    so.outcome = so.evaluations > 0 ? r.outcome() : Status{"not_searched", r.nlopt_result + " (no point evaluated)"};
     res.starts.push_back(std::move(so));
   }
   const bool searched = res.starts.empty() || std::any_of(res.starts.begin(), res.starts.end(),
@@ -165,6 +166,11 @@ TuneResult run_tune(const TuneJob& job, const TuneRunOptions& opt) {
   res.status = res.best.status != EvalStatus::kOk ? TuneStatus::kNoFeasiblePoint
                : searched                          ? TuneStatus::kOk
                                                    : TuneStatus::kNotSearched;
+  if (res.status == TuneStatus::kNoFeasiblePoint)
+    res.message = fmt::format("no evaluated point is feasible (the best, {}: {})", to_string(res.best.status),
+                              res.best.reason.empty() ? "no reason given" : res.best.reason);
+  else if (res.status == TuneStatus::kNotSearched)
+    res.message = "NLopt evaluated no point in any start (each start's message says why): the best point is the start point";
   res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

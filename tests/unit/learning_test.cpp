@@ -156,26 +156,34 @@ Batch record(const Mat& A, const Mat& B, const Vec& c, const Mat& Kb, int N, dou
 
 double rel(const Mat& a, const Mat& b) { return (a - b).norm() / b.norm(); }
 
+/// Table II's gain on the double integrator at T = 0.01 with Qd = Rd = T I, and Hewer's first step from it
+/// (P_1 the value of K0, K_1 its improvement: the independent method the critic is checked against).
+struct DoubleIntegratorCase {
+  double T{0.01};
+  Mat A, B, Qd, Rd;
+  PolicyIterate hewer;
+  explicit DoubleIntegratorCase(double gamma = 1.0) {
+    double_integrator(T, A, B);
+    Qd = T * Mat::Identity(4, 4);
+    Rd = T * Mat::Identity(2, 2);
+    hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), gamma, 1).at(0);
+  }
+};
+
 TEST(QCritic, ExactLinearDataGiveHewersValueAndGreedyGainForEveryHorizon) {
-  const double T = 0.01;
-  Mat A, B;
-  double_integrator(T, A, B);
-  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
-  // Hewer's first step from Table II's gain: P_1 the value of K0, K_1 its improvement (an independent method).
-  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 1);
-  ASSERT_EQ(hewer.size(), 1u);
+  const DoubleIntegratorCase d;
   // Off-policy: the data come from another gain than the one evaluated.
-  const Batch b = record(A, B, Vec::Zero(4), 0.5 * table2_gain(), 400, 0.5, 3);
+  const Batch b = record(d.A, d.B, Vec::Zero(4), 0.5 * table2_gain(), 400, 0.5, 3);
   for (int horizon : {1, 20}) {
     for (bool affine : {false, true}) {
       QCriticOptions o;
       o.horizon = horizon;
       o.affine = affine;
-      const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+      const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, d.Qd, d.Rd, table2_gain(), o);
       ASSERT_TRUE(c.ok) << c.reason;
       EXPECT_EQ(c.unknowns, affine ? 21 + 7 : 21);
-      EXPECT_LT(rel(c.P, hewer[0].P), 1e-8) << horizon << affine;
-      EXPECT_LT(rel(c.K_greedy, hewer[0].K), 1e-8) << horizon << affine;
+      EXPECT_LT(rel(c.P, d.hewer.P), 1e-8) << horizon << affine;
+      EXPECT_LT(rel(c.K_greedy, d.hewer.K), 1e-8) << horizon << affine;
       if (affine) {
         EXPECT_LT(c.h.norm(), 1e-8 * c.H.norm());  // no offset in the data: no linear term
       }
@@ -184,47 +192,38 @@ TEST(QCritic, ExactLinearDataGiveHewersValueAndGreedyGainForEveryHorizon) {
 }
 
 TEST(QCritic, AnAffinePlantBiasesTheQuadraticCriticAndNotTheAffineOne) {
-  const double T = 0.01;
-  Mat A, B;
-  double_integrator(T, A, B);
-  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
-  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 1);
+  const DoubleIntegratorCase d;
   // A constant acceleration bias (gravity, a feedforward error): x+ = A x + B u + c.
-  const Vec c = B * Vec::Constant(2, 0.3);
-  const Batch b = record(A, B, c, table2_gain(), 600, 0.5, 5);
+  const Vec c = d.B * Vec::Constant(2, 0.3);
+  const Batch b = record(d.A, d.B, c, table2_gain(), 600, 0.5, 5);
   QCriticOptions o;
   o.affine = false;
-  const QCritic quadratic = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  const QCritic quadratic = evaluate_q_function(b.X, b.U, b.Xn, d.Qd, d.Rd, table2_gain(), o);
   o.affine = true;
-  const QCritic affine = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  const QCritic affine = evaluate_q_function(b.X, b.U, b.Xn, d.Qd, d.Rd, table2_gain(), o);
   ASSERT_TRUE(affine.ok) << affine.reason;
-  EXPECT_LT(rel(affine.K_greedy, hewer[0].K), 1e-8);
-  EXPECT_LT(rel(affine.P, hewer[0].P), 1e-8);
+  EXPECT_LT(rel(affine.K_greedy, d.hewer.K), 1e-8);
+  EXPECT_LT(rel(affine.P, d.hewer.P), 1e-8);
   // Under u = -K x + n the bias shifts the average cost: rho = E[x^T (Qd + K^T Rd K) x] - ... > 0.
   EXPECT_GT(affine.offset, 0.0);
-  EXPECT_TRUE(!quadratic.ok || rel(quadratic.K_greedy, hewer[0].K) > 1e-4) << rel(quadratic.K_greedy, hewer[0].K);
+  EXPECT_TRUE(!quadratic.ok || rel(quadratic.K_greedy, d.hewer.K) > 1e-4) << rel(quadratic.K_greedy, d.hewer.K);
 }
 
 TEST(QCritic, DiscountedMultiStepEquationsAreExactToo) {
-  const double T = 0.01, gamma = std::exp(-0.5 * T);
-  Mat A, B;
-  double_integrator(T, A, B);
-  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
-  const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), gamma, 1);
-  const Batch b = record(A, B, Vec::Zero(4), table2_gain(), 400, 0.5, 11);
+  const double gamma = std::exp(-0.5 * 0.01);
+  const DoubleIntegratorCase d(gamma);
+  const Batch b = record(d.A, d.B, Vec::Zero(4), table2_gain(), 400, 0.5, 11);
   QCriticOptions o;
   o.gamma = gamma;
   o.horizon = 10;
-  const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), o);
+  const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, d.Qd, d.Rd, table2_gain(), o);
   ASSERT_TRUE(c.ok) << c.reason;
-  EXPECT_LT(rel(c.K_greedy, hewer[0].K), 1e-8);
+  EXPECT_LT(rel(c.K_greedy, d.hewer.K), 1e-8);
 }
 
 TEST(QCritic, TheActorsStepIsGaussNewtonTowardTheGreedyGain) {
-  const double T = 0.01;
-  Mat A, B;
-  double_integrator(T, A, B);
-  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const DoubleIntegratorCase d;
+  const Mat &A = d.A, &B = d.B, &Qd = d.Qd, &Rd = d.Rd;
   const Batch b = record(A, B, Vec::Zero(4), table2_gain(), 200, 0.5, 13);
   const QCritic c = evaluate_q_function(b.X, b.U, b.Xn, Qd, Rd, table2_gain(), QCriticOptions{});
   ASSERT_TRUE(c.ok) << c.reason;
@@ -234,8 +233,8 @@ TEST(QCritic, TheActorsStepIsGaussNewtonTowardTheGreedyGain) {
   const auto hewer = hewer_iterates(A, B, Qd, Rd, table2_gain(), 1.0, 12);
   Mat K = table2_gain();
   for (int l = 0; l < 12; ++l) {
-    const Batch d = record(A, B, Vec::Zero(4), K, 200, 0.5, 17 + static_cast<std::uint64_t>(l));
-    const QCritic cl = evaluate_q_function(d.X, d.U, d.Xn, Qd, Rd, K, QCriticOptions{});
+    const Batch data = record(A, B, Vec::Zero(4), K, 200, 0.5, 17 + static_cast<std::uint64_t>(l));
+    const QCritic cl = evaluate_q_function(data.X, data.U, data.Xn, Qd, Rd, K, QCriticOptions{});
     ASSERT_TRUE(cl.ok) << cl.reason;
     K = actor_step(K, cl, 1.0);
   }
@@ -243,10 +242,8 @@ TEST(QCritic, TheActorsStepIsGaussNewtonTowardTheGreedyGain) {
 }
 
 TEST(QCritic, AnInputWithoutExplorationIsRefusedAsRankDeficient) {
-  const double T = 0.01;
-  Mat A, B;
-  double_integrator(T, A, B);
-  const Mat Qd = T * Mat::Identity(4, 4), Rd = T * Mat::Identity(2, 2);
+  const DoubleIntegratorCase d;
+  const Mat &A = d.A, &B = d.B, &Qd = d.Qd, &Rd = d.Rd;
   Batch b = record(A, B, Vec::Zero(4), table2_gain(), 200, 0.5, 19);
   // Input 1 follows the gain exactly: its products with the state are combinations of the state's.
   b.U.row(0) = -table2_gain().row(0) * b.X;

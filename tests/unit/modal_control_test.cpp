@@ -284,22 +284,34 @@ int accepted_and_stabilising(const Table& u) {
   return accepted;
 }
 
+/// rl_modal's run on a problem: the log's t and rl_k_err, within 1 % of K* at the end of every payload
+/// segment and never a destabilising gain (with more than three accepted).
+struct ModalRun {
+  std::vector<double> t, err;
+};
+ModalRun run_rl_modal_and_check_segments(const Problem& p) {
+  const ArmModel model(p.plant);
+  auto c = make_controller("rl_modal", p, model);
+  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
+  EXPECT_TRUE(r.ok()) << r.message;
+  ModalRun run{r.log.values("t"), r.log.values("rl_k_err")};
+  EXPECT_FALSE(run.err.empty());
+  for (double probe : {14.99, 34.99, 49.99}) {
+    size_t k = 0;
+    while (k + 1 < run.t.size() && run.t[k + 1] <= probe) ++k;
+    if (k < run.err.size()) {
+      EXPECT_LT(run.err[k], 0.01) << "at t = " << run.t[k];
+    }
+  }
+  EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
+  return run;
+}
+
 TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
   // From the joint PD (98 % from K* in the scaled norm), not from the LQR the main job starts from.
   const Problem p = with("K0: lqr", "K0: pd");
   ASSERT_EQ(p.controllers.rl_modal.state, "true");
-  const ArmModel model(p.plant);
-  auto c = make_controller("rl_modal", p, model);
-  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
-  ASSERT_TRUE(r.ok()) << r.message;
-  const auto t = r.log.values("t"), err = r.log.values("rl_k_err");
-  ASSERT_FALSE(err.empty());
-  for (double probe : {14.99, 34.99, 49.99}) {
-    size_t k = 0;
-    while (k + 1 < t.size() && t[k + 1] <= probe) ++k;
-    EXPECT_LT(err[k], 0.01) << "at t = " << t[k];
-  }
-  EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
+  run_rl_modal_and_check_segments(p);
 }
 
 /// The actor-critic (critic: the Q-function of the gain in force by least-squares TD on the window's model
@@ -308,24 +320,13 @@ TEST(ModalRl, LearnsTheArmsDareOnTheNonlinearPaperScenarioAtBothPayloads) {
 /// optimum moves 1.4e-3 from it at 10 deg: docs/LEARNING.md), within 1 % at the end of every segment,
 /// never a destabilising gain.
 TEST(ModalRl, ActorCriticConvergesToTheArmsDareOnTheNonlinearPaperScenario) {
-  Problem p = with("rl_modal: {learner: identify_dare", "rl_modal: {learner: actor_critic");
+  const Problem p = with("rl_modal: {learner: identify_dare", "rl_modal: {learner: actor_critic");
   ASSERT_EQ(p.controllers.rl_modal.learner, "actor_critic");
-  const ArmModel model(p.plant);
-  auto c = make_controller("rl_modal", p, model);
-  const SimulationResult r = simulate(model, simulation_setup(p, model), *c);
-  ASSERT_TRUE(r.ok()) << r.message;
-  const auto t = r.log.values("t"), err = r.log.values("rl_k_err");
-  ASSERT_FALSE(err.empty());
+  const ModalRun run = run_rl_modal_and_check_segments(p);
   double best = INFINITY;
-  for (size_t k = 0; k < t.size(); ++k)
-    if (t[k] >= 3.0 && t[k] < 15.0) best = std::min(best, err[k]);
+  for (size_t k = 0; k < run.t.size() && k < run.err.size(); ++k)
+    if (run.t[k] >= 3.0 && run.t[k] < 15.0) best = std::min(best, run.err[k]);
   EXPECT_LT(best, 1e-3);
-  for (double probe : {14.99, 34.99, 49.99}) {
-    size_t k = 0;
-    while (k + 1 < t.size() && t[k + 1] <= probe) ++k;
-    EXPECT_LT(err[k], 0.01) << "at t = " << t[k];
-  }
-  EXPECT_GT(accepted_and_stabilising(dynamic_cast<const ModalRL&>(*c).updates()), 3);
 }
 
 TEST(ModalBadInput, TheActorCriticsKeysAreCheckedWhereTheyAreRead) {

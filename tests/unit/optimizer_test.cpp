@@ -39,7 +39,7 @@ TEST(Optimizer, LocalAlgorithmsFindTheMinimumOfAQuadratic) {
     s.xtol_rel = 1e-10;
     const auto r = minimize(f, Vec::Zero(3), box({-5, -5, -5}, {5, 5, 5}), s);
     ASSERT_TRUE(r.found);
-    FLEXARM_EXPECT_MATRIX_NEAR(r.best_x, xs, 1e-5) << r.status;
+    FLEXARM_EXPECT_MATRIX_NEAR(r.best_x, xs, 1e-5) << r.nlopt_result;
     EXPECT_EQ(r.evaluations, static_cast<int>(r.history.size()));
   }
 }
@@ -53,7 +53,7 @@ TEST(Optimizer, GlobalAlgorithmsFindTheBraninMinimum) {
     s.xtol_rel = 0;  // run to the evaluation budget
     const auto r = minimize(branin, (Vec(2) << 0, 0).finished(), box({-5, 0}, {10, 15}), s);
     ASSERT_TRUE(r.found);
-    EXPECT_NEAR(r.best_value, kBraninMin, 1e-3) << r.status;
+    EXPECT_NEAR(r.best_value, kBraninMin, 1e-3) << r.nlopt_result;
   }
 }
 
@@ -84,8 +84,8 @@ TEST(Optimizer, EveryNloptAlgorithmRunsOrIsRefusedUpFront) {
     }
     const auto r = minimize(f, Vec::Zero(2), box({-5, -5}, {5, 5}), s);
     ++ran;
-    ASSERT_TRUE(r.found) << r.status;
-    EXPECT_LE(r.evaluations, 60) << r.status;  // the adapter keeps the budget (the original DIRECT overshot)
+    ASSERT_TRUE(r.found) << r.nlopt_result;
+    EXPECT_LE(r.evaluations, 60) << r.nlopt_result;  // the adapter keeps the budget (the original DIRECT overshot)
     ASSERT_EQ(r.history.size(), static_cast<size_t>(r.evaluations));
     EXPECT_TRUE((r.best_x.array() >= -5).all() && (r.best_x.array() <= 5).all());
     EXPECT_LE(r.best_value, f(Vec::Zero(2)));

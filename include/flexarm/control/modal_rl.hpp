@@ -157,6 +157,8 @@ class ModalRL final : public Controller {
     QInstruments iv;
   };
   ScaledWindow scaled_window() const;
+  /// q_learning / actor_critic: the proposal from the window (fit: its model, for the critic's targets).
+  bool propose_model_free(const TransitionFit& fit, Mat& K_new, Mat& P_new, std::string& why) const;
   void record_transition(const Vec& dx);
   Vec2 draw_probe();
   void log(double t, int code, long samples, double condition, const Mat& K_new, const Mat& P_new, double rho_id,

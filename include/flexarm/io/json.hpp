@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexarm/core/status.hpp"
 #include "flexarm/core/types.hpp"
 
 namespace flexarm {
@@ -21,6 +22,12 @@ inline nlohmann::json json_rows(const Mat& m) {
     j.push_back(r);
   }
   return j;
+}
+
+/// Writes a status as its two keys: "status" (the code) and "message" (empty when ok).
+inline void put_status(nlohmann::json& j, const Status& s) {
+  j["status"] = s.code;
+  j["message"] = s.message;
 }
 
 }  // namespace flexarm

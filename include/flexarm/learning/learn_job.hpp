@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/core/status.hpp"
 #include "flexarm/learning/learners.hpp"
 #include "flexarm/riccati/riccati.hpp"
 
@@ -89,6 +90,12 @@ struct IterateCheck {
   bool stabilizing{false};                ///< K_l stabilises the true plant (of the learner's problem)
 };
 
+/// How a learner's run is judged: ok (its last iterate within the job's tolerance of the reference),
+/// reference_failed (the Riccati solution it is checked against failed), no_iterate (the learner produced
+/// none) or not_reached (the last iterate is not within the tolerance, or the learner stopped early).
+enum class LearnOutcome { kOk, kReferenceFailed, kNoIterate, kNotReached };
+const char* to_string(LearnOutcome o);
+
 struct LearnReport {
   LearnAlgorithm algorithm{};
   std::string problem_label;   ///< what the learner learned and is checked against, in words
@@ -107,7 +114,10 @@ struct LearnReport {
   /// in them; every iterate is mapped back before it is checked.
   Vec x_scale, u_scale;
   bool ok{false};        ///< learner ok, reference ok and the last iterate within 1e-8 of P*
-  std::string verdict;
+  std::string verdict;   ///< in words, also when ok (what was reached, after how much)
+  LearnOutcome outcome{LearnOutcome::kNotReached};
+  /// The outcome's code, and the verdict as its message when not ok.
+  Status status() const { return status_of(outcome, ok ? std::string() : verdict); }
   // Recorded data only (run_learning_on_data): the second reference, from (A, B) identified by least squares.
   bool identified{false};
   Mat A_id, B_id;

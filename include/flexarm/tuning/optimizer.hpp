@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/core/status.hpp"
 #include "flexarm/core/types.hpp"
 
 namespace flexarm {
@@ -46,8 +47,11 @@ struct EvaluationRecord {
 };
 
 struct OptimizeResult {
-  bool found{false};   ///< at least one successful evaluation
-  std::string status;  ///< NLopt's result name (e.g. XTOL_REACHED, MAXEVAL_REACHED, ROUNDOFF_LIMITED)
+  bool found{false};         ///< at least one successful evaluation
+  std::string nlopt_result;  ///< NLopt's result name (e.g. XTOL_REACHED, MAXEVAL_REACHED, ROUNDOFF_LIMITED)
+  /// ok (a successful evaluation, NLopt ended normally), no_successful_evaluation or nlopt_failure
+  /// (FAILURE, INVALID_ARGS, OUT_OF_MEMORY, ROUNDOFF_LIMITED, FORCED_STOP); the message: NLopt's result.
+  Status outcome() const;
   Vec best_x;
   double best_value{0.0};
   int evaluations{0}, failures{0};

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/core/status.hpp"
+
 #include "flexarm/tuning_job/tune_journal.hpp"
 
 namespace flexarm {
@@ -33,8 +35,11 @@ struct TuneRunOptions {
 struct StartOutcome {
   int start{0};
   Vec x0;
-  std::string status;  ///< NLopt's result name
+  std::string nlopt_result;  ///< NLopt's result name
   int evaluations{0};
+  /// ok (points evaluated, NLopt ended normally), not_searched (NLopt evaluated no point) or NLopt's
+  /// failure (OptimizeResult::outcome); the message: NLopt's result.
+  Status outcome;
   TuneEvaluation best;
   std::vector<double> values;        ///< value of each evaluation, in order
   std::vector<EvalStatus> statuses;  ///< and its status
@@ -48,6 +53,8 @@ const char* to_string(TuneStatus s);
 
 struct TuneResult {
   TuneStatus status{TuneStatus::kOk};
+  std::string message;  ///< why, when not ok (empty when ok)
+  Status outcome() const { return status_of(status, message); }
   TuneEvaluation start_point;  ///< the reference: the initial values
   TuneEvaluation best;
   std::vector<StartOutcome> starts;
