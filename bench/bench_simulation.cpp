@@ -46,11 +46,7 @@ void run_case(benchmark::State& st, const Case& c) {
     r = simulate(model, s, pd);
     if (!r.ok()) st.SkipWithError(r.message.c_str());
   }
-  st.counters["steps"] = static_cast<double>(r.stats.steps);
-  st.counters["rhs"] = static_cast<double>(r.stats.rhs_evals);
-  st.counters["rhs_jac"] = static_cast<double>(r.stats.rhs_evals_jacobian);
-  st.counters["jacs"] = static_cast<double>(r.stats.jac_evals);
-  st.counters["reinits"] = static_cast<double>(r.stats.reinits);
+  r.stats.for_each([&](const char* name, long value) { st.counters[name] = static_cast<double>(value); });
 }
 
 void BM_Paper50s(benchmark::State& st, Case c) { run_case(st, c); }

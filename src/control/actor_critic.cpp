@@ -8,13 +8,7 @@
 #include "flexarm/learning/quadratic_critic.hpp"
 
 namespace flexarm {
-void sampled_error_model(double dt, Mat& A, Mat& B) {
-  A = Mat::Identity(4, 4);
-  A.topRightCorner(2, 2) = dt * Mat::Identity(2, 2);
-  B = Mat::Zero(4, 2);
-  B.topRows(2) = 0.5 * dt * dt * Mat::Identity(2, 2);
-  B.bottomRows(2) = dt * Mat::Identity(2, 2);
-}
+void sampled_error_model(double dt, Mat& A, Mat& B) { sampled_double_integrator(dt, A, B); }
 
 std::string invalid_reason(const ActorCriticOptions& o, double dt) {
   const double ratio = o.period / dt;

@@ -16,47 +16,40 @@ const char* kEstimable =
     "plant.links[0].EI, plant.links[1].EI, plant.damping.modal_zeta, plant.damping.joint_viscous[0], "
     "plant.damping.joint_viscous[1], plant.payload.mass, plant.payload.inertia";
 
-GreyParameter parse(const std::string& key, const ArmParams& pl) {
+/// A parameter of this kind at its nominal value, scaled by max(nominal, floor), boxed in [lower, upper].
+GreyParameter described(const std::string& key, GreyParameter::Kind kind, int index, double nominal, double floor,
+                        double lower, double upper) {
   GreyParameter g;
   g.key = key;
-  if (key == "plant.links[0].EI" || key == "plant.links[1].EI") {
-    g.kind = GreyParameter::Kind::kEI;
-    g.index = key[12] - '0';
-    g.nominal = pl.links[static_cast<size_t>(g.index)].EI;
-    g.scale = g.nominal;
-    g.lower = 0.1 * g.nominal;
-    g.upper = 10 * g.nominal;
-  } else if (key == "plant.damping.modal_zeta") {
-    g.kind = GreyParameter::Kind::kModalZeta;
-    g.nominal = pl.damping.modal_zeta;
-    g.scale = std::max(g.nominal, 0.01);
-    g.lower = 0.0;
-    g.upper = 0.5;
-  } else if (key == "plant.damping.joint_viscous[0]" || key == "plant.damping.joint_viscous[1]") {
-    g.kind = GreyParameter::Kind::kJointViscous;
-    g.index = key[28] - '0';
-    g.nominal = pl.damping.joint_viscous[static_cast<size_t>(g.index)];
-    g.scale = std::max(g.nominal, 0.01);
-    g.lower = 0.0;
-    g.upper = std::max(10 * g.nominal, 1.0);
-  } else if (key == "plant.payload.mass") {
-    g.kind = GreyParameter::Kind::kPayloadMass;
-    g.nominal = pl.payload.mass;
-    g.scale = std::max(g.nominal, 0.1);
-    g.lower = 0.0;
-    g.upper = std::max(10 * g.nominal, 1.0);
-  } else if (key == "plant.payload.inertia") {
-    g.kind = GreyParameter::Kind::kPayloadInertia;
-    g.nominal = pl.payload.inertia;
-    g.scale = std::max(g.nominal, 1e-3);
-    g.lower = 0.0;
-    g.upper = std::max(10 * g.nominal, 0.1);
-  } else {
-    throw InputError(fmt::format("option estimate: '{}' cannot be estimated by the grey-box fit (it would change the "
-                                 "assumed-mode basis or is not a plant parameter); estimable: {}",
-                                 key, kEstimable));
-  }
+  g.kind = kind;
+  g.index = index;
+  g.nominal = nominal;
+  g.scale = std::max(nominal, floor);
+  g.lower = lower;
+  g.upper = upper;
   return g;
+}
+
+GreyParameter parse(const std::string& key, const ArmParams& pl) {
+  using K = GreyParameter::Kind;
+  if (key == "plant.links[0].EI" || key == "plant.links[1].EI") {
+    const int i = key[12] - '0';
+    const double ei = pl.links[static_cast<size_t>(i)].EI;
+    return described(key, K::kEI, i, ei, 0.0, 0.1 * ei, 10 * ei);
+  }
+  if (key == "plant.damping.modal_zeta") return described(key, K::kModalZeta, 0, pl.damping.modal_zeta, 0.01, 0.0, 0.5);
+  if (key == "plant.damping.joint_viscous[0]" || key == "plant.damping.joint_viscous[1]") {
+    const int i = key[28] - '0';
+    const double c = pl.damping.joint_viscous[static_cast<size_t>(i)];
+    return described(key, K::kJointViscous, i, c, 0.01, 0.0, std::max(10 * c, 1.0));
+  }
+  if (key == "plant.payload.mass")
+    return described(key, K::kPayloadMass, 0, pl.payload.mass, 0.1, 0.0, std::max(10 * pl.payload.mass, 1.0));
+  if (key == "plant.payload.inertia")
+    return described(key, K::kPayloadInertia, 0, pl.payload.inertia, 1e-3, 0.0, std::max(10 * pl.payload.inertia, 0.1));
+  throw InputError(fmt::format("option estimate: '{}' cannot be estimated by the grey-box fit (it would change the "
+                               "assumed-mode basis or is not a plant parameter); estimable: {}",
+                               key, kEstimable));
 }
 
 }  // namespace

@@ -101,6 +101,28 @@ double parse_cell(const std::string& path, long row, const std::string& name, co
   if (!std::isfinite(v)) throw InputError(fmt::format("{}:{}: column '{}': not finite: '{}'", path, row, name, s));
   return v;
 }
+
+/// Every data row after the header (blank lines skipped; the row numbers count the header as row 1),
+/// checked against the header's width: f(row, the cells at idx, parsed as named).
+template <class F>
+void for_each_row(std::ifstream& in, const std::string& path, size_t width, const std::vector<size_t>& idx,
+                  const std::vector<std::string>& names, F&& f) {
+  std::string line;
+  std::vector<double> r(idx.size());
+  long row = 1;
+  while (read_line(in, line, path, row + 1)) {
+    ++row;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line);
+    check_row_width(path, row, cells.size(), width);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      if (idx[k] >= cells.size())
+        throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, names[k]));
+      r[k] = parse_cell(path, row, names[k], cells[idx[k]]);
+    }
+    f(row, r);
+  }
+}
 }  // namespace
 
 Mat read_csv_columns(const std::string& path, const std::vector<std::string>& names) {
@@ -118,20 +140,7 @@ Mat read_csv_columns(const std::string& path, const std::vector<std::string>& na
     idx.push_back(static_cast<size_t>(it - header.begin()));
   }
   std::vector<std::vector<double>> rows;
-  long row = 1;
-  while (read_line(in, line, path, row + 1)) {
-    ++row;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line);
-    check_row_width(path, row, cells.size(), header.size());
-    std::vector<double> r;
-    for (size_t k = 0; k < idx.size(); ++k) {
-      if (idx[k] >= cells.size())
-        throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, names[k]));
-      r.push_back(parse_cell(path, row, names[k], cells[idx[k]]));
-    }
-    rows.push_back(std::move(r));
-  }
+  for_each_row(in, path, header.size(), idx, names, [&](long, const std::vector<double>& r) { rows.push_back(r); });
   Mat M(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(names.size()));
   for (size_t i = 0; i < rows.size(); ++i)
     for (size_t k = 0; k < names.size(); ++k) M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = rows[i][k];
@@ -153,18 +162,9 @@ TorqueRows read_torque_profile(const std::string& path) {
     if (idx < 0) throw InputError(fmt::format("{}:1: missing column '{}' in the header '{}'", path, name, printable(line)));
   std::vector<double> times;
   std::vector<Vec2> taus;
-  long row = 1;
-  while (read_line(in, line, path, row + 1)) {
-    ++row;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line);
-    check_row_width(path, row, cells.size(), header.size());
-    auto cell = [&](int idx, const char* name) {
-      if (idx >= static_cast<int>(cells.size()))
-        throw InputError(fmt::format("{}:{}: column '{}' is missing in this row", path, row, name));
-      return parse_cell(path, row, name, cells[static_cast<size_t>(idx)]);
-    };
-    const double t = cell(it, "t");
+  const std::vector<size_t> idx{static_cast<size_t>(it), static_cast<size_t>(i1), static_cast<size_t>(i2)};
+  for_each_row(in, path, header.size(), idx, {"t", "tau1", "tau2"}, [&](long row, const std::vector<double>& v) {
+    const double t = v[0];
     if (times.empty() && t < 0)
       throw InputError(fmt::format("{}:{}: column 't': the profile starts at t = {}, before the simulation (t >= 0)",
                                    path, row, t));
@@ -172,8 +172,8 @@ TorqueRows read_torque_profile(const std::string& path) {
       throw InputError(fmt::format("{}:{}: column 't': times must increase strictly, got {} after {}", path, row, t,
                                    times.back()));
     times.push_back(t);
-    taus.emplace_back(cell(i1, "tau1"), cell(i2, "tau2"));
-  }
+    taus.emplace_back(v[1], v[2]);
+  });
   if (times.empty()) throw InputError(fmt::format("{}: no data rows", path));
   return {std::move(times), std::move(taus)};
 }

@@ -73,6 +73,31 @@ class Tracer {
     if (it.iteration >= s_.max_iterations) return finish(LearnStatus::kMaxIterations, "");
     return false;
   }
+  /// One policy iteration's outcome: the value P of the gain evaluated, the improved gain Kn, the
+  /// regression (rank, condition), the samples used so far; why, when the step failed.
+  struct Step {
+    Mat P, Kn;
+    Regression reg;
+    long samples{0};
+    std::string why;
+    bool fail(std::string reason, long used) {
+      why = std::move(reason);
+      samples = used;
+      return false;
+    }
+  };
+  /// The skeleton every learner shares: from K, step(K, out) evaluates and improves, until the gain
+  /// stops changing, the iterations are used, or a step fails (a refusal with its reason).
+  template <class F>
+  LearnTrace iterate(Mat K, int unknowns, F&& step) {
+    Step out;
+    for (;;) {
+      if (!step(K, out)) return refuse(out.why, out.samples);
+      if (record(out.P, out.Kn, K, out.samples, out.reg, unknowns)) break;
+      K = out.Kn;
+    }
+    return take();
+  }
   /// Stops with a refusal (the last accepted iterate stays).
   LearnTrace refuse(const std::string& why, long samples) {
     trace_.samples = samples;
@@ -162,14 +187,13 @@ LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Q
   Tracer tr(recursive ? LearnAlgorithm::kRlsPi : LearnAlgorithm::kLsPi, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int N = std::max(default_samples(s, nb), n);
-  Mat K = K0;
   Vec x = x0;
   long samples = 0;
   Vec a(nb), b(nb);
   std::string why;
-  for (;;) {
+  return tr.iterate(K0, nb, [&](const Mat& K, Tracer::Step& out) {
     Window w;
-    if (!collect_window(plant, B, K, N, x, w, why, s)) return tr.refuse(why, samples);
+    if (!collect_window(plant, B, K, N, x, w, why, s)) return out.fail(why, samples);
     samples += N;
     const Mat Qk = Qd + K.transpose() * Rd * K;
     Mat Phi(N, nb);
@@ -200,15 +224,14 @@ LearnTrace learn_least_squares_pi(LinearPlant& plant, const Mat& B, const Mat& Q
         reg.w = W;
       }
     }
-    if (!reg.ok) return tr.refuse(reg.reason, samples);
-    const Mat P = weights_to_matrix(reg.w, n);
-    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
-    Mat Kn;
-    if (!improve_from_data(w, B, P, Rd, gamma, Kn, why)) return tr.refuse(why, samples);
-    if (tr.record(P, Kn, K, samples, reg, nb)) break;
-    K = Kn;
-  }
-  return tr.take();
+    if (!reg.ok) return out.fail(reg.reason, samples);
+    out.P = weights_to_matrix(reg.w, n);
+    if (!positive_semidefinite(out.P)) return out.fail("the critic is not positive semi-definite", samples);
+    if (!improve_from_data(w, B, out.P, Rd, gamma, out.Kn, why)) return out.fail(why, samples);
+    out.reg = reg;
+    out.samples = samples;
+    return true;
+  });
 }
 
 LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, const Mat& Rd, double gamma,
@@ -217,12 +240,11 @@ LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, c
   Tracer tr(LearnAlgorithm::kActorCritic, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int block = 10 * nb;
-  Mat K = K0;
   Vec x = x0;
   long samples = 0;
   GradientCritic critic(n, s.gradient_gain, Vec::Zero(nb));
   std::string why;
-  for (;;) {
+  return tr.iterate(K0, nb, [&](const Mat& K, Tracer::Step& out) {
     const Mat Qk = Qd + K.transpose() * Rd * K;
     // Policy evaluation by the gradient rule until W settles (or the sample budget is spent); the last
     // block of data also gives B^T P A for the improvement.
@@ -230,29 +252,27 @@ LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, c
     Window w;
     for (;;) {
       const Vec W_start = critic.weights();
-      if (!collect_window(plant, B, K, block, x, w, why, s)) return tr.refuse(why, samples + used);
+      if (!collect_window(plant, B, K, block, x, w, why, s)) return out.fail(why, samples + used);
       for (int k = 0; k < block; ++k) {
         const Vec xk = w.X.col(k);
         critic.update(xk, w.Xc.col(k), xk.dot(Qk * xk), gamma);
       }
       used += block;
       if (!critic.weights().allFinite())
-        return tr.refuse(fmt::format("the gradient critic diverged (Gamma = {} too large for this data)",
-                                     s.gradient_gain),
-                         samples + used);
+        return out.fail(fmt::format("the gradient critic diverged (Gamma = {} too large for this data)",
+                                    s.gradient_gain),
+                        samples + used);
       if ((critic.weights() - W_start).norm() <= s.gradient_tol * critic.weights().norm()) break;
       if (used >= s.gradient_max_samples) break;
     }
     samples += used;
-    const Mat P = weights_to_matrix(critic.weights(), n);
-    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
-    Mat Kn;
-    if (!improve_from_data(w, B, P, Rd, gamma, Kn, why)) return tr.refuse(why, samples);
-    Regression none;  // no regression: rank and condition are not defined for the gradient rule
-    if (tr.record(P, Kn, K, samples, none, nb)) break;
-    K = Kn;
-  }
-  return tr.take();
+    out.P = weights_to_matrix(critic.weights(), n);
+    if (!positive_semidefinite(out.P)) return out.fail("the critic is not positive semi-definite", samples);
+    if (!improve_from_data(w, B, out.P, Rd, gamma, out.Kn, why)) return out.fail(why, samples);
+    out.reg = Regression{};  // no regression: rank and condition are not defined for the gradient rule
+    out.samples = samples;
+    return true;
+  });
 }
 
 namespace {
@@ -318,15 +338,10 @@ LearnTrace learn_q_batch(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Q
     FLEXARM_CHECK(instruments->X.cols() == X.cols() && instruments->X.rows() == X.rows() &&
                       instruments->U.rows() == U.rows(),
                   "learn_q_batch: instruments of another shape than the data");
-  Mat K = K0, P, Kn;
-  Regression reg;
-  std::string why;
-  for (;;) {
-    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why, instruments)) return tr.refuse(why, samples);
-    if (tr.record(P, Kn, K, samples, reg, nb)) break;
-    K = Kn;
-  }
-  return tr.take();
+  return tr.iterate(K0, nb, [&](const Mat& K, Tracer::Step& out) {
+    out.samples = samples;
+    return q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, out.P, out.Kn, out.reg, out.why, instruments);
+  });
 }
 
 namespace {
@@ -374,16 +389,11 @@ LearnTrace learn_q(LinearPlant& plant, const Mat& Qd, const Mat& Rd, double gamm
     return learn_q_batch(X, U, Xn, Qd, Rd, gamma, K0, s);
   }
   // Online (Bradtke et al.): fresh data under the current policy and probing for every evaluation.
-  Mat K = K0, P, Kn;
-  Regression reg;
-  std::string why;
-  for (;;) {
-    if (!collect(K, 0, N)) return tr.refuse("the state diverged", samples);
-    if (!q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, P, Kn, reg, why)) return tr.refuse(why, samples);
-    if (tr.record(P, Kn, K, samples, reg, nb)) break;
-    K = Kn;
-  }
-  return tr.take();
+  return tr.iterate(K0, nb, [&](const Mat& K, Tracer::Step& out) {
+    if (!collect(K, 0, N)) return out.fail("the state diverged", samples);
+    out.samples = samples;
+    return q_iteration(X, U, Xn, Qd, Rd, gamma, K, s, out.P, out.Kn, out.reg, out.why);
+  });
 }
 
 LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& R, const Mat& K0,
@@ -392,32 +402,30 @@ LearnTrace learn_irl(LinearPlant& plant, const Mat& B, const Mat& Q, const Mat& 
   Tracer tr(LearnAlgorithm::kIrl, s);
   const int n = plant.n(), nb = quadratic_basis_size(n);
   const int N = default_samples(s, nb);
-  Mat K = K0;
   long samples = 0;
   Vec a(nb), b(nb);
   const auto Rf = R.ldlt();
-  for (;;) {
+  return tr.iterate(K0, nb, [&](const Mat& K, Tracer::Step& out) {
     const Mat Qk = Q + K.transpose() * R * K;
     Mat Phi(N, nb);
     Vec y(N);
     for (int k = 0; k < N; ++k) {
       const IntervalData d = plant.interval_without_exploration(plant.random_state(s.reset_scale), K, s.interval);
-      if (!d.ok()) return tr.refuse(d.error, samples);
+      if (!d.ok()) return out.fail(d.error, samples);
       quadratic_basis(d.x0, a);
       quadratic_basis(d.x1, b);
       Phi.row(k) = (a - b).transpose();
       y(k) = (Qk.cwiseProduct(d.Ixx)).sum();
     }
     samples += N;
-    const Regression reg = solve_regression(Phi, y, s.rank_tol);
-    if (!reg.ok) return tr.refuse(reg.reason, samples);
-    const Mat P = weights_to_matrix(reg.w, n);
-    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
-    const Mat Kn = Rf.solve(B.transpose() * P);
-    if (tr.record(P, Kn, K, samples, reg, nb)) break;
-    K = Kn;
-  }
-  return tr.take();
+    out.reg = solve_regression(Phi, y, s.rank_tol);
+    if (!out.reg.ok) return out.fail(out.reg.reason, samples);
+    out.P = weights_to_matrix(out.reg.w, n);
+    if (!positive_semidefinite(out.P)) return out.fail("the critic is not positive semi-definite", samples);
+    out.Kn = Rf.solve(B.transpose() * out.P);
+    out.samples = samples;
+    return true;
+  });
 }
 
 LearnTrace learn_off_policy(LinearPlant& plant, const Mat& Q, const Mat& R, const Mat& K0, const Vec& x0,
@@ -445,8 +453,7 @@ LearnTrace learn_off_policy(LinearPlant& plant, const Mat& Q, const Mat& R, cons
     quadratic_basis(data[static_cast<size_t>(k)].x0, b);
     Phi.row(k).head(nb) = (a - b).transpose();
   }
-  Mat K = K0;
-  for (;;) {
+  return tr.iterate(K0, unknowns, [&](const Mat& K, Tracer::Step& out) {
     const Mat Qk = Q + K.transpose() * R * K;
     for (int k = 0; k < N; ++k) {
       const IntervalData& d = data[static_cast<size_t>(k)];
@@ -455,17 +462,16 @@ LearnTrace learn_off_policy(LinearPlant& plant, const Mat& Q, const Mat& R, cons
         for (int j = 0; j < n; ++j) Phi(k, nb + i * n + j) = -2.0 * CR(j, i);
       y(k) = -(Qk.cwiseProduct(d.Ixx)).sum();
     }
-    const Regression reg = solve_regression(Phi, y, s.rank_tol);
-    if (!reg.ok) return tr.refuse(reg.reason, samples);
-    const Mat P = weights_to_matrix(reg.w.head(nb), n);
-    if (!positive_semidefinite(P)) return tr.refuse("the critic is not positive semi-definite", samples);
-    Mat Kn(m, n);
+    out.reg = solve_regression(Phi, y, s.rank_tol);
+    if (!out.reg.ok) return out.fail(out.reg.reason, samples);
+    out.P = weights_to_matrix(out.reg.w.head(nb), n);
+    if (!positive_semidefinite(out.P)) return out.fail("the critic is not positive semi-definite", samples);
+    out.Kn.resize(m, n);
     for (int i = 0; i < m; ++i)
-      for (int j = 0; j < n; ++j) Kn(i, j) = reg.w(nb + i * n + j);
-    if (tr.record(P, Kn, K, samples, reg, unknowns)) break;
-    K = Kn;
-  }
-  return tr.take();
+      for (int j = 0; j < n; ++j) out.Kn(i, j) = out.reg.w(nb + i * n + j);
+    out.samples = samples;
+    return true;
+  });
 }
 
 }  // namespace flexarm

@@ -13,6 +13,14 @@
 
 namespace flexarm {
 
+void sampled_double_integrator(double dt, Mat& A, Mat& B) {
+  A = Mat::Identity(4, 4);
+  A.topRightCorner(2, 2) = dt * Mat::Identity(2, 2);
+  B = Mat::Zero(4, 2);
+  B.topRows(2) = 0.5 * dt * dt * Mat::Identity(2, 2);
+  B.bottomRows(2) = dt * Mat::Identity(2, 2);
+}
+
 std::optional<Mat> evaluate_policy(const Mat& A, const Mat& B, const Mat& Qd, const Mat& Rd, const Mat& K,
                                    double gamma) {
   const Mat Ac = A - B * K;

@@ -75,17 +75,13 @@ nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, d
     for (size_t l = 0; l < r.trace.iterates.size(); ++l) {
       const auto& it = r.trace.iterates[l];
       const auto& c = r.checks[l];
-      nlohmann::json x;
-      x["iteration"] = it.iteration;
-      x["samples"] = it.samples;
-      x["seconds"] = it.seconds;
-      x["rank"] = it.rank;
-      x["unknowns"] = it.unknowns;
-      x["condition"] = it.condition;
-      x["rel_err_P"] = number_or_null(c.rel_err_P);  // null: the reference failed (see "reference")
-      x["rel_err_K"] = number_or_null(c.rel_err_K);
-      x["rel_dev_P_newton"] = number_or_null(c.rel_dev_P);
-      x["rel_dev_K_newton"] = number_or_null(c.rel_dev_K);
+      // rel_err_*: null when the reference failed (see "reference").
+      nlohmann::json x = {{"iteration", it.iteration},           {"samples", it.samples},
+                          {"seconds", it.seconds},               {"rank", it.rank},
+                          {"unknowns", it.unknowns},             {"condition", it.condition},
+                          {"rel_err_P", number_or_null(c.rel_err_P)}, {"rel_err_K", number_or_null(c.rel_err_K)},
+                          {"rel_dev_P_newton", number_or_null(c.rel_dev_P)},
+                          {"rel_dev_K_newton", number_or_null(c.rel_dev_K)}};
       if (r.identified) {
         x["rel_dev_P_newton_identified"] = number_or_null(c.rel_dev_P_identified);
         x["rel_dev_K_newton_identified"] = number_or_null(c.rel_dev_K_identified);

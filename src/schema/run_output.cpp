@@ -78,18 +78,8 @@ std::string summary_json(const Problem& problem, const std::vector<ControllerRun
     c["integrator"] = {{"method", integrator_name(problem.simulation)},
                        {"jacobian", problem.simulation.analytic_jacobian ? "analytic" : "difference_quotient"},
                        {"rtol", problem.simulation.rtol},
-                       {"atol", problem.simulation.atol},
-                       {"steps", r.stats.steps},
-                       {"rhs_evals", r.stats.rhs_evals},
-                       {"rhs_evals_jacobian", r.stats.rhs_evals_jacobian},
-                       {"jac_evals", r.stats.jac_evals},
-                       {"lin_setups", r.stats.lin_setups},
-                       {"nonlin_iters", r.stats.nonlin_iters},
-                       {"nonlin_conv_fails", r.stats.nonlin_conv_fails},
-                       {"err_test_fails", r.stats.err_test_fails},
-                       {"reinits", r.stats.reinits},
-                       {"input_updates", r.stats.input_updates},
-                       {"control_samples", r.stats.samples}};
+                       {"atol", problem.simulation.atol}};
+    r.stats.for_each([&](const char* name, long value) { c["integrator"][name] = value; });
     c["metrics"] = to_json(run.metrics);
     c["metrics"]["saturated_samples"] = r.saturated_samples;
     if (!run.updates.rows.empty()) {

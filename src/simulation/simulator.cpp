@@ -309,19 +309,7 @@ class SimulationRun {
          t_);
   }
 
-  void copy_stats() {
-    const auto s = integrator_->stats();
-    res_.stats.steps = s.steps;
-    res_.stats.rhs_evals = s.rhs_evals;
-    res_.stats.rhs_evals_jacobian = s.rhs_evals_jacobian;
-    res_.stats.jac_evals = s.jac_evals;
-    res_.stats.lin_setups = s.lin_setups;
-    res_.stats.nonlin_iters = s.nonlin_iters;
-    res_.stats.nonlin_conv_fails = s.nonlin_conv_fails;
-    res_.stats.err_test_fails = s.err_test_fails;
-    res_.stats.reinits = s.reinits;
-    res_.stats.input_updates = s.input_updates;
-  }
+  void copy_stats() { static_cast<OdeCounters&>(res_.stats) = integrator_->stats(); }
 
   const ArmModel& model_;
   const SimulationSetup& setup_;

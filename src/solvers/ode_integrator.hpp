@@ -5,6 +5,7 @@
 // SUNDIALS headers.
 #include <string>
 
+#include "flexarm/core/ode_counters.hpp"
 #include "flexarm/core/types.hpp"
 
 namespace flexarm::solvers {
@@ -27,10 +28,7 @@ class OdeSystem {
   }
 };
 
-struct OdeStats {
-  long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
-      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, input_updates{0};
-};
+using OdeStats = OdeCounters;
 
 /// Outcome of a call.
 struct OdeStatus {

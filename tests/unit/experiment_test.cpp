@@ -19,6 +19,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+/// A spec of this type, amplitude per joint and band [Hz].
+ExcitationSpec spec(ExcitationType type, std::array<double, 2> amplitude, std::array<double, 2> band_hz) {
+  ExcitationSpec s;
+  s.type = type;
+  s.amplitude = amplitude;
+  s.band_hz = band_hz;
+  return s;
+}
+
 TEST(Excitation, MSequenceIsMaximalWithTwoValuedAutocorrelation) {
   for (int n = ExcitationSpec::kMinOrder; n <= ExcitationSpec::kMaxOrder; ++n) {
     const auto s = m_sequence(n, 1);
@@ -88,10 +97,7 @@ TEST(Excitation, PrbsIsHeldPerClockShiftedPerJointAndZeroOutsideItsWindow) {
 }
 
 TEST(Excitation, ChirpSweepsItsBandWithConsistentDerivatives) {
-  ExcitationSpec s;
-  s.type = ExcitationType::kChirp;
-  s.amplitude = {2.0, 1.0};
-  s.band_hz = {0.5, 20.0};
+  ExcitationSpec s = spec(ExcitationType::kChirp, {2.0, 1.0}, {0.5, 20.0});
   s.duration = 8.0;
   const Excitation e(s, 0.001, 10.0);
   // Central differences of the value and of the first derivative.
@@ -113,10 +119,7 @@ TEST(Excitation, ChirpSweepsItsBandWithConsistentDerivatives) {
 }
 
 TEST(Excitation, MultisineHasInterleavedLinesInsideItsBandAndTheRmsOfASine) {
-  ExcitationSpec s;
-  s.type = ExcitationType::kMultisine;
-  s.amplitude = {1.5, 0.5};
-  s.band_hz = {1.0, 10.0};
+  ExcitationSpec s = spec(ExcitationType::kMultisine, {1.5, 0.5}, {1.0, 10.0});
   s.period = 2.0;
   s.seed = 5;
   const double dt = 0.001;
@@ -177,11 +180,8 @@ TEST(Excitation, InvalidSpecsNameTheirKey) {
 }
 
 TEST(Excitation, OnTheReferenceItAddsDegreesWithItsDerivatives) {
-  ExcitationSpec s;
-  s.type = ExcitationType::kChirp;
+  ExcitationSpec s = spec(ExcitationType::kChirp, {2.0, 0.0}, {0.2, 2.0});
   s.on = ExcitationTarget::kReference;
-  s.amplitude = {2.0, 0.0};
-  s.band_hz = {0.2, 2.0};
   auto e = std::make_shared<const Excitation>(s, 0.001, 10.0);
   auto base = std::make_shared<SineTrajectory>();
   const ExcitedReference r(base, e);
@@ -294,10 +294,7 @@ TEST(Frf, CoherenceAndBoundsOfANoisyOutputFollowTheTheory) {
 TEST(Frf, TwoInputsOnInterleavedMultisineLinesAreEachExactAtTheirLines) {
   const double dt = 0.001;
   const Resonance a(3.0, 0.3, dt), b(11.0, 0.3, dt);
-  ExcitationSpec s;
-  s.type = ExcitationType::kMultisine;
-  s.amplitude = {1.0, 1.0};
-  s.band_hz = {0.5, 40.0};
+  ExcitationSpec s = spec(ExcitationType::kMultisine, {1.0, 1.0}, {0.5, 40.0});
   s.period = 2.0;
   const Excitation x(s, dt, 40.0);
   const long P = 2000, periods = 12, skip = 4;
@@ -336,10 +333,7 @@ TEST(Frf, TwoInputsOnInterleavedMultisineLinesAreEachExactAtTheirLines) {
 TEST(Frf, TheEtfeOfOnePeriodIsExactAndHasNoCoherence) {
   const double dt = 0.001;
   const Resonance sys(7.0, 0.25, dt);
-  ExcitationSpec s;
-  s.type = ExcitationType::kMultisine;
-  s.amplitude = {1.0, 0.0};
-  s.band_hz = {1.0, 50.0};
+  ExcitationSpec s = spec(ExcitationType::kMultisine, {1.0, 0.0}, {1.0, 50.0});
   s.period = 1.0;
   const Excitation x(s, dt, 20.0);
   Vec u(10000);

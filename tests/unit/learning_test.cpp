@@ -16,13 +16,7 @@
 namespace flexarm {
 namespace {
 
-void double_integrator(double T, Mat& A, Mat& B) {
-  A = Mat::Identity(4, 4);
-  A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
-  B = Mat::Zero(4, 2);
-  B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
-  B.bottomRows(2) = T * Mat::Identity(2, 2);
-}
+void double_integrator(double T, Mat& A, Mat& B) { sampled_double_integrator(T, A, B); }
 
 Mat table2_gain() {
   Mat K = Mat::Zero(2, 4);

@@ -20,6 +20,14 @@ namespace {
 
 const std::string kSource = FLEXARM_SOURCE_DIR;
 
+/// The paper arm's loop with a controller of problems/paper.yaml, on 40 frequency points.
+LinearizeReport paper_loop(const std::string& controller) {
+  LinearizeOptions o;
+  o.controller = controller;
+  o.points = 40;
+  return linearize_problem(load_problem(kSource + "/problems/paper.yaml"), o);
+}
+
 TEST(LinearizeJob, TheModelIsTheArmsLinearisationAndItsZeroOrderHold) {
   const Problem p = load_problem(kSource + "/problems/paper.yaml");
   LinearizeOptions o;
@@ -72,11 +80,7 @@ TEST(LinearizeJob, JointAnglesAloneAreTheUndeflectedArmWithinTheJointLimits) {
 }
 
 TEST(LinearizeJob, TheBrokenLoopIsTheDirectTransferAndTheRadiusTheClosedLoops) {
-  const Problem p = load_problem(kSource + "/problems/paper.yaml");
-  LinearizeOptions o;
-  o.controller = "pd";
-  o.points = 40;
-  const LinearizeReport r = linearize_problem(p, o);
+  const LinearizeReport r = paper_loop("pd");
   ASSERT_TRUE(r.loop.has_value());
   const SampledLoop& L = *r.loop;
   EXPECT_DOUBLE_EQ(r.spectral_radius, (L.Ad + L.Bd * L.Kc).eigenvalues().cwiseAbs().maxCoeff());
@@ -122,11 +126,7 @@ TEST(LinearizeJob, BadOptionsAreOptionErrorsThatNameTheOption) {
 }
 
 TEST(LinearizeJob, StepAndImpulseAreTheSampledLoopsAndSettleToItsDcGain) {
-  const Problem p = load_problem(kSource + "/problems/paper.yaml");
-  LinearizeOptions o;
-  o.controller = "lqr";
-  o.points = 40;
-  const LinearizeReport r = linearize_problem(p, o);
+  const LinearizeReport r = paper_loop("lqr");
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r.step.columns.size(), 1 + r.pairs.size());
   EXPECT_NEAR(r.response_time, -5.0 * r.T / std::log(r.spectral_radius), 1e-12);

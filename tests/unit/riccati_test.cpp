@@ -315,11 +315,7 @@ TEST(Riccati, HewerIteratesAndTheDiscountedDareMatchThePolicyIterationOfTheLearn
   const double T = 0.01, gamma = 0.98;
   RiccatiProblem p;
   p.domain = TimeDomain::kDiscrete;
-  p.A = Mat::Identity(4, 4);
-  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
-  p.B = Mat::Zero(4, 2);
-  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
-  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  sampled_double_integrator(T, p.A, p.B);
   p.Q = T * Mat::Identity(4, 4);
   p.R = T * Mat::Identity(2, 2);
   p.discount = gamma;
@@ -489,10 +485,11 @@ TEST(Riccati, PaperDoubleIntegratorFileIfPresent) {
 namespace flexarm {
 namespace {
 
-/// Calls f(name, input, direct solution) for every CAREX/DAREX case with n <= 12 whose direct solution
-/// is ok (and, unless allow_near_boundary, not near the boundary).
+/// Calls f(name, Ipopt's solution in that form from the case's K0, direct solution) for every
+/// CAREX/DAREX case with n <= 12 whose direct solution is ok (and, unless allow_near_boundary, not near
+/// the boundary).
 template <typename F>
-void for_each_small_collection_case(const fs::path& root, bool allow_near_boundary, F f) {
+void for_each_small_collection_case(const fs::path& root, bool allow_near_boundary, IpoptForm form, F f) {
   for (const char* dir : {"carex", "darex"})
     for (const auto& e : fs::directory_iterator(root / dir)) {
       const auto in = load_riccati_input(e.path().string());
@@ -501,7 +498,9 @@ void for_each_small_collection_case(const fs::path& root, bool allow_near_bounda
       SCOPED_TRACE(name);
       const auto direct = solve_riccati(in.problem);
       if (!direct.ok() || (!allow_near_boundary && direct.near_boundary)) continue;
-      f(name, in, direct);
+      RiccatiOptions o;
+      o.K0 = in.K0;
+      f(name, solve_lqr_ipopt(in.problem, o, form), direct);
     }
 }
 
@@ -509,10 +508,8 @@ TEST(RiccatiIpopt, PFormAgreesWithTheDirectSolutionOnTheCollectionUpToN12) {
   const fs::path root = shared_data() / "riccati";
   FLEXARM_REQUIRE_DATA(root);
   int agreed = 0, refused = 0;
-  for_each_small_collection_case(root, false, [&](const std::string& name, const auto& in, const auto& direct) {
-    RiccatiOptions o;
-    o.K0 = in.K0;
-    const auto ip = solve_lqr_ipopt(in.problem, o);
+  for_each_small_collection_case(root, false, IpoptForm::kP,
+                                 [&](const std::string& name, const auto& ip, const auto& direct) {
     if (ip.status == RiccatiStatus::kInvalidInput) {  // no stabilising K0 available: says why
       EXPECT_NE(ip.message.find("K0"), std::string::npos);
       ++refused;
@@ -544,10 +541,8 @@ TEST(RiccatiIpopt, GainFormAgreesWithTheDirectSolutionOrSaysWhy) {
   const fs::path root = shared_data() / "riccati";
   FLEXARM_REQUIRE_DATA(root);
   int agreed = 0, other = 0;
-  for_each_small_collection_case(root, true, [&](const std::string& name, const auto& in, const auto& direct) {
-    RiccatiOptions o;
-    o.K0 = in.K0;
-    const auto ip = solve_lqr_ipopt(in.problem, o, IpoptForm::kGain);
+  for_each_small_collection_case(root, true, IpoptForm::kGain,
+                                 [&](const std::string& name, const auto& ip, const auto& direct) {
     const double agree = ip.X.size() ? (ip.X - direct.X).norm() / direct.X.norm() : NAN;
     std::printf("%-28s ipopt-gain %-22s iterations %3d agreement %.2e\n", name.c_str(), to_string(ip.status),
                 ip.iterations, agree);
@@ -585,11 +580,7 @@ TEST(RiccatiIpopt, DoubleIntegratorInBothTimeDomains) {
   // sampled at 10 ms with Qd = Q T, Rd = R T, from Table II's stabilising 4.5 / 5.5
   const double T = 0.01;
   p.domain = TimeDomain::kDiscrete;
-  p.A = Mat::Identity(4, 4);
-  p.A.topRightCorner(2, 2) = T * Mat::Identity(2, 2);
-  p.B = Mat::Zero(4, 2);
-  p.B.topRows(2) = 0.5 * T * T * Mat::Identity(2, 2);
-  p.B.bottomRows(2) = T * Mat::Identity(2, 2);
+  sampled_double_integrator(T, p.A, p.B);
   p.Q *= T;
   p.R *= T;
   RiccatiOptions o;

@@ -28,6 +28,10 @@ struct PolicyIterate {
 
 /// Model-based policy iteration from K0: l = 1..iterations, P_l = value of K_{l-1}, K_l = improve(P_l).
 /// Stops early (returning what it has) when a gain is not stabilising.
+/// The double integrator e'' = u of the paper's inner loop (two joints) sampled with u held over dt:
+/// A = [I dt I; 0 I], B = [dt^2/2 I; dt I].
+void sampled_double_integrator(double dt, Mat& A, Mat& B);
+
 std::vector<PolicyIterate> hewer_iterates(const Mat& A, const Mat& B, const Mat& Qd, const Mat& Rd, const Mat& K0,
                                           double gamma, int iterations);
 

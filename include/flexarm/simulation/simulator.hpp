@@ -13,6 +13,7 @@
 /// integration stops at the step time, the inertia data are rebuilt (the mode shapes stay those of the
 /// nominal payload) and the integrator restarts from the same (q, qd).
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <atomic>
@@ -20,6 +21,7 @@
 
 #include "flexarm/simulation/controller.hpp"
 #include "flexarm/simulation/excitation.hpp"
+#include "flexarm/core/ode_counters.hpp"
 #include "flexarm/core/table.hpp"
 #include "flexarm/model/arm_model.hpp"
 #include "flexarm/model/payload_schedule.hpp"
@@ -73,9 +75,25 @@ const char* to_string(SimulationStatus s);
 /// A table of logged signals, one row per output time.
 using SimulationLog = Table;
 
-struct IntegratorStats {
-  long steps{0}, rhs_evals{0}, rhs_evals_jacobian{0}, jac_evals{0}, lin_setups{0}, nonlin_iters{0},
-      nonlin_conv_fails{0}, err_test_fails{0}, reinits{0}, input_updates{0}, samples{0};
+/// The integrator's counters and the control samples taken.
+struct IntegratorStats : OdeCounters {
+  long samples{0};
+  /// f(name, value) for every counter, in this order (the names of summary.json's "integrator").
+  template <class F>
+  void for_each(F&& f) const {
+    const std::pair<const char*, long> all[] = {{"steps", steps},
+                                                {"rhs_evals", rhs_evals},
+                                                {"rhs_evals_jacobian", rhs_evals_jacobian},
+                                                {"jac_evals", jac_evals},
+                                                {"lin_setups", lin_setups},
+                                                {"nonlin_iters", nonlin_iters},
+                                                {"nonlin_conv_fails", nonlin_conv_fails},
+                                                {"err_test_fails", err_test_fails},
+                                                {"reinits", reinits},
+                                                {"input_updates", input_updates},
+                                                {"control_samples", samples}};
+    for (const auto& [name, value] : all) f(name, value);
+  }
 };
 
 struct SimulationResult {
