@@ -78,6 +78,7 @@ class GreyBoxRun {
     opt_.linear_solver = job.linear_solver;
     opt_.derivatives = job.derivatives;
     opt_.stop = job.stop;
+    if (const std::string why = opt_.invalid_reason(); !why.empty()) throw InputError(why);
   }
 
   GreyBoxReport run() {
@@ -295,6 +296,19 @@ class GreyBoxRun {
 };
 
 }  // namespace
+
+std::string GreyBoxFitOptions::invalid_reason() const {
+  if (segment_samples < 2) return fmt::format("option segment_samples must be >= 2, got {}", segment_samples);
+  if (derivatives != "analytic" && derivatives != "jets")
+    return fmt::format("option derivatives: '{}' is not analytic or jets", derivatives);
+  if (linear_solver != "dense_qr" && linear_solver != "dense_schur" && linear_solver != "sparse_schur")
+    return fmt::format("option linear_solver: '{}' is not dense_qr, dense_schur or sparse_schur", linear_solver);
+  if (continuity_weights.empty()) return "option continuity_weights: no stage";
+  for (const double w : continuity_weights)
+    if (!(w > 0 && std::isfinite(w))) return fmt::format("option continuity_weights: {} is not a finite weight > 0", w);
+  if (max_iterations < 1) return fmt::format("option max_iterations must be >= 1, got {}", max_iterations);
+  return {};
+}
 
 GreyBoxReport run_greybox_identification(const GreyBoxJob& job) { return GreyBoxRun(job).run(); }
 

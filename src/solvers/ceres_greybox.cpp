@@ -337,7 +337,7 @@ ceres::Solver::Options stage_options(const GreyBoxFitOptions& opt) {
   } else if (opt.linear_solver == "sparse_schur") {
     so.linear_solver_type = ceres::SPARSE_SCHUR;
   } else {
-    throw InputError(fmt::format("option linear_solver: '{}' is not dense_qr, dense_schur or sparse_schur", opt.linear_solver));
+    FLEXARM_CHECK(false, "stage_options: the linear solver is checked by GreyBoxFitOptions::invalid_reason");
   }
   so.gradient_tolerance = 1e-14;
   so.num_threads = static_cast<int>(std::max(1u, opt.threads));
@@ -589,12 +589,9 @@ GreyBoxFit fit_greybox(const GreyBoxModel& model, const GreyBoxData& data, const
   const auto N = static_cast<int>(data.y.rows());
   FLEXARM_CHECK(start.size() == np, "fit_greybox: start has the wrong size");
   FLEXARM_CHECK(data.u.rows() == N && data.u.cols() == 2, "fit_greybox: u must be N x 2");
-  FLEXARM_CHECK(!opt.continuity_weights.empty(), "fit_greybox: no continuity weights");
-  const int L = std::max(2, opt.segment_samples);
+  if (const std::string why = opt.invalid_reason(); !why.empty()) throw InputError(why);
+  const int L = opt.segment_samples;
   if (N < L) throw InputError(fmt::format("the record has {} samples, fewer than one segment ({})", N, L));
-  if (opt.derivatives != "analytic" && opt.derivatives != "jets")
-    throw InputError(fmt::format("option derivatives: '{}' is not analytic or jets", opt.derivatives));
-  (void)stage_options(opt);  // an unknown linear solver is refused before any work
   GreyBoxFit out;
   out.substeps = opt.substeps > 0 ? opt.substeps : greybox_substeps(model, data.dt);
   out.output_scale = output_scales(data.y);

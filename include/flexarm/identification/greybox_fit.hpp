@@ -56,6 +56,9 @@ struct GreyBoxFitOptions {
   /// The continuity residuals' state scale (GreyBoxFit::state_scale of the fit a warm start comes from,
   /// so that the objective is the same). Empty: the spread of the segments' states.
   Vec state_scale;
+  /// Empty when the options can run; else the option, its value and what it must be, as
+  /// "option linear_solver: 'x' is not dense_qr, dense_schur or sparse_schur".
+  std::string invalid_reason() const;
 };
 
 struct GreyBoxFit {
