@@ -204,6 +204,22 @@ TEST(Cli, ShortenedPaperScenarioMatchesTheRecordedSummary) {
   EXPECT_TRUE(fs::exists(out / "lqr_design.json"));
   EXPECT_TRUE(fs::exists(out / "rl_modal_updates.csv"));
   EXPECT_GT(got["controllers"]["rl_modal"]["policy_updates"]["accepted"].get<int>(), 0);
+  {
+    // Every proposal's reason in words beside its time: empty when accepted, else the refusal's words.
+    std::ifstream d(out / "rl_modal_design.json");
+    const auto design = nlohmann::json::parse(d);
+    const auto& proposals = design["proposals"];
+    ASSERT_FALSE(proposals.empty());
+    int refused = 0;
+    for (const auto& q : proposals) {
+      const bool accepted = q["refusal"].get<int>() == 0;
+      EXPECT_EQ(q["reason"].get<std::string>().empty(), accepted) << q.dump();
+      refused += accepted ? 0 : 1;
+    }
+    int counted = 0;
+    for (const auto& [kind, n] : design["refusals"].items()) counted += n.get<int>();
+    EXPECT_EQ(counted, refused);
+  }
   // The paper's RL accepts none of its updates on the flexible arm: said, not hidden behind "ok".
   ASSERT_EQ(got["controllers"]["rl"]["warnings"].size(), 1u);
   EXPECT_NE(got["controllers"]["rl"]["warnings"][0].get<std::string>().find("accepted none"), std::string::npos);

@@ -183,12 +183,19 @@ void collect(const Controller& controller, ControllerRun& run) {
   run.updates_file = "rl_modal_updates.csv";
   run.gain = m->gain();
   auto j = modal_design(m->design(), m->estimator());
-  // Per refusal kind (the reasons themselves, with their numbers, are in the updates' log).
+  // Per refusal kind, and every proposal's reason in words (with its numbers) beside its time.
   std::map<std::string, int> why;
+  nlohmann::json reasons = nlohmann::json::array();
   const int code = m->updates().column("refusal");
-  for (const auto& row : m->updates().rows)
-    if (const int c = static_cast<int>(row[static_cast<size_t>(code)]); c != 0) ++why[modal_refusal_name(c)];
+  const auto& rows = m->updates().rows;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const int c = static_cast<int>(rows[k][static_cast<size_t>(code)]);
+    if (c != 0) ++why[modal_refusal_name(c)];
+    const std::string& words = k < m->update_reasons().size() ? m->update_reasons()[k] : std::string();
+    reasons.push_back({{"t", rows[k][0]}, {"refusal", c}, {"reason", words}});
+  }
   j["refusals"] = why;
+  j["proposals"] = reasons;
   run.probing = m->probing_cost();
   run.adaptation = gain_tracking(*m, run.result.log);
   run.design_json = j.dump(2) + "\n";
