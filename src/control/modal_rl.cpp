@@ -227,16 +227,9 @@ Vec2 ModalRL::torque(double t, const Eigen::Ref<const Vec>& x, const JointRefere
   ++cost_samples_;
   probe_x_ = design_.sampled.Ad * probe_x_ + design_.sampled.Bd * probe_tau;
   if (payload_) payload_->add(estimator_->measurement(), estimator_->prior(), applied);
-  if (opt_.learner == ModalLearner::kActorCritic) {
-    // The critic's coordinates: the tracking error and the torque beside the feedforward, in which the
-    // behaviour is the gain in force plus the probe (v = -K e + n), whatever the reference does.
-    xs_.push_back(xhat_ - x_ref_);
-    us_.push_back(applied - tau_ff);
-    if (xs_.size() > static_cast<size_t>(per_block_ * blocks_) + 1) {
-      xs_.pop_front();
-      us_.pop_front();
-    }
-  }
+  // The actor-critic's coordinates: the tracking error and the torque beside the feedforward, in which
+  // the behaviour is the gain in force plus the probe (v = -K e + n), whatever the reference does.
+  if (opt_.learner == ModalLearner::kActorCritic) keep_window_sample(xhat_ - x_ref_, applied - tau_ff);
   estimator_->predict(applied);
   if (opt_.record) {
     rec_x_.push_back(dx);
@@ -259,14 +252,10 @@ void ModalRL::record_transition(const Vec& dx) {
   }
   window_.add(z, zeta, dx);
   if (opt_.learner == ModalLearner::kQLearning) {
-    xs_.push_back(dx_prev_);
-    us_.push_back(u_prev_);
+    keep_window_sample(dx_prev_, u_prev_);
     aux_xs_.push_back(aux_x_);
     aux_us_.push_back(aux_u_);
-    const size_t keep = static_cast<size_t>(per_block_ * blocks_) + 1;
-    if (xs_.size() > keep) {
-      xs_.pop_front();
-      us_.pop_front();
+    if (aux_xs_.size() > xs_.size()) {
       aux_xs_.pop_front();
       aux_us_.pop_front();
     }
@@ -459,6 +448,15 @@ bool ModalRL::propose_model_free(const TransitionFit& fit, Mat& K_new, Mat& P_ne
   K_new = us.asDiagonal() * Kn * xs.cwiseInverse().asDiagonal();
   P_new = xs.cwiseInverse().asDiagonal() * Pn * xs.cwiseInverse().asDiagonal();
   return true;
+}
+
+void ModalRL::keep_window_sample(const Vec& x, const Vec& u) {
+  xs_.push_back(x);
+  us_.push_back(u);
+  if (xs_.size() > static_cast<size_t>(per_block_ * blocks_) + 1) {
+    xs_.pop_front();
+    us_.pop_front();
+  }
 }
 
 ModalRL::ScaledWindow ModalRL::scaled_window() const {

@@ -22,6 +22,13 @@ const char* to_string(LearnOutcome o) {
   return "?";
 }
 
+Status LearnJob::status() const {
+  if (reports.empty()) return {"no_learner", "no learner ran"};
+  for (const auto& r : reports)
+    if (!r.ok) return {r.status().code, fmt::format("{}: {}", to_string(r.algorithm), r.verdict)};
+  return {};
+}
+
 LearnAlgorithm default_learn_algorithm(TimeDomain d) {
   return d == TimeDomain::kContinuous ? LearnAlgorithm::kOffPolicy : LearnAlgorithm::kQLearning;
 }

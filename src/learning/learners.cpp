@@ -10,6 +10,7 @@
 
 #include "flexarm/core/error.hpp"
 #include "flexarm/learning/policy_iteration.hpp"
+#include "flexarm/learning/q_critic.hpp"
 #include "flexarm/learning/quadratic_critic.hpp"
 
 namespace flexarm {
@@ -278,33 +279,17 @@ LearnTrace learn_actor_critic(LinearPlant& plant, const Mat& B, const Mat& Qd, c
 namespace {
 
 /// One Q-learning policy evaluation of K on the batch and its improvement. Returns false (with why)
-/// when the regression is refused or H_uu is not positive definite.
-/// The TD rows psi(z_k) - gamma psi(z'_{k+1}), z = [x; u], z' = [x_next; -K x_next].
-Mat q_rows(const Mat& X, const Mat& U, const Mat& Xn, double gamma, const Mat& K) {
-  const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
-  const int nb = quadratic_basis_size(static_cast<int>(nz));
-  Mat Phi(N, nb);
-  Vec a(nb), b(nb), z(nz), zn(nz);
-  for (Eigen::Index k = 0; k < N; ++k) {
-    z << X.col(k), U.col(k);
-    zn << Xn.col(k), -K * Xn.col(k);
-    quadratic_basis(z, a);
-    quadratic_basis(zn, b);
-    Phi.row(k) = (a - gamma * b).transpose();
-  }
-  return Phi;
-}
-
+/// when the regression is refused or H_uu is not positive definite. The regressors: q_td_rows.
 bool q_iteration(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, double gamma, const Mat& K,
                  const LearnSettings& s, Mat& P, Mat& Kn, Regression& reg, std::string& why,
                  const QInstruments* iv = nullptr) {
   const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
-  const Mat Phi = q_rows(X, U, Xn, gamma, K);
+  const Mat Phi = q_td_rows(X, U, Xn, gamma, K);
   Vec y(N);
   for (Eigen::Index k = 0; k < N; ++k) y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
   if (iv) {
     // Instrumental variables: the same rows built from noise-free instrument data, Psi^T Phi w = Psi^T y.
-    const Mat Psi = q_rows(iv->X, iv->U, iv->Xn, gamma, K);
+    const Mat Psi = q_td_rows(iv->X, iv->U, iv->Xn, gamma, K);
     reg = solve_regression(Psi.transpose() * Phi, Psi.transpose() * y, s.rank_tol);
   } else {
     reg = solve_regression(Phi, y, s.rank_tol);

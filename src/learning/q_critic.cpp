@@ -10,32 +10,46 @@
 
 namespace flexarm {
 
-QCritic evaluate_q_function(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, const Mat& K,
-                            const QCriticOptions& o) {
+Mat q_td_rows(const Mat& X, const Mat& U, const Mat& Xn, double gamma, const Mat& K) {
   const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
-  FLEXARM_CHECK(U.cols() == N && Xn.cols() == N && Xn.rows() == n && K.rows() == m && K.cols() == n,
-                "evaluate_q_function: shapes");
   const int nb = quadratic_basis_size(static_cast<int>(nz));
-  const int p = nb + (o.affine ? static_cast<int>(nz) + 1 : 0);
-  QCritic c;
-  c.unknowns = p;
-  Mat Phi(N, p);
-  Vec y(N), a(nb), b(nb), z(nz), zn(nz);
+  Mat Phi(N, nb);
+  Vec a(nb), b(nb), z(nz), zn(nz);
   for (Eigen::Index k = 0; k < N; ++k) {
     z << X.col(k), U.col(k);
     zn << Xn.col(k), -K * Xn.col(k);
     quadratic_basis(z, a);
     quadratic_basis(zn, b);
-    Phi.row(k).head(nb) = (a - o.gamma * b).transpose();
+    Phi.row(k) = (a - gamma * b).transpose();
+  }
+  return Phi;
+}
+
+QCritic evaluate_q_function(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, const Mat& K,
+                            const QCriticOptions& o) {
+  const auto n = X.rows(), m = U.rows(), nz = n + m, N = X.cols();
+  FLEXARM_CHECK(U.cols() == N && Xn.cols() == N && Xn.rows() == n && K.rows() == m && K.cols() == n,
+                "evaluate_q_function: shapes");
+  FLEXARM_CHECK(o.horizon >= 1 && o.gamma > 0 && o.gamma <= 1, "evaluate_q_function: horizon or gamma");
+  const int nb = quadratic_basis_size(static_cast<int>(nz));
+  const int p = nb + (o.affine ? static_cast<int>(nz) + 1 : 0);
+  QCritic c;
+  c.unknowns = p;
+  Mat Phi(N, p);
+  Phi.leftCols(nb) = q_td_rows(X, U, Xn, o.gamma, K);
+  Vec y(N), z(nz), zn(nz);
+  for (Eigen::Index k = 0; k < N; ++k) {
     if (o.affine) {
+      z << X.col(k), U.col(k);
+      zn << Xn.col(k), -K * Xn.col(k);
       Phi.row(k).segment(nb, nz) = (z - o.gamma * zn).transpose();
       Phi(k, p - 1) = 1.0;
     }
     y(k) = X.col(k).dot(Qd * X.col(k)) + U.col(k).dot(Rd * U.col(k));
   }
-  FLEXARM_CHECK(o.horizon >= 1 && o.gamma > 0 && o.gamma <= 1, "evaluate_q_function: horizon or gamma");
   if (o.horizon > 1) {
-    // Sliding sums of M rows (discounted: row k+j weighs gamma^j, the constant column stays one per row).
+    // Sliding sums of M rows, row k + j weighed gamma^j; the constant column is summed alike, so its
+    // weight stays the same unknown.
     const Eigen::Index M = o.horizon, R = N - M + 1;
     if (R < 1) {
       c.reason = fmt::format("{} transitions for a {}-step critic", N, M);
@@ -44,7 +58,7 @@ QCritic evaluate_q_function(const Mat& X, const Mat& U, const Mat& Xn, const Mat
     Mat S = Mat::Zero(R, p);
     Vec ys = Vec::Zero(R);
     if (o.gamma == 1.0) {
-      // A running sum: row k + 1 = row k + row (k + M) - row k.
+      // A running sum: S_k = S_{k-1} + row_{k+M-1} - row_{k-1}.
       for (Eigen::Index j = 0; j < M; ++j) {
         S.row(0) += Phi.row(j);
         ys(0) += y(j);

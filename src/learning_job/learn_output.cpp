@@ -30,11 +30,7 @@ nlohmann::json count_or_null(const std::optional<long>& v) { return v ? nlohmann
 
 nlohmann::json learn_summary(const LearnProblem& problem, const LearnJob& job, double wall_time_s) {
   nlohmann::json j;
-  // The job's status: ok when every learner is, else the first learner's that is not.
-  Status status = job.reports.empty() ? Status{"no_learner", "no learner ran"} : Status{};
-  for (const auto& r : job.reports)
-    if (status.ok() && !r.ok) status = {r.status().code, fmt::format("{}: {}", to_string(r.algorithm), r.verdict)};
-  put_status(j, status);
+  put_status(j, job.status());
   j["problem"] = problem.name;
   j["time_domain"] = problem.plant.domain == TimeDomain::kContinuous ? "continuous" : "discrete";
   j["notes"] = job.notes;

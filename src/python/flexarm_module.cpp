@@ -516,7 +516,7 @@ LearnPy learn_py(const py::object& problem, const py::object& algorithm, const p
   const LearnJob job = run_interruptibly([&] { return run_learn_problem(lp, alg, s, &stop); }, stop);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   LearnPy r;
-  r.status = job.reports.empty() ? "no_learner" : "ok";
+  r.status = job.status().code;
   for (const LearnReport& rep : job.reports) {
     LearnedPy a;
     a.status = rep.status().code;
@@ -530,7 +530,6 @@ LearnPy learn_py(const py::object& problem, const py::object& algorithm, const p
     }
     a.rel_err_K = rep.rel_err_K;
     a.rel_err_P = rep.rel_err_P;
-    if (r.status == "ok" && a.status != "ok") r.status = a.status;
     r.algorithms[to_string(rep.algorithm)] = a;
   }
   r.notes = job.notes;

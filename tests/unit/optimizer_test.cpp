@@ -142,6 +142,19 @@ TEST(Optimizer, FailedEvaluationsAreRecordedAndTheSearchGoesOn) {
   }
   EXPECT_TRUE(saw_throw);
   EXPECT_TRUE(saw_nan);
+  EXPECT_EQ(r.outcome().code, "ok") << r.nlopt_result;
+  EXPECT_EQ(r.outcome().message, r.nlopt_result);
+}
+
+TEST(Optimizer, ASearchWithoutOneSuccessfulEvaluationIsNotOk) {
+  const auto f = [](const Vec&) -> double { throw std::runtime_error("every simulation fails"); };
+  OptimizerSettings s;
+  s.algorithm = "LN_BOBYQA";
+  s.max_evaluations = 20;
+  const auto r = minimize(f, (Vec(2) << 0, 0).finished(), box({-2, -2}, {2, 2}), s);
+  EXPECT_FALSE(r.found);
+  EXPECT_EQ(r.outcome().code, "no_successful_evaluation");
+  EXPECT_EQ(r.outcome().message, r.nlopt_result);
 }
 
 TEST(Optimizer, TheSeedReproducesAStochasticSearch) {

@@ -157,6 +157,8 @@ class ModalRL final : public Controller {
     QInstruments iv;
   };
   ScaledWindow scaled_window() const;
+  /// Appends a sample to the model-free learners' window (xs_, us_), the oldest dropped beyond it.
+  void keep_window_sample(const Vec& x, const Vec& u);
   /// q_learning / actor_critic: the proposal from the window (fit: its model, for the critic's targets).
   bool propose_model_free(const TransitionFit& fit, Mat& K_new, Mat& P_new, std::string& why) const;
   void record_transition(const Vec& dx);

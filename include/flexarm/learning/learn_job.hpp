@@ -129,6 +129,9 @@ struct LearnReport {
 struct LearnJob {
   std::vector<LearnReport> reports;
   std::vector<std::string> notes;  ///< e.g. "K0 was not given: computed from the model"
+  /// ok when every learner is; else the first learner's that is not ("<algorithm>: <verdict>"), or
+  /// no_learner.
+  Status status() const;
 };
 
 /// @throws InputError for a malformed problem (sizes, a K0 that does not stabilise, too few samples for

@@ -6,7 +6,8 @@
 /// terms and a constant (the average cost rho when gamma = 1) are unknowns too: then a plant that is
 /// affine in the window, x_{k+1} = A x_k + B u_k + c — a nonlinear arm linearised along its trajectory,
 /// a feedforward or a bias — leaves H exactly the Q-function of (A, B), while the purely quadratic form
-/// absorbs c into H. Consecutive columns of X must be consecutive samples when horizon > 1. The actor's step on K is the Gauss-Newton (natural-gradient) step of the LQR cost,
+/// absorbs c into H. Consecutive columns of X must be consecutive samples when horizon > 1. The actor's
+/// step on K is the Gauss-Newton (natural-gradient) step of the LQR cost,
 ///   K <- K + step (H_uu^-1 H_ux - K),
 /// policy iteration (Hewer) at step 1 (Fazel et al. 2018: the gradient is 2 (H_uu K - H_ux) Sigma_K).
 #include <string>
@@ -40,6 +41,10 @@ struct QCritic {
   int rank{0};
   double condition{NAN};  ///< of the column-scaled regression
 };
+
+/// The quadratic TD rows psi(z_k) - gamma psi(z'_k), z = [x; u], z' = [x_next; -K x_next] (the Kronecker
+/// basis of quadratic_critic.hpp), one per transition: the regressors of every Q-function evaluation.
+Mat q_td_rows(const Mat& X, const Mat& U, const Mat& Xn, double gamma, const Mat& K);
 
 /// Evaluates K on the transitions (columns of X, U, Xn) with stage cost x^T Qd x + u^T Rd u.
 QCritic evaluate_q_function(const Mat& X, const Mat& U, const Mat& Xn, const Mat& Qd, const Mat& Rd, const Mat& K,
